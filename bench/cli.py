@@ -1,0 +1,50 @@
+"""The ``agvbench`` command line. Each command group lives in its own ``cli_*`` module."""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+import typer
+
+from bench.cli_common import run_guarded
+
+app = typer.Typer(
+    name="agvbench",
+    help="Benchmark suite for online AGV fleet scheduling: instances, exact models, "
+    "heuristics, floor simulator, wireless channel and sweeps.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+COMMAND_MODULES = (
+    "bench.cli_instances",  # generate, validate, inspect, evaluate
+    "bench.cli_solve",  # solve
+    "bench.cli_simulate",  # simulate
+    "bench.cli_channel",  # channel analytic|montecarlo|trace
+    "bench.cli_sweep",  # sweep, report
+    "bench.demo",  # demo
+)
+
+
+
+@app.command()
+def version() -> None:
+    """Print the agvbench version."""
+    from importlib.metadata import version as _v
+
+    print(_v("agvbench"))
+
+
+for _name in COMMAND_MODULES:
+    importlib.import_module(_name).register(app)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: bad input becomes one line on stderr and exit code 2, never a traceback."""
+    return run_guarded(lambda: app(args=argv, standalone_mode=False))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,77 @@
+"""Shared CLI plumbing: one-line errors with exit code 2, JSON output, rich console."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import click
+from pydantic import ValidationError
+from rich.console import Console
+
+from instances.errors import InputError, InfeasiblePlanError
+
+console = Console(stderr=False)
+err_console = Console(stderr=True)
+
+
+def pydantic_one_line(exc: ValidationError, source: str | None = None) -> str:
+    """First error of a pydantic ValidationError as ``source: field.path: message``."""
+    e = exc.errors()[0]
+    loc = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in e["loc"]).replace(".[", "[")
+    msg = e["msg"].replace("\n", " ")
+    return ": ".join(x for x in (source, loc or None, msg) if x)
+
+
+def fail(message: str, code: int = 2) -> None:
+    """Print one line on stderr and exit."""
+    print(f"error: {message}", file=sys.stderr)
+    raise SystemExit(code)
+
+
+def run_guarded(fn: Callable[[], Any]) -> int:
+    try:
+        result = fn()
+    except SystemExit as e:
+        return int(e.code or 0) if isinstance(e.code, int) or e.code is None else 2
+    except click.exceptions.Exit as e:
+        return int(e.exit_code)
+    except click.ClickException as e:
+        print(f"error: {e.format_message()}", file=sys.stderr)
+        return 2
+    except click.exceptions.Abort:
+        print("error: aborted", file=sys.stderr)
+        return 130
+    except InputError as e:
+        print(f"error: {e.one_line()}", file=sys.stderr)
+        return 2
+    except InfeasiblePlanError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except ValidationError as e:
+        print(f"error: {pydantic_one_line(e)}", file=sys.stderr)
+        return 2
+    except (FileNotFoundError, IsADirectoryError, PermissionError) as e:
+        print(f"error: {e.filename}: {e.strerror}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    return int(result) if isinstance(result, int) else 0
+
+
+def emit_json(obj: Any) -> None:
+    """Print ``obj`` as one JSON document on stdout."""
+    print(json.dumps(obj, default=_default))
+
+
+def _default(o: Any) -> Any:
+    if hasattr(o, "item"):
+        return o.item()
+    if hasattr(o, "tolist"):
+        return o.tolist()
+    if isinstance(o, set | frozenset | tuple):
+        return list(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")

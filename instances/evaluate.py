@@ -1,0 +1,305 @@
+"""The evaluator: the one definition of a plan's *estimated* times (DESIGN section 5).
+
+Every AGV follows shortest paths and ignores the others. The pass is discrete-event: input
+arrivals at stations are processed in time order (ties by task id), which fixes the
+first-come-first-served processing order; stations with an explicit order in the plan
+follow it instead. An AGV advances through its sequence whenever the product of its next
+task is ready:
+
+    PT_m  = max(PT_prev_at_station, IN_m) + t_p_m           (paper eq. 2)
+    dep_m = max(AT_pickup_m, PT_m)                           (eq. 1: wait at the pickup)
+    AT_m  = dep_m + dist(pickup_m, delivery_m)
+
+where ``IN_m`` is the upstream task's delivery time, or the batch release for stage 1.
+A plan whose waits form a cycle is reported infeasible with the cycle named.
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass
+
+from instances.errors import InputError
+from instances.model import Instance
+from instances.plan import Plan, Schedule, TaskTimes
+
+
+@dataclass(frozen=True)
+class EvalState:
+    """A mid-episode starting point for the evaluator (used by online re-planning).
+
+    ``agent_time[k]``/``agent_cell[k]``/``agent_stock[k]`` say when, where and with what
+    stock AGV k becomes free. ``input_time`` gives the known input arrival of tasks whose
+    upstream is no longer in the plan; ``station_free[s]`` when station s ends its current job.
+    """
+
+    agent_time: tuple[int, ...]
+    agent_cell: tuple[tuple[int, int], ...]
+    agent_stock: tuple[int, ...]
+    input_time: dict[int, int]
+    station_free: tuple[int, ...]
+
+
+@dataclass(slots=True)
+class _Raw:
+    arrive: list[int]
+    start: list[int]
+    ready: list[int]
+    depart: list[int]
+    delivered: list[int]
+    resupply: list[int]
+    stock_before: list[int]
+    stock_after: list[int]
+    violations: list[str]
+    deadlock: list[str]
+    makespan: int
+
+
+def check_plan(inst: Instance, plan: Plan, tasks: set[int] | None = None) -> None:
+    """Raise :class:`InputError` if the plan names unknown AGVs/tasks or misses/repeats tasks."""
+    if len(plan.sequences) != inst.n_agents:
+        raise InputError(f"plan has {len(plan.sequences)} sequences for {inst.n_agents} AGVs",
+                         field="sequences")
+    expected = set(range(inst.n_tasks)) if tasks is None else tasks
+    seen: set[int] = set()
+    for k, seq in enumerate(plan.sequences):
+        for t in seq:
+            if t not in expected:
+                raise InputError(f"unknown task {t}", field=f"sequences[{k}]")
+            if t in seen:
+                raise InputError(f"task {t} appears twice", field=f"sequences[{k}]")
+            seen.add(t)
+    if seen != expected:
+        missing = sorted(expected - seen)[:5]
+        raise InputError(f"tasks {missing} are not assigned", field="sequences")
+    for t, r in (plan.resupply or {}).items():
+        if t not in expected or not 0 <= r < inst.n_resupply:
+            raise InputError(f"resupply entry {t} -> {r} names an unknown task or point",
+                             field="resupply")
+    for s, order in (plan.station_orders or {}).items():
+        if not 0 <= s < inst.n_stations:
+            raise InputError(f"unknown station {s}", field="station_orders")
+        pick = inst.arrays.pickup
+        want = sorted(t for t in expected if pick[t] == s)
+        if sorted(order) != want:
+            raise InputError(f"station {s} order must list exactly its tasks {want}",
+                             field=f"station_orders[{s}]")
+
+
+def evaluate(inst: Instance, plan: Plan, state: EvalState | None = None,
+             check: bool = True) -> Schedule:
+    """Estimated schedule of ``plan``; see the module docstring for the semantics."""
+    tasks = {t for seq in plan.sequences for t in seq}
+    if check:
+        check_plan(inst, plan, tasks if state is not None else None)
+    raw = _run(inst, plan, state)
+    a = inst.arrays
+    times = tuple(
+        TaskTimes(task=m, agent=k, arrive_pickup=raw.arrive[m], start_processing=raw.start[m],
+                  ready=raw.ready[m], depart_pickup=raw.depart[m], delivered=raw.delivered[m],
+                  resupply=raw.resupply[m], stock_before=raw.stock_before[m],
+                  stock_after=raw.stock_after[m],
+                  tardiness=max(0, raw.delivered[m] - a.deadline[m]) if raw.delivered[m] >= 0 else -1)
+        for k, seq in enumerate(plan.sequences) for m in seq)
+    times = tuple(sorted(times, key=lambda t: t.task))
+    ok = not raw.violations and not raw.deadlock
+    return Schedule(plan=plan, times=times, makespan=raw.makespan, feasible=ok,
+                    violations=tuple(raw.violations), deadlock=tuple(raw.deadlock))
+
+
+def estimated_makespan(inst: Instance, plan: Plan, state: EvalState | None = None) -> tuple[int, bool]:
+    """``(makespan, feasible)`` without building a :class:`Schedule` (for search loops)."""
+    raw = _run(inst, plan, state)
+    return raw.makespan, not raw.violations and not raw.deadlock
+
+
+def _origin_rows(inst: Instance, state: EvalState | None) -> tuple[list[list[int]], list[list[int]], list[list[int]]]:
+    """Per AGV: distance row, resupply-detour cost row and point row from where it starts."""
+    a = inst.arrays
+    if state is None:
+        nodes = [inst.start_node(k) for k in range(inst.n_agents)]
+        return ([a.dist[n] for n in nodes], [a.via_cost[n] for n in nodes],
+                [a.via_point[n] for n in nodes])
+    cd = inst.cell_distances
+    dist_rows, via_rows, point_rows = [], [], []
+    r0 = inst.n_stations
+    for cell in state.agent_cell:
+        row = cd[inst.flat(cell)]
+        d = [int(min(row[inst.flat(c)] for c in cells)) for cells in inst.node_cells]
+        legs = [[d[r0 + r] + a.dist[r0 + r][s] for r in range(inst.n_resupply)]
+                for s in range(len(d))]
+        dist_rows.append(d)
+        via_rows.append([min(leg) + inst.refill_time if leg else 1 << 40 for leg in legs])
+        point_rows.append([leg.index(min(leg)) if leg else -1 for leg in legs])
+    return dist_rows, via_rows, point_rows
+
+
+def _run(inst: Instance, plan: Plan, state: EvalState | None) -> _Raw:  # noqa: C901
+    a = inst.arrays
+    n = inst.n_tasks
+    pickup, delivery, t_p = a.pickup, a.delivery, a.t_p
+    d_plus, d_minus, dist = a.d_plus, a.d_minus, a.dist
+    via_cost, via_point, downstream = a.via_cost, a.via_point, a.downstream
+    r0 = inst.n_stations
+    refill = inst.refill_time
+    explicit_resupply = plan.resupply
+    orders = plan.station_orders or {}
+
+    arrive, start, ready = [-1] * n, [-1] * n, [-1] * n
+    depart, delivered, resupply = [-1] * n, [-1] * n, [-1] * n
+    q_before, q_after = [-1] * n, [-1] * n
+    violations: list[str] = []
+
+    seqs = plan.sequences
+    n_agents = len(seqs)
+    caps = [ag.capacity for ag in inst.agents]
+    if state is None:
+        t_agent = [0] * n_agents
+        stock = [ag.stock for ag in inst.agents]
+        free = [0] * inst.n_stations
+    else:
+        t_agent = list(state.agent_time)
+        stock = list(state.agent_stock)
+        free = list(state.station_free)
+    rows, vrows, prows = _origin_rows(inst, state)
+    idx = [0] * n_agents
+    waiting: dict[int, int] = {}
+    input_time = [-1] * n
+    order_pos = {m: i for o in orders.values() for i, m in enumerate(o)}
+    order_next = dict.fromkeys(orders, 0)
+
+    events: list[tuple[int, int]] = []
+    in_plan = [False] * n
+    for seq in seqs:
+        for m in seq:
+            in_plan[m] = True
+    if state is None:
+        for m in range(n):
+            if a.upstream[m] < 0:
+                events.append((a.release[m], m))
+    else:
+        for seq in seqs:
+            for m in seq:
+                up = a.upstream[m]
+                if m in state.input_time:
+                    events.append((state.input_time[m], m))
+                elif up < 0:
+                    events.append((a.release[m], m))
+                elif not in_plan[up]:
+                    raise InputError(f"task {m}: upstream {up} is not in the plan and its "
+                                     "delivery time is not given", field="state.input_time")
+    heapq.heapify(events)
+
+    def advance(k: int) -> None:
+        seq = seqs[k]
+        i = idx[k]
+        t, q = t_agent[k], stock[k]
+        row, vrow, prow = rows[k], vrows[k], prows[k]
+        while i < len(seq):
+            m = seq[i]
+            if arrive[m] < 0:
+                p = pickup[m]
+                if explicit_resupply is not None:
+                    r = explicit_resupply.get(m, -1)
+                    travel = row[r0 + r] + refill + dist[r0 + r][p] if r >= 0 else row[p]
+                elif q + d_plus[m] > caps[k] or q < d_minus[m]:
+                    r = prow[p]
+                    travel = vrow[p]
+                else:
+                    r, travel = -1, row[p]
+                if r >= 0:
+                    q = caps[k] - d_plus[m]
+                resupply[m] = r
+                arrive[m] = t + travel
+                q_before[m] = q
+                if q + d_plus[m] > caps[k] or q < d_minus[m]:
+                    violations.append(f"AGV {k} task {m}: stock {q} cannot serve it "
+                                      f"(d_plus {d_plus[m]}, d_minus {d_minus[m]}, cap {caps[k]})")
+            if ready[m] < 0:
+                waiting[m] = k
+                break
+            dep = arrive[m] if arrive[m] > ready[m] else ready[m]
+            depart[m] = dep
+            t = dep + dist[pickup[m]][delivery[m]]
+            delivered[m] = t
+            q -= d_minus[m]
+            q_after[m] = q
+            nxt = downstream[m]
+            if nxt >= 0 and in_plan[nxt]:
+                heapq.heappush(events, (t, nxt))
+            row, vrow, prow = dist[delivery[m]], via_cost[delivery[m]], via_point[delivery[m]]
+            i += 1
+        idx[k], t_agent[k], stock[k] = i, t, q
+        rows[k], vrows[k], prows[k] = row, vrow, prow
+
+    def process(m: int) -> None:
+        s = pickup[m]
+        st = free[s] if free[s] > input_time[m] else input_time[m]
+        start[m] = st
+        ready[m] = free[s] = st + t_p[m]
+        k = waiting.pop(m, -1)
+        if k >= 0:
+            advance(k)
+
+    for k in range(n_agents):
+        advance(k)
+    while events:
+        t, m = heapq.heappop(events)
+        input_time[m] = t
+        s = pickup[m]
+        if s not in orders:
+            process(m)
+            continue
+        order = orders[s]
+        while order_next[s] < len(order) and input_time[order[order_next[s]]] >= 0:
+            j = order[order_next[s]]
+            order_next[s] += 1
+            process(j)
+    del order_pos
+
+    deadlock = _describe_deadlock(inst, plan, idx, waiting, input_time, orders, order_next)
+    makespan = max((delivered[m] for seq in seqs for m in seq), default=0)
+    if state is not None and not any(seqs):
+        makespan = 0
+    for seq in seqs:
+        for m in seq:
+            if delivered[m] >= 0 and delivered[m] - a.deadline[m] > a.tau[m]:
+                violations.append(f"task {m}: tardiness {delivered[m] - a.deadline[m]} > tau {a.tau[m]}")
+    return _Raw(arrive, start, ready, depart, delivered, resupply, q_before, q_after,
+                violations, deadlock, makespan)
+
+
+def _describe_deadlock(inst: Instance, plan: Plan, idx: list[int], waiting: dict[int, int],
+                       input_time: list[int], orders: dict[int, tuple[int, ...]],
+                       order_next: dict[int, int]) -> list[str]:
+    """Name a cycle of waits among AGVs that could not finish, or [] if all finished."""
+    blocked = {k: plan.sequences[k][idx[k]] for k in range(len(plan.sequences))
+               if idx[k] < len(plan.sequences[k])}
+    if not blocked:
+        return []
+    agent_of = plan.agent_of()
+    up = inst.arrays.upstream
+
+    def blocker(m: int) -> tuple[int, str]:
+        """The AGV holding what task m waits for, and why."""
+        s = inst.arrays.pickup[m]
+        if input_time[m] < 0:
+            u = up[m]
+            return agent_of.get(u, -1), f"task {m} needs task {u} delivered"
+        j = orders[s][order_next[s]]
+        if up[j] < 0:
+            return agent_of.get(j, -1), f"task {m} queued at station {s} behind task {j}"
+        return agent_of.get(up[j], -1), f"task {m} queued at station {s} behind task {j}"
+
+    k = next(iter(blocked))
+    path: list[int] = []
+    reasons: list[str] = []
+    while k in blocked and k not in path:
+        path.append(k)
+        k2, why = blocker(blocked[k])
+        reasons.append(f"AGV {path[-1]} waits: {why} (held by AGV {k2})")
+        k = k2
+    if k in path:
+        cycle = reasons[path.index(k):]
+        return ["deadlock: " + "; ".join(cycle)]
+    return ["deadlock: " + "; ".join(reasons)]

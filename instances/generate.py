@@ -1,0 +1,190 @@
+"""Instance generator: the ``paper`` preset (DESIGN section 9) and a ``small`` one for exact solving.
+
+Randomness comes from one seed split by :class:`numpy.random.SeedSequence` into independent
+streams for the tasks and the fleet, so the same seed with another ``agents`` gives the same
+floor and the same tasks: a sweep over K changes only the fleet. AGV start cells are a prefix
+of one seeded permutation, so the fleet of K is nested in the fleet of K+1.
+
+Deadlines: the greedy plan is run on a *reference fleet* of ``deadline_ref_agents`` AGVs
+(the first ones of the permutation); each task's deadline is
+``release + ceil(deadline_slack * (AT_greedy - release))``. The rule does not depend on K, and
+the reference greedy schedule meets every deadline with zero tardiness by construction.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from instances.model import Agent, Batch, Instance, Line, Station, Task
+
+Preset = Literal["paper", "small"]
+
+
+class GeneratorConfig(BaseModel):
+    """Every knob of the generator; each is a CLI flag of ``agvbench generate``."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    preset: Preset = Field("paper", description="Preset the defaults came from.")
+    seed: int = Field(0, ge=0, description="Master seed of every random stream.")
+    agents: int = Field(10, ge=1, le=1000, description="Fleet size K.")
+    width: int = Field(10, ge=3, le=60, description="Grid width W (cells).")
+    height: int = Field(10, ge=3, le=60, description="Grid height H (cells).")
+    lines: int = Field(60, ge=1, description="Production lines over all batches.")
+    tasks_per_line: int = Field(4, ge=1, le=9, description="omega: tasks (stages) per line.")
+    batches: int = Field(4, ge=1, description="Initial batch plus reconfigurations.")
+    release_interval: int = Field(60, ge=0, description="Slots between batch releases.")
+    stations_per_type: int = Field(4, ge=1, description="Stations of each type (one column per type).")
+    resupply_points: int = Field(2, ge=0, description="Resupply cells (in the first column).")
+    blocked: int = Field(0, ge=0, description="Random blocked cells (connectivity kept).")
+    t_p: tuple[int, int] = Field((5, 10), description="Processing time range U{lo..hi}.")
+    d_plus: tuple[int, int] = Field((5, 10), description="Produced quantity range.")
+    d_minus: tuple[int, int] = Field((5, 10), description="Raw-material demand range.")
+    tau: tuple[int, int] = Field((5, 10), description="Soft delay (allowed tardiness) range.")
+    capacity: int = Field(20, ge=1, description="d_star: AGV payload capacity.")
+    initial_stock: tuple[int, int] = Field((5, 10), description="Initial stock range per AGV.")
+    refill_time: int = Field(0, ge=0, description="Slots spent at a resupply point.")
+    deadline_slack: float = Field(1.5, ge=1.0, description="Deadline = release + slack * greedy time.")
+    deadline_ref_agents: int = Field(2, ge=1, description="Fleet size of the deadline reference run.")
+
+    @model_validator(mode="after")
+    def _ranges(self) -> GeneratorConfig:
+        for name in ("t_p", "d_plus", "d_minus", "tau", "initial_stock"):
+            lo, hi = getattr(self, name)
+            if lo < 0 or hi < lo:
+                raise ValueError(f"{name}: need 0 <= lo <= hi, got {lo}..{hi}")
+        if self.t_p[0] < 1:
+            raise ValueError("t_p: processing times must be >= 1")
+        if self.d_plus[1] + self.d_minus[1] > self.capacity:
+            raise ValueError("capacity: must be >= max d_plus + max d_minus")
+        if self.initial_stock[1] > self.capacity:
+            raise ValueError("initial_stock: must not exceed capacity")
+        types = self.tasks_per_line + 1
+        if 2 * types > self.width:
+            raise ValueError(f"width: {types} station columns need width >= {2 * types}")
+        if 2 * self.stations_per_type + 1 > self.height:
+            raise ValueError(f"stations_per_type: {self.stations_per_type} stations a column need "
+                             f"height >= {2 * self.stations_per_type + 1}")
+        if self.resupply_points > self.height:
+            raise ValueError("resupply_points: more than the first column holds")
+        return self
+
+
+PRESETS: dict[str, dict[str, object]] = {
+    "paper": {},
+    "small": dict(agents=2, width=7, height=5, lines=3, tasks_per_line=2, batches=1,
+                  stations_per_type=2, resupply_points=1, release_interval=0),
+}
+
+
+def config_for(preset: Preset, **overrides: object) -> GeneratorConfig:
+    """The preset's defaults with ``overrides`` (None values ignored), validated."""
+    values = {**PRESETS[preset], **{k: v for k, v in overrides.items() if v is not None}}
+    return GeneratorConfig(preset=preset, **values)  # type: ignore[arg-type]
+
+
+def _uniform(rng: np.random.Generator, lohi: tuple[int, int]) -> int:
+    return int(rng.integers(lohi[0], lohi[1] + 1))
+
+
+def _layout(cfg: GeneratorConfig, rng: np.random.Generator) -> tuple[list[Station], list[tuple[int, int]], set[tuple[int, int]]]:
+    """Station columns by type, spread evenly; stations on odd rows so columns stay passable."""
+    types = cfg.tasks_per_line + 1
+    gap = max(2, (cfg.width - 1) // types)
+    offset = (cfg.width - 2 - (types - 1) * gap) // 2
+    xs = [1 + offset + t * gap for t in range(types)]
+    first_y = (cfg.height - (2 * cfg.stations_per_type - 1)) // 2
+    stations = [Station(id=t * cfg.stations_per_type + i, type=t, cell=(xs[t], first_y + 2 * i))
+                for t in range(types) for i in range(cfg.stations_per_type)]
+    occupied = {s.cell for s in stations}
+    col0 = [(0, y) for y in range(cfg.height)]
+    picks = np.linspace(0, cfg.height - 1, cfg.resupply_points + 2)[1:-1] if cfg.resupply_points else []
+    resupply = [col0[round(y)] for y in picks]
+    blocked: set[tuple[int, int]] = set()
+    cand = [(x, y) for y in range(cfg.height) for x in range(cfg.width)
+            if (x, y) not in occupied and (x, y) not in resupply]
+    for i in rng.permutation(len(cand)):
+        if len(blocked) >= cfg.blocked:
+            break
+        trial = blocked | {cand[i]}
+        if _connected(cfg, stations, trial):
+            blocked = trial
+    if len(blocked) < cfg.blocked:
+        raise ValueError(f"blocked: cannot place {cfg.blocked} blocked cells and keep the floor connected")
+    return stations, resupply, blocked
+
+
+def _connected(cfg: GeneratorConfig, stations: list[Station], blocked: set[tuple[int, int]]) -> bool:
+    inst = Instance(name="probe", width=cfg.width, height=cfg.height, blocked=frozenset(blocked),
+                    stations=tuple(stations), resupply=(), agents=(), batches=(), lines=(), tasks=())
+    try:
+        from instances.checks import _check_reachability
+
+        _check_reachability(inst)
+    except ValueError:
+        return False
+    return True
+
+
+def _tasks(cfg: GeneratorConfig, rng: np.random.Generator, stations: list[Station]) -> tuple[list[Batch], list[Line], list[Task]]:
+    by_type = [[s.id for s in stations if s.type == t] for t in range(cfg.tasks_per_line + 1)]
+    per_batch = np.array_split(np.arange(cfg.lines), cfg.batches)
+    batches, lines, tasks = [], [], []
+    for b, line_ids in enumerate(per_batch):
+        release = b * cfg.release_interval
+        batches.append(Batch(id=b, release=release, lines=tuple(int(i) for i in line_ids)))
+        for line_id in line_ids:
+            route = [int(rng.choice(ids)) for ids in by_type]
+            ids = []
+            for s in range(1, cfg.tasks_per_line + 1):
+                m = len(tasks)
+                ids.append(m)
+                tasks.append(Task(
+                    id=m, line=int(line_id), batch=b, mu=s, pickup=route[s - 1], delivery=route[s],
+                    t_p=_uniform(rng, cfg.t_p), d_plus=_uniform(rng, cfg.d_plus),
+                    d_minus=_uniform(rng, cfg.d_minus), deadline=0, tau=_uniform(rng, cfg.tau),
+                    upstream=m - 1 if s > 1 else None,
+                    downstream=m + 1 if s < cfg.tasks_per_line else None))
+            lines.append(Line(id=int(line_id), batch=b, tasks=tuple(ids)))
+    return batches, lines, tasks
+
+
+def _fleet(cfg: GeneratorConfig, rng: np.random.Generator, n: int, free: list[tuple[int, int]]) -> tuple[Agent, ...]:
+    """The first ``n`` AGVs of one seeded sequence (nested in K); cells wrap when K > free cells."""
+    order = rng.permutation(len(free))
+    stocks = rng.integers(cfg.initial_stock[0], cfg.initial_stock[1] + 1, size=max(n, 1000))
+    return tuple(Agent(id=k, start=free[int(order[k % len(free)])], stock=int(stocks[k]),
+                       capacity=cfg.capacity) for k in range(n))
+
+
+def generate(cfg: GeneratorConfig) -> Instance:
+    """Build the instance of ``cfg`` (deterministic in ``cfg.seed``)."""
+    from dataclasses import replace
+
+    from instances.evaluate import evaluate
+    from instances.greedy import greedy_plan
+
+    layout_ss, task_ss, fleet_ss = np.random.SeedSequence(cfg.seed).spawn(3)
+    stations, resupply, blocked = _layout(cfg, np.random.default_rng(layout_ss))
+    batches, lines, tasks = _tasks(cfg, np.random.default_rng(task_ss), stations)
+    occupied = {s.cell for s in stations} | blocked
+    free = [(x, y) for y in range(cfg.height) for x in range(cfg.width)
+            if (x, y) not in occupied and (x, y) not in resupply]
+    name = f"{cfg.preset}-s{cfg.seed}-k{cfg.agents}"
+    base = dict(name=name, width=cfg.width, height=cfg.height, blocked=frozenset(blocked),
+                stations=tuple(stations), resupply=tuple(resupply), batches=tuple(batches),
+                lines=tuple(lines), refill_time=cfg.refill_time,
+                meta={"generator": cfg.model_dump(mode="json")})
+    loose = [replace(t, deadline=10**9) for t in tasks]
+    ref = Instance(**base, agents=_fleet(cfg, np.random.default_rng(fleet_ss), cfg.deadline_ref_agents, free),
+                   tasks=tuple(loose))  # type: ignore[arg-type]
+    sched = evaluate(ref, greedy_plan(ref))
+    rel = ref.release
+    dated = tuple(replace(t, deadline=rel[t.id] + math.ceil(cfg.deadline_slack * (sched.times[t.id].delivered - rel[t.id])))
+                  for t in tasks)
+    agents = _fleet(cfg, np.random.default_rng(fleet_ss), cfg.agents, free)
+    return Instance.create(**base, agents=agents, tasks=dated)

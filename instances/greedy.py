@@ -1,0 +1,61 @@
+"""A constructive baseline: earliest-completion append, tasks taken in (release, mu, id) order.
+
+Each task goes to the AGV that would deliver it earliest if appended to its sequence. Taking
+tasks by (release, mu) keeps every sequence consistent with the line precedences, so the
+plan can never deadlock (a wait cycle would need a strictly decreasing key around it).
+"""
+
+from __future__ import annotations
+
+import time
+
+from instances.evaluate import evaluate
+from instances.model import Instance
+from instances.plan import Plan
+from instances.result import Result
+
+
+def greedy_plan(inst: Instance, tasks: list[int] | None = None) -> Plan:
+    a = inst.arrays
+    todo = sorted(range(inst.n_tasks) if tasks is None else tasks,
+                  key=lambda m: (a.release[m], a.mu[m], m))
+    dist, pickup, delivery = a.dist, a.pickup, a.delivery
+    k_n = inst.n_agents
+    pos = [inst.start_node(k) for k in range(k_n)]
+    t_free = [0] * k_n
+    stock = [ag.stock for ag in inst.agents]
+    station_free = [0] * inst.n_stations
+    done_at = [-1] * inst.n_tasks
+    seqs: list[list[int]] = [[] for _ in range(k_n)]
+    for m in todo:
+        up = a.upstream[m]
+        inp = a.release[m] if up < 0 else max(done_at[up], a.release[m])
+        p = pickup[m]
+        ready = max(station_free[p], inp) + a.t_p[m]
+        best: tuple[int, int, int, int] | None = None
+        for k in range(k_n):
+            cap, q = inst.agents[k].capacity, stock[k]
+            if q + a.d_plus[m] > cap or q < a.d_minus[m]:
+                travel, q = a.via_cost[pos[k]][p], cap - a.d_plus[m]
+            else:
+                travel = dist[pos[k]][p]
+            t = max(t_free[k] + travel, ready) + dist[p][delivery[m]]
+            if best is None or t < best[0]:
+                best = (t, k, q, travel)
+        assert best is not None
+        t, k, q, _ = best
+        seqs[k].append(m)
+        station_free[p] = ready
+        done_at[m] = t
+        t_free[k], pos[k], stock[k] = t, delivery[m], q - a.d_minus[m]
+    return Plan.of(seqs)
+
+
+def solve_greedy(inst: Instance) -> Result:
+    t0 = time.perf_counter()
+    plan = greedy_plan(inst)
+    sched = evaluate(inst, plan)
+    return Result(method="greedy", status="feasible" if sched.feasible else "infeasible",
+                  makespan=sched.makespan, bound=None, runtime_s=time.perf_counter() - t0,
+                  plan=plan, schedule=sched,
+                  message="" if sched.feasible else "; ".join(sched.violations[:3]))

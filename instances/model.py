@@ -1,0 +1,312 @@
+"""The immutable problem data: floor, stations, fleet, batches, lines and tasks.
+
+Cells are ``(x, y)`` with ``x`` the column and ``y`` the row; row 0 is the north edge.
+A cell's flat index is ``y * width + x``.
+
+Node indexing used by every distance matrix (see :class:`Instance`):
+``0..S-1`` are stations, ``S..S+R-1`` resupply points, ``S+R..S+R+K-1`` AGV start cells.
+The distance between two stations is the shortest grid distance between any access cell
+of one and any access cell of the other (a station is served from any free 4-neighbour).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from enum import IntEnum
+from functools import cached_property
+
+import numpy as np
+
+from instances.errors import InputError
+
+Cell = tuple[int, int]
+UNREACHABLE = np.iinfo(np.int32).max // 4
+
+
+class CellKind(IntEnum):
+    FREE = 0
+    STATION = 1
+    BLOCKED = 2
+
+
+@dataclass(frozen=True, slots=True)
+class Station:
+    id: int
+    type: int
+    cell: Cell
+
+
+@dataclass(frozen=True, slots=True)
+class Agent:
+    id: int
+    start: Cell
+    stock: int
+    capacity: int
+
+
+@dataclass(frozen=True, slots=True)
+class Task:
+    """One transport: carry the product of ``pickup`` (after processing ``t_p``) to ``delivery``.
+
+    ``mu`` is the stage within its line (1..omega); ``upstream`` is the task of the same line
+    one stage earlier (``None`` for the first stage, whose input is the batch release).
+    """
+
+    id: int
+    line: int
+    batch: int
+    mu: int
+    pickup: int
+    delivery: int
+    t_p: int
+    d_plus: int
+    d_minus: int
+    deadline: int
+    tau: int
+    upstream: int | None
+    downstream: int | None
+
+
+@dataclass(frozen=True, slots=True)
+class Line:
+    id: int
+    batch: int
+    tasks: tuple[int, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Batch:
+    id: int
+    release: int
+    lines: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Instance:
+    """A complete, validated problem. Build it with :meth:`create`, which checks everything."""
+
+    name: str
+    width: int
+    height: int
+    blocked: frozenset[Cell]
+    stations: tuple[Station, ...]
+    resupply: tuple[Cell, ...]
+    agents: tuple[Agent, ...]
+    batches: tuple[Batch, ...]
+    lines: tuple[Line, ...]
+    tasks: tuple[Task, ...]
+    refill_time: int = 0
+    meta: dict[str, object] = field(default_factory=dict, compare=False, hash=False)
+
+    # ----------------------------------------------------------------- construction
+    @classmethod
+    def create(cls, **kwargs: object) -> Instance:
+        inst = cls(**kwargs)  # type: ignore[arg-type]
+        inst.check()
+        return inst
+
+    def check(self) -> None:
+        """Raise :class:`InputError` naming the field of the first inconsistency found."""
+        from instances.checks import check_instance
+
+        check_instance(self)
+
+    # ----------------------------------------------------------------- sizes
+    @property
+    def n_agents(self) -> int:
+        return len(self.agents)
+
+    @property
+    def n_tasks(self) -> int:
+        return len(self.tasks)
+
+    @property
+    def n_stations(self) -> int:
+        return len(self.stations)
+
+    @property
+    def n_resupply(self) -> int:
+        return len(self.resupply)
+
+    @property
+    def omega(self) -> int:
+        return max((t.mu for t in self.tasks), default=0)
+
+    def with_agents(self, agents: tuple[Agent, ...]) -> Instance:
+        """The same floor and tasks with another fleet (checked)."""
+        from dataclasses import replace
+
+        return replace(self, agents=agents).checked()
+
+    def checked(self) -> Instance:
+        self.check()
+        return self
+
+    # ----------------------------------------------------------------- the grid
+    @cached_property
+    def cell_kind(self) -> np.ndarray:
+        """``(height, width)`` array of :class:`CellKind` values (read-only)."""
+        kind = np.zeros((self.height, self.width), dtype=np.int8)
+        for x, y in self.blocked:
+            kind[y, x] = CellKind.BLOCKED
+        for s in self.stations:
+            kind[s.cell[1], s.cell[0]] = CellKind.STATION
+        kind.setflags(write=False)
+        return kind
+
+    def in_bounds(self, cell: Cell) -> bool:
+        return 0 <= cell[0] < self.width and 0 <= cell[1] < self.height
+
+    def is_free(self, cell: Cell) -> bool:
+        return self.in_bounds(cell) and self.cell_kind[cell[1], cell[0]] == CellKind.FREE
+
+    def neighbours(self, cell: Cell) -> list[Cell]:
+        x, y = cell
+        cand = ((x, y - 1), (x, y + 1), (x + 1, y), (x - 1, y))
+        return [c for c in cand if self.is_free(c)]
+
+    def flat(self, cell: Cell) -> int:
+        return cell[1] * self.width + cell[0]
+
+    def unflat(self, index: int) -> Cell:
+        return (index % self.width, index // self.width)
+
+    @cached_property
+    def access_cells(self) -> tuple[tuple[Cell, ...], ...]:
+        """Free 4-neighbours of each station, in N, S, E, W order."""
+        return tuple(tuple(self.neighbours(s.cell)) for s in self.stations)
+
+    def bfs(self, source: Cell) -> np.ndarray:
+        """Shortest 4-connected distances over free cells from ``source`` (flat array)."""
+        dist = np.full(self.width * self.height, UNREACHABLE, dtype=np.int32)
+        dist[self.flat(source)] = 0
+        queue = deque([source])
+        while queue:
+            cell = queue.popleft()
+            d = dist[self.flat(cell)] + 1
+            for nxt in self.neighbours(cell):
+                i = self.flat(nxt)
+                if dist[i] > d:
+                    dist[i] = d
+                    queue.append(nxt)
+        return dist
+
+    @cached_property
+    def cell_distances(self) -> np.ndarray:
+        """All-pairs shortest distances between free cells, ``(W*H, W*H)``; read-only.
+
+        Rows of non-free cells are UNREACHABLE. Memory is (W*H)^2 int32: fine up to ~60x60.
+        """
+        n = self.width * self.height
+        out = np.full((n, n), UNREACHABLE, dtype=np.int32)
+        for y in range(self.height):
+            for x in range(self.width):
+                if self.cell_kind[y, x] == CellKind.FREE:
+                    out[y * self.width + x] = self.bfs((x, y))
+        out.setflags(write=False)
+        return out
+
+    # ----------------------------------------------------------------- node distances
+    @cached_property
+    def node_cells(self) -> tuple[tuple[Cell, ...], ...]:
+        """Cells of each node: a station's access cells, else the single cell."""
+        res = tuple((c,) for c in self.resupply)
+        starts = tuple((a.start,) for a in self.agents)
+        return self.access_cells + res + starts
+
+    def resupply_node(self, r: int) -> int:
+        return self.n_stations + r
+
+    def start_node(self, k: int) -> int:
+        return self.n_stations + self.n_resupply + k
+
+    @cached_property
+    def dist(self) -> np.ndarray:
+        """Node-to-node shortest distances (min over the nodes' cells); read-only int64."""
+        cd = self.cell_distances
+        flats = [np.array([self.flat(c) for c in cells], dtype=np.int64) for cells in self.node_cells]
+        n = len(flats)
+        out = np.zeros((n, n), dtype=np.int64)
+        for i, fi in enumerate(flats):
+            sub = cd[fi]
+            for j, fj in enumerate(flats):
+                out[i, j] = sub[:, fj].min() if len(fi) and len(fj) else UNREACHABLE
+        out.setflags(write=False)
+        return out
+
+    @cached_property
+    def via_resupply(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(cost, point)``: cheapest detour a -> resupply point -> b, and which point.
+
+        ``cost[a, b] = min_u dist[a, u] + refill_time + dist[u, b]`` over resupply nodes u.
+        """
+        n = len(self.node_cells)
+        if self.n_resupply == 0:
+            return np.full((n, n), UNREACHABLE, dtype=np.int64), np.full((n, n), -1, dtype=np.int64)
+        r0 = self.n_stations
+        d = self.dist
+        # legs[a, u, b] = d[a, u] + d[u, b]
+        legs = d[:, r0 : r0 + self.n_resupply][:, :, None] + d[r0 : r0 + self.n_resupply, :][None, :, :]
+        point = legs.argmin(axis=1)
+        cost = legs.min(axis=1) + self.refill_time
+        cost.setflags(write=False)
+        point.setflags(write=False)
+        return cost, point
+
+    # ----------------------------------------------------------------- task arrays
+    @cached_property
+    def release(self) -> tuple[int, ...]:
+        """Release time of each task (its batch's)."""
+        rel = {b.id: b.release for b in self.batches}
+        return tuple(rel[t.batch] for t in self.tasks)
+
+    @cached_property
+    def arrays(self) -> TaskArrays:
+        return TaskArrays.of(self)
+
+
+@dataclass(frozen=True, slots=True)
+class TaskArrays:
+    """Plain Python lists of per-task fields, for hot loops where list indexing beats numpy."""
+
+    pickup: list[int]
+    delivery: list[int]
+    t_p: list[int]
+    d_plus: list[int]
+    d_minus: list[int]
+    deadline: list[int]
+    tau: list[int]
+    mu: list[int]
+    release: list[int]
+    upstream: list[int]
+    downstream: list[int]
+    dist: list[list[int]]
+    via_cost: list[list[int]]
+    via_point: list[list[int]]
+
+    @classmethod
+    def of(cls, inst: Instance) -> TaskArrays:
+        ts = inst.tasks
+        cost, point = inst.via_resupply
+        return cls(
+            pickup=[t.pickup for t in ts],
+            delivery=[t.delivery for t in ts],
+            t_p=[t.t_p for t in ts],
+            d_plus=[t.d_plus for t in ts],
+            d_minus=[t.d_minus for t in ts],
+            deadline=[t.deadline for t in ts],
+            tau=[t.tau for t in ts],
+            mu=[t.mu for t in ts],
+            release=list(inst.release),
+            upstream=[-1 if t.upstream is None else t.upstream for t in ts],
+            downstream=[-1 if t.downstream is None else t.downstream for t in ts],
+            dist=inst.dist.tolist(),
+            via_cost=cost.tolist(),
+            via_point=point.tolist(),
+        )
+
+
+def require(cond: bool, field_name: str, message: str) -> None:
+    if not cond:
+        raise InputError(message, field=field_name)

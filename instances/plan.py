@@ -1,0 +1,87 @@
+"""Plans (what to do) and schedules (when it happens).
+
+A :class:`Plan` is the decision: the task sequence of each AGV, and optionally the resupply
+visits and the processing order at each station. The evaluator turns a plan into a
+:class:`Schedule`, which carries every time; the validator checks a schedule on its own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Task sequence per AGV; optional explicit resupply visits and station orders.
+
+    ``resupply`` maps a task id to the resupply point index visited right before heading to
+    that task's pickup. When ``resupply`` is ``None`` the evaluator resupplies only when the
+    stock requires it, at the point of least detour. ``station_orders`` maps a station id to
+    the order in which it processes its tasks; stations not listed use first-come-first-served
+    by input arrival (ties by task id).
+    """
+
+    sequences: tuple[tuple[int, ...], ...]
+    resupply: dict[int, int] | None = None
+    station_orders: dict[int, tuple[int, ...]] | None = None
+
+    @classmethod
+    def of(cls, sequences: list[list[int]] | tuple[tuple[int, ...], ...], **kw: object) -> Plan:
+        return cls(tuple(tuple(int(t) for t in s) for s in sequences), **kw)  # type: ignore[arg-type]
+
+    def agent_of(self) -> dict[int, int]:
+        return {t: k for k, seq in enumerate(self.sequences) for t in seq}
+
+    @property
+    def n_tasks(self) -> int:
+        return sum(len(s) for s in self.sequences)
+
+
+@dataclass(frozen=True, slots=True)
+class TaskTimes:
+    """Times of one task in a schedule. ``resupply`` is the point visited before it, or -1."""
+
+    task: int
+    agent: int
+    arrive_pickup: int
+    start_processing: int
+    ready: int
+    depart_pickup: int
+    delivered: int
+    resupply: int
+    stock_before: int
+    stock_after: int
+    tardiness: int
+
+    @property
+    def wait(self) -> int:
+        return self.depart_pickup - self.arrive_pickup
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """A fully timed plan. ``times[m]`` is task m's :class:`TaskTimes`; ``feasible`` is True
+    when it executed without deadlock and within stock and tardiness limits."""
+
+    plan: Plan
+    times: tuple[TaskTimes, ...]
+    makespan: int
+    feasible: bool
+    violations: tuple[str, ...] = ()
+    deadlock: tuple[str, ...] = field(default=())
+
+    @property
+    def total_tardiness(self) -> int:
+        return sum(t.tardiness for t in self.times)
+
+    @property
+    def total_wait(self) -> int:
+        return sum(t.wait for t in self.times)
+
+    def station_orders(self, n_stations: int, pickup: list[int]) -> dict[int, tuple[int, ...]]:
+        """Processing order at each station, as executed (by processing start, then id)."""
+        orders: dict[int, list[TaskTimes]] = {s: [] for s in range(n_stations)}
+        for t in self.times:
+            orders[pickup[t.task]].append(t)
+        return {s: tuple(t.task for t in sorted(v, key=lambda t: (t.start_processing, t.task)))
+                for s, v in orders.items() if v}
