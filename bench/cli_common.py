@@ -7,9 +7,14 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-import click
+import typer
 from pydantic import ValidationError
 from rich.console import Console
+
+try:  # typer >= 0.20 vendors click
+    from typer._click import exceptions as click_exc
+except ImportError:  # pragma: no cover
+    from click import exceptions as click_exc  # type: ignore[no-redef]
 
 from instances.errors import InputError, InfeasiblePlanError
 
@@ -34,14 +39,23 @@ def fail(message: str, code: int = 2) -> None:
 def run_guarded(fn: Callable[[], Any]) -> int:
     try:
         result = fn()
-    except SystemExit as e:
+    except SystemExit as e:  # typer.Exit and our fail()
         return int(e.code or 0) if isinstance(e.code, int) or e.code is None else 2
-    except click.exceptions.Exit as e:
+    except typer.Exit as e:
         return int(e.exit_code)
-    except click.ClickException as e:
+    except typer.Abort:
+        print("error: aborted", file=sys.stderr)
+        return 130
+    except click_exc.NoArgsIsHelpError as e:
+        e.show()
+        return 0
+    except click_exc.UsageError as e:
         print(f"error: {e.format_message()}", file=sys.stderr)
         return 2
-    except click.exceptions.Abort:
+    except click_exc.ClickException as e:
+        print(f"error: {e.format_message()}", file=sys.stderr)
+        return 2
+    except click_exc.Abort:
         print("error: aborted", file=sys.stderr)
         return 130
     except InputError as e:
