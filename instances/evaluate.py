@@ -113,7 +113,7 @@ def estimated_makespan(inst: Instance, plan: Plan, state: EvalState | None = Non
     return raw.makespan, not raw.violations and not raw.deadlock
 
 
-def _origin_rows(inst: Instance, state: EvalState | None) -> tuple[list[list[int]], list[list[int]], list[list[int]]]:
+def origin_rows(inst: Instance, state: EvalState | None) -> tuple[list[list[int]], list[list[int]], list[list[int]]]:
     """Per AGV: distance row, resupply-detour cost row and point row from where it starts."""
     a = inst.arrays
     if state is None:
@@ -161,7 +161,7 @@ def _run(inst: Instance, plan: Plan, state: EvalState | None) -> _Raw:  # noqa: 
         t_agent = list(state.agent_time)
         stock = list(state.agent_stock)
         free = list(state.station_free)
-    rows, vrows, prows = _origin_rows(inst, state)
+    rows, vrows, prows = origin_rows(inst, state)
     idx = [0] * n_agents
     waiting: dict[int, int] = {}
     input_time = [-1] * n

@@ -9,45 +9,54 @@ from __future__ import annotations
 
 import time
 
-from instances.evaluate import evaluate
+from instances.evaluate import EvalState, evaluate, origin_rows
 from instances.model import Instance
 from instances.plan import Plan
 from instances.result import Result
 
 
-def greedy_plan(inst: Instance, tasks: list[int] | None = None) -> Plan:
+def greedy_plan(inst: Instance, tasks: list[int] | None = None,
+                state: EvalState | None = None) -> Plan:
+    """Greedy plan over ``tasks`` (all by default), optionally from a mid-episode ``state``."""
     a = inst.arrays
     todo = sorted(range(inst.n_tasks) if tasks is None else tasks,
                   key=lambda m: (a.release[m], a.mu[m], m))
     dist, pickup, delivery = a.dist, a.pickup, a.delivery
     k_n = inst.n_agents
-    pos = [inst.start_node(k) for k in range(k_n)]
-    t_free = [0] * k_n
-    stock = [ag.stock for ag in inst.agents]
-    station_free = [0] * inst.n_stations
+    rows, vrows, _ = origin_rows(inst, state)
+    if state is None:
+        t_free, stock = [0] * k_n, [ag.stock for ag in inst.agents]
+        station_free, known = [0] * inst.n_stations, {}
+    else:
+        t_free, stock = list(state.agent_time), list(state.agent_stock)
+        station_free, known = list(state.station_free), dict(state.input_time)
     done_at = [-1] * inst.n_tasks
     seqs: list[list[int]] = [[] for _ in range(k_n)]
     for m in todo:
         up = a.upstream[m]
-        inp = a.release[m] if up < 0 else max(done_at[up], a.release[m])
+        if m in known:
+            inp = known[m]
+        else:
+            inp = a.release[m] if up < 0 else max(done_at[up], a.release[m])
         p = pickup[m]
         ready = max(station_free[p], inp) + a.t_p[m]
-        best: tuple[int, int, int, int] | None = None
+        best: tuple[int, int, int] | None = None
         for k in range(k_n):
             cap, q = inst.agents[k].capacity, stock[k]
             if q + a.d_plus[m] > cap or q < a.d_minus[m]:
-                travel, q = a.via_cost[pos[k]][p], cap - a.d_plus[m]
+                travel, q = vrows[k][p], cap - a.d_plus[m]
             else:
-                travel = dist[pos[k]][p]
+                travel = rows[k][p]
             t = max(t_free[k] + travel, ready) + dist[p][delivery[m]]
             if best is None or t < best[0]:
-                best = (t, k, q, travel)
+                best = (t, k, q)
         assert best is not None
-        t, k, q, _ = best
+        t, k, q = best
         seqs[k].append(m)
         station_free[p] = ready
         done_at[m] = t
-        t_free[k], pos[k], stock[k] = t, delivery[m], q - a.d_minus[m]
+        t_free[k], stock[k] = t, q - a.d_minus[m]
+        rows[k], vrows[k] = dist[delivery[m]], a.via_cost[delivery[m]]
     return Plan.of(seqs)
 
 
