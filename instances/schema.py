@@ -1,0 +1,113 @@
+"""Pydantic schemas of the two file formats (``agvbench-instance`` v1, ``agvbench-plan`` v1).
+
+They check the *shape* of a file: every field present, no unknown field, strict integer
+types (no floats, no booleans, no strings), no negative numbers. The meaning (cells in the
+grid, stations reachable, tasks naming existing stations) is checked afterwards by
+:meth:`instances.model.Instance.create` and :func:`instances.evaluate.check_plan`.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+INSTANCE_FORMAT = "agvbench-instance"
+PLAN_FORMAT = "agvbench-plan"
+VERSION = 1
+MAX_SIDE = 256  # cell_distances is (W*H)^2; a bigger floor is certainly a mistake
+
+NonNeg = Annotated[int, Field(ge=0)]
+Pos = Annotated[int, Field(ge=1)]
+CellList = Annotated[list[NonNeg], Field(min_length=2, max_length=2, description="[x, y]")]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+
+class StationIn(_Strict):
+    id: NonNeg = Field(description="Station id: 0..S-1 in list order.")
+    type: NonNeg = Field(description="Station type 0..omega (its column in the line).")
+    cell: CellList
+
+
+class AgentIn(_Strict):
+    id: NonNeg = Field(description="AGV id: 0..K-1 in list order.")
+    start: CellList
+    stock: NonNeg = Field(description="Initial raw-material stock.")
+    capacity: Pos = Field(description="Payload capacity d_star.")
+
+
+class TaskIn(_Strict):
+    id: NonNeg = Field(description="Task id: all ids together are 0..M-1.")
+    mu: Pos = Field(description="Stage within the line, 1..omega (= position + 1).")
+    pickup: NonNeg = Field(description="Station id where the product is made and collected.")
+    delivery: NonNeg = Field(description="Station id the product is carried to.")
+    t_p: Pos = Field(description="Processing time at the pickup station (slots).")
+    d_plus: NonNeg = Field(description="Quantity produced (payload picked up).")
+    d_minus: NonNeg = Field(description="Raw-material demand consumed at delivery.")
+    deadline: NonNeg = Field(description="Deadline t_ddl (slot).")
+    tau: NonNeg = Field(description="Allowed tardiness (soft delay).")
+
+
+class LineIn(_Strict):
+    id: NonNeg = Field(description="Line id: all ids together are 0..L-1.")
+    tasks: list[TaskIn] = Field(min_length=1, description="The line's tasks in stage order.")
+
+
+class BatchIn(_Strict):
+    id: NonNeg = Field(description="Batch id: 0..B-1 in list order.")
+    release: NonNeg = Field(description="Release time of the batch (slot).")
+    lines: list[LineIn] = Field(description="Lines released with this batch.")
+
+
+class ParamsIn(_Strict):
+    refill_time: NonNeg = Field(0, description="Slots spent at a resupply point.")
+
+
+class InstanceFile(_Strict):
+    format: Literal["agvbench-instance"]
+    version: Literal[1]
+    name: str = Field(min_length=1, max_length=200)
+    width: Annotated[int, Field(ge=1, le=MAX_SIDE)]
+    height: Annotated[int, Field(ge=1, le=MAX_SIDE)]
+    layout: list[str] = Field(description="ASCII rows, north first: . # R or a type digit.")
+    stations: list[StationIn]
+    resupply: list[CellList]
+    agents: list[AgentIn]
+    batches: list[BatchIn]
+    params: ParamsIn = Field(default_factory=lambda: ParamsIn())
+    meta: dict[str, Any] = Field(default_factory=dict, description="Free-form: generator.")
+
+
+class TimesIn(_Strict):
+    task: NonNeg
+    agent: NonNeg
+    arrive_pickup: int
+    start_processing: int
+    ready: int
+    depart_pickup: int
+    delivered: int
+    resupply: int = Field(ge=-1, description="Resupply point visited before the task, or -1.")
+    stock_before: int
+    stock_after: int
+    tardiness: int
+
+
+class PlanFile(_Strict):
+    format: Literal["agvbench-plan"]
+    version: Literal[1]
+    instance: str | None = Field(None, description="Name of the instance the plan was made for.")
+    method: str | None = Field(None, description="Solver that made the plan.")
+    makespan: int | None = Field(None, description="Estimated makespan when saved.")
+    feasible: bool | None = Field(None, description="Evaluator's verdict when saved.")
+    sequences: list[list[NonNeg]] = Field(description="Task ids of each AGV, in order.")
+    resupply: dict[str, NonNeg] | None = Field(
+        None, description="Task id -> resupply point visited before it (all explicit)."
+    )
+    station_orders: dict[str, list[NonNeg]] | None = Field(
+        None, description="Station id -> processing order of its tasks."
+    )
+    times: list[TimesIn] | None = Field(None, description="Per-task times of a schedule.")
+    meta: dict[str, Any] = Field(default_factory=dict)
