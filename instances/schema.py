@@ -77,7 +77,7 @@ class InstanceFile(_Strict):
     resupply: list[CellList]
     agents: list[AgentIn]
     batches: list[BatchIn]
-    params: ParamsIn = Field(default_factory=lambda: ParamsIn())
+    params: ParamsIn = Field(default_factory=lambda: ParamsIn(refill_time=0))
     meta: dict[str, Any] = Field(default_factory=dict, description="Free-form: generator.")
 
 
