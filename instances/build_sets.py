@@ -1,0 +1,169 @@
+"""Build (or check) the shipped instance sets under ``instances/sets/``.
+
+    python -m instances.build_sets                 # rebuild every set and its manifest
+    python -m instances.build_sets --set small     # one set
+    python -m instances.build_sets --check         # regenerate in memory, compare sha256
+
+Everything is deterministic: the same code gives byte-identical files and manifests (the
+manifest holds no timestamps), so a rebuild leaves ``git status`` clean.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import sys
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from instances.errors import InputError
+from instances.generate import Preset, config_for, generate
+from instances.io import dumps, instance_to_json, read_json, write_atomic
+
+SETS_DIR = Path(__file__).parent / "sets"
+MANIFEST = "manifest.json"
+BUILD_COMMAND = "python -m instances.build_sets --set {name}"
+PAPER_AGENTS = (2, 5, 10, 20, 30, 40, 50, 60, 80, 100)
+SMALL_AGENTS = (2, 3, 4)
+SMALL_TASKS = (4, 8, 12)  # 2 tasks per line -> 2, 4, 6 lines
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One file of a set: its name and the generator overrides that make it."""
+
+    file: str
+    preset: Preset
+    overrides: dict[str, int]
+
+    def cli(self, set_name: str) -> str:
+        flags = " ".join(f"--{k.replace('_', '-')} {v}" for k, v in self.overrides.items())
+        stem = self.file.removesuffix(".json")
+        return f"agvbench generate --preset {self.preset} {flags} --name {stem} -o {stem}.json"
+
+
+def small_entries() -> list[Entry]:
+    return [
+        Entry(
+            f"small-s{s}-k{k}-m{m}.json",
+            "small",
+            {"agents": k, "lines": m // 2, "tasks_per_line": 2, "seed": s},
+        )
+        for s in (0, 1)
+        for k in SMALL_AGENTS
+        for m in SMALL_TASKS
+    ]
+
+
+def paper_entries() -> list[Entry]:
+    return [
+        Entry(f"paper-s{s}-k{k}.json", "paper", {"agents": k, "seed": s})
+        for s in range(5)
+        for k in PAPER_AGENTS
+    ]
+
+
+SETS = {"small": small_entries, "paper": paper_entries}
+DESCRIPTIONS = {
+    "small": "For exact solving: small preset (7x5 floor, 2 tasks per line, 1 batch), "
+    "seeds {0,1} x K {2,3,4} x tasks {4,8,12}.",
+    "paper": "Paper preset (DESIGN section 9: 10x10, 60 lines x 4 tasks, 4 batches), "
+    "K {2,5,10,20,30,40,50,60,80,100} x seeds 0..4.",
+}
+
+
+def render(entry: Entry) -> str:
+    """The exact file text of ``entry`` (the instance is named after its file)."""
+    inst = generate(config_for(entry.preset, **entry.overrides))
+    return instance_to_json(replace(inst, name=entry.file.removesuffix(".json")))
+
+
+def sha256(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def manifest(name: str, rows: list[dict[str, Any]]) -> dict[str, Any]:
+    return {
+        "format": "agvbench-set-manifest",
+        "version": 1,
+        "set": name,
+        "description": DESCRIPTIONS[name],
+        "command": BUILD_COMMAND.format(name=name),
+        "files": rows,
+    }
+
+
+def build(name: str, root: Path = SETS_DIR) -> list[dict[str, Any]]:
+    """Write every file of set ``name`` and its manifest under ``root/name``; return the rows."""
+    out = root / name
+    rows = []
+    for e in SETS[name]():
+        text = render(e)
+        write_atomic(out / e.file, text)
+        rows.append(_row(e, name, text))
+    write_atomic(out / MANIFEST, dumps(manifest(name, rows)))
+    return rows
+
+
+def _row(e: Entry, set_name: str, text: str) -> dict[str, Any]:
+    cfg = config_for(e.preset, **e.overrides)
+    n_tasks = cfg.lines * cfg.tasks_per_line
+    return {
+        "file": e.file,
+        "agents": cfg.agents,
+        "tasks": n_tasks,
+        "seed": cfg.seed,
+        "overrides": e.overrides,
+        "config": cfg.model_dump(mode="json"),
+        "command": e.cli(set_name),
+        "sha256": sha256(text),
+    }
+
+
+def check(name: str, root: Path = SETS_DIR) -> list[str]:
+    """Problems with set ``name`` on disk: missing files, hash mismatches, stale manifest."""
+    problems = []
+    man_path = root / name / MANIFEST
+    try:
+        man = read_json(man_path)
+    except InputError as e:
+        return [e.one_line()]
+    listed = {r["file"]: r["sha256"] for r in man.get("files", [])}
+    for entry in SETS[name]():
+        path = root / name / entry.file
+        text = render(entry)
+        if listed.get(entry.file) != sha256(text):
+            problems.append(f"{man_path}: entry for {entry.file} is missing or stale")
+        if not path.is_file():
+            problems.append(f"{path}: missing")
+        elif path.read_text(encoding="utf-8") != text:
+            problems.append(f"{path}: differs from a fresh generation")
+    return problems
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m instances.build_sets",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    ap.add_argument("--set", choices=[*SETS, "all"], default="all", help="which set")
+    ap.add_argument("--root", type=Path, default=SETS_DIR, help="where the sets live")
+    ap.add_argument("--check", action="store_true", help="verify instead of writing")
+    args = ap.parse_args(argv)
+    names = list(SETS) if args.set == "all" else [args.set]
+    if args.check:
+        problems = [p for n in names for p in check(n, args.root)]
+        for p in problems:
+            print(p, file=sys.stderr)
+        print(f"{len(problems)} problem(s) in {', '.join(names)}")
+        return 1 if problems else 0
+    for n in names:
+        rows = build(n, args.root)
+        print(f"{n}: {len(rows)} files -> {args.root / n}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
