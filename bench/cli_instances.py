@@ -1,9 +1,356 @@
-"""Placeholder: this command group is being built (see the open issues)."""
+"""``agvbench generate | generate-set | validate | inspect | evaluate``: instance files."""
 
 from __future__ import annotations
 
+import functools
+import re
+from collections.abc import Callable
+from dataclasses import asdict, replace
+from pathlib import Path
+from typing import Annotated, Any, ParamSpec, TypeVar
+
 import typer
+from pydantic import ValidationError
+from rich.table import Table
+
+from bench.cli_common import console, emit_json, fail, pydantic_one_line
+from instances.errors import InfeasiblePlanError, InputError
+from instances.generate import GeneratorConfig, config_for, generate
+from instances.io import instance_to_json, load_instance, read_plan_file, write_atomic
+from instances.model import Instance
+
+RANGE_FIELDS = ("t_p", "d_plus", "d_minus", "tau", "initial_stock")
+
+
+P = ParamSpec("P")
+R = TypeVar("R")
+
+
+def one_line_errors(fn: Callable[P, R]) -> Callable[P, R]:
+    """Turn bad input into one stderr line + exit 2 inside the command itself.
+
+    ``bench.cli_common.run_guarded`` does this too, but a command must not depend on the
+    guard's ``except`` chain being importable against every typer version.
+    """
+
+    @functools.wraps(fn)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
+        try:
+            return fn(*args, **kwargs)
+        except InputError as e:
+            fail(e.one_line())
+        except InfeasiblePlanError as e:
+            fail(str(e))
+        except ValidationError as e:
+            fail(pydantic_one_line(e))
+        raise AssertionError("unreachable")
+
+    return wrapper
+
+
+def _h(name: str) -> str:
+    """Help text of a generator flag: the GeneratorConfig field's own description."""
+    desc = GeneratorConfig.model_fields[name].description or name
+    return desc + (" Given as LO:HI (or N)." if name in RANGE_FIELDS else "")
+
+
+def flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def parse_range(text: str, name: str) -> tuple[int, int]:
+    """``"5:10"`` -> (5, 10); ``"7"`` -> (7, 7); anything else is an InputError on the flag."""
+    m = re.fullmatch(r"\s*(-?\d+)\s*(?::\s*(-?\d+)\s*)?", text)
+    if not m:
+        raise InputError(f"expected LO:HI with integers, got {text!r}", field=flag(name))
+    lo = int(m.group(1))
+    hi = int(m.group(2)) if m.group(2) is not None else lo
+    return lo, hi
+
+
+def config_error(exc: ValidationError) -> InputError:
+    """A GeneratorConfig ValidationError as a one-line error naming the flag."""
+    e = exc.errors(include_url=False)[0]
+    msg = str(e["msg"]).removeprefix("Value error, ")
+    if e["loc"]:
+        name = str(e["loc"][0])
+        if e["type"] in ("greater_than_equal", "less_than_equal") and "ctx" in e:
+            op, b = (">=", e["ctx"].get("ge")) if "ge" in e["ctx"] else ("<=", e["ctx"].get("le"))
+            msg = f"must be {op} {b}, got {e.get('input')!r}"
+        return InputError(msg, field=flag(name))
+    m = re.match(r"(\w+): (.*)", msg)  # model validator: "width: need ..."
+    if m and m.group(1) in GeneratorConfig.model_fields:
+        return InputError(m.group(2), field=flag(m.group(1)))
+    return InputError(msg, field="generator")
+
+
+def build_config(preset: str, values: dict[str, Any]) -> GeneratorConfig:
+    if preset not in ("paper", "small"):
+        raise InputError(f"unknown preset {preset!r} (choose paper or small)", field="--preset")
+    for name in RANGE_FIELDS:
+        if isinstance(values.get(name), str):
+            values[name] = parse_range(values[name], name)
+    try:
+        return config_for(preset, **values)  # type: ignore[arg-type]
+    except ValidationError as e:
+        raise config_error(e) from None
+
+
+def make_instance(cfg: GeneratorConfig, name: str | None = None) -> Instance:
+    try:
+        inst = generate(cfg)
+    except InputError:
+        raise
+    except ValueError as e:  # e.g. "blocked: cannot place ..."
+        m = re.match(r"(\w+): (.*)", str(e))
+        if m and m.group(1) in GeneratorConfig.model_fields:
+            raise InputError(m.group(2), field=flag(m.group(1))) from None
+        raise InputError(str(e), field="generator") from None
+    return replace(inst, name=name) if name else inst
+
+
+IntOpt = Annotated[int | None, typer.Option]
+
+
+def generate_cmd(
+    preset: Annotated[str, typer.Option(help="Defaults to start from: paper or small.")] = "paper",
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="Write here (default: stdout).")
+    ] = None,
+    name: Annotated[
+        str | None, typer.Option(help="Instance name (default preset-sSEED-kK).")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(help=_h("seed"))] = None,
+    agents: Annotated[int | None, typer.Option(help=_h("agents"))] = None,
+    width: Annotated[int | None, typer.Option(help=_h("width"))] = None,
+    height: Annotated[int | None, typer.Option(help=_h("height"))] = None,
+    lines: Annotated[int | None, typer.Option(help=_h("lines"))] = None,
+    tasks_per_line: Annotated[int | None, typer.Option(help=_h("tasks_per_line"))] = None,
+    batches: Annotated[int | None, typer.Option(help=_h("batches"))] = None,
+    release_interval: Annotated[int | None, typer.Option(help=_h("release_interval"))] = None,
+    stations_per_type: Annotated[int | None, typer.Option(help=_h("stations_per_type"))] = None,
+    resupply_points: Annotated[int | None, typer.Option(help=_h("resupply_points"))] = None,
+    blocked: Annotated[int | None, typer.Option(help=_h("blocked"))] = None,
+    t_p: Annotated[str | None, typer.Option(help=_h("t_p"))] = None,
+    d_plus: Annotated[str | None, typer.Option(help=_h("d_plus"))] = None,
+    d_minus: Annotated[str | None, typer.Option(help=_h("d_minus"))] = None,
+    tau: Annotated[str | None, typer.Option(help=_h("tau"))] = None,
+    capacity: Annotated[int | None, typer.Option(help=_h("capacity"))] = None,
+    initial_stock: Annotated[str | None, typer.Option(help=_h("initial_stock"))] = None,
+    refill_time: Annotated[int | None, typer.Option(help=_h("refill_time"))] = None,
+    deadline_slack: Annotated[float | None, typer.Option(help=_h("deadline_slack"))] = None,
+    deadline_ref_agents: Annotated[int | None, typer.Option(help=_h("deadline_ref_agents"))] = None,
+) -> None:
+    """Generate an instance file (the same flags always give the same bytes)."""
+    given = dict(locals())
+    values = {
+        k: v
+        for k, v in given.items()
+        if k in GeneratorConfig.model_fields and k != "preset" and v is not None
+    }
+    inst = make_instance(build_config(preset, values), name)
+    text = instance_to_json(inst)
+    if output is None:
+        print(text, end="")
+        return
+    write_atomic(output, text)
+    console.print(
+        f"wrote {output}: {inst.n_agents} AGVs, {inst.n_tasks} tasks, "
+        f"{len(inst.batches)} batches, {inst.width}x{inst.height}"
+    )
+
+
+def generate_set_cmd(
+    which: Annotated[str, typer.Option("--set", help="small, paper or all.")] = "all",
+    root: Annotated[
+        Path | None, typer.Option(help="Directory of the sets (default: shipped).")
+    ] = None,
+    check: Annotated[
+        bool, typer.Option(help="Verify files and manifests instead of writing.")
+    ] = False,
+) -> int:
+    """Rebuild (or --check) the shipped instance sets and their manifests."""
+    from instances import build_sets
+
+    if which not in (*build_sets.SETS, "all"):
+        fail(f"--set: unknown set {which!r} (choose small, paper or all)")
+    argv = [
+        "--set",
+        which,
+        *(["--root", str(root)] if root else []),
+        *(["--check"] if check else []),
+    ]
+    return build_sets.main(argv)
+
+
+def summary(inst: Instance) -> dict[str, Any]:
+    """The facts ``inspect --json`` reports."""
+    types = sorted({s.type for s in inst.stations})
+    return {
+        "name": inst.name,
+        "agents": inst.n_agents,
+        "tasks": inst.n_tasks,
+        "lines": len(inst.lines),
+        "batches": len(inst.batches),
+        "width": inst.width,
+        "height": inst.height,
+        "stations": inst.n_stations,
+        "station_types": len(types),
+        "resupply": inst.n_resupply,
+        "blocked": len(inst.blocked),
+        "omega": inst.omega,
+        "releases": [b.release for b in inst.batches],
+        "capacity": sorted({a.capacity for a in inst.agents}),
+        "initial_stock": sum(a.stock for a in inst.agents),
+        "demand": sum(t.d_minus for t in inst.tasks),
+        "refill_time": inst.refill_time,
+        "deadline_max": max((t.deadline for t in inst.tasks), default=0),
+        "generator": inst.meta.get("generator"),
+    }
+
+
+def floor_ascii(inst: Instance) -> list[str]:
+    """Layout rows with AGV start cells shown as ``a`` (several AGVs may share one)."""
+    from instances.io import _layout_rows
+
+    rows = [list(r) for r in _layout_rows(inst)]
+    for a in inst.agents:
+        rows[a.start[1]][a.start[0]] = "a"
+    return ["".join(r) for r in rows]
+
+
+def inspect_cmd(
+    file: Annotated[Path, typer.Argument(help="Instance file.")],
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Show an instance: sizes, stations, fleet, batches, and the floor."""
+    inst = load_instance(file)
+    info = summary(inst)
+    if as_json:
+        emit_json(info)
+        return
+    table = Table(title=f"{inst.name} ({file})")
+    table.add_column("field")
+    table.add_column("value", justify="right")
+    for k, v in info.items():
+        if k != "generator":
+            table.add_row(k, str(v))
+    console.print(table)
+    console.print("floor ('.' free, '#' blocked, 'R' resupply, digit = station type, 'a' AGV):")
+    for row in floor_ascii(inst):
+        console.print("  " + row, markup=False, highlight=False)
+
+
+def validate_cmd(
+    file: Annotated[Path, typer.Argument(help="Instance file.")],
+    plan: Annotated[Path | None, typer.Option(help="Also check this plan file against it.")] = None,
+) -> int:
+    """Check an instance file (exit 0 when valid, 2 when not); with --plan also a plan.
+
+    The plan's saved times are checked by the independent validator when present; a plan
+    without times is evaluated first. A plan with violations exits 1.
+    """
+    inst = load_instance(file)
+    console.print(
+        f"{file}: valid instance ({inst.n_agents} AGVs, {inst.n_tasks} tasks, "
+        f"{inst.width}x{inst.height})"
+    )
+    if plan is None:
+        return 0
+    from instances.evaluate import evaluate
+
+    try:
+        from instances.validate import validate_schedule
+    except ImportError as e:  # pragma: no cover - the validator is part of instances
+        fail(f"the validator is not available: {e}")
+    data = read_plan_file(plan, inst)
+    sched = data.schedule()
+    source = "saved times"
+    if sched is None:
+        sched, source = evaluate(inst, data.plan), "evaluated times"
+    problems = validate_schedule(inst, sched)
+    if not problems:
+        console.print(f"{plan}: valid plan ({source}), makespan {sched.makespan}")
+        return 0
+    console.print(f"{plan}: {len(problems)} violation(s) ({source}):")
+    for p in problems:
+        console.print(f"  {p}", markup=False, highlight=False)
+    return 1
+
+
+def evaluate_cmd(
+    instance: Annotated[Path, typer.Argument(help="Instance file.")],
+    plan: Annotated[Path, typer.Argument(help="Plan file.")],
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Estimated times of a plan (shortest paths, no interference): makespan, feasibility."""
+    from instances.evaluate import evaluate
+
+    inst = load_instance(instance)
+    p = read_plan_file(plan, inst).plan
+    sched = evaluate(inst, p)
+    if as_json:
+        emit_json(
+            {
+                "makespan": sched.makespan,
+                "feasible": sched.feasible,
+                "violations": list(sched.violations),
+                "deadlock": list(sched.deadlock),
+                "total_tardiness": sched.total_tardiness,
+                "total_wait": sched.total_wait,
+                "tasks": [asdict(t) for t in sched.times],
+            }
+        )
+        return
+    table = Table(title=f"{plan} on {inst.name}")
+    for col in (
+        "task",
+        "agv",
+        "arrive",
+        "start",
+        "ready",
+        "depart",
+        "delivered",
+        "deadline",
+        "tardy",
+        "resupply",
+    ):
+        table.add_column(col, justify="right")
+    dl = inst.arrays.deadline
+    for t in sched.times[:40]:
+        table.add_row(
+            *map(
+                str,
+                (
+                    t.task,
+                    t.agent,
+                    t.arrive_pickup,
+                    t.start_processing,
+                    t.ready,
+                    t.depart_pickup,
+                    t.delivered,
+                    dl[t.task],
+                    t.tardiness,
+                    t.resupply if t.resupply >= 0 else "",
+                ),
+            )
+        )
+    console.print(table)
+    if len(sched.times) > 40:
+        console.print(f"... {len(sched.times) - 40} more tasks (use --json for all)")
+    verdict = "feasible" if sched.feasible else "INFEASIBLE"
+    console.print(
+        f"makespan {sched.makespan}, {verdict}, total tardiness "
+        f"{sched.total_tardiness}, total wait {sched.total_wait}"
+    )
+    for v in (*sched.violations, *sched.deadlock):
+        console.print(f"  {v}", markup=False, highlight=False)
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to the main app."""
+    """Add generate, generate-set, validate, inspect and evaluate."""
+    app.command("generate")(one_line_errors(generate_cmd))
+    app.command("generate-set")(one_line_errors(generate_set_cmd))
+    app.command("validate")(one_line_errors(validate_cmd))
+    app.command("inspect")(one_line_errors(inspect_cmd))
+    app.command("evaluate")(one_line_errors(evaluate_cmd))

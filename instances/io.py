@@ -409,7 +409,8 @@ class PlanData:
         """The saved schedule (times as written; not re-evaluated), or None without times."""
         if self.times is None:
             return None
-        mk = max((t.delivered for t in self.times), default=0)
+        last = max((t.delivered for t in self.times), default=0)
+        mk = self.makespan if self.makespan is not None else last
         return Schedule(
             plan=self.plan,
             times=self.times,
