@@ -1,0 +1,156 @@
+"""Relaxed per-AGV timing used to rank insertion positions cheaply.
+
+A full :func:`instances.evaluate.evaluate` costs about 1 ms for 240 tasks, far too much to try
+every position of every removed task. :class:`SeqTimer` re-times *one* AGV's sequence with the
+ready times of its tasks held fixed (taken from the last true evaluation): for the tasks of the
+sequence, in order,
+
+    arrive_j  = t_prev + travel(prev -> pickup_j)        (via resupply when the stock needs it)
+    depart_j  = max(arrive_j, ready_j)
+    t_j       = depart_j + dist(pickup_j, delivery_j)
+
+with exactly the evaluator's resupply rule. This is the evaluator's recursion restricted to
+one AGV: it is exact as long as the ready times it is given are exact (tested against
+``evaluate``). It is *relaxed* in that an insertion's knock-on effects on other AGVs (delayed
+downstream tasks, a busier station) are ignored; the search confirms every candidate plan with
+the true evaluator, and only the true evaluator's makespan is ever reported.
+
+The ready time of an inserted task is estimated first-come-first-served at its pickup
+station: ``ready_m = max(input_m, ready of the last job whose input arrives before m) + t_p``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from instances.evaluate import EvalState, origin_rows
+from instances.model import Instance
+
+NEG = float("-inf")
+POS = float("inf")
+
+
+@dataclass(frozen=True, slots=True)
+class Insertion:
+    """Outcome of timing one candidate position: the sequence's new end and cost terms."""
+
+    end: int
+    shift: int
+    excess: int
+    t_m: int
+
+
+class SeqTimer:
+    """Per-instance constants for timing single sequences (see the module docstring)."""
+
+    def __init__(self, inst: Instance, state: EvalState | None) -> None:
+        a = inst.arrays
+        self.pickup, self.delivery = a.pickup, a.delivery
+        self.d_plus, self.d_minus = a.d_plus, a.d_minus
+        self.dist, self.via_cost = a.dist, a.via_cost
+        self.limit = [a.deadline[m] + a.tau[m] for m in range(inst.n_tasks)]
+        self.leg = [a.dist[a.pickup[m]][a.delivery[m]] for m in range(inst.n_tasks)]
+        self.t_p = a.t_p
+        self.caps = [ag.capacity for ag in inst.agents]
+        rows, vrows, _ = origin_rows(inst, state)
+        self.rows, self.vrows = rows, vrows
+        if state is None:
+            self.t0 = [0] * inst.n_agents
+            self.q0 = [ag.stock for ag in inst.agents]
+        else:
+            self.t0, self.q0 = list(state.agent_time), list(state.agent_stock)
+
+    def prefix(self, k: int, seq: list[int], i: int, deliv: list[int],
+               qafter: list[int]) -> tuple[int, int, list[int], list[int]]:
+        """``(t, q, dist_row, via_row)`` of AGV k just after position ``i - 1`` of ``seq``."""
+        if i == 0:
+            return self.t0[k], self.q0[k], self.rows[k], self.vrows[k]
+        prev = seq[i - 1]
+        dl = self.delivery[prev]
+        return deliv[prev], qafter[prev], self.dist[dl], self.via_cost[dl]
+
+    def retime(self, k: int, seq: list[int], i: int, ready: list[int], deliv: list[int],
+               qafter: list[int]) -> None:
+        """Re-time ``seq[i:]`` in place (``deliv``/``qafter`` are per-task arrays)."""
+        t, q, row, vrow = self.prefix(k, seq, i, deliv, qafter)
+        cap = self.caps[k]
+        pickup, delivery, dp, dm, leg = self.pickup, self.delivery, self.d_plus, self.d_minus, self.leg
+        for j in seq[i:]:
+            p = pickup[j]
+            if q + dp[j] > cap or q < dm[j]:
+                t += vrow[p]
+                q = cap - dp[j]
+            else:
+                t += row[p]
+            r = ready[j]
+            t = (t if t > r else r) + leg[j]
+            q -= dm[j]
+            deliv[j], qafter[j] = t, q
+            dl = delivery[j]
+            row, vrow = self.dist[dl], self.via_cost[dl]
+
+    def try_insert(self, k: int, seq: list[int], i: int, m: int, ready_m: int,
+                   ready: list[int], deliv: list[int], qafter: list[int],
+                   upstream: list[int]) -> Insertion:
+        """Time ``seq`` with ``m`` inserted before position ``i`` (nothing is modified).
+
+        ``shift`` sums the delay it adds to the later tasks of the sequence; ``excess`` is the
+        change in their tardiness beyond tau plus m's own. The pass stops early once a later
+        task is back on its old time with its old stock: from there on nothing changes.
+        """
+        t, q, row, vrow = self.prefix(k, seq, i, deliv, qafter)
+        cap = self.caps[k]
+        pickup, delivery, dp, dm, leg = self.pickup, self.delivery, self.d_plus, self.d_minus, self.leg
+        limit = self.limit
+        p = pickup[m]
+        if q + dp[m] > cap or q < dm[m]:
+            t += vrow[p]
+            q = cap - dp[m]
+        else:
+            t += row[p]
+        t = (t if t > ready_m else ready_m) + leg[m]
+        q -= dm[m]
+        t_m = t
+        excess = t - limit[m] if t > limit[m] else 0
+        shift = 0
+        end = t
+        dl = delivery[m]
+        row, vrow = self.dist[dl], self.via_cost[dl]
+        n = len(seq)
+        for pos in range(i, n):
+            j = seq[pos]
+            pj = pickup[j]
+            if q + dp[j] > cap or q < dm[j]:
+                t += vrow[pj]
+                q = cap - dp[j]
+            else:
+                t += row[pj]
+            r = ready[j]
+            if upstream[j] == m and t_m + self.t_p[j] > r:
+                r = t_m + self.t_p[j]  # lower bound: j's input is m's delivery
+            t = (t if t > r else r) + leg[j]
+            q -= dm[j]
+            old = deliv[j]
+            shift += t - old
+            lj = limit[j]
+            excess += (t - lj if t > lj else 0) - (old - lj if old > lj else 0)
+            if t == old and q == qafter[j]:
+                end = deliv[seq[-1]]
+                break
+            end = t
+            dl = delivery[j]
+            row, vrow = self.dist[dl], self.via_cost[dl]
+        return Insertion(end=end, shift=shift, excess=excess, t_m=t_m)
+
+
+def fcfs_ready(jobs: list[tuple[int, int, int]], input_m: int, m: int, t_p: int) -> int:
+    """First-come-first-served ready time of m at a station with ``jobs`` (input, id, ready).
+
+    In FCFS order ready times increase, so the station is free when the last job whose input
+    comes before m's (ties by id) is ready.
+    """
+    free = 0
+    for inp, j, r in jobs:
+        if (inp < input_m or (inp == input_m and j < m)) and r > free:
+            free = r
+    return (free if free > input_m else input_m) + t_p

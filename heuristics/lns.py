@@ -1,0 +1,292 @@
+"""Large-neighbourhood search moves: the search state and destroy/repair operators.
+
+Operators are small functions of ``(state, rng)`` that modify an :class:`LNSState` in place:
+a destroy operator moves some tasks from the sequences to ``state.removed``; a repair operator
+puts every removed task back.
+
+**Deadlock safety.** A plan deadlocks exactly when the graph with an edge from each task to its
+successor in its AGV's sequence and from each task to its downstream task has a cycle (stations
+are first-come-first-served, so they never block). The state keeps a topological key per task
+(``key``: the delivery time of the last true evaluation plus ``position / (N + 1)``, which is
+strictly increasing along every edge). Task m may go between ``a`` and ``b`` only if
+
+    max(key[a], key[upstream m]) < min(key[b], key[downstream m]),
+
+and it then gets a key strictly in between, so the keys stay a topological order and no
+insertion can close a cycle, within an AGV or across AGVs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from instances.evaluate import EvalState
+from instances.model import Instance
+from instances.plan import Plan, Schedule
+from heuristics.incremental import NEG, POS, SeqTimer, fcfs_ready
+
+
+@dataclass
+class LNSState:
+    """A complete or partially destroyed plan with the timing estimates of its tasks.
+
+    Per-task lists (length N) hold the estimates; ``agent[m]`` is m's AGV, or -1 while m is
+    removed or not part of this planning problem (``planned[m]`` False).
+    """
+
+    inst: Instance
+    timer: SeqTimer
+    penalty: float
+    destroy_size: int
+    removal_bias: float
+    planned: list[bool]
+    seqs: list[list[int]]
+    agent: list[int]
+    ready: list[int]
+    deliv: list[int]
+    qafter: list[int]
+    inp: list[int]
+    key: list[float]
+    jobs: list[list[tuple[int, int, int]]]
+    removed: list[int] = field(default_factory=list)
+
+    @classmethod
+    def start(cls, inst: Instance, schedule: Schedule, tasks: list[int], state: EvalState | None,
+              *, penalty: float, destroy_size: int, removal_bias: float) -> LNSState:
+        n = inst.n_tasks
+        planned = [False] * n
+        for m in tasks:
+            planned[m] = True
+        st = cls(inst=inst, timer=SeqTimer(inst, state), penalty=penalty,
+                 destroy_size=destroy_size, removal_bias=removal_bias, planned=planned,
+                 seqs=[], agent=[-1] * n, ready=[0] * n, deliv=[0] * n, qafter=[0] * n,
+                 inp=[0] * n, key=[NEG] * n, jobs=[])
+        st._fixed_input = _fixed_inputs(inst, planned, state)
+        st.refresh(schedule)
+        return st
+
+    def refresh(self, schedule: Schedule) -> None:
+        """Reset every estimate to the true times of ``schedule`` (a plan of this state)."""
+        a = self.inst.arrays
+        n1 = self.inst.n_tasks + 1
+        self.seqs = [list(s) for s in schedule.plan.sequences]
+        self.removed = []
+        self.jobs = [[] for _ in range(self.inst.n_stations)]
+        times = schedule.times
+        for k, seq in enumerate(self.seqs):
+            for pos, m in enumerate(seq):
+                tt = times[_index(schedule, m)]
+                self.agent[m] = k
+                self.ready[m], self.deliv[m], self.qafter[m] = tt.ready, tt.delivered, tt.stock_after
+                self.key[m] = tt.delivered + pos / n1
+        for seq in self.seqs:
+            for m in seq:
+                self.inp[m] = self.input_of(m)
+                self.jobs[a.pickup[m]].append((self.inp[m], m, self.ready[m]))
+
+    def input_of(self, m: int) -> int:
+        """m's input arrival: its placed upstream's (estimated) delivery, else fixed."""
+        u = self.inst.arrays.upstream[m]
+        if u >= 0 and self.planned[u] and m not in self._fixed_input:
+            return self.deliv[u]
+        return self._fixed_input[m]
+
+    def copy(self) -> LNSState:
+        new = LNSState(inst=self.inst, timer=self.timer, penalty=self.penalty,
+                       destroy_size=self.destroy_size, removal_bias=self.removal_bias,
+                       planned=self.planned, seqs=[list(s) for s in self.seqs],
+                       agent=self.agent.copy(), ready=self.ready.copy(), deliv=self.deliv.copy(),
+                       qafter=self.qafter.copy(), inp=self.inp.copy(), key=self.key.copy(),
+                       jobs=[list(j) for j in self.jobs], removed=list(self.removed))
+        new._fixed_input = self._fixed_input
+        return new
+
+    def plan(self) -> Plan:
+        return Plan(tuple(tuple(s) for s in self.seqs))
+
+    def tasks(self) -> list[int]:
+        return [m for seq in self.seqs for m in seq]
+
+    _fixed_input: dict[int, int] = field(default_factory=dict, repr=False)
+
+
+def _index(schedule: Schedule, m: int) -> int:
+    """Position of task m in ``schedule.times`` (sorted by task id; online plans are subsets)."""
+    times = schedule.times
+    if m < len(times) and times[m].task == m:
+        return m
+    lo, hi = 0, len(times)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if times[mid].task < m:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+def _fixed_inputs(inst: Instance, planned: list[bool], state: EvalState | None) -> dict[int, int]:
+    """Input times that do not depend on the plan: releases and the state's known inputs."""
+    a = inst.arrays
+    out: dict[int, int] = {}
+    for m, p in enumerate(planned):
+        if not p:
+            continue
+        if state is not None and m in state.input_time:
+            out[m] = state.input_time[m]
+        elif a.upstream[m] < 0:
+            out[m] = a.release[m]
+        elif not planned[a.upstream[m]]:
+            out[m] = a.release[m]  # evaluate() rejects this case; kept total for safety
+    return out
+
+
+# --------------------------------------------------------------------------- destroy
+def _remove(state: LNSState, victims: list[int]) -> None:
+    """Take ``victims`` out of their sequences and stations; re-time what is left."""
+    pickup = state.inst.arrays.pickup
+    gone = set(victims)
+    by_agent: dict[int, int] = {}
+    for m in victims:
+        k = state.agent[m]
+        pos = state.seqs[k].index(m)
+        by_agent[k] = min(pos, by_agent.get(k, pos))
+        state.agent[m] = -1
+    for k, first in by_agent.items():
+        state.seqs[k] = [m for m in state.seqs[k] if m not in gone]
+        state.timer.retime(k, state.seqs[k], first, state.ready, state.deliv, state.qafter)
+    for s in {pickup[m] for m in victims}:
+        state.jobs[s] = [j for j in state.jobs[s] if j[1] not in gone]
+    state.removed.extend(victims)
+
+
+def destroy_size(state: LNSState, rng: np.random.Generator, n_tasks: int) -> int:
+    """How many tasks to remove: uniform on ``1..min(destroy_size, n_tasks)``."""
+    return int(rng.integers(1, min(state.destroy_size, n_tasks) + 1))
+
+
+def remove_by_mu(state: LNSState, rng: np.random.Generator) -> None:
+    """The paper's destroy: remove tasks with probability proportional to ``mu ** removal_bias``.
+
+    Downstream tasks (higher mu, lower precedence) are removed more often; bias 0 is uniform.
+    """
+    tasks = state.tasks()
+    if not tasks:
+        return
+    mu = np.array([state.inst.arrays.mu[m] for m in tasks], dtype=float)
+    w = mu ** state.removal_bias
+    size = destroy_size(state, rng, len(tasks))
+    pick = rng.choice(len(tasks), size=size, replace=False, p=w / w.sum())
+    _remove(state, [tasks[int(i)] for i in pick])
+
+
+def remove_critical(state: LNSState, rng: np.random.Generator) -> None:
+    """Remove tasks from the AGV that finishes last (mu-biased as :func:`remove_by_mu`).
+
+    A makespan only drops if the last AGV's work shrinks, so this focuses the search there.
+    """
+    ends = [state.deliv[s[-1]] if s else NEG for s in state.seqs]
+    k = int(np.argmax(ends))
+    tasks = state.seqs[k]
+    if not tasks:
+        return
+    mu = np.array([state.inst.arrays.mu[m] for m in tasks], dtype=float)
+    w = mu ** state.removal_bias
+    size = destroy_size(state, rng, len(tasks))
+    pick = rng.choice(len(tasks), size=size, replace=False, p=w / w.sum())
+    _remove(state, [tasks[int(i)] for i in pick])
+
+
+# --------------------------------------------------------------------------- repair
+def best_insertion(state: LNSState, rng: np.random.Generator) -> None:
+    """The paper's repair: removed tasks sorted by mu (random ties), each at its best position.
+
+    "Best" is the lowest estimated objective ``max(new end of the AGV, other AGVs' ends) +
+    penalty * (added tardiness beyond tau)``, ties broken by the delay added to later tasks of
+    that AGV plus m's delivery time; only deadlock-safe positions are considered.
+    """
+    mu = state.inst.arrays.mu
+    order = [state.removed[int(i)] for i in rng.permutation(len(state.removed))]
+    order.sort(key=lambda m: mu[m])
+    state.removed = []
+    for m in order:
+        insert_best(state, m)
+
+
+def insert_best(state: LNSState, m: int) -> None:
+    """Insert one task at its best deadlock-safe position (see :func:`best_insertion`)."""
+    a = state.inst.arrays
+    timer, seqs, key = state.timer, state.seqs, state.key
+    ready, deliv, qafter, up = state.ready, state.deliv, state.qafter, a.upstream
+    u = up[m]
+    k_u = key[u] if u >= 0 and state.agent[u] >= 0 else NEG
+    k_d = _descendant_key(state, m)
+    inp = state.input_of(m)
+    ready_m = fcfs_ready(state.jobs[a.pickup[m]], inp, m, a.t_p[m])
+    ends = [deliv[s[-1]] if s else 0 for s in seqs]
+    top = max(range(len(ends)), key=ends.__getitem__) if ends else 0
+    second = max((e for k, e in enumerate(ends) if k != top), default=0)
+    pen = state.penalty
+    best: tuple[float, int, int, int] | None = None
+    for k, seq in enumerate(seqs):
+        others = second if k == top else ends[top]
+        prev_key = NEG
+        for i in range(len(seq) + 1):
+            lo = prev_key if prev_key > k_u else k_u
+            nxt_key = key[seq[i]] if i < len(seq) else POS
+            hi = nxt_key if nxt_key < k_d else k_d
+            prev_key = nxt_key
+            if lo >= hi:
+                if hi == k_d:
+                    break  # lo only grows along the sequence: no later position is safe
+                continue
+            ins = timer.try_insert(k, seq, i, m, ready_m, ready, deliv, qafter, up)
+            cost = (ins.end if ins.end > others else others) + pen * ins.excess
+            cand = (cost, ins.shift + ins.t_m, k, i)
+            if best is None or cand < best:
+                best = cand
+    if best is None:  # cannot happen: right after u in u's sequence (or position 0) is safe
+        raise RuntimeError(f"no deadlock-safe position for task {m}")
+    _, _, k, i = best
+    seq = seqs[k]
+    lo = max(key[seq[i - 1]] if i > 0 else NEG, k_u)
+    hi = min(key[seq[i]] if i < len(seq) else POS, k_d)
+    key[m] = _between(lo, hi)
+    seq.insert(i, m)
+    state.agent[m] = k
+    ready[m], state.inp[m] = ready_m, inp
+    timer.retime(k, seq, i, ready, deliv, qafter)
+    state.jobs[a.pickup[m]].append((inp, m, ready_m))
+
+
+def _descendant_key(state: LNSState, m: int) -> float:
+    """Key of m's nearest *placed* descendant in its line (removed ones are skipped).
+
+    Bounding by it, not just by the direct downstream task, keeps room for the removed tasks
+    between: the position right after m in m's own sequence stays safe for them.
+    """
+    down = state.inst.arrays.downstream
+    d = down[m]
+    while d >= 0 and state.planned[d]:
+        if state.agent[d] >= 0:
+            return state.key[d]
+        d = down[d]
+    return POS
+
+
+def _between(lo: float, hi: float) -> float:
+    if lo == NEG and hi == POS:
+        return 0.0
+    if lo == NEG:
+        return hi - 1.0
+    if hi == POS:
+        return lo + 1.0
+    return (lo + hi) / 2.0
+
+
+Operator = Callable[[LNSState, np.random.Generator], None]
+DESTROY: dict[str, Operator] = {"mu": remove_by_mu, "critical": remove_critical}
+REPAIR: dict[str, Operator] = {"best": best_insertion}

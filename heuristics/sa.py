@@ -1,0 +1,232 @@
+"""Simulated annealing with large-neighbourhood search for task assignment (paper Algorithm 1).
+
+Start from the greedy plan B. Each iteration destroys a neighbourhood of B (removes a few
+tasks, more likely the higher their mu), repairs it (re-inserts them sorted by mu, each at its
+best deadlock-safe position, see :mod:`heuristics.lns`) into B_new and evaluates it with the
+one evaluator. B_new replaces B if ``W(B_new) < W(B)``, else with probability
+``exp(-(W(B_new) - W(B)) / T)``; the best B seen is kept; ``T <- alpha * T`` from T0 down to
+T_end. The objective is
+
+    W(B) = makespan(B) + penalty * sum_m max(0, TA_m - tau_m) + 100 * penalty * n_stock
+
+(``TA_m`` tardiness, ``n_stock`` the number of stock violations), and ``W = inf`` for a
+deadlocked plan, which is therefore never accepted. The best plan is the best *feasible* one
+if any was found (feasible plans rank before infeasible ones, then by W).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from heuristics.acceptance import (AnyStop, IterationStop, Metropolis, Progress, StopRule,
+                                   TemperatureStop, TimeStop)
+from heuristics.lns import DESTROY, REPAIR, LNSState, Operator
+from instances.errors import InputError
+from instances.evaluate import EvalState, estimated_makespan, evaluate
+from instances.greedy import greedy_plan
+from instances.model import Instance
+from instances.plan import Plan, Schedule
+from instances.result import Result
+
+END_RATIO = 100.0
+
+
+@dataclass(frozen=True)
+class SAParams:
+    """Parameters of :func:`solve_sa`; checked on construction (bad values raise InputError).
+
+    - ``alpha``: cooling factor, ``T <- alpha * T`` each iteration (paper: 0.995).
+    - ``t0``: initial temperature. ``None`` fits it to the instance: ``probes`` random moves
+      (destroy + repair) are tried from the greedy plan, and ``T0 = median(positive deltas) /
+      ln 2``, so a typical worsening move is accepted with probability 0.5 at the start
+      (``T0 = 1 / ln 2`` when no probe worsens, i.e. a worsening of one slot).
+    - ``t_end``: termination temperature; ``None`` means ``T0 / 100``, so one full cooling
+      schedule is ``ceil(ln 100 / -ln alpha)`` = 919 iterations at alpha = 0.995.
+    - ``iterations``: iteration cap (``None``: only the temperature and time stop the search).
+    - ``time_limit``: wall-clock seconds, always honoured (checked every iteration).
+    - ``destroy_size``: at most this many tasks are removed per iteration (uniform on 1..this).
+    - ``removal_bias``: a task is removed with probability proportional to ``mu ** bias``.
+    - ``critical_share``: probability that an iteration destroys tasks of the AGV that
+      finishes last (otherwise tasks anywhere in the plan); 0 is the paper's pure rule.
+    - ``penalty``: weight of tardiness beyond tau in W (per slot).
+    - ``probes``: moves tried to fit T0 (not counted as iterations).
+    """
+
+    alpha: float = 0.995
+    t0: float | None = None
+    t_end: float | None = None
+    iterations: int | None = None
+    time_limit: float | None = 10.0
+    destroy_size: int = 4
+    removal_bias: float = 1.0
+    critical_share: float = 0.5
+    penalty: float = 10.0
+    probes: int = 20
+
+    def __post_init__(self) -> None:
+        _need(0.0 < self.alpha < 1.0, "alpha", f"must be in (0, 1), got {self.alpha}")
+        _need(self.t0 is None or self.t0 > 0, "t0", f"must be > 0, got {self.t0}")
+        _need(self.t_end is None or self.t_end > 0, "t_end", f"must be > 0, got {self.t_end}")
+        if self.t0 is not None and self.t_end is not None:
+            _need(self.t_end < self.t0, "t_end", f"must be below t0 ({self.t_end} >= {self.t0})")
+        _need(self.iterations is None or self.iterations >= 0, "iterations",
+              f"must be >= 0, got {self.iterations}")
+        _need(self.time_limit is None or self.time_limit > 0, "time_limit",
+              f"must be > 0, got {self.time_limit}")
+        _need(self.destroy_size >= 1, "destroy_size", f"must be >= 1, got {self.destroy_size}")
+        _need(self.removal_bias >= 0, "removal_bias", f"must be >= 0, got {self.removal_bias}")
+        _need(0.0 <= self.critical_share <= 1.0, "critical_share",
+              f"must be in [0, 1], got {self.critical_share}")
+        _need(self.penalty >= 0, "penalty", f"must be >= 0, got {self.penalty}")
+        _need(self.probes >= 1, "probes", f"must be >= 1, got {self.probes}")
+
+
+def _need(cond: bool, name: str, msg: str) -> None:
+    if not cond:
+        raise InputError(f"{name} {msg}", field=name)
+
+
+def objective(schedule: Schedule, inst: Instance, penalty: float) -> float:
+    """W of a schedule (module docstring): makespan plus penalties; inf when deadlocked."""
+    if schedule.deadlock:
+        return math.inf
+    tau = inst.arrays.tau
+    excess = sum(max(0, t.tardiness - tau[t.task]) for t in schedule.times)
+    n_stock = sum(1 for v in schedule.violations if "stock" in v)
+    return schedule.makespan + penalty * excess + 100.0 * penalty * n_stock
+
+
+@dataclass
+class _Scored:
+    w: float
+    feasible: bool
+    schedule: Schedule | None
+
+
+def _score(inst: Instance, plan: Plan, state: EvalState | None, penalty: float) -> _Scored:
+    """W of a plan; the fast path builds no Schedule when the plan is feasible."""
+    makespan, ok = estimated_makespan(inst, plan, state)
+    if ok:
+        return _Scored(float(makespan), True, None)
+    sched = evaluate(inst, plan, state, check=False)
+    return _Scored(objective(sched, inst, penalty), False, sched)
+
+
+def initial_state(inst: Instance) -> EvalState:
+    """The instance's own start (time 0, start cells and stocks) as an :class:`EvalState`."""
+    return EvalState(agent_time=(0,) * inst.n_agents,
+                     agent_cell=tuple(a.start for a in inst.agents),
+                     agent_stock=tuple(a.stock for a in inst.agents), input_time={},
+                     station_free=(0,) * inst.n_stations)
+
+
+class _Moves:
+    """One destroy + repair step, choosing the destroy operator at random."""
+
+    def __init__(self, params: SAParams, destroy: tuple[Operator, Operator] | None,
+                 repair: Operator | None) -> None:
+        self.share = params.critical_share
+        self.destroy = destroy or (DESTROY["mu"], DESTROY["critical"])
+        self.repair = repair or REPAIR["best"]
+
+    def __call__(self, cur: LNSState, rng: np.random.Generator) -> LNSState:
+        cand = cur.copy()
+        op = self.destroy[1] if self.share > 0 and rng.random() < self.share else self.destroy[0]
+        op(cand, rng)
+        self.repair(cand, rng)
+        return cand
+
+
+def fit_t0(inst: Instance, cur: LNSState, w0: float, moves: _Moves, params: SAParams,
+           state: EvalState | None, rng: np.random.Generator, deadline: float) -> float:
+    """T0 from ``params.probes`` random moves (rule in :class:`SAParams`)."""
+    worse: list[float] = []
+    for _ in range(params.probes):
+        if time.perf_counter() >= deadline:
+            break
+        cand = moves(cur, rng)
+        d = _score(inst, cand.plan(), state, params.penalty).w - w0
+        if 0 < d < math.inf:
+            worse.append(d)
+    delta = float(np.median(worse)) if worse else 1.0
+    return delta / math.log(2.0)
+
+
+def solve_sa(inst: Instance, params: SAParams, rng: np.random.Generator,
+             state: EvalState | None = None, tasks: set[int] | frozenset[int] | None = None,
+             *, acceptance: Metropolis | None = None, stop: StopRule | None = None,
+             destroy: tuple[Operator, Operator] | None = None,
+             repair: Operator | None = None) -> Result:
+    """Run Algorithm 1 on ``tasks`` (all by default) from ``state`` (the start by default).
+
+    With a ``state`` (online re-planning) only ``tasks`` are planned: tasks already picked up
+    are not in the plan and their AGV's availability is in the state. ``acceptance`` and
+    ``stop`` replace the Metropolis rule and the temperature/iteration/time stop; ``destroy``
+    (a pair: anywhere, critical AGV) and ``repair`` replace the LNS operators. Deterministic
+    for a given ``rng`` unless the time limit cuts the search.
+    """
+    t_start = time.perf_counter()
+    deadline = t_start + (params.time_limit if params.time_limit is not None else math.inf)
+    if tasks is not None and state is None:
+        state = initial_state(inst)
+    todo = sorted(range(inst.n_tasks) if tasks is None else tasks)
+    plan0 = greedy_plan(inst, tasks=todo, state=state)
+    sched0 = evaluate(inst, plan0, state)
+    w0 = objective(sched0, inst, params.penalty)
+    stats: dict[str, Any] = {"greedy_makespan": sched0.makespan, "iterations": 0, "accepted": 0,
+                             "improved": 0, "history_current": [], "history_best": []}
+    if not todo or math.isinf(w0):
+        return _result(inst, plan0, sched0, stats, t_start, state)
+    cur = LNSState.start(inst, sched0, todo, state, penalty=params.penalty,
+                         destroy_size=params.destroy_size, removal_bias=params.removal_bias)
+    moves = _Moves(params, destroy, repair)
+    t0 = params.t0 if params.t0 is not None else fit_t0(inst, cur, w0, moves, params, state, rng,
+                                                         deadline)
+    t_end = params.t_end if params.t_end is not None else t0 / END_RATIO
+    if t_end >= t0:
+        raise InputError(f"t_end {t_end} must be below the fitted t0 {t0:.4g}", field="t_end")
+    rules: list[StopRule] = [TemperatureStop(t_end), TimeStop(deadline - t_start)]
+    if params.iterations is not None:
+        rules.append(IterationStop(params.iterations))
+    stopper = stop or AnyStop(tuple(rules))
+    accept = acceptance or Metropolis()
+    best_plan, best_sched = plan0, sched0
+    best_rank = (not sched0.feasible, w0)
+    w, temp, it = w0, t0, 0
+    hist_cur: list[float] = stats["history_current"]
+    hist_best: list[float] = stats["history_best"]
+    while not stopper.should_stop(Progress(it, temp, time.perf_counter() - t_start)):
+        cand = moves(cur, rng)
+        plan = cand.plan()
+        sc = _score(inst, plan, state, params.penalty)
+        if accept.accept(sc.w - w, temp, rng):
+            sched = sc.schedule or evaluate(inst, plan, state, check=False)
+            cand.refresh(sched)
+            cur, w = cand, sc.w
+            stats["accepted"] += 1
+            rank = (not sc.feasible, sc.w)
+            if rank < best_rank:
+                best_rank, best_plan, best_sched = rank, plan, sched
+                stats["improved"] += 1
+        hist_cur.append(w)
+        hist_best.append(best_rank[1])
+        temp *= params.alpha
+        it += 1
+    stats.update(iterations=it, t0=t0, t_end=t_end, temperature_final=temp)
+    return _result(inst, best_plan, best_sched, stats, t_start, state)
+
+
+def _result(inst: Instance, plan: Plan, sched: Schedule, stats: dict[str, Any], t_start: float,
+            state: EvalState | None) -> Result:
+    final = evaluate(inst, plan, state)  # the reported makespan is always the evaluator's
+    assert final.makespan == sched.makespan
+    return Result(method="sa", status="feasible" if final.feasible else "infeasible",
+                  makespan=final.makespan, bound=None, runtime_s=time.perf_counter() - t_start,
+                  plan=plan, schedule=final, stats=stats,
+                  message="" if final.feasible else "; ".join(
+                      (*final.deadlock, *final.violations)[:3]))
