@@ -60,8 +60,9 @@ class SeqTimer:
         else:
             self.t0, self.q0 = list(state.agent_time), list(state.agent_stock)
 
-    def prefix(self, k: int, seq: list[int], i: int, deliv: list[int],
-               qafter: list[int]) -> tuple[int, int, list[int], list[int]]:
+    def prefix(
+        self, k: int, seq: list[int], i: int, deliv: list[int], qafter: list[int]
+    ) -> tuple[int, int, list[int], list[int]]:
         """``(t, q, dist_row, via_row)`` of AGV k just after position ``i - 1`` of ``seq``."""
         if i == 0:
             return self.t0[k], self.q0[k], self.rows[k], self.vrows[k]
@@ -69,12 +70,19 @@ class SeqTimer:
         dl = self.delivery[prev]
         return deliv[prev], qafter[prev], self.dist[dl], self.via_cost[dl]
 
-    def retime(self, k: int, seq: list[int], i: int, ready: list[int], deliv: list[int],
-               qafter: list[int]) -> None:
+    def retime(
+        self, k: int, seq: list[int], i: int, ready: list[int], deliv: list[int], qafter: list[int]
+    ) -> None:
         """Re-time ``seq[i:]`` in place (``deliv``/``qafter`` are per-task arrays)."""
         t, q, row, vrow = self.prefix(k, seq, i, deliv, qafter)
         cap = self.caps[k]
-        pickup, delivery, dp, dm, leg = self.pickup, self.delivery, self.d_plus, self.d_minus, self.leg
+        pickup, delivery, dp, dm, leg = (
+            self.pickup,
+            self.delivery,
+            self.d_plus,
+            self.d_minus,
+            self.leg,
+        )
         for j in seq[i:]:
             p = pickup[j]
             if q + dp[j] > cap or q < dm[j]:
@@ -89,9 +97,18 @@ class SeqTimer:
             dl = delivery[j]
             row, vrow = self.dist[dl], self.via_cost[dl]
 
-    def try_insert(self, k: int, seq: list[int], i: int, m: int, ready_m: int,
-                   ready: list[int], deliv: list[int], qafter: list[int],
-                   upstream: list[int]) -> Insertion:
+    def try_insert(
+        self,
+        k: int,
+        seq: list[int],
+        i: int,
+        m: int,
+        ready_m: int,
+        ready: list[int],
+        deliv: list[int],
+        qafter: list[int],
+        upstream: list[int],
+    ) -> Insertion:
         """Time ``seq`` with ``m`` inserted before position ``i`` (nothing is modified).
 
         ``shift`` sums the delay it adds to the later tasks of the sequence; ``excess`` is the
@@ -100,7 +117,13 @@ class SeqTimer:
         """
         t, q, row, vrow = self.prefix(k, seq, i, deliv, qafter)
         cap = self.caps[k]
-        pickup, delivery, dp, dm, leg = self.pickup, self.delivery, self.d_plus, self.d_minus, self.leg
+        pickup, delivery, dp, dm, leg = (
+            self.pickup,
+            self.delivery,
+            self.d_plus,
+            self.d_minus,
+            self.leg,
+        )
         limit = self.limit
         p = pickup[m]
         if q + dp[m] > cap or q < dm[m]:

@@ -23,10 +23,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from heuristics.incremental import NEG, POS, SeqTimer, fcfs_ready
 from instances.evaluate import EvalState
 from instances.model import Instance
 from instances.plan import Plan, Schedule
-from heuristics.incremental import NEG, POS, SeqTimer, fcfs_ready
 
 
 @dataclass
@@ -54,16 +54,37 @@ class LNSState:
     removed: list[int] = field(default_factory=list)
 
     @classmethod
-    def start(cls, inst: Instance, schedule: Schedule, tasks: list[int], state: EvalState | None,
-              *, penalty: float, destroy_size: int, removal_bias: float) -> LNSState:
+    def start(
+        cls,
+        inst: Instance,
+        schedule: Schedule,
+        tasks: list[int],
+        state: EvalState | None,
+        *,
+        penalty: float,
+        destroy_size: int,
+        removal_bias: float,
+    ) -> LNSState:
         n = inst.n_tasks
         planned = [False] * n
         for m in tasks:
             planned[m] = True
-        st = cls(inst=inst, timer=SeqTimer(inst, state), penalty=penalty,
-                 destroy_size=destroy_size, removal_bias=removal_bias, planned=planned,
-                 seqs=[], agent=[-1] * n, ready=[0] * n, deliv=[0] * n, qafter=[0] * n,
-                 inp=[0] * n, key=[NEG] * n, jobs=[])
+        st = cls(
+            inst=inst,
+            timer=SeqTimer(inst, state),
+            penalty=penalty,
+            destroy_size=destroy_size,
+            removal_bias=removal_bias,
+            planned=planned,
+            seqs=[],
+            agent=[-1] * n,
+            ready=[0] * n,
+            deliv=[0] * n,
+            qafter=[0] * n,
+            inp=[0] * n,
+            key=[NEG] * n,
+            jobs=[],
+        )
         st._fixed_input = _fixed_inputs(inst, planned, state)
         st.refresh(schedule)
         return st
@@ -80,7 +101,11 @@ class LNSState:
             for pos, m in enumerate(seq):
                 tt = times[_index(schedule, m)]
                 self.agent[m] = k
-                self.ready[m], self.deliv[m], self.qafter[m] = tt.ready, tt.delivered, tt.stock_after
+                self.ready[m], self.deliv[m], self.qafter[m] = (
+                    tt.ready,
+                    tt.delivered,
+                    tt.stock_after,
+                )
                 self.key[m] = tt.delivered + pos / n1
         for seq in self.seqs:
             for m in seq:
@@ -95,12 +120,23 @@ class LNSState:
         return self._fixed_input[m]
 
     def copy(self) -> LNSState:
-        new = LNSState(inst=self.inst, timer=self.timer, penalty=self.penalty,
-                       destroy_size=self.destroy_size, removal_bias=self.removal_bias,
-                       planned=self.planned, seqs=[list(s) for s in self.seqs],
-                       agent=self.agent.copy(), ready=self.ready.copy(), deliv=self.deliv.copy(),
-                       qafter=self.qafter.copy(), inp=self.inp.copy(), key=self.key.copy(),
-                       jobs=[list(j) for j in self.jobs], removed=list(self.removed))
+        new = LNSState(
+            inst=self.inst,
+            timer=self.timer,
+            penalty=self.penalty,
+            destroy_size=self.destroy_size,
+            removal_bias=self.removal_bias,
+            planned=self.planned,
+            seqs=[list(s) for s in self.seqs],
+            agent=self.agent.copy(),
+            ready=self.ready.copy(),
+            deliv=self.deliv.copy(),
+            qafter=self.qafter.copy(),
+            inp=self.inp.copy(),
+            key=self.key.copy(),
+            jobs=[list(j) for j in self.jobs],
+            removed=list(self.removed),
+        )
         new._fixed_input = self._fixed_input
         return new
 
@@ -177,7 +213,7 @@ def remove_by_mu(state: LNSState, rng: np.random.Generator) -> None:
     if not tasks:
         return
     mu = np.array([state.inst.arrays.mu[m] for m in tasks], dtype=float)
-    w = mu ** state.removal_bias
+    w = mu**state.removal_bias
     size = destroy_size(state, rng, len(tasks))
     pick = rng.choice(len(tasks), size=size, replace=False, p=w / w.sum())
     _remove(state, [tasks[int(i)] for i in pick])
@@ -194,7 +230,7 @@ def remove_critical(state: LNSState, rng: np.random.Generator) -> None:
     if not tasks:
         return
     mu = np.array([state.inst.arrays.mu[m] for m in tasks], dtype=float)
-    w = mu ** state.removal_bias
+    w = mu**state.removal_bias
     size = destroy_size(state, rng, len(tasks))
     pick = rng.choice(len(tasks), size=size, replace=False, p=w / w.sum())
     _remove(state, [tasks[int(i)] for i in pick])

@@ -23,8 +23,15 @@ from typing import Any
 
 import numpy as np
 
-from heuristics.acceptance import (AnyStop, IterationStop, Metropolis, Progress, StopRule,
-                                   TemperatureStop, TimeStop)
+from heuristics.acceptance import (
+    AnyStop,
+    IterationStop,
+    Metropolis,
+    Progress,
+    StopRule,
+    TemperatureStop,
+    TimeStop,
+)
 from heuristics.lns import DESTROY, REPAIR, LNSState, Operator
 from instances.errors import InputError
 from instances.evaluate import EvalState, estimated_makespan, evaluate
@@ -74,14 +81,23 @@ class SAParams:
         _need(self.t_end is None or self.t_end > 0, "t_end", f"must be > 0, got {self.t_end}")
         if self.t0 is not None and self.t_end is not None:
             _need(self.t_end < self.t0, "t_end", f"must be below t0 ({self.t_end} >= {self.t0})")
-        _need(self.iterations is None or self.iterations >= 0, "iterations",
-              f"must be >= 0, got {self.iterations}")
-        _need(self.time_limit is None or self.time_limit > 0, "time_limit",
-              f"must be > 0, got {self.time_limit}")
+        _need(
+            self.iterations is None or self.iterations >= 0,
+            "iterations",
+            f"must be >= 0, got {self.iterations}",
+        )
+        _need(
+            self.time_limit is None or self.time_limit > 0,
+            "time_limit",
+            f"must be > 0, got {self.time_limit}",
+        )
         _need(self.destroy_size >= 1, "destroy_size", f"must be >= 1, got {self.destroy_size}")
         _need(self.removal_bias >= 0, "removal_bias", f"must be >= 0, got {self.removal_bias}")
-        _need(0.0 <= self.critical_share <= 1.0, "critical_share",
-              f"must be in [0, 1], got {self.critical_share}")
+        _need(
+            0.0 <= self.critical_share <= 1.0,
+            "critical_share",
+            f"must be in [0, 1], got {self.critical_share}",
+        )
         _need(self.penalty >= 0, "penalty", f"must be >= 0, got {self.penalty}")
         _need(self.probes >= 1, "probes", f"must be >= 1, got {self.probes}")
 
@@ -119,17 +135,21 @@ def _score(inst: Instance, plan: Plan, state: EvalState | None, penalty: float) 
 
 def initial_state(inst: Instance) -> EvalState:
     """The instance's own start (time 0, start cells and stocks) as an :class:`EvalState`."""
-    return EvalState(agent_time=(0,) * inst.n_agents,
-                     agent_cell=tuple(a.start for a in inst.agents),
-                     agent_stock=tuple(a.stock for a in inst.agents), input_time={},
-                     station_free=(0,) * inst.n_stations)
+    return EvalState(
+        agent_time=(0,) * inst.n_agents,
+        agent_cell=tuple(a.start for a in inst.agents),
+        agent_stock=tuple(a.stock for a in inst.agents),
+        input_time={},
+        station_free=(0,) * inst.n_stations,
+    )
 
 
 class _Moves:
     """One destroy + repair step, choosing the destroy operator at random."""
 
-    def __init__(self, params: SAParams, destroy: tuple[Operator, Operator] | None,
-                 repair: Operator | None) -> None:
+    def __init__(
+        self, params: SAParams, destroy: tuple[Operator, Operator] | None, repair: Operator | None
+    ) -> None:
         self.share = params.critical_share
         self.destroy = destroy or (DESTROY["mu"], DESTROY["critical"])
         self.repair = repair or REPAIR["best"]
@@ -142,8 +162,16 @@ class _Moves:
         return cand
 
 
-def fit_t0(inst: Instance, cur: LNSState, w0: float, moves: _Moves, params: SAParams,
-           state: EvalState | None, rng: np.random.Generator, deadline: float) -> float:
+def fit_t0(
+    inst: Instance,
+    cur: LNSState,
+    w0: float,
+    moves: _Moves,
+    params: SAParams,
+    state: EvalState | None,
+    rng: np.random.Generator,
+    deadline: float,
+) -> float:
     """T0 from ``params.probes`` random moves (rule in :class:`SAParams`)."""
     worse: list[float] = []
     for _ in range(params.probes):
@@ -157,11 +185,18 @@ def fit_t0(inst: Instance, cur: LNSState, w0: float, moves: _Moves, params: SAPa
     return delta / math.log(2.0)
 
 
-def solve_sa(inst: Instance, params: SAParams, rng: np.random.Generator,
-             state: EvalState | None = None, tasks: set[int] | frozenset[int] | None = None,
-             *, acceptance: Metropolis | None = None, stop: StopRule | None = None,
-             destroy: tuple[Operator, Operator] | None = None,
-             repair: Operator | None = None) -> Result:
+def solve_sa(
+    inst: Instance,
+    params: SAParams,
+    rng: np.random.Generator,
+    state: EvalState | None = None,
+    tasks: set[int] | frozenset[int] | None = None,
+    *,
+    acceptance: Metropolis | None = None,
+    stop: StopRule | None = None,
+    destroy: tuple[Operator, Operator] | None = None,
+    repair: Operator | None = None,
+) -> Result:
     """Run Algorithm 1 on ``tasks`` (all by default) from ``state`` (the start by default).
 
     With a ``state`` (online re-planning) only ``tasks`` are planned: tasks already picked up
@@ -178,15 +213,31 @@ def solve_sa(inst: Instance, params: SAParams, rng: np.random.Generator,
     plan0 = greedy_plan(inst, tasks=todo, state=state)
     sched0 = evaluate(inst, plan0, state)
     w0 = objective(sched0, inst, params.penalty)
-    stats: dict[str, Any] = {"greedy_makespan": sched0.makespan, "iterations": 0, "accepted": 0,
-                             "improved": 0, "history_current": [], "history_best": []}
+    stats: dict[str, Any] = {
+        "greedy_makespan": sched0.makespan,
+        "iterations": 0,
+        "accepted": 0,
+        "improved": 0,
+        "history_current": [],
+        "history_best": [],
+    }
     if not todo or math.isinf(w0):
         return _result(inst, plan0, sched0, stats, t_start, state)
-    cur = LNSState.start(inst, sched0, todo, state, penalty=params.penalty,
-                         destroy_size=params.destroy_size, removal_bias=params.removal_bias)
+    cur = LNSState.start(
+        inst,
+        sched0,
+        todo,
+        state,
+        penalty=params.penalty,
+        destroy_size=params.destroy_size,
+        removal_bias=params.removal_bias,
+    )
     moves = _Moves(params, destroy, repair)
-    t0 = params.t0 if params.t0 is not None else fit_t0(inst, cur, w0, moves, params, state, rng,
-                                                         deadline)
+    t0 = (
+        params.t0
+        if params.t0 is not None
+        else fit_t0(inst, cur, w0, moves, params, state, rng, deadline)
+    )
     t_end = params.t_end if params.t_end is not None else t0 / END_RATIO
     if t_end >= t0:
         raise InputError(f"t_end {t_end} must be below the fitted t0 {t0:.4g}", field="t_end")
@@ -221,12 +272,24 @@ def solve_sa(inst: Instance, params: SAParams, rng: np.random.Generator,
     return _result(inst, best_plan, best_sched, stats, t_start, state)
 
 
-def _result(inst: Instance, plan: Plan, sched: Schedule, stats: dict[str, Any], t_start: float,
-            state: EvalState | None) -> Result:
+def _result(
+    inst: Instance,
+    plan: Plan,
+    sched: Schedule,
+    stats: dict[str, Any],
+    t_start: float,
+    state: EvalState | None,
+) -> Result:
     final = evaluate(inst, plan, state)  # the reported makespan is always the evaluator's
     assert final.makespan == sched.makespan
-    return Result(method="sa", status="feasible" if final.feasible else "infeasible",
-                  makespan=final.makespan, bound=None, runtime_s=time.perf_counter() - t_start,
-                  plan=plan, schedule=final, stats=stats,
-                  message="" if final.feasible else "; ".join(
-                      (*final.deadlock, *final.violations)[:3]))
+    return Result(
+        method="sa",
+        status="feasible" if final.feasible else "infeasible",
+        makespan=final.makespan,
+        bound=None,
+        runtime_s=time.perf_counter() - t_start,
+        plan=plan,
+        schedule=final,
+        stats=stats,
+        message="" if final.feasible else "; ".join((*final.deadlock, *final.violations)[:3]),
+    )
