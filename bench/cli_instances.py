@@ -303,18 +303,8 @@ def evaluate_cmd(
         )
         return
     table = Table(title=f"{plan} on {inst.name}")
-    for col in (
-        "task",
-        "agv",
-        "arrive",
-        "start",
-        "ready",
-        "depart",
-        "delivered",
-        "deadline",
-        "tardy",
-        "resupply",
-    ):
+    cols = ("task", "agv", "arr", "start", "ready", "dep", "AT", "ddl", "tardy", "res")
+    for col in cols:
         table.add_column(col, justify="right")
     dl = inst.arrays.deadline
     for t in sched.times[:40]:
