@@ -18,6 +18,5 @@ from sim.protocols import AssignmentRequest
 class GreedyAssigner:
     """Earliest-completion append (:func:`instances.greedy.greedy_plan`); ignores ``rng``."""
 
-    def assign(self, inst: Instance, request: AssignmentRequest,
-               rng: np.random.Generator) -> Plan:
+    def assign(self, inst: Instance, request: AssignmentRequest, rng: np.random.Generator) -> Plan:
         return greedy_plan(inst, tasks=sorted(request.tasks), state=request.state)

@@ -24,20 +24,45 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from instances.evaluate import EvalState, origin_rows
+from instances.evaluate import _run as _evaluator_pass
 from instances.model import Instance
+from instances.plan import Plan
 
 NEG = float("-inf")
 POS = float("inf")
 
 
 @dataclass(frozen=True, slots=True)
-class Insertion:
-    """Outcome of timing one candidate position: the sequence's new end and cost terms."""
+class TrueTimes:
+    """The evaluator's own times of a plan (per-task lists, -1 for tasks not in the plan)."""
 
-    end: int
-    shift: int
-    excess: int
-    t_m: int
+    makespan: int
+    ready: list[int]
+    delivered: list[int]
+    stock_after: list[int]
+    violations: list[str]
+    deadlock: list[str]
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violations and not self.deadlock
+
+
+def true_times(inst: Instance, plan: Plan, state: EvalState | None) -> TrueTimes:
+    """Run the one evaluator (``instances.evaluate``) without building a ``Schedule``.
+
+    Building the Schedule's 240 ``TaskTimes`` objects costs twice the event pass itself, and
+    the search needs only these lists; ``test_incremental`` checks they equal ``evaluate``'s.
+    """
+    raw = _evaluator_pass(inst, plan, state)
+    return TrueTimes(
+        makespan=raw.makespan,
+        ready=raw.ready,
+        delivered=raw.delivered,
+        stock_after=raw.stock_after,
+        violations=raw.violations,
+        deadlock=raw.deadlock,
+    )
 
 
 class SeqTimer:
@@ -104,27 +129,26 @@ class SeqTimer:
         i: int,
         m: int,
         ready_m: int,
-        ready: list[int],
-        deliv: list[int],
-        qafter: list[int],
-        upstream: list[int],
-    ) -> Insertion:
-        """Time ``seq`` with ``m`` inserted before position ``i`` (nothing is modified).
+        est: Estimates,
+        others: int,
+        penalty: float,
+        bound: tuple[float, int] | None,
+    ) -> tuple[float, int] | None:
+        """Estimated ``(cost, tie)`` of inserting m before position ``i`` of AGV k's ``seq``.
 
-        ``shift`` sums the delay it adds to the later tasks of the sequence; ``excess`` is the
-        change in their tardiness beyond tau plus m's own. The pass stops early once a later
-        task is back on its old time with its old stock: from there on nothing changes.
+        ``cost = max(new end of seq, others) + penalty * (added tardiness beyond tau)`` with
+        ``others`` the latest end of the other AGVs; ``tie`` = m's delivery + the delay added
+        to the later tasks of ``seq``. Nothing is modified. The pass stops early once a later
+        task is back on its old time with its old stock (from there on nothing changes), and
+        gives up (``None``) once the partial cost reaches ``bound``; the partial cost is a
+        lower bound unless an insertion makes a later task earlier, which only a changed
+        resupply can do, so this pruning is part of the heuristic.
         """
+        ready, deliv, qafter, upstream = est.ready, est.deliv, est.qafter, est.upstream
         t, q, row, vrow = self.prefix(k, seq, i, deliv, qafter)
         cap = self.caps[k]
-        pickup, delivery, dp, dm, leg = (
-            self.pickup,
-            self.delivery,
-            self.d_plus,
-            self.d_minus,
-            self.leg,
-        )
-        limit = self.limit
+        pickup, delivery, dp, dm = self.pickup, self.delivery, self.d_plus, self.d_minus
+        leg, limit, t_p = self.leg, self.limit, self.t_p
         p = pickup[m]
         if q + dp[m] > cap or q < dm[m]:
             t += vrow[p]
@@ -136,11 +160,12 @@ class SeqTimer:
         t_m = t
         excess = t - limit[m] if t > limit[m] else 0
         shift = 0
+        old_end = deliv[seq[-1]] if seq else 0
+        floor = others if others > old_end else old_end
         end = t
-        dl = delivery[m]
-        row, vrow = self.dist[dl], self.via_cost[dl]
-        n = len(seq)
-        for pos in range(i, n):
+        if bound is not None and ((t if t > floor else floor) + penalty * excess, t_m) >= bound:
+            return None
+        for pos in range(i, len(seq)):
             j = seq[pos]
             pj = pickup[j]
             if q + dp[j] > cap or q < dm[j]:
@@ -149,8 +174,8 @@ class SeqTimer:
             else:
                 t += row[pj]
             r = ready[j]
-            if upstream[j] == m and t_m + self.t_p[j] > r:
-                r = t_m + self.t_p[j]  # lower bound: j's input is m's delivery
+            if upstream[j] == m and t_m + t_p[j] > r:
+                r = t_m + t_p[j]  # lower bound: j's input is m's delivery
             t = (t if t > r else r) + leg[j]
             q -= dm[j]
             old = deliv[j]
@@ -158,12 +183,31 @@ class SeqTimer:
             lj = limit[j]
             excess += (t - lj if t > lj else 0) - (old - lj if old > lj else 0)
             if t == old and q == qafter[j]:
-                end = deliv[seq[-1]]
+                end = old_end
                 break
             end = t
+            if (
+                bound is not None
+                and (
+                    (t if t > floor else floor) + penalty * excess,
+                    t_m + shift,
+                )
+                >= bound
+            ):
+                return None
             dl = delivery[j]
             row, vrow = self.dist[dl], self.via_cost[dl]
-        return Insertion(end=end, shift=shift, excess=excess, t_m=t_m)
+        return (end if end > others else others) + penalty * excess, t_m + shift
+
+
+@dataclass(frozen=True, slots=True)
+class Estimates:
+    """The per-task estimate lists :meth:`SeqTimer.try_insert` reads."""
+
+    ready: list[int]
+    deliv: list[int]
+    qafter: list[int]
+    upstream: list[int]
 
 
 def fcfs_ready(jobs: list[tuple[int, int, int]], input_m: int, m: int, t_p: int) -> int:

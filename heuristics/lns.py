@@ -23,10 +23,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from heuristics.incremental import NEG, POS, SeqTimer, fcfs_ready
+from heuristics.incremental import NEG, POS, Estimates, SeqTimer, TrueTimes, fcfs_ready
 from instances.evaluate import EvalState
 from instances.model import Instance
-from instances.plan import Plan, Schedule
+from instances.plan import Plan
 
 
 @dataclass
@@ -57,7 +57,8 @@ class LNSState:
     def start(
         cls,
         inst: Instance,
-        schedule: Schedule,
+        sequences: tuple[tuple[int, ...], ...],
+        times: TrueTimes,
         tasks: list[int],
         state: EvalState | None,
         *,
@@ -86,31 +87,27 @@ class LNSState:
             jobs=[],
         )
         st._fixed_input = _fixed_inputs(inst, planned, state)
-        st.refresh(schedule)
+        st.refresh(sequences, times)
         return st
 
-    def refresh(self, schedule: Schedule) -> None:
-        """Reset every estimate to the true times of ``schedule`` (a plan of this state)."""
-        a = self.inst.arrays
+    def refresh(self, sequences: tuple[tuple[int, ...], ...], times: TrueTimes) -> None:
+        """Reset every estimate to the true ``times`` of the plan ``sequences``."""
+        pickup = self.inst.arrays.pickup
         n1 = self.inst.n_tasks + 1
-        self.seqs = [list(s) for s in schedule.plan.sequences]
+        self.seqs = [list(s) for s in sequences]
         self.removed = []
         self.jobs = [[] for _ in range(self.inst.n_stations)]
-        times = schedule.times
+        self.ready, self.deliv = list(times.ready), list(times.delivered)
+        self.qafter = list(times.stock_after)
+        agent, key, deliv = self.agent, self.key, self.deliv
         for k, seq in enumerate(self.seqs):
             for pos, m in enumerate(seq):
-                tt = times[_index(schedule, m)]
-                self.agent[m] = k
-                self.ready[m], self.deliv[m], self.qafter[m] = (
-                    tt.ready,
-                    tt.delivered,
-                    tt.stock_after,
-                )
-                self.key[m] = tt.delivered + pos / n1
+                agent[m] = k
+                key[m] = deliv[m] + pos / n1
         for seq in self.seqs:
             for m in seq:
                 self.inp[m] = self.input_of(m)
-                self.jobs[a.pickup[m]].append((self.inp[m], m, self.ready[m]))
+                self.jobs[pickup[m]].append((self.inp[m], m, self.ready[m]))
 
     def input_of(self, m: int) -> int:
         """m's input arrival: its placed upstream's (estimated) delivery, else fixed."""
@@ -147,21 +144,6 @@ class LNSState:
         return [m for seq in self.seqs for m in seq]
 
     _fixed_input: dict[int, int] = field(default_factory=dict, repr=False)
-
-
-def _index(schedule: Schedule, m: int) -> int:
-    """Position of task m in ``schedule.times`` (sorted by task id; online plans are subsets)."""
-    times = schedule.times
-    if m < len(times) and times[m].task == m:
-        return m
-    lo, hi = 0, len(times)
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if times[mid].task < m:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo
 
 
 def _fixed_inputs(inst: Instance, planned: list[bool], state: EvalState | None) -> dict[int, int]:
@@ -266,6 +248,7 @@ def insert_best(state: LNSState, m: int) -> None:
     top = max(range(len(ends)), key=ends.__getitem__) if ends else 0
     second = max((e for k, e in enumerate(ends) if k != top), default=0)
     pen = state.penalty
+    est = Estimates(ready, deliv, qafter, up)
     best: tuple[float, int, int, int] | None = None
     for k, seq in enumerate(seqs):
         others = second if k == top else ends[top]
@@ -279,11 +262,10 @@ def insert_best(state: LNSState, m: int) -> None:
                 if hi == k_d:
                     break  # lo only grows along the sequence: no later position is safe
                 continue
-            ins = timer.try_insert(k, seq, i, m, ready_m, ready, deliv, qafter, up)
-            cost = (ins.end if ins.end > others else others) + pen * ins.excess
-            cand = (cost, ins.shift + ins.t_m, k, i)
-            if best is None or cand < best:
-                best = cand
+            bound = None if best is None else (best[0], best[1])
+            res = timer.try_insert(k, seq, i, m, ready_m, est, others, pen, bound)
+            if res is not None and (bound is None or res < bound):
+                best = (res[0], res[1], k, i)
     if best is None:  # cannot happen: right after u in u's sequence (or position 0) is safe
         raise RuntimeError(f"no deadlock-safe position for task {m}")
     _, _, k, i = best

@@ -32,9 +32,10 @@ from heuristics.acceptance import (
     TemperatureStop,
     TimeStop,
 )
+from heuristics.incremental import TrueTimes, true_times
 from heuristics.lns import DESTROY, REPAIR, LNSState, Operator
 from instances.errors import InputError
-from instances.evaluate import EvalState, estimated_makespan, evaluate
+from instances.evaluate import EvalState, evaluate
 from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan, Schedule
@@ -117,20 +118,19 @@ def objective(schedule: Schedule, inst: Instance, penalty: float) -> float:
     return schedule.makespan + penalty * excess + 100.0 * penalty * n_stock
 
 
-@dataclass
-class _Scored:
-    w: float
-    feasible: bool
-    schedule: Schedule | None
+def penalised(inst: Instance, tasks: list[int], times: TrueTimes, penalty: float) -> float:
+    """W from the evaluator's raw times; the same formula as :func:`objective`."""
+    if times.deadlock:
+        return math.inf
+    deliv, limit = times.delivered, _limits(inst)
+    excess = sum(max(0, deliv[m] - limit[m]) for m in tasks)
+    n_stock = sum(1 for v in times.violations if "stock" in v)
+    return times.makespan + penalty * excess + 100.0 * penalty * n_stock
 
 
-def _score(inst: Instance, plan: Plan, state: EvalState | None, penalty: float) -> _Scored:
-    """W of a plan; the fast path builds no Schedule when the plan is feasible."""
-    makespan, ok = estimated_makespan(inst, plan, state)
-    if ok:
-        return _Scored(float(makespan), True, None)
-    sched = evaluate(inst, plan, state, check=False)
-    return _Scored(objective(sched, inst, penalty), False, sched)
+def _limits(inst: Instance) -> list[int]:
+    a = inst.arrays
+    return [d + t for d, t in zip(a.deadline, a.tau, strict=True)]
 
 
 def initial_state(inst: Instance) -> EvalState:
@@ -164,6 +164,7 @@ class _Moves:
 
 def fit_t0(
     inst: Instance,
+    todo: list[int],
     cur: LNSState,
     w0: float,
     moves: _Moves,
@@ -178,7 +179,8 @@ def fit_t0(
         if time.perf_counter() >= deadline:
             break
         cand = moves(cur, rng)
-        d = _score(inst, cand.plan(), state, params.penalty).w - w0
+        times = true_times(inst, cand.plan(), state)
+        d = penalised(inst, todo, times, params.penalty) - w0
         if 0 < d < math.inf:
             worse.append(d)
     delta = float(np.median(worse)) if worse else 1.0
@@ -211,10 +213,10 @@ def solve_sa(
         state = initial_state(inst)
     todo = sorted(range(inst.n_tasks) if tasks is None else tasks)
     plan0 = greedy_plan(inst, tasks=todo, state=state)
-    sched0 = evaluate(inst, plan0, state)
-    w0 = objective(sched0, inst, params.penalty)
+    times0 = true_times(inst, plan0, state)
+    w0 = penalised(inst, todo, times0, params.penalty)
     stats: dict[str, Any] = {
-        "greedy_makespan": sched0.makespan,
+        "greedy_makespan": times0.makespan,
         "iterations": 0,
         "accepted": 0,
         "improved": 0,
@@ -222,10 +224,11 @@ def solve_sa(
         "history_best": [],
     }
     if not todo or math.isinf(w0):
-        return _result(inst, plan0, sched0, stats, t_start, state)
+        return _result(inst, plan0, stats, t_start, state)
     cur = LNSState.start(
         inst,
-        sched0,
+        plan0.sequences,
+        times0,
         todo,
         state,
         penalty=params.penalty,
@@ -233,11 +236,10 @@ def solve_sa(
         removal_bias=params.removal_bias,
     )
     moves = _Moves(params, destroy, repair)
-    t0 = (
-        params.t0
-        if params.t0 is not None
-        else fit_t0(inst, cur, w0, moves, params, state, rng, deadline)
-    )
+    if params.t0 is not None:
+        t0 = params.t0
+    else:
+        t0 = fit_t0(inst, todo, cur, w0, moves, params, state, rng, deadline)
     t_end = params.t_end if params.t_end is not None else t0 / END_RATIO
     if t_end >= t0:
         raise InputError(f"t_end {t_end} must be below the fitted t0 {t0:.4g}", field="t_end")
@@ -246,42 +248,41 @@ def solve_sa(
         rules.append(IterationStop(params.iterations))
     stopper = stop or AnyStop(tuple(rules))
     accept = acceptance or Metropolis()
-    best_plan, best_sched = plan0, sched0
-    best_rank = (not sched0.feasible, w0)
+    best_plan, best_rank = plan0, (not times0.feasible, w0)
     w, temp, it = w0, t0, 0
     hist_cur: list[float] = stats["history_current"]
     hist_best: list[float] = stats["history_best"]
     while not stopper.should_stop(Progress(it, temp, time.perf_counter() - t_start)):
         cand = moves(cur, rng)
         plan = cand.plan()
-        sc = _score(inst, plan, state, params.penalty)
-        if accept.accept(sc.w - w, temp, rng):
-            sched = sc.schedule or evaluate(inst, plan, state, check=False)
-            cand.refresh(sched)
-            cur, w = cand, sc.w
+        times = true_times(inst, plan, state)
+        w_new = penalised(inst, todo, times, params.penalty)
+        if accept.accept(w_new - w, temp, rng):
+            cand.refresh(plan.sequences, times)
+            cur, w = cand, w_new
             stats["accepted"] += 1
-            rank = (not sc.feasible, sc.w)
+            rank = (not times.feasible, w_new)
             if rank < best_rank:
-                best_rank, best_plan, best_sched = rank, plan, sched
+                best_rank, best_plan = rank, plan
                 stats["improved"] += 1
         hist_cur.append(w)
         hist_best.append(best_rank[1])
         temp *= params.alpha
         it += 1
-    stats.update(iterations=it, t0=t0, t_end=t_end, temperature_final=temp)
-    return _result(inst, best_plan, best_sched, stats, t_start, state)
+    stats.update(
+        iterations=it, t0=t0, t_end=t_end, temperature_final=temp, best_objective=best_rank[1]
+    )
+    return _result(inst, best_plan, stats, t_start, state)
 
 
 def _result(
     inst: Instance,
     plan: Plan,
-    sched: Schedule,
     stats: dict[str, Any],
     t_start: float,
     state: EvalState | None,
 ) -> Result:
     final = evaluate(inst, plan, state)  # the reported makespan is always the evaluator's
-    assert final.makespan == sched.makespan
     return Result(
         method="sa",
         status="feasible" if final.feasible else "infeasible",
