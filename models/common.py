@@ -214,6 +214,10 @@ def prepare(inst: Instance, warm: Plan | None) -> Prep:
             c = s_cost[k][j] if ok_stock else (s_via[k][j] if can_resupply else None)
             if c is not None and c + dd[j] <= lst_t[j]:
                 start_arcs.append((k, j))
+    has_pred = {j for _, j in arcs} | {j for _, j in start_arcs}
+    if infeasible is None and len(has_pred) < n:
+        j = min(set(range(n)) - has_pred)
+        infeasible = f"task {j} cannot be reached by any AGV before its deadline + tau"
     min_extra = []
     for j in range(n):
         ext = [s_via[k][j] - s_cost[k][j] for k in range(k_n)]

@@ -1,0 +1,275 @@
+"""MILP model (Pyomo, solved by HiGHS through ``appsi_highs``); see docs/formulation.md.
+
+Arc variables: ``xs[k,j]`` (j is AGV k's first task) and ``x[i,j]`` (j right after i on the
+same AGV); each task has one predecessor and at most one successor, each AGV at most one
+first task. Big-M timing uses per-constraint constants from the time windows of
+:func:`models.common.prepare`, never one large constant. ``appsi_highs`` is used because it
+is the Pyomo HiGHS interface that passes a MIP start (``config.warmstart``) to HiGHS.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import Any
+
+import pyomo.environ as pyo
+from pyomo.contrib.appsi.base import TerminationCondition
+from pyomo.contrib.appsi.solvers import Highs
+
+from instances.model import Instance
+from instances.result import Result
+from models.common import (
+    EPS,
+    BuildTimeout,
+    Deadline,
+    Prep,
+    build_result,
+    empty_result,
+    infeasible_result,
+    plan_from_decisions,
+    prepare,
+    schedule_values,
+)
+from models.params import ExactParams
+
+METHOD = "milp"
+
+
+def _bigm(value: float) -> float:
+    return max(0.0, float(value))
+
+
+def _variables(m: pyo.ConcreteModel, p: Prep) -> None:
+    a = p.inst.arrays
+    n = p.n
+    m.N = pyo.RangeSet(0, n - 1)
+    m.T = pyo.Var(m.N, bounds=lambda _, j: (p.est_t[j], p.lst_t[j]))
+    m.S = pyo.Var(m.N, bounds=lambda _, j: (p.est_s[j], p.lst_s[j]))
+    m.q = pyo.Var(m.N, bounds=lambda _, j: (a.d_minus[j], p.cap - a.d_plus[j]))
+    m.r = pyo.Var(m.N, domain=pyo.Binary)
+    if not p.can_resupply:
+        for j in range(n):
+            m.r[j].fix(0)
+    m.C = pyo.Var(bounds=(p.lb, p.horizon))
+    m.A = pyo.Set(initialize=p.arcs, dimen=2)
+    m.AS = pyo.Set(initialize=p.start_arcs, dimen=2)
+    m.x = pyo.Var(m.A, domain=pyo.Binary)
+    m.xs = pyo.Var(m.AS, domain=pyo.Binary)
+    pairs = [(i, j) for ms in p.stations.values() for i, j in itertools.combinations(sorted(ms), 2)]
+    m.P = pyo.Set(initialize=pairs, dimen=2)
+    m.o = pyo.Var(m.P, domain=pyo.Binary)  # o[i,j] = 1: i before j at their station
+    zero = [(i, j) for i, j in p.arcs if p.cost[i][j] + p.dd[j] == 0]
+    m.Z = pyo.Set(initialize=zero, dimen=2)
+    m.u = pyo.Var(m.N, bounds=(0, max(0, n - 1)))  # positions, only against zero-length cycles
+
+
+def _routing(m: pyo.ConcreteModel, p: Prep) -> None:
+    n = p.n
+    into: dict[int, list[Any]] = {j: [] for j in range(n)}
+    out: dict[int, list[Any]] = {i: [] for i in range(n)}
+    first: dict[int, list[Any]] = {k: [] for k in range(p.k)}
+    for i, j in p.arcs:
+        into[j].append(m.x[i, j])
+        out[i].append(m.x[i, j])
+    for k, j in p.start_arcs:
+        into[j].append(m.xs[k, j])
+        first[k].append(m.xs[k, j])
+    m.c_in = pyo.Constraint(m.N, rule=lambda _, j: sum(into[j]) == 1)
+    m.c_out = pyo.Constraint(m.N, rule=lambda _, i: sum(out[i]) <= 1 if out[i] else
+                             pyo.Constraint.Skip)
+    m.K = pyo.RangeSet(0, p.k - 1)
+    m.c_first = pyo.Constraint(m.K, rule=lambda _, k: sum(first[k]) <= 1 if first[k] else
+                               pyo.Constraint.Skip)
+    m.c_mtz = pyo.Constraint(m.Z, rule=lambda _, i, j: m.u[j] >= m.u[i] + 1 - n * (1 - m.x[i, j]))
+    # identical AGVs: idle ones last, else first tasks increase along the group
+    rows = []
+    for group in p.groups:
+        for k1, k2 in itertools.pairwise(group):
+            u1, u2 = sum(first[k1]), sum(first[k2])
+            f1 = sum((j + 1) * m.xs[k, j] for k, j in p.start_arcs if k == k1)
+            f2 = sum((j + 1) * m.xs[k, j] for k, j in p.start_arcs if k == k2)
+            rows.append(u2 <= u1)
+            rows.append(f1 <= f2 - u2 + (n + 1) * (1 - u2))
+    m.c_sym = pyo.ConstraintList()
+    for row in rows:
+        if not isinstance(row, bool):
+            m.c_sym.add(row)
+
+
+def _timing(m: pyo.ConcreteModel, p: Prep, dl: Deadline) -> None:
+    """``T_j >= T_i + c + dd_j + (v - c) r_j - M (1 - x_ij)``, ``M = lst_t[i] + v + dd_j -
+    est_t[j]``; from a start: ``T_j >= (s + dd_j + (sv - s) r_j) - M (1 - xs_kj)``."""
+    a = p.inst.arrays
+    m.c_proc = pyo.Constraint(m.N, rule=lambda _, j: m.T[j] >= m.S[j] + a.t_p[j] + p.dd[j])
+    m.c_up = pyo.Constraint(m.N, rule=lambda _, j: m.S[j] >= m.T[a.upstream[j]]
+                            if a.upstream[j] >= 0 else pyo.Constraint.Skip)
+    m.c_mk = pyo.Constraint(m.N, rule=lambda _, j: m.C >= m.T[j])
+    m.c_arc = pyo.ConstraintList()
+    for idx, (i, j) in enumerate(p.arcs):
+        if idx % 256 == 0:
+            dl.check()
+        c, v = p.cost[i][j], p.via[i][j]
+        big = _bigm(p.lst_t[i] + v + p.dd[j] - p.est_t[j])
+        if big > 0:
+            m.c_arc.add(m.T[j] >= m.T[i] + c + p.dd[j] + (v - c) * m.r[j] - big * (1 - m.x[i, j]))
+    for k, j in p.start_arcs:
+        c, v = p.s_cost[k][j], p.s_via[k][j]
+        big = _bigm(v + p.dd[j] - p.est_t[j])
+        if big > 0:
+            m.c_arc.add(m.T[j] >= c + p.dd[j] + (v - c) * m.r[j] - big * (1 - m.xs[k, j]))
+    m.c_st = pyo.ConstraintList()
+    for i, j in m.P:
+        m_ij = _bigm(p.lst_s[i] + a.t_p[i] - p.est_s[j])  # i before j
+        m_ji = _bigm(p.lst_s[j] + a.t_p[j] - p.est_s[i])
+        m.c_st.add(m.S[j] >= m.S[i] + a.t_p[i] - m_ij * (1 - m.o[i, j]))
+        m.c_st.add(m.S[i] >= m.S[j] + a.t_p[j] - m_ji * m.o[i, j])
+
+
+def _stock(m: pyo.ConcreteModel, p: Prep) -> None:
+    """Resupply sets ``q_j = cap - d_plus_j``; otherwise ``q_j = q_i - d_minus_i`` along an arc,
+    ``q_j = stock_k`` after a start; big-Ms from the stock ranges."""
+    a = p.inst.arrays
+    hi = [p.cap - a.d_plus[j] for j in range(p.n)]
+    lo = a.d_minus
+    m.c_res = pyo.Constraint(m.N, rule=lambda _, j: m.q[j] >= hi[j] - (hi[j] - lo[j]) * (1 - m.r[j]))
+    m.c_q = pyo.ConstraintList()
+    for i, j in p.arcs:
+        off = 1 - m.x[i, j] + m.r[j]
+        up, down = _bigm(hi[j]), _bigm(hi[i] - lo[i] - lo[j])
+        m.c_q.add(m.q[j] <= m.q[i] - lo[i] + up * off)
+        if down > 0:
+            m.c_q.add(m.q[j] >= m.q[i] - lo[i] - down * off)
+    for k, j in p.start_arcs:
+        s = p.stock[k]
+        if lo[j] <= s <= hi[j]:
+            off = 1 - m.xs[k, j] + m.r[j]
+            m.c_q.add(m.q[j] <= s + _bigm(hi[j] - s) * off)
+            m.c_q.add(m.q[j] >= s - _bigm(s - lo[j]) * off)
+        else:
+            m.c_q.add(m.xs[k, j] <= m.r[j])
+
+
+def _bounds(m: pyo.ConcreteModel, p: Prep) -> None:
+    """Total route length ``<= K C`` (the work bound, with the arcs chosen)."""
+    work = sum(p.s_cost[k][j] * m.xs[k, j] for k, j in p.start_arcs)
+    work += sum(p.cost[i][j] * m.x[i, j] for i, j in p.arcs)
+    work += sum(p.min_extra[j] * m.r[j] for j in range(p.n) if p.min_extra[j])
+    m.c_work = pyo.Constraint(expr=p.k * m.C >= work + sum(p.dd))
+
+
+def build(p: Prep, dl: Deadline) -> pyo.ConcreteModel:
+    m = pyo.ConcreteModel(name=p.inst.name)
+    _variables(m, p)
+    _routing(m, p)
+    _timing(m, p, dl)
+    _stock(m, p)
+    _bounds(m, p)
+    m.obj = pyo.Objective(expr=m.C, sense=pyo.minimize)
+    return m
+
+
+def _warm(m: pyo.ConcreteModel, p: Prep) -> bool:
+    """Load the incumbent's schedule into the variables (HiGHS MIP start)."""
+    if p.incumbent is None:
+        return False
+    h = schedule_values(p, p.incumbent.schedule)
+    for j in range(p.n):
+        m.T[j].set_value(h["T"][j])
+        m.S[j].set_value(h["S"][j])
+        m.q[j].set_value(h["q"][j])
+        if not m.r[j].fixed:
+            m.r[j].set_value(int(h["r"][j]))
+        m.u[j].set_value(h["pos"][j])
+    m.C.set_value(h["C"])
+    for k, j in p.start_arcs:
+        m.xs[k, j].set_value(int(h["first"].get(k) == j))
+    for i, j in p.arcs:
+        m.x[i, j].set_value(int(h["succ"].get(i) == j))
+    rank = {t: i for o in h["orders"].values() for i, t in enumerate(o)}
+    for i, j in m.P:
+        m.o[i, j].set_value(int(rank[i] < rank[j]))
+    return True
+
+
+def _extract(m: pyo.ConcreteModel, p: Prep) -> Any:
+    on = lambda var: var.value is not None and var.value > 0.5  # noqa: E731
+    succ = {i: j for i, j in p.arcs if on(m.x[i, j])}
+    seqs = []
+    for k in range(p.k):
+        first = [j for kk, j in p.start_arcs if kk == k and on(m.xs[k, j])]
+        seq: list[int] = []
+        cur = first[0] if first else None
+        while cur is not None and len(seq) <= p.n:
+            seq.append(cur)
+            cur = succ.get(cur)
+        seqs.append(seq)
+    resupplied = {j for j in range(p.n) if on(m.r[j])}
+    orders = {}
+    for s, ms in p.stations.items():
+        before = {(i, j): on(m.o[i, j]) for i, j in itertools.combinations(sorted(ms), 2)}
+        # rank by how many station mates go after each task (a total order by the o variables)
+        key = {t: -sum(before.get((t, u), False) or not before.get((u, t), True)
+                       for u in ms if u != t) for t in ms}
+        orders[s] = sorted(ms, key=lambda t: (key[t], t))
+    return plan_from_decisions(p.inst, seqs, resupplied, orders)
+
+
+def _solver(params: ExactParams, dl: Deadline, warm: bool) -> Highs:
+    opt = Highs()
+    opt.config.time_limit = max(0.05, dl.remaining())
+    opt.config.stream_solver = params.log
+    opt.config.load_solution = False
+    opt.config.warmstart = warm
+    # the objective is integral at every vertex with integral times: a gap below 1 proves it
+    opt.highs_options = {"threads": params.threads, "mip_abs_gap": 1 - 1e-4,
+                         "mip_rel_gap": 0.0, "random_seed": 0}
+    return opt
+
+
+def solve_milp(inst: Instance, params: ExactParams) -> Result:
+    """Minimise the makespan with the MILP within ``params.time_limit`` seconds (whole call)."""
+    dl = Deadline.start(params.time_limit)
+    if inst.n_tasks == 0:
+        return empty_result(METHOD, inst, dl)
+    p = prepare(inst, params.warm_start)
+    if p.infeasible is not None:
+        return infeasible_result(METHOD, p.infeasible, dl, {"proof": "time windows"})
+    try:
+        m = build(p, dl)
+    except BuildTimeout:
+        return build_result(METHOD, p, dl, None, False, None, None,
+                            {"build": "timeout"}, "time limit reached while building the model")
+    warm = _warm(m, p)
+    build_s = dl.elapsed()
+    opt = _solver(params, dl, warm)
+    res = opt.solve(m)
+    tc = res.termination_condition
+    stats: dict[str, Any] = {
+        "solver_status": str(tc.name), "n_vars": m.nvariables(),
+        "n_constraints": m.nconstraints(), "threads": params.threads,
+        "interface": "appsi_highs", "warm_start_passed": warm, "build_s": round(build_s, 4),
+        **_highs_info(opt),
+    }
+    if tc == TerminationCondition.infeasible:
+        return infeasible_result(METHOD, "HiGHS proved that no plan meets every deadline + tau "
+                                 "and stock limit", dl, stats)
+    bound = res.best_objective_bound
+    bound = None if bound is None or not math.isfinite(bound) else float(bound)
+    objective = res.best_feasible_objective
+    plan = None
+    if objective is not None and math.isfinite(objective):
+        res.solution_loader.load_vars()
+        plan = _extract(m, p)
+    # optimality is settled in build_result: the evaluated makespan meets ceil(bound)
+    return build_result(METHOD, p, dl, plan, False, objective, bound, stats)
+
+
+def _highs_info(opt: Highs) -> dict[str, Any]:
+    """Node count and gap from the underlying highspy object (no public accessor in appsi)."""
+    h = getattr(opt, "_solver_model", None)
+    if h is None:
+        return {}
+    info = h.getInfo()
+    return {"nodes": int(info.mip_node_count), "simplex_iterations": int(info.simplex_iteration_count),
+            "highs_gap": float(info.mip_gap), "highs_runtime_s": float(h.getRunTime())}
