@@ -1,9 +1,241 @@
-"""Placeholder: this command group is being built (see the open issues)."""
+"""``agvbench channel analytic | montecarlo | trace``: the contention channel (DESIGN s. 8)."""
 
 from __future__ import annotations
 
+import csv
+import functools
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, ParamSpec, TypeVar
+
+import numpy as np
 import typer
+from rich.table import Table
+
+from bench.channel_repro import Row, analytic_rows, montecarlo_row, plot_fig4
+from bench.cli_common import console, emit_json, fail
+from instances.errors import InputError
+from sim.channel import ChannelConfig, generate_trace, p_success
+from sim.trace_io import save_trace
+
+P = ParamSpec("P")
+R = TypeVar("R")
+
+channel_app = typer.Typer(
+    name="channel",
+    help="Contention-based multi-link ALOHA uplink: closed form, Monte Carlo, traces.",
+    no_args_is_help=True,
+)
+
+ChannelsOpt = Annotated[int, typer.Option("--channels", "-C", help="Orthogonal channels C >= 1.")]
+SelectOpt = Annotated[
+    str, typer.Option("--select", "-S", help="Copies per packet S (1 <= S <= C); list: 1,2,4.")
+]
+IntervalOpt = Annotated[
+    str,
+    typer.Option("--interval", "-D", help="Transmit interval D >= 1 (P_t = 1/D); list: 1,2,10."),
+]
+AgentsOpt = Annotated[
+    str, typer.Option("--agents", "-K", help="Fleet sizes: K, A:B (inclusive), A:B:STEP or K1,K2.")
+]
+SigmaOpt = Annotated[float, typer.Option("--sigma", help="Per-copy error probability in [0, 1].")]
+AccessOpt = Annotated[
+    str,
+    typer.Option(
+        "--access", help="bernoulli (transmit w.p. 1/D per slot) or periodic (every D slots)."
+    ),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print the rows as one JSON list.")]
+
+
+def _guard(fn: Callable[P, R]) -> Callable[P, R]:
+    """Bad input -> one line on stderr, exit 2 (independent of the top-level guard)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
+        try:
+            return fn(*args, **kwargs)
+        except InputError as e:
+            fail(e.one_line())
+        raise AssertionError("unreachable")
+
+    return wrapper
+
+
+def parse_int_list(text: str, flag: str, lo: int = 1) -> list[int]:
+    """``"5"``, ``"1:10"``, ``"10:100:10"``, ``"2,5,10"`` (mixable: ``"1:4,8"``) -> ints."""
+    out: list[int] = []
+    for part in (p.strip() for p in text.split(",")):
+        m = re.fullmatch(r"(\d+)(?::(\d+)(?::(\d+))?)?", part)
+        if not m:
+            raise InputError(f"expected K, A:B, A:B:STEP or K1,K2; got {text!r}", field=flag)
+        a = int(m.group(1))
+        b = int(m.group(2)) if m.group(2) else a
+        step = int(m.group(3)) if m.group(3) else 1
+        if step < 1 or b < a:
+            raise InputError(f"empty or backwards range {part!r}", field=flag)
+        out.extend(range(a, b + 1, step))
+    if min(out) < lo:
+        raise InputError(f"values must be >= {lo}, got {min(out)}", field=flag)
+    return list(dict.fromkeys(out))
+
+
+def _configs(
+    channels: int, select: str, interval: str, sigma: float, access: str
+) -> list[ChannelConfig]:
+    selects = parse_int_list(select, "--select")
+    intervals = parse_int_list(interval, "--interval")
+    cfgs: list[ChannelConfig] = []
+    for d in intervals:
+        for s in selects:
+            try:
+                cfgs.append(ChannelConfig(channels, s, d, sigma, access))  # type: ignore[arg-type]
+            except InputError as e:
+                flag = {"select": "--select", "channels": "--channels", "interval": "--interval"}
+                raise InputError(str(e), field=flag.get(e.field or "", f"--{e.field}")) from None
+    return cfgs
+
+
+def _table(rows: list[Row], title: str, stderr: bool = False) -> None:
+    t = Table(title=title)
+    cols = ["agents", "channels", "select", "interval", "sigma", "p_success", "throughput"]
+    if stderr:
+        cols += ["stderr", "p_closed"]
+    for c in cols:
+        t.add_column(c, justify="right")
+    for r in rows:
+        t.add_row(*(f"{r[c]:.6g}" if isinstance(r[c], float) else str(r[c]) for c in cols))
+    console.print(t)
+
+
+def _write_csv(rows: list[Row], path: Path) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+@channel_app.command()
+@_guard
+def analytic(
+    channels: ChannelsOpt = 60,
+    select: SelectOpt = "1",
+    interval: IntervalOpt = "2",
+    agents: AgentsOpt = "1:100",
+    sigma: SigmaOpt = 0.0,
+    json_out: JsonOpt = False,
+    csv_path: Annotated[
+        Path | None, typer.Option("--csv", help="Also write the rows to this CSV.")
+    ] = None,
+    plot: Annotated[
+        Path | None,
+        typer.Option(
+            "--plot",
+            help="Draw Fig. 4 panels to this PNG: (a) throughput vs K per D (first S), "
+            "(b) P_success vs K per S and (c) throughput vs K per S (first D).",
+        ),
+    ] = None,
+) -> None:
+    """Closed-form P_success and throughput eta = K P_success over a grid of K, S, D."""
+    cfgs = _configs(channels, select, interval, sigma, "bernoulli")
+    ks = parse_int_list(agents, "--agents")
+    rows = analytic_rows(cfgs, ks)
+    if csv_path is not None:
+        _write_csv(rows, csv_path)
+    if plot is not None:
+        s0, d0 = cfgs[0].select, cfgs[0].interval
+        plot_fig4(
+            [r for r in rows if r["select"] == s0],
+            [r for r in rows if r["interval"] == d0],
+            plot,
+        )
+    if json_out:
+        emit_json(rows)
+    else:
+        _table(rows, f"closed form, C={channels}, sigma={sigma:g}")
+
+
+@channel_app.command()
+@_guard
+def montecarlo(
+    channels: ChannelsOpt = 60,
+    select: SelectOpt = "1",
+    interval: IntervalOpt = "2",
+    agents: AgentsOpt = "10",
+    sigma: SigmaOpt = 0.0,
+    access: AccessOpt = "bernoulli",
+    slots: Annotated[
+        int, typer.Option("--slots", help="Simulated slots per point (>= 2).")
+    ] = 100_000,
+    seed: Annotated[
+        int, typer.Option("--seed", help="Seed; each point uses (seed, C, S, D, K).")
+    ] = 0,
+    json_out: JsonOpt = False,
+) -> None:
+    """Monte Carlo estimate of P_success with its standard error, next to the closed form."""
+    if slots < 2:
+        raise InputError(f"must be >= 2, got {slots}", field="--slots")
+    if seed < 0:
+        raise InputError(f"must be >= 0, got {seed}", field="--seed")
+    cfgs = _configs(channels, select, interval, sigma, access)
+    rows = [
+        montecarlo_row(c, k, slots, seed) for c in cfgs for k in parse_int_list(agents, "--agents")
+    ]
+    if json_out:
+        emit_json(rows)
+    else:
+        _table(rows, f"Monte Carlo, {slots} slots, seed {seed}, access={access}", stderr=True)
+
+
+@channel_app.command()
+@_guard
+def trace(
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="Trace file to write: .npz or .csv.")
+    ],
+    channels: ChannelsOpt = 60,
+    select: Annotated[int, typer.Option("--select", "-S", help="Copies per packet S.")] = 1,
+    interval: Annotated[int, typer.Option("--interval", "-D", help="Transmit interval D.")] = 2,
+    agents: Annotated[int, typer.Option("--agents", "-K", help="Fleet size K.")] = 10,
+    sigma: SigmaOpt = 0.0,
+    access: AccessOpt = "bernoulli",
+    slots: Annotated[int, typer.Option("--slots", help="Slots in the trace (>= 1).")] = 10_000,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the trace.")] = 0,
+    json_out: JsonOpt = False,
+) -> None:
+    """Generate a seeded reception trace (slots x AGVs) and save it for --trace replay."""
+    if output.suffix.lower() not in (".npz", ".csv"):
+        raise InputError(f"must end in .npz or .csv, got {output.name!r}", field="--output")
+    if seed < 0:
+        raise InputError(f"must be >= 0, got {seed}", field="--seed")
+    cfg = _configs(channels, str(select), str(interval), sigma, access)[0]
+    for flag, v in (("--agents", agents), ("--slots", slots)):
+        if v < 1:
+            raise InputError(f"must be >= 1, got {v}", field=flag)
+    tr = generate_trace(cfg, agents, slots, np.random.default_rng(seed))
+    try:
+        save_trace(tr, output, channel=cfg, seed=seed)
+    except OSError as e:
+        raise InputError(f"cannot write {output}: {e.strerror}", field="--output") from None
+    summary = {
+        "path": str(output),
+        "agents": agents,
+        "slots": slots,
+        "seed": seed,
+        "channel": cfg.spec(),
+        "uplink_rate": float(tr.ok.mean()),
+        "p_success": p_success(cfg, agents),
+    }
+    if json_out:
+        emit_json(summary)
+    else:
+        console.print(
+            f"wrote {output}: {slots} slots x {agents} AGVs, {cfg.spec()}, seed {seed}; "
+            f"uplink rate {summary['uplink_rate']:.4f} (closed form {summary['p_success']:.4f})"
+        )
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to the main app."""
+    """Add ``agvbench channel ...`` to the main app."""
+    app.add_typer(channel_app, name="channel")

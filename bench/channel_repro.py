@@ -1,0 +1,287 @@
+"""Reproduction of the paper's Section 4 channel claims from the closed form (Fig. 4).
+
+``python -m bench.channel_repro [--plot docs/results/channel_fig4.png] [--mc-slots N]``
+prints the markdown tables of ``docs/results/channel.md``:
+
+1. for C = 60, D = 2, the first K at which single-link (S = 1) throughput exceeds S > 1
+   (the paper: K = 72), with the large-C approximation explaining the number;
+2. the throughput-optimal interval D for C = S = 1 as K varies (the paper: larger D helps at
+   high load);
+3. a Monte Carlo check of the closed form around the crossover.
+
+Also the helpers the ``agvbench channel`` CLI uses: grid rows and the Fig. 4 plot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sim.channel import ChannelConfig, montecarlo, p_success, throughput
+
+Row = dict[str, Any]
+
+
+def analytic_row(cfg: ChannelConfig, k: int) -> Row:
+    """One ``--json`` row of ``agvbench channel analytic``."""
+    p = p_success(cfg, k)
+    return {
+        "agents": k,
+        "channels": cfg.channels,
+        "select": cfg.select,
+        "interval": cfg.interval,
+        "sigma": cfg.sigma,
+        "p_success": p,
+        "throughput": k * p,
+    }
+
+
+def analytic_rows(cfgs: Iterable[ChannelConfig], agents: Sequence[int]) -> list[Row]:
+    return [analytic_row(cfg, k) for cfg in cfgs for k in agents]
+
+
+def montecarlo_row(cfg: ChannelConfig, k: int, n_slots: int, seed: int) -> Row:
+    """Monte Carlo row; the generator is seeded by (seed, C, S, D, K), so a point's estimate
+    does not depend on the rest of the grid."""
+    rng = np.random.default_rng([seed, cfg.channels, cfg.select, cfg.interval, k])
+    p_hat, se = montecarlo(cfg, k, n_slots, rng)
+    return {
+        "agents": k,
+        "channels": cfg.channels,
+        "select": cfg.select,
+        "interval": cfg.interval,
+        "sigma": cfg.sigma,
+        "p_success": p_hat,
+        "throughput": k * p_hat,
+        "stderr": se,
+        "p_closed": p_success(cfg, k),
+    }
+
+
+# ---------------------------------------------------------------- crossover
+
+
+def crossover(cfg_single: ChannelConfig, cfg_multi: ChannelConfig, k_max: int = 2000) -> int | None:
+    """First K >= 2 at which ``cfg_single`` throughput strictly exceeds ``cfg_multi``'s."""
+    for k in range(2, k_max + 1):
+        if throughput(cfg_single, k) > throughput(cfg_multi, k):
+            return k
+    return None
+
+
+def stays_ahead(cfg_single: ChannelConfig, cfg_multi: ChannelConfig, k0: int, k1: int) -> bool:
+    """True iff single-link stays ahead from k0 to k1 (one crossing, not an oscillation)."""
+    return all(throughput(cfg_single, k) >= throughput(cfg_multi, k) for k in range(k0, k1 + 1))
+
+
+def approx_p(select: int, load: float, sigma: float = 0.0) -> float:
+    """Large-C approximation of P_success / P_t: each copy is good with probability
+    ~ (1-sigma) e^(-S G), G = P_t (K-1) / C the others' attempts per channel, and copies are
+    almost independent: P_success / P_t ~ 1 - (1 - (1-sigma) e^(-S G))^S."""
+    return 1.0 - (1.0 - (1.0 - sigma) * math.exp(-select * load)) ** select
+
+
+def approx_crossover_load(select: int, sigma: float = 0.0) -> float:
+    """G* > 0 solving approx_p(1, G) = approx_p(S, G) (bisection); K* ~ 1 + C D G*.
+    For S = 2, sigma = 0 it is ln((1+sqrt 5)/2) = 0.4812."""
+    lo, hi = 1e-9, 50.0
+    f = lambda g: approx_p(1, g, sigma) - approx_p(select, g, sigma)  # noqa: E731
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if f(mid) > 0:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+def crossover_table(
+    channels: int = 60, interval: int = 2, selects: Sequence[int] = (2, 3, 4, 5, 6, 8)
+) -> str:
+    single = ChannelConfig(channels, 1, interval)
+    lines = [
+        "| S | first K with eta(S=1) > eta(S) | approx 1 + C D G* | G* "
+        "| eta(S=1) at K* | eta(S) at K* | paper |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for s in selects:
+        multi = ChannelConfig(channels, s, interval)
+        k = crossover(single, multi)
+        assert k is not None and stays_ahead(single, multi, k, 1000)
+        g = approx_crossover_load(s)
+        lines.append(
+            f"| {s} | {k} | {1 + channels * interval * g:.1f} | {g:.4f} | "
+            f"{throughput(single, k):.3f} | {throughput(multi, k):.3f} | "
+            f"{'72' if s == 2 else '-'} |"
+        )
+    return "\n".join(lines)
+
+
+def crossover_sensitivity() -> str:
+    """What it would take to see the S = 1 vs S = 2 crossover at K = 72."""
+    lines = ["| setting | crossover K (S=1 vs S=2) |", "|---|---|"]
+    for sigma in (0.0, 0.1, 0.2, 0.3, 0.35):
+        k = crossover(ChannelConfig(60, 1, 2, sigma), ChannelConfig(60, 2, 2, sigma))
+        lines.append(f"| C=60, D=2, sigma={sigma:g} | {k} |")
+    for c in (72, 74):
+        k = crossover(ChannelConfig(c, 1, 2), ChannelConfig(c, 2, 2))
+        lines.append(f"| C={c}, D=2, sigma=0 | {k} |")
+    k = crossover(ChannelConfig(60, 1, 3), ChannelConfig(60, 2, 3))
+    lines.append(f"| C=60, D=3, sigma=0 | {k} |")
+    return "\n".join(lines)
+
+
+def peak_table(channels: int = 60, interval: int = 2, selects: Sequence[int] = (1, 2, 3, 4)) -> str:
+    """K maximising eta for each S: where each curve of Fig. 4(c) turns down."""
+    lines = ["| S | K maximising eta | max eta |", "|---|---|---|"]
+    for s in selects:
+        cfg = ChannelConfig(channels, s, interval)
+        k = max(range(1, 1001), key=lambda n: throughput(cfg, n))
+        lines.append(f"| {s} | {k} | {throughput(cfg, k):.3f} |")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- optimal interval
+
+
+def best_interval(n_agents: int, channels: int = 1, select: int = 1, d_max: int = 2000) -> int:
+    """argmax over D in 1..d_max of eta (smallest D on ties)."""
+    return max(
+        range(1, d_max + 1),
+        key=lambda d: (throughput(ChannelConfig(channels, select, d), n_agents), -d),
+    )
+
+
+def optimal_interval_table(agents: Sequence[int] = (2, 5, 10, 20, 30, 40, 60, 80, 100)) -> str:
+    lines = [
+        "| K | D* (C=S=1) | eta at D* | eta at D=2 | eta at D=25 | eta at D=100 |",
+        "|---|---|---|---|---|---|",
+    ]
+    for k in agents:
+        d = best_interval(k)
+        eta = [throughput(ChannelConfig(1, 1, x), k) for x in (d, 2, 25, 100)]
+        lines.append(f"| {k} | {d} | " + " | ".join(f"{e:.4f}" for e in eta) + " |")
+    return "\n".join(lines)
+
+
+def interval_sweep_table(
+    n_agents: int = 60, intervals: Sequence[int] = (1, 2, 5, 10, 25, 40, 60, 80, 120, 240)
+) -> str:
+    lines = [f"| D | eta (C=S=1, K={n_agents}) | P_success |", "|---|---|---|"]
+    for d in intervals:
+        cfg = ChannelConfig(1, 1, d)
+        lines.append(f"| {d} | {throughput(cfg, n_agents):.4f} | {p_success(cfg, n_agents):.5f} |")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- Monte Carlo check
+
+
+def montecarlo_table(n_slots: int, seed: int = 0) -> str:
+    lines = [
+        "| K | S | closed-form P_success | Monte Carlo | stderr | z |",
+        "|---|---|---|---|---|---|",
+    ]
+    for k in (40, 58, 72):
+        for s in (1, 2, 3):
+            r = montecarlo_row(ChannelConfig(60, s, 2), k, n_slots, seed)
+            z = (r["p_success"] - r["p_closed"]) / r["stderr"]
+            cells = (r["p_closed"], r["p_success"], r["stderr"])
+            lines.append(
+                f"| {k} | {s} | " + " | ".join(f"{c:.5f}" for c in cells) + f" | {z:+.2f} |"
+            )
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- Fig. 4
+
+
+def plot_fig4(
+    panel_a: Sequence[Row], panel_bc: Sequence[Row], path: str | Path, title: str = ""
+) -> None:
+    """The paper's Fig. 4 (per its caption): (a) throughput vs K, one curve per D;
+    (b) P_success vs K, one curve per S; (c) throughput vs K, one curve per S."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(15, 4.2), layout="constrained")
+    axes = fig.subplots(1, 3)
+    panels = (
+        (axes[0], panel_a, "interval", "throughput", "D", "(a) throughput vs K for several D"),
+        (
+            axes[1],
+            panel_bc,
+            "select",
+            "p_success",
+            "S",
+            "(b) success probability vs K for several S",
+        ),
+        (axes[2], panel_bc, "select", "throughput", "S", "(c) throughput vs K for several S"),
+    )
+    for ax, rows, group, metric, label, head in panels:
+        _curves(ax, rows, group, metric, label)
+        ax.set_title(head + _fixed(rows, group), fontsize=10)
+        ax.set_xlabel("number of AGVs K")
+        ax.set_ylabel("throughput (packets/slot)" if metric == "throughput" else "P_success")
+        ax.grid(alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    fig.savefig(str(path), dpi=120)
+
+
+def _curves(ax: Any, rows: Sequence[Row], group: str, metric: str, label: str) -> None:
+    for value in sorted({r[group] for r in rows}):
+        pts = sorted((r["agents"], r[metric]) for r in rows if r[group] == value)
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], label=f"{label}={value}")
+    ax.legend(fontsize=8)
+
+
+def _fixed(rows: Sequence[Row], group: str) -> str:
+    """The parameters held fixed in a panel, for its title."""
+    keys = [k for k in ("channels", "select", "interval", "sigma") if k != group]
+    names = {"channels": "C", "select": "S", "interval": "D", "sigma": "sigma"}
+    parts = []
+    for k in keys:
+        vals = sorted({r[k] for r in rows})
+        if len(vals) == 1:
+            parts.append(f"{names[k]}={vals[0]:g}")
+    return "\n" + ", ".join(parts) if parts else ""
+
+
+def paper_fig4(path: str | Path) -> None:
+    """Fig. 4 with the paper's settings: (a) C=S=1, D in {1,2,5,10,25,50}; (b), (c) C=60,
+    D=2, S in {1,...,4}; K = 1..150."""
+    agents = list(range(1, 151))
+    a = analytic_rows((ChannelConfig(1, 1, d) for d in (1, 2, 5, 10, 25, 50)), agents)
+    bc = analytic_rows((ChannelConfig(60, s, 2) for s in (1, 2, 3, 4)), agents)
+    plot_fig4(a, bc, path)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--plot", help="also draw the paper's Fig. 4 to this PNG")
+    ap.add_argument("--mc-slots", type=int, default=200_000, help="Monte Carlo slots per point")
+    args = ap.parse_args(argv)
+    print("### Crossover: C = 60, D = 2, sigma = 0\n")
+    print(crossover_table())
+    print("\n### Throughput peaks, C = 60, D = 2\n")
+    print(peak_table())
+    print("\n### What would move the S=1 vs S=2 crossover to K = 72\n")
+    print(crossover_sensitivity())
+    print("\n### Throughput-optimal D for C = S = 1\n")
+    print(optimal_interval_table())
+    print("\n### Throughput vs D at K = 60, C = S = 1\n")
+    print(interval_sweep_table())
+    print(f"\n### Monte Carlo check (C = 60, D = 2, {args.mc_slots} slots, seed 0)\n")
+    print(montecarlo_table(args.mc_slots))
+    if args.plot:
+        paper_fig4(args.plot)
+        print(f"\nFig. 4 written to {args.plot}")
+
+
+if __name__ == "__main__":
+    main()
