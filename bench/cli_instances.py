@@ -48,6 +48,11 @@ def one_line_errors(fn: Callable[P, R]) -> Callable[P, R]:
     return wrapper
 
 
+def say(text: str) -> None:
+    """A plain line on stdout: no rich markup, no wrapping of long paths."""
+    console.print(text, soft_wrap=True, markup=False, highlight=False)
+
+
 def _h(name: str) -> str:
     """Help text of a generator flag: the GeneratorConfig field's own description."""
     desc = GeneratorConfig.model_fields[name].description or name
@@ -154,7 +159,7 @@ def generate_cmd(
         print(text, end="")
         return
     write_atomic(output, text)
-    console.print(
+    say(
         f"wrote {output}: {inst.n_agents} AGVs, {inst.n_tasks} tasks, "
         f"{len(inst.batches)} batches, {inst.width}x{inst.height}"
     )
@@ -251,7 +256,7 @@ def validate_cmd(
     without times is evaluated first. A plan with violations exits 1.
     """
     inst = load_instance(file)
-    console.print(
+    say(
         f"{file}: valid instance ({inst.n_agents} AGVs, {inst.n_tasks} tasks, "
         f"{inst.width}x{inst.height})"
     )
@@ -270,11 +275,11 @@ def validate_cmd(
         sched, source = evaluate(inst, data.plan), "evaluated times"
     problems = validate_schedule(inst, sched)
     if not problems:
-        console.print(f"{plan}: valid plan ({source}), makespan {sched.makespan}")
+        say(f"{plan}: valid plan ({source}), makespan {sched.makespan}")
         return 0
-    console.print(f"{plan}: {len(problems)} violation(s) ({source}):")
+    say(f"{plan}: {len(problems)} violation(s) ({source}):")
     for p in problems:
-        console.print(f"  {p}", markup=False, highlight=False)
+        say(f"  {p}")
     return 1
 
 
@@ -329,12 +334,12 @@ def evaluate_cmd(
     if len(sched.times) > 40:
         console.print(f"... {len(sched.times) - 40} more tasks (use --json for all)")
     verdict = "feasible" if sched.feasible else "INFEASIBLE"
-    console.print(
+    say(
         f"makespan {sched.makespan}, {verdict}, total tardiness "
         f"{sched.total_tardiness}, total wait {sched.total_wait}"
     )
     for v in (*sched.violations, *sched.deadlock):
-        console.print(f"  {v}", markup=False, highlight=False)
+        say(f"  {v}")
 
 
 def register(app: typer.Typer) -> None:

@@ -11,7 +11,7 @@ import typer
 from rich.table import Table
 
 from bench.cli_common import console, emit_json, fail
-from bench.cli_instances import one_line_errors
+from bench.cli_instances import one_line_errors, say
 from instances.errors import InputError
 from instances.evaluate import evaluate
 from instances.io import load_instance, load_plan, save_plan
@@ -158,7 +158,7 @@ def print_summary(inst: Instance, res: Result) -> None:
         table.add_row(k, str(v))
     console.print(table)
     if res.message:
-        console.print(res.message, markup=False, highlight=False)
+        say(res.message)
 
 
 def solve_cmd(
@@ -207,7 +207,7 @@ def solve_cmd(
     else:
         print_summary(inst, res)
         if output is not None:
-            console.print(
+            say(
                 f"plan written to {output}"
                 if res.plan is not None
                 else f"no plan to write to {output}"

@@ -1,0 +1,60 @@
+"""CLI test helpers: run ``bench.cli.main`` in-process and capture what the user would see."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+SETS = Path(__file__).resolve().parents[2] / "instances" / "sets"
+
+
+@dataclass(frozen=True)
+class CliRun:
+    code: int
+    out: str
+    err: str
+
+    def json(self) -> Any:
+        return json.loads(self.out)
+
+
+Runner = Callable[..., CliRun]
+
+
+@pytest.fixture
+def cli(capsys: pytest.CaptureFixture[str]) -> Runner:
+    """``cli("inspect", path, "--json")`` -> exit code, stdout, stderr of ``agvbench``."""
+    from bench.cli import main
+
+    def run(*argv: object) -> CliRun:
+        capsys.readouterr()
+        code = main([str(a) for a in argv])
+        cap = capsys.readouterr()
+        return CliRun(code, cap.out, cap.err)
+
+    return run
+
+
+@pytest.fixture
+def small_file() -> Path:
+    return SETS / "small" / "small-s0-k2-m4.json"
+
+
+@pytest.fixture
+def paper_file() -> Path:
+    return SETS / "paper" / "paper-s0-k10.json"
+
+
+def assert_one_line_error(run: CliRun, *needles: str) -> None:
+    """Exit 2, exactly one line on stderr naming the problem, never a traceback."""
+    assert run.code == 2, (run.code, run.err)
+    lines = run.err.strip().splitlines()
+    assert len(lines) == 1, run.err
+    assert "Traceback" not in run.err and "Traceback" not in run.out
+    for n in needles:
+        assert n in lines[0], (n, lines[0])
