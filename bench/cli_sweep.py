@@ -1,9 +1,162 @@
-"""Placeholder: this command group is being built (see the open issues)."""
+"""``agvbench sweep`` and ``agvbench report``: run named sweeps into the results store, and
+turn the store into CSV/markdown tables, PNG figures and the reproduction section."""
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+from typing import Annotated
+
 import typer
+from rich.table import Table
+
+from bench.cli_common import console, emit_json, fail
+from bench.store import DEFAULT_DB
+from instances.errors import InputError
+
+DEFAULT_OUT = Path("results") / "report"
+
+
+def _list_sweeps(as_json: bool) -> None:
+    from bench.runner import unique
+    from bench.sweeps import SWEEPS, expand, get_sweep
+
+    rows = []
+    for name, (desc, _) in SWEEPS.items():
+        quick = len(unique(expand(get_sweep(name, quick=True))))
+        full = len(unique(expand(get_sweep(name))))
+        rows.append({"name": name, "description": desc, "runs_quick": quick, "runs_full": full})
+    if as_json:
+        emit_json(rows)
+        return
+    table = Table(title="Named sweeps")
+    for col in ("name", "runs (quick)", "runs (full)", "description"):
+        table.add_column(col)
+    for r in rows:
+        table.add_row(
+            str(r["name"]), str(r["runs_quick"]), str(r["runs_full"]), str(r["description"])
+        )
+    console.print(table)
+
+
+def _print_report(files: object) -> None:
+    from bench.report import ReportFiles
+
+    assert isinstance(files, ReportFiles)
+    for p in [*files.markdown, *files.csv, *files.png]:
+        console.print(f"wrote {p}")
+    if files.reproduction is not None:
+        console.print(f"wrote {files.reproduction}")
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to the main app."""
+    """Add ``sweep`` and ``report`` to the main app."""
+
+    @app.command()
+    def sweep(
+        name: Annotated[str | None, typer.Argument(help="Sweep to run (see --list).")] = None,
+        quick: Annotated[
+            bool, typer.Option("--quick", help="Small version: each <= ~2 min.")
+        ] = False,
+        workers: Annotated[
+            int,
+            typer.Option(
+                "--workers", help="Local worker processes (0 = all cores; 1 = this process)."
+            ),
+        ] = 0,
+        scheduler: Annotated[
+            str | None,
+            typer.Option(
+                "--scheduler", help="Dask scheduler tcp://HOST:PORT instead of the local pool."
+            ),
+        ] = None,
+        db: Annotated[Path, typer.Option("--db", help="SQLite results file.")] = DEFAULT_DB,
+        out: Annotated[
+            Path,
+            typer.Option(
+                "--out", help="Report directory (CSV, markdown, PNG), written after the sweep."
+            ),
+        ] = DEFAULT_OUT,
+        list_: Annotated[
+            bool, typer.Option("--list", help="List the named sweeps and exit.")
+        ] = False,
+        no_report: Annotated[bool, typer.Option("--no-report", help="Skip the report.")] = False,
+        as_json: Annotated[
+            bool,
+            typer.Option("--json", help="Last line printed: {planned, done, new, failed} as JSON."),
+        ] = False,
+    ) -> None:
+        """Run a named sweep; finished runs are skipped, so an interrupted sweep resumes."""
+        if list_:
+            _list_sweeps(as_json)
+            return
+        if name is None:
+            fail("NAME: give a sweep name (or --list)")
+            return
+        if workers < 0:
+            fail("--workers: must be >= 0")
+        from bench.report import write_report
+        from bench.runner import run_sweep
+        from bench.store import Store
+        from bench.sweeps import get_sweep
+
+        try:  # reported here: the shared guard's click workaround can mask InputError
+            spec = get_sweep(name, quick=quick)
+        except InputError as e:
+            fail(e.one_line())
+        with Store(db) as store:
+            summary = run_sweep(
+                spec,
+                store,
+                workers=workers or os.cpu_count() or 1,
+                scheduler=scheduler,
+                progress=True,
+            )
+            if not no_report:
+                files = write_report(store, out)
+                if not as_json:
+                    _print_report(files)
+        if as_json:
+            emit_json(summary.to_json())
+        else:
+            console.print(
+                f"{name} ({spec.variant}): planned {summary.planned}, done "
+                f"{summary.done}, new {summary.new}, failed {summary.failed} "
+                f"in {summary.elapsed_s:.1f} s; results in {db}"
+            )
+
+    @app.command()
+    def report(
+        db: Annotated[Path, typer.Option("--db", help="SQLite results file.")] = DEFAULT_DB,
+        out: Annotated[Path, typer.Option("--out", help="Output directory.")] = DEFAULT_OUT,
+        reproduction: Annotated[
+            Path | None,
+            typer.Option(
+                "--reproduction",
+                help="Also write the reproduction section here (docs/results/reproduction.md).",
+            ),
+        ] = None,
+        as_json: Annotated[
+            bool, typer.Option("--json", help="Print the written paths as JSON.")
+        ] = False,
+    ) -> None:
+        """Write per-sweep CSV + markdown (mean and 95% CI over seeds), PNG figures and the
+        reproduction section from the results store."""
+        if not db.is_file():
+            fail(f"--db: {db}: no such results file")
+        from bench.report import write_report
+        from bench.store import Store
+
+        with Store(db) as store:
+            files = write_report(store, out, reproduction=reproduction)
+        if as_json:
+            emit_json(
+                {
+                    "csv": [str(p) for p in files.csv],
+                    "markdown": [str(p) for p in files.markdown],
+                    "png": [str(p) for p in files.png],
+                    "reproduction": str(files.reproduction),
+                }
+            )
+        else:
+            _print_report(files)

@@ -1,0 +1,222 @@
+"""Execute planned runs on a local process pool or a Dask cluster, recording each in the store.
+
+The parent process is the only writer: workers compute and send back an
+:class:`~bench.store.Outcome`; the parent commits it at once. Runs already ``done`` in the
+store are skipped, so a sweep interrupted at any point (even ``kill -9``) resumes where it
+stopped; a failed run is retried on the next invocation. A run that raises is caught in the
+worker and recorded ``failed`` with its traceback; the sweep goes on.
+
+Backends give identical results because every run is a pure function of (kind, config, seed):
+
+- ``workers=1`` runs in this process (no pool);
+- ``workers>1`` uses a ``concurrent.futures.ProcessPoolExecutor`` (``forkserver`` start, so
+  no thread of the parent is forked);
+- ``scheduler="tcp://HOST:PORT"`` submits to a Dask ``distributed`` scheduler (the workers
+  need this package installed: ``pip install -e '.[distributed]'``).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import socket
+import time
+import traceback
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from typing import Any
+
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    ProgressColumn,
+    Task,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+from rich.text import Text
+
+from bench.store import Outcome, Store, code_version
+from bench.sweeps import RunSpec, Sweep, expand
+
+Job = tuple[str, str, dict[str, Any], int]  # key, kind, config, seed
+
+
+def execute_one(key: str, kind: str, config: dict[str, Any], seed: int) -> Outcome:
+    """Run one job in a worker; never raises (a failure becomes a ``failed`` outcome)."""
+    from bench.runs import run
+
+    started = time.time()
+    host = f"{socket.gethostname()}:{os.getpid()}"
+    try:
+        metrics = run(kind, config, seed)
+        return Outcome(key, "done", metrics, None, host, started, time.time())
+    except Exception as exc:  # recorded, not raised: the sweep goes on
+        tb = traceback.format_exc(limit=8)
+        error = f"{type(exc).__name__}: {exc}\n{tb}"
+        return Outcome(key, "failed", {}, error, host, started, time.time())
+
+
+@dataclass(frozen=True)
+class Summary:
+    """``planned`` distinct runs; ``done`` of them finished in the store; ``new`` finished in
+    this invocation; ``failed`` of them whose latest attempt failed."""
+
+    planned: int
+    done: int
+    new: int
+    failed: int
+    elapsed_s: float
+
+    def to_json(self) -> dict[str, int]:
+        return {"planned": self.planned, "done": self.done, "new": self.new, "failed": self.failed}
+
+
+class RateColumn(ProgressColumn):
+    """Runs per second since the start."""
+
+    def render(self, task: Task) -> Text:
+        elapsed = task.elapsed or 0.0
+        rate = task.completed / elapsed if elapsed > 0 else 0.0
+        return Text(
+            f"{rate:.2f} runs/s" if rate >= 0.1 else f"{60 * rate:.1f} runs/min",
+            style="progress.data.speed",
+        )
+
+
+def make_progress(enabled: bool) -> Progress:
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        RateColumn(),
+        TextColumn("elapsed"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        TextColumn("{task.fields[failed]} failed"),
+        console=Console(stderr=True),
+        disable=not enabled,
+        transient=False,
+    )
+
+
+def unique(specs: Iterable[RunSpec]) -> list[RunSpec]:
+    """Drop repeated keys (first kept), preserving order."""
+    seen: set[str] = set()
+    out = []
+    for s in specs:
+        if s.key not in seen:
+            seen.add(s.key)
+            out.append(s)
+    return out
+
+
+def run_sweep(
+    sweep: Sweep,
+    store: Store,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> Summary:
+    """Plan ``sweep``, register it in the store, run what is not done yet."""
+    planned = expand(sweep)
+    store.register(sweep.name, sweep.variant, [(s.key, s.point) for s in planned])
+    return run_specs(planned, store, workers, scheduler, progress, label=sweep.name)
+
+
+def run_specs(
+    specs: list[RunSpec],
+    store: Store,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    label: str = "runs",
+) -> Summary:
+    t0 = time.time()
+    specs = unique(specs)
+    keys = [s.key for s in specs]
+    done_before = store.done_keys(keys)
+    todo = [s for s in specs if s.key not in done_before]
+    by_key = {s.key: s for s in todo}
+    version = code_version()
+    new = 0
+    with make_progress(progress) as bar:
+        task = bar.add_task(label, total=len(specs), completed=len(done_before), failed=0)
+        failed_now = 0
+        jobs = [(s.key, s.kind, s.config, s.seed) for s in todo]
+        for out in _backend(jobs, workers, scheduler):
+            spec = by_key[out.key]
+            store.record(spec.kind, spec.config, spec.seed, out, version)
+            new += out.status == "done"
+            failed_now += out.status == "failed"
+            bar.update(task, advance=1, failed=failed_now)
+    done = len(store.done_keys(keys))
+    failed = len(store.failed_keys(keys))
+    return Summary(len(specs), done, new, failed, time.time() - t0)
+
+
+def _backend(jobs: list[Job], workers: int | None, scheduler: str | None) -> Iterator[Outcome]:
+    if not jobs:
+        return iter(())
+    if scheduler:
+        return _dask(jobs, scheduler)
+    n = workers or os.cpu_count() or 1
+    if n <= 1 or len(jobs) == 1:
+        return (execute_one(*j) for j in jobs)
+    return _pool(jobs, min(n, len(jobs)))
+
+
+def _pool(jobs: list[Job], n: int) -> Iterator[Outcome]:
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["bench.runs", "bench.runner"])
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx)
+    futures: dict[Future[Outcome], Job] = {pool.submit(execute_one, *j): j for j in jobs}
+    try:
+        for fut in as_completed(futures):
+            yield _result(fut.result, futures[fut])
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _dask(jobs: list[Job], scheduler: str) -> Iterator[Outcome]:
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_completed
+    except ImportError:  # pragma: no cover
+        from instances.errors import InputError
+
+        raise InputError(
+            "--scheduler needs dask: pip install -e '.[distributed]'", field="--scheduler"
+        ) from None
+    with Client(scheduler, timeout=20) as client:
+        futures = {
+            client.submit(execute_one, *j, pure=False, key=f"agvbench-run-{j[0]}"): j for j in jobs
+        }
+        try:
+            for fut in dask_completed(list(futures)):
+                yield _result(fut.result, futures[fut])
+        finally:
+            client.cancel(list(futures))
+
+
+def _result(get: Callable[[], Outcome], job: Job) -> Outcome:
+    """The future's outcome, or a ``failed`` one when the worker itself died."""
+    started = time.time()
+    try:
+        return get()
+    except (BrokenProcessPool, Exception) as exc:
+        return Outcome(
+            job[0],
+            "failed",
+            {},
+            f"worker lost: {type(exc).__name__}: {exc}",
+            "?",
+            started,
+            time.time(),
+        )

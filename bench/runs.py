@@ -1,0 +1,271 @@
+"""Run kinds: one function per kind, ``fn(config, seed) -> flat metrics dict``.
+
+A config is a plain JSON-able dict (it is hashed into the run's key, see
+:func:`bench.store.run_key`); the result is a flat dict of JSON scalars. Every run is a pure
+function of its config and seed: all randomness comes from ``seed`` (instance generation when
+the instance spec has no seed of its own, SA's ``numpy.random.Generator``, the simulator's
+seed, Monte Carlo draws), so the worker count or the machine does not change a result.
+Metrics whose name ends in ``_s`` are wall/CPU timings and are the only ones that may differ
+between two executions of the same run.
+
+Instance specs (``config["instance"]``):
+
+- ``{"file": "instances/sets/small/x.json", "sha256": "..."}``: a shipped file (the hash,
+  filled in by the sweep planner, makes a changed file a different run);
+- ``{"preset": "paper", "agents": 60, ...generator overrides}``: generated in memory with
+  ``seed`` = the spec's ``seed`` if present, else the run's seed.
+
+Heavy modules (solvers, simulator, channel) are imported inside the run functions so that a
+worker only pays for what it runs, and a module that is missing fails only its runs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from instances.errors import InputError
+from instances.model import Instance
+
+Metrics = dict[str, Any]
+RunFn = Callable[[dict[str, Any], int], Metrics]
+ROOT = Path(__file__).resolve().parent.parent
+
+
+# ---------------------------------------------------------------------- instances
+def file_sha256(path: str | Path) -> str:
+    return hashlib.sha256(resolve_path(path).read_bytes()).hexdigest()
+
+
+def resolve_path(path: str | Path) -> Path:
+    """A relative path is taken from the current directory, else from the source tree."""
+    p = Path(path)
+    if p.is_absolute() or p.exists():
+        return p
+    return ROOT / p
+
+
+def load_case(spec: dict[str, Any], seed: int) -> Instance:
+    """The instance a spec names (see the module docstring)."""
+    if "file" in spec:
+        from instances.io import load_instance  # type: ignore[import-not-found, unused-ignore]
+
+        path = resolve_path(spec["file"])
+        want = spec.get("sha256")
+        if want and file_sha256(path) != want:
+            raise InputError(f"{path} changed since the sweep was planned", field="instance.file")
+        inst: Instance = load_instance(path)
+        return inst
+    from instances.generate import config_for, generate
+
+    overrides = {k: v for k, v in spec.items() if k not in ("preset", "seed")}
+    gen_seed = int(spec.get("seed", seed))
+    return generate(config_for(spec.get("preset", "paper"), seed=gen_seed, **overrides))
+
+
+def _scalars(d: dict[str, Any], prefix: str = "") -> Metrics:
+    """Keep JSON scalars only, numpy scalars unwrapped, names prefixed."""
+    out: Metrics = {}
+    for k, v in d.items():
+        if hasattr(v, "item"):
+            v = v.item()
+        if v is None or isinstance(v, bool | int | float | str):
+            out[prefix + k] = v
+    return out
+
+
+def _gap(value: float | None, ref: float | None) -> float | None:
+    """Relative gap ``(value - ref) / ref`` (None when either is missing or ref is 0)."""
+    if value is None or ref is None or ref == 0:
+        return None
+    return (float(value) - float(ref)) / float(ref)
+
+
+# ---------------------------------------------------------------------- cheap kinds
+def greedy_run(config: dict[str, Any], seed: int) -> Metrics:
+    """Greedy plan on one instance: estimated makespan (a cheap kind for smoke tests)."""
+    from instances.greedy import solve_greedy
+
+    inst = load_case(config["instance"], seed)
+    res = solve_greedy(inst)
+    return {
+        "makespan": res.makespan,
+        "feasible": res.is_feasible(),
+        "n_agents": inst.n_agents,
+        "n_tasks": inst.n_tasks,
+        "runtime_s": res.runtime_s,
+    }
+
+
+def evaluate_run(config: dict[str, Any], seed: int) -> Metrics:
+    """Estimated makespan of a random feasible-by-construction plan (seeded shuffle of greedy).
+
+    Tasks are dealt round-robin in (release, mu, id) order after a seeded permutation of the
+    AGVs, so the plan respects precedence and never deadlocks.
+    """
+    from instances.evaluate import estimated_makespan
+    from instances.plan import Plan
+
+    inst = load_case(config["instance"], seed)
+    rng = np.random.default_rng(seed)
+    order = sorted(range(inst.n_tasks), key=lambda m: (inst.release[m], inst.tasks[m].mu, m))
+    agents = rng.permutation(inst.n_agents)
+    seqs: list[list[int]] = [[] for _ in range(inst.n_agents)]
+    for i, m in enumerate(order):
+        seqs[int(agents[i % inst.n_agents])].append(m)
+    t0 = time.perf_counter()
+    makespan, feasible = estimated_makespan(inst, Plan.of(seqs))
+    return {"makespan": makespan, "feasible": feasible, "eval_s": time.perf_counter() - t0}
+
+
+# ---------------------------------------------------------------------- gap
+def _exact(inst: Instance, method: str, opts: dict[str, Any]) -> tuple[Metrics, Any]:
+    from models.params import ExactParams  # type: ignore[import-not-found, unused-ignore]
+
+    params = ExactParams(**opts)
+    if method == "cpsat":
+        from models.cpsat import solve_cpsat  # type: ignore[import-not-found, unused-ignore]
+
+        res = solve_cpsat(inst, params)
+    else:
+        from models.milp import solve_milp  # type: ignore[import-not-found, unused-ignore]
+
+        res = solve_milp(inst, params)
+    m = {
+        f"{method}_status": res.status,
+        f"{method}_makespan": res.makespan,
+        f"{method}_bound": res.bound,
+        f"{method}_gap": res.gap,
+        f"{method}_time_s": res.runtime_s,
+    }
+    return m, res
+
+
+def gap_run(config: dict[str, Any], seed: int) -> Metrics:
+    """One instance of the gap table.
+
+    ``stage="exact"`` (seed-independent): CP-SAT and MILP status, makespan, bound, solve time.
+    ``stage="heuristic"`` (per seed): greedy and SA estimated makespans and their gaps to the
+    CP-SAT optimum, ``gap = (W - W*) / W*``; then simulated makespans of SA + A* under each
+    scheme of ``config["schemes"]``, and of the CP-SAT plan replayed under ``comm`` (ideal):
+    ``sim_<scheme>_makespan`` and ``sim_comm_exact_makespan``, each with its gap to W*.
+    """
+    inst = load_case(config["instance"], seed)
+    out: Metrics = {"n_agents": inst.n_agents, "n_tasks": inst.n_tasks}
+    if config["stage"] == "exact":
+        for method in ("cpsat", "milp"):
+            if method in config:
+                out.update(_exact(inst, method, config[method])[0])
+        if "cpsat_makespan" in out and "milp_makespan" in out:
+            out["exact_agree"] = out["cpsat_makespan"] == out["milp_makespan"]
+        return out
+    from instances.greedy import solve_greedy
+
+    _, ref = _exact(inst, "cpsat", config["cpsat"])
+    opt = ref.makespan if ref.status == "optimal" else None
+    out.update({"opt_makespan": opt, "opt_bound": ref.bound, "opt_status": ref.status})
+    greedy = solve_greedy(inst)
+    out.update(greedy_makespan=greedy.makespan, greedy_gap=_gap(greedy.makespan, opt))
+    from heuristics.sa import SAParams, solve_sa  # type: ignore[import-not-found, unused-ignore]
+
+    sa = solve_sa(inst, SAParams(**config["sa"]), np.random.default_rng(seed))
+    out.update(
+        sa_makespan=sa.makespan,
+        sa_gap=_gap(sa.makespan, opt),
+        sa_time_s=sa.runtime_s,
+        sa_iterations=sa.stats.get("iterations"),
+    )
+    for scheme in config.get("schemes", ()):
+        ep = _episode(inst, {**config["sim"], "scheme": scheme}, seed)
+        out[f"sim_{scheme}_makespan"] = ep["makespan"]
+        out[f"sim_{scheme}_gap"] = _gap(ep["makespan"], opt)
+        out[f"sim_{scheme}_failed"] = ep.get("failed")
+    if config.get("replay_exact") and ref.plan is not None:
+        ep = _episode(inst, {**config["sim"], "scheme": "comm"}, seed, plan=ref.plan)
+        out["sim_comm_exact_makespan"] = ep["makespan"]
+        out["sim_comm_exact_gap"] = _gap(ep["makespan"], opt)
+        out["sim_comm_exact_failed"] = ep.get("failed")
+    return out
+
+
+# ---------------------------------------------------------------------- episodes
+def channel_spec(channel: dict[str, Any]) -> str:
+    """``{"C": 60, "S": 2, "D": 2, "sigma": 0.1}`` -> ``"C=60,S=2,D=2,sigma=0.1"``."""
+    return ",".join(f"{k}={v}" for k, v in channel.items())
+
+
+def _episode(inst: Instance, sim: dict[str, Any], seed: int, plan: Any = None) -> Metrics:
+    from bench.simulate import simulate  # type: ignore[import-not-found, unused-ignore]
+    from sim.config import SimConfig  # type: ignore[import-not-found, unused-ignore]
+
+    sim = dict(sim)
+    if isinstance(sim.get("channel"), dict):
+        sim["channel"] = channel_spec(sim["channel"])
+    res = simulate(inst, SimConfig.model_validate(sim), seed, plan=plan)
+    return _scalars(dict(res.metrics))
+
+
+def episode_run(config: dict[str, Any], seed: int) -> Metrics:
+    """One simulator episode: ``config = {"instance": spec, "sim": SimConfig fields}``.
+
+    ``sim["channel"]`` may be a dict ``{"C", "S", "D"[, "sigma"]}`` (turned into the spec
+    string). The metrics are the episode's (``makespan``, ``collisions``, ...).
+    """
+    inst = load_case(config["instance"], seed)
+    return {"n_agents": inst.n_agents, **_episode(inst, config["sim"], seed)}
+
+
+# ---------------------------------------------------------------------- channel
+def channel_run(config: dict[str, Any], seed: int) -> Metrics:
+    """Closed-form and (if ``mc_slots`` > 0) Monte Carlo uplink success at one point.
+
+    ``config = {"channel": {"C", "S", "D"[, "sigma"]}, "agents": K, "mc_slots": N}``.
+    Metrics: ``p_success``, ``throughput`` (closed form, eta = K * P_success), and
+    ``mc_p_success``, ``mc_stderr``, ``mc_throughput``.
+    """
+    from sim.channel import (  # type: ignore[import-not-found, unused-ignore]
+        montecarlo,
+        p_success,
+        parse_channel_spec,
+        throughput,
+    )
+
+    cfg = parse_channel_spec(channel_spec(config["channel"]))
+    k = int(config["agents"])
+    out: Metrics = {"p_success": float(p_success(cfg, k)), "throughput": float(throughput(cfg, k))}
+    n_slots = int(config.get("mc_slots", 0))
+    if n_slots > 0:
+        t0 = time.perf_counter()
+        p_hat, se = montecarlo(cfg, k, n_slots, np.random.default_rng(seed))
+        out.update(
+            mc_p_success=float(p_hat),
+            mc_stderr=float(se),
+            mc_throughput=k * float(p_hat),
+            mc_s=time.perf_counter() - t0,
+        )
+    return out
+
+
+RUN_KINDS: dict[str, RunFn] = {
+    "greedy": greedy_run,
+    "evaluate": evaluate_run,
+    "gap": gap_run,
+    "episode": episode_run,
+    "channel": channel_run,
+}
+
+
+def run(kind: str, config: dict[str, Any], seed: int) -> Metrics:
+    """Dispatch to the run kind's function."""
+    try:
+        fn = RUN_KINDS[kind]
+    except KeyError:
+        raise InputError(
+            f"unknown run kind {kind!r}; known: {sorted(RUN_KINDS)}", field="kind"
+        ) from None
+    return fn(config, seed)

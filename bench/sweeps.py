@@ -1,0 +1,410 @@
+"""Named sweeps, defined as data.
+
+A :class:`Sweep` is a list of :class:`Block` s. A block is one run kind with a base config, a
+grid of :class:`Axis` (their product), a tuple of seeds and fixed point labels. Planning a
+sweep expands every block into :class:`RunSpec` s: a run's ``config`` is the base with each
+axis value written at its dotted paths, and its ``point`` (the labels the report groups by)
+is the block's fixed labels plus one label per axis. The point is not part of the run's key,
+so an identical run planned by two sweeps (fig5's ``local`` at K=60 and fig6's ``local``
+reference) is computed once.
+
+Every sweep has a ``full`` version (the paper's setting, 5 seeds) and a ``quick`` one (fewer
+points and seeds, shorter SA) that takes at most about 2 minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from bench.runs import ROOT, file_sha256
+from bench.store import run_key
+from instances.errors import InputError
+
+Value = Any
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One grid dimension. Each value is written at every path in ``paths`` (dotted, into the
+    config); or, when ``variants`` is given, each value is a label whose dict of
+    ``{dotted path: value}`` is applied."""
+
+    name: str
+    values: tuple[Value, ...]
+    paths: tuple[str, ...] = ()
+    variants: dict[str, dict[str, Value]] | None = None
+
+    def __post_init__(self) -> None:
+        if not self.values:
+            raise ValueError(f"axis {self.name}: no values")
+        if self.variants is not None and set(self.values) - set(self.variants):
+            raise ValueError(f"axis {self.name}: values without a variant")
+        if self.variants is None and not self.paths:
+            raise ValueError(f"axis {self.name}: needs paths or variants")
+
+    def settings(self, value: Value) -> dict[str, Value]:
+        if self.variants is not None:
+            return self.variants[value]
+        return {p: value for p in self.paths}
+
+
+@dataclass(frozen=True)
+class Block:
+    """One run kind over a grid: ``len(seeds) * prod(len(axis.values))`` runs."""
+
+    kind: str
+    base: dict[str, Any]
+    axes: tuple[Axis, ...] = ()
+    seeds: tuple[int, ...] = (0,)
+    point: dict[str, Value] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.seeds:
+            raise ValueError("block has no seeds")
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A named sweep: blocks, the metrics the report shows, and the figure it draws."""
+
+    name: str
+    title: str
+    blocks: tuple[Block, ...]
+    metrics: tuple[str, ...]
+    figure: str  # report layout: gap | fig4 | fig5 | fig6 | fig7 | fig8 | table
+    variant: str = "full"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    kind: str
+    config: dict[str, Any]
+    seed: int
+    point: dict[str, Value]
+
+    @property
+    def key(self) -> str:
+        return run_key(self.kind, self.config, self.seed)
+
+
+def set_path(config: dict[str, Any], path: str, value: Value) -> None:
+    """``set_path(c, "sim.channel.C", 60)`` sets ``c["sim"]["channel"]["C"] = 60``."""
+    *parents, leaf = path.split(".")
+    node = config
+    for p in parents:
+        node = node.setdefault(p, {})
+    node[leaf] = value
+
+
+def expand(sweep: Sweep) -> list[RunSpec]:
+    """All runs of a sweep, in a stable order (block, grid point, seed)."""
+    out: list[RunSpec] = []
+    for block in sweep.blocks:
+        for combo in itertools.product(*(a.values for a in block.axes)):
+            config = copy.deepcopy(block.base)
+            point = dict(block.point)
+            for axis, value in zip(block.axes, combo, strict=True):
+                for path, v in axis.settings(value).items():
+                    set_path(config, path, v)
+                point[axis.name] = value
+            out.extend(RunSpec(block.kind, copy.deepcopy(config), s, point) for s in block.seeds)
+    return out
+
+
+# ====================================================================== the sweeps
+PAPER_K = (2, 5, 10, 20, 30, 40, 50, 60)
+FIG5_K = (2, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 80, 100)
+SEEDS = (0, 1, 2, 3, 4)
+
+# SA inside the episodes (at every batch release). Quick versions cool faster.
+SA_FULL: dict[str, Any] = {}
+SA_QUICK: dict[str, Any] = {"iterations": 300}
+
+SCHEMES: dict[str, dict[str, Value]] = {
+    "uncontrolled": {"sim.scheme": "uncontrolled"},
+    "local": {"sim.scheme": "local"},
+    "comm ideal": {"sim.scheme": "comm"},
+    "comm sigma=0.1": {"sim.scheme": "comm", "sim.sigma": 0.1},
+    "comm sigma=0.3": {"sim.scheme": "comm", "sim.sigma": 0.3},
+}
+
+
+def _sim(quick: bool, **fields: Value) -> dict[str, Any]:
+    base: dict[str, Any] = {"mrta": "sa"}
+    sa = SA_QUICK if quick else SA_FULL
+    if sa:
+        base["sa"] = dict(sa)
+    base.update(fields)
+    return base
+
+
+def _paper(quick: bool) -> dict[str, Any]:
+    return {"preset": "paper"}
+
+
+def small_set(quick: bool) -> list[dict[str, Any]]:
+    """Instance specs of the shipped ``small`` set (or generated stand-ins if it is absent)."""
+    folder = ROOT / "instances" / "sets" / "small"
+    files = (
+        sorted(p for p in folder.glob("*.json") if p.name != "manifest.json")
+        if folder.is_dir()
+        else []
+    )
+    if files:
+        chosen = files[:: max(1, len(files) // 4)][:4] if quick else files
+        return [{"file": str(p.relative_to(ROOT)), "sha256": file_sha256(p)} for p in chosen]
+    ks, seeds = ((2, 3), (0,)) if quick else ((2, 3, 4), (0, 1, 2))
+    return [{"preset": "small", "agents": k, "seed": s, "lines": 3} for k in ks for s in seeds]
+
+
+def _case_label(spec: dict[str, Any]) -> str:
+    if "file" in spec:
+        return Path(spec["file"]).stem
+    return f"small-k{spec['agents']}-s{spec['seed']}"
+
+
+def gap(quick: bool) -> Sweep:
+    cases = small_set(quick)
+    case_axis = Axis(
+        "instance",
+        tuple(_case_label(c) for c in cases),
+        variants={_case_label(c): {"instance": c} for c in cases},
+    )
+    exact = {"threads": 1, "time_limit": 10.0 if quick else 30.0}
+    milp = {"threads": 1, "time_limit": 20.0 if quick else 60.0}
+    sa = {"iterations": 2000} if quick else {}
+    heuristic = {
+        "stage": "heuristic",
+        "cpsat": exact,
+        "sa": sa,
+        "replay_exact": True,
+        "schemes": ["uncontrolled", "local", "comm"],
+        "sim": _sim(quick),
+    }
+    return Sweep(
+        name="gap",
+        title="Gap to optimal on the small set",
+        figure="gap",
+        blocks=(
+            Block(
+                "gap",
+                {"stage": "exact", "cpsat": exact, "milp": milp},
+                (case_axis,),
+                seeds=(0,),
+                point={"stage": "exact"},
+            ),
+            Block(
+                "gap",
+                heuristic,
+                (case_axis,),
+                seeds=(0,) if quick else SEEDS[:3],
+                point={"stage": "heuristic"},
+            ),
+        ),
+        metrics=(
+            "cpsat_makespan",
+            "cpsat_bound",
+            "cpsat_time_s",
+            "milp_makespan",
+            "milp_bound",
+            "milp_time_s",
+            "greedy_makespan",
+            "greedy_gap",
+            "sa_makespan",
+            "sa_gap",
+            "sa_time_s",
+            "sim_uncontrolled_makespan",
+            "sim_local_makespan",
+            "sim_comm_makespan",
+            "sim_comm_exact_makespan",
+        ),
+    )
+
+
+def fig4(quick: bool) -> Sweep:
+    ks_a = (1, 2, 5, 10, 20, 30, 40, 60, 80, 100)
+    ks_bc = (
+        (1, 10, 20, 40, 60, 72, 100, 150)
+        if quick
+        else (1, 5, 10, 20, 30, 40, 50, 60, 65, 70, 72, 75, 80, 90, 100, 120, 150)
+    )
+    seeds = (0,) if quick else SEEDS
+    slots = 2000 if quick else 10000
+    k_axis_a = Axis("K", ks_a, paths=("agents",))
+    k_axis_bc = Axis("K", ks_bc, paths=("agents",))
+    return Sweep(
+        name="fig4",
+        title="Fig. 4: uplink success and throughput (closed form and Monte Carlo)",
+        figure="fig4",
+        blocks=(
+            Block(
+                "channel",
+                {"channel": {"C": 1, "S": 1}, "mc_slots": slots},
+                (Axis("D", (1, 2, 5, 10, 20), paths=("channel.D",)), k_axis_a),
+                seeds,
+                point={"panel": "a"},
+            ),
+            Block(
+                "channel",
+                {"channel": {"C": 60, "D": 2}, "mc_slots": slots},
+                (
+                    Axis("S", (1, 2, 3, 4) if quick else (1, 2, 3, 4, 5, 10), paths=("channel.S",)),
+                    k_axis_bc,
+                ),
+                seeds,
+                point={"panel": "bc"},
+            ),
+        ),
+        metrics=("p_success", "throughput", "mc_p_success", "mc_throughput"),
+    )
+
+
+def fig5(quick: bool) -> Sweep:
+    ks = (2, 10, 30, 60) if quick else FIG5_K
+    schemes = tuple(SCHEMES)
+    return Sweep(
+        name="fig5",
+        title="Fig. 5: makespan vs number of AGVs K",
+        figure="fig5",
+        blocks=(
+            Block(
+                "episode",
+                {"instance": _paper(quick), "sim": _sim(quick)},
+                (
+                    Axis("scheme", schemes, variants=SCHEMES),
+                    Axis("K", ks, paths=("instance.agents",)),
+                ),
+                seeds=(0,) if quick else SEEDS,
+            ),
+        ),
+        metrics=("makespan", "collisions", "congestion_events", "replans", "runtime_s"),
+    )
+
+
+def _comm_channel(quick: bool, c: int, s: int, d: int) -> dict[str, Any]:
+    return {
+        "instance": _paper(quick),
+        "sim": _sim(quick, scheme="comm", channel={"C": c, "S": s, "D": d}),
+    }
+
+
+def fig6(quick: bool) -> Sweep:
+    ds = (1, 5, 25, 50) if quick else (1, 2, 5, 10, 15, 20, 25, 30, 40, 50)
+    seeds = (0,) if quick else SEEDS
+    base = _comm_channel(quick, 1, 1, 1)
+    base["instance"]["agents"] = 60
+    ref = {"instance": {**_paper(quick), "agents": 60}, "sim": _sim(quick)}
+    return Sweep(
+        name="fig6",
+        title="Fig. 6: makespan vs communication interval D (K=60, C=S=1)",
+        figure="fig6",
+        blocks=(
+            Block(
+                "episode",
+                base,
+                (Axis("D", ds, paths=("sim.channel.D",)),),
+                seeds,
+                point={"scheme": "comm"},
+            ),
+            Block(
+                "episode", ref, (Axis("scheme", ("local", "comm ideal"), variants=SCHEMES),), seeds
+            ),
+        ),
+        metrics=("makespan", "uplink_success_rate", "mean_info_age", "collisions"),
+    )
+
+
+def fig7(quick: bool) -> Sweep:
+    ss = (1, 2, 10) if quick else (1, 2, 5, 10, 20, 30)
+    ks = (10, 30, 60) if quick else PAPER_K
+    base = _comm_channel(quick, 60, 1, 2)
+    return Sweep(
+        name="fig7",
+        title="Fig. 7: makespan vs selected channels S and K (C=60, D=2)",
+        figure="fig7",
+        blocks=(
+            Block(
+                "episode",
+                base,
+                (
+                    Axis("S", ss, paths=("sim.channel.S",)),
+                    Axis("K", ks, paths=("instance.agents",)),
+                ),
+                seeds=(0,) if quick else SEEDS,
+                point={"scheme": "comm"},
+            ),
+        ),
+        metrics=("makespan", "uplink_success_rate", "mean_info_age"),
+    )
+
+
+def fig8(quick: bool) -> Sweep:
+    cs = (1, 10, 60) if quick else (1, 2, 4, 6, 8, 10, 20, 40, 60)
+    ks = (10, 30, 60) if quick else PAPER_K
+    base = _comm_channel(quick, 1, 1, 2)
+    return Sweep(
+        name="fig8",
+        title="Fig. 8: makespan vs available channels C and K (S=1, D=2)",
+        figure="fig8",
+        blocks=(
+            Block(
+                "episode",
+                base,
+                (
+                    Axis("C", cs, paths=("sim.channel.C",)),
+                    Axis("K", ks, paths=("instance.agents",)),
+                ),
+                seeds=(0,) if quick else SEEDS,
+                point={"scheme": "comm"},
+            ),
+        ),
+        metrics=("makespan", "uplink_success_rate", "mean_info_age"),
+    )
+
+
+def smoke(quick: bool) -> Sweep:
+    """Greedy on generated paper instances: checks the machinery in seconds."""
+    ks = (2, 10, 30) if quick else (2, 5, 10, 20, 30, 40, 50, 60)
+    return Sweep(
+        name="smoke",
+        title="Smoke: greedy estimated makespan vs K (no simulator)",
+        figure="table",
+        blocks=(
+            Block(
+                "greedy",
+                {"instance": {"preset": "paper"}},
+                (Axis("K", ks, paths=("instance.agents",)),),
+                seeds=(0, 1) if quick else SEEDS,
+            ),
+        ),
+        metrics=("makespan",),
+    )
+
+
+SWEEPS: dict[str, tuple[str, Callable[[bool], Sweep]]] = {
+    "gap": ("CP-SAT/MILP optimum, greedy/SA gaps and simulated makespans on the small set", gap),
+    "fig4": ("closed-form and Monte Carlo channel curves (Fig. 4 a-c)", fig4),
+    "fig5": ("makespan vs K for 5 schemes (Fig. 5)", fig5),
+    "fig6": ("makespan vs interval D, K=60, C=S=1 (Fig. 6)", fig6),
+    "fig7": ("makespan for S x K, C=60, D=2 (Fig. 7)", fig7),
+    "fig8": ("makespan for C x K, 72 points (Fig. 8)", fig8),
+    "smoke": ("greedy on paper instances: a seconds-long check of the machinery", smoke),
+}
+REPRODUCTION = ("gap", "fig4", "fig5", "fig6", "fig7", "fig8")
+
+
+def get_sweep(name: str, quick: bool = False) -> Sweep:
+    """The named sweep's quick or full version."""
+    if name not in SWEEPS:
+        raise InputError(f"unknown sweep {name!r}; known: {', '.join(SWEEPS)}", field="NAME")
+    sweep = SWEEPS[name][1](quick)
+    if quick:
+        from dataclasses import replace
+
+        sweep = replace(sweep, variant="quick")
+    return sweep

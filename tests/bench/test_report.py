@@ -1,0 +1,112 @@
+"""Reports: CI arithmetic, CSV/markdown/PNG output, and the reproduction claims."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from PIL import Image
+
+from bench.report import ci95, claim_fig5, claim_fig8, sweep_data, write_report
+from bench.store import Outcome, Store
+from bench.sweeps import expand, get_sweep
+
+
+def test_ci95_is_student_t_half_width() -> None:
+    assert ci95(np.array([1.0, 2.0, 3.0])) == pytest.approx(4.303 / math.sqrt(3), rel=1e-4)
+    assert ci95(np.array([5.0])) == 0.0
+    assert ci95(np.array([2.0, 2.0, 2.0, np.nan])) == 0.0
+
+
+def _fill(store: Store, name: str, makespan: dict[str, float], quick: bool = True) -> None:
+    """Plan ``name`` and store a fake done run for each spec: makespan by scheme, +seed noise."""
+    sweep = get_sweep(name, quick=quick)
+    specs = expand(sweep)
+    store.register(sweep.name, sweep.variant, [(s.key, s.point) for s in specs])
+    for s in specs:
+        w = makespan.get(str(s.point.get("scheme")), 100.0) + s.seed + float(s.point.get("K", 0))
+        out = Outcome(
+            s.key,
+            "done",
+            {"makespan": w, "collisions": s.seed, "runtime_s": 0.1},
+            None,
+            "h",
+            0.0,
+            1.0,
+        )
+        store.record(s.kind, s.config, s.seed, out, "test")
+
+
+def test_report_writes_csv_markdown_png_with_ci(tmp_path: Path) -> None:
+    with Store(tmp_path / "r.sqlite") as st:
+        _fill(st, "fig5", {"local": 200.0, "comm ideal": 100.0}, quick=False)
+        _fill(st, "fig7", {})
+        files = write_report(st, tmp_path / "out", reproduction=tmp_path / "docs" / "repro.md")
+    assert [p.name for p in files.csv] == ["fig5.csv", "fig7.csv"]
+    table = pd.read_csv(tmp_path / "out" / "fig5.csv")
+    assert {"scheme", "K", "makespan_mean", "makespan_ci95", "makespan_n"} <= set(table.columns)
+    row = table[(table["scheme"] == "local") & (table["K"] == 60)].iloc[0]
+    # seeds 0..4 add 0..4: mean = 200 + 60 + 2, CI = t4 * sd / sqrt(5)
+    assert row["makespan_mean"] == pytest.approx(262.0)
+    assert row["makespan_ci95"] == pytest.approx(
+        2.776 * np.std(range(5), ddof=1) / math.sqrt(5), rel=1e-3
+    )
+    assert row["makespan_n"] == 5
+    md = (tmp_path / "out" / "fig5.md").read_text()
+    assert "262 ± 2" in md and "| scheme | K |" in md
+    for p in files.png:
+        with Image.open(p) as im:
+            assert im.format == "PNG" and im.size[0] > 300
+    assert {p.name for p in files.png} == {"fig5.png", "fig7.png"}
+    assert (tmp_path / "docs" / "repro.md").read_text() == (
+        tmp_path / "out" / "reproduction.md"
+    ).read_text()
+
+
+def test_fig5_claim_is_computed_from_the_runs(tmp_path: Path) -> None:
+    with Store(tmp_path / "r.sqlite") as st:
+        _fill(st, "fig5", {"local": 200.0, "comm ideal": 100.0}, quick=False)
+        claim = claim_fig5(sweep_data(st, "fig5"))
+    # K in {35..60}: gain = (W_local - W_comm) / W_local = 100 / (202 + K), averaged
+    ks = [35, 40, 45, 50, 55, 60]
+    want = float(np.mean([100 / (202 + k) for k in ks]))
+    assert claim.ours.startswith(f"{100 * want:.2f}%")
+    assert claim.verdict == ("yes" if abs(100 * want - 54.42) <= 10 else "direction only")
+
+
+def test_fig5_claim_fails_when_comm_is_worse(tmp_path: Path) -> None:
+    with Store(tmp_path / "r.sqlite") as st:
+        _fill(st, "fig5", {"local": 100.0, "comm ideal": 150.0})
+        assert claim_fig5(sweep_data(st, "fig5")).verdict == "no"
+        assert claim_fig8(None).verdict == "not run"
+
+
+def test_failed_runs_are_excluded_from_means(tmp_path: Path) -> None:
+    with Store(tmp_path / "r.sqlite") as st:
+        sweep = get_sweep("smoke", quick=True)
+        specs = expand(sweep)
+        st.register(sweep.name, sweep.variant, [(s.key, s.point) for s in specs])
+        for i, s in enumerate(specs):
+            ok = i % 2 == 0
+            st.record(
+                s.kind,
+                s.config,
+                s.seed,
+                Outcome(
+                    s.key,
+                    "done" if ok else "failed",
+                    {"makespan": 10.0} if ok else {},
+                    None if ok else "ValueError: x",
+                    "h",
+                    0.0,
+                    1.0,
+                ),
+                "t",
+            )
+        data = sweep_data(st, "smoke")
+    assert data is not None
+    assert set(data.table["makespan_mean"]) == {10.0}
+    assert data.table["makespan_n"].sum() == len(specs) // 2

@@ -1,0 +1,107 @@
+"""The runner: failures recorded, reruns skip, and the backend never changes a result."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from bench.runner import execute_one, run_specs, run_sweep
+from bench.store import Store
+from bench.sweeps import Axis, Block, RunSpec, Sweep, expand
+
+
+def _sweep(bad: bool = False) -> Sweep:
+    ks: tuple[Any, ...] = (2, 3, 4, 0) if bad else (2, 3, 4)  # agents=0 fails validation
+    return Sweep(
+        name="t",
+        title="t",
+        figure="table",
+        metrics=("makespan",),
+        blocks=(
+            Block(
+                "evaluate",
+                {"instance": {"preset": "small"}},
+                (Axis("K", ks, paths=("instance.agents",)),),
+                seeds=(0, 1, 2),
+            ),
+            Block(
+                "greedy",
+                {"instance": {"preset": "small", "lines": 4}},
+                (Axis("K", (2, 3), paths=("instance.agents",)),),
+                seeds=(5, 6),
+            ),
+        ),
+    )
+
+
+def _results(store: Store) -> dict[str, tuple[str, dict[str, Any]]]:
+    """Key -> (status, metrics without timings): what must not depend on the backend."""
+    return {
+        r.key: (r.status, {k: v for k, v in r.metrics.items() if not k.endswith("_s")})
+        for r in store.rows()
+    }
+
+
+def test_failure_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
+    with Store(tmp_path / "f.sqlite") as st:
+        summary = run_sweep(_sweep(bad=True), st, workers=1, progress=False)
+        assert summary.to_json() == {"planned": 16, "done": 13, "new": 13, "failed": 3}
+        failed = [r for r in st.rows() if r.status == "failed"]
+        assert len(failed) == 3
+        assert all(r.config["instance"]["agents"] == 0 for r in failed)
+        assert all("agents" in (r.error or "") and r.metrics == {} for r in failed)
+        done = [r for r in st.rows() if r.status == "done"]
+        assert all(isinstance(r.metrics["makespan"], int) for r in done)
+
+
+def test_rerun_skips_finished_runs(tmp_path: Path) -> None:
+    with Store(tmp_path / "r.sqlite") as st:
+        run_sweep(_sweep(), st, workers=1, progress=False)
+        before = {r.key: r.finished for r in st.rows()}
+        again = run_sweep(_sweep(), st, workers=1, progress=False)
+        assert again.to_json() == {"planned": 13, "done": 13, "new": 0, "failed": 0}
+        assert {r.key: r.finished for r in st.rows()} == before
+
+
+def test_worker_count_does_not_change_results(tmp_path: Path) -> None:
+    with Store(tmp_path / "w1.sqlite") as s1, Store(tmp_path / "w2.sqlite") as s2:
+        run_sweep(_sweep(bad=True), s1, workers=1, progress=False)
+        run_sweep(_sweep(bad=True), s2, workers=2, progress=False)
+        r1, r2 = _results(s1), _results(s2)
+    assert len(r1) == 16 and r1 == r2
+
+
+def test_execute_one_never_raises() -> None:
+    out = execute_one("k", "no-such-kind", {}, 0)
+    assert out.status == "failed" and "no-such-kind" in (out.error or "")
+    ok = execute_one("k", "greedy", {"instance": {"preset": "small", "agents": 2}}, 0)
+    assert ok.status == "done" and ok.metrics["feasible"] is True
+
+
+def test_duplicate_specs_run_once(tmp_path: Path) -> None:
+    specs = expand(_sweep())
+    doubled = specs + [RunSpec(s.kind, s.config, s.seed, {"other": 1}) for s in specs]
+    with Store(tmp_path / "d.sqlite") as st:
+        summary = run_specs(doubled, st, workers=1, progress=False)
+        assert summary.planned == len(specs) == st.count()
+
+
+def test_dask_local_cluster_matches_local_pool(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    with Store(tmp_path / "pool.sqlite") as sp:
+        run_sweep(_sweep(bad=True), sp, workers=2, progress=False)
+        pool = _results(sp)
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        ) as cluster,
+        Store(tmp_path / "dask.sqlite") as sd,
+    ):
+        summary = run_sweep(
+            _sweep(bad=True), sd, scheduler=cluster.scheduler_address, progress=False
+        )
+        dask = _results(sd)
+    assert summary.to_json() == {"planned": 16, "done": 13, "new": 13, "failed": 3}
+    assert dask == pool

@@ -1,0 +1,133 @@
+"""The results store: keys, one row per run, and resume after kill -9."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+from bench.store import Outcome, Store, run_key
+
+
+def _outcome(key: str, status: str = "done", value: int = 1) -> Outcome:
+    return Outcome(
+        key,
+        status,
+        {"makespan": value} if status == "done" else {},
+        None if status == "done" else "boom",
+        "host:1",
+        10.0,
+        12.5,
+    )
+
+
+def test_key_is_a_hash_of_kind_config_and_seed() -> None:
+    a = run_key("greedy", {"instance": {"preset": "paper", "agents": 10}}, 0)
+    assert a == run_key("greedy", {"instance": {"agents": 10, "preset": "paper"}}, 0)
+    assert len(a) == 64
+    assert a != run_key("greedy", {"instance": {"preset": "paper", "agents": 11}}, 0)
+    assert a != run_key("greedy", {"instance": {"preset": "paper", "agents": 10}}, 1)
+    assert a != run_key("episode", {"instance": {"preset": "paper", "agents": 10}}, 0)
+
+
+def test_one_row_per_key_and_retry_replaces_failure(tmp_path: Path) -> None:
+    cfg = {"x": 1}
+    key = run_key("greedy", cfg, 3)
+    with Store(tmp_path / "r.sqlite") as st:
+        st.record("greedy", cfg, 3, _outcome(key, "failed"), "v1")
+        assert st.failed_keys() == {key} and st.done_keys() == set()
+        st.record("greedy", cfg, 3, _outcome(key, "done", 42), "v2")
+        st.record("greedy", cfg, 3, _outcome(key, "done", 42), "v2")
+        assert st.count() == 1
+        (row,) = st.rows()
+        assert (row.status, row.metrics, row.version, row.seed) == (
+            "done",
+            {"makespan": 42},
+            "v2",
+            3,
+        )
+        assert row.duration_s == 2.5 and row.config == cfg
+    # durable: a fresh connection sees it, and the file is in WAL mode
+    conn = sqlite3.connect(tmp_path / "r.sqlite")
+    assert conn.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    assert conn.execute("SELECT COUNT(*) FROM runs WHERE status='done'").fetchone()[0] == 1
+
+
+def test_members_carry_points(tmp_path: Path) -> None:
+    with Store(tmp_path / "r.sqlite") as st:
+        k1, k2 = run_key("greedy", {"a": 1}, 0), run_key("greedy", {"a": 2}, 0)
+        st.register("s", "quick", [(k1, {"K": 1}), (k2, {"K": 2})])
+        st.record("greedy", {"a": 1}, 0, _outcome(k1, value=5), "v")
+        rows = st.sweep_rows("s", "quick")
+        assert [(p, r.metrics["makespan"]) for p, r in rows] == [({"K": 1}, 5)]
+        assert st.planned("s", "quick") == 2 and st.latest_variant("s") == "quick"
+        st.register("s", "quick", [(k1, {"K": 1})])  # re-planning replaces the membership
+        assert st.planned("s", "quick") == 1
+
+
+SCRIPT = textwrap.dedent("""
+    import json
+    import sys
+    from bench.runner import run_sweep
+    from bench.store import Store
+    from bench.sweeps import Axis, Block, Sweep
+
+    SWEEP = Sweep(name="crash", title="crash test", figure="table", metrics=("makespan",),
+                  blocks=(Block("greedy", {"instance": {"preset": "paper"}},
+                                (Axis("K", (10, 20, 30), paths=("instance.agents",)),),
+                                seeds=(0, 1, 2, 3)),))
+
+    if __name__ == "__main__":
+        with Store(sys.argv[1]) as st:
+            summary = run_sweep(SWEEP, st, workers=int(sys.argv[2]), progress=False)
+            print(json.dumps(summary.to_json()))
+""")
+
+
+def _done(db: Path) -> int:
+    if not db.exists():
+        return 0
+    try:
+        conn = sqlite3.connect(db, timeout=1)
+        return int(conn.execute("SELECT COUNT(*) FROM runs WHERE status='done'").fetchone()[0])
+    except sqlite3.OperationalError:
+        return 0
+
+
+def test_kill_minus_9_then_resume_gives_exactly_one_row_per_run(tmp_path: Path) -> None:
+    script, db = tmp_path / "crash.py", tmp_path / "crash.sqlite"
+    script.write_text(SCRIPT)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
+    proc = subprocess.Popen(
+        [sys.executable, str(script), str(db), "1"],
+        env=env,
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+    )
+    deadline = time.time() + 30
+    while _done(db) < 3 and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    at_kill = _done(db)
+    assert 3 <= at_kill < 12, f"kill did not land mid-sweep ({at_kill} runs done)"
+    out = subprocess.run(
+        [sys.executable, str(script), str(db), "2"],
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    ).stdout
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert summary == {"planned": 12, "done": 12, "new": 12 - at_kill, "failed": 0}
+    conn = sqlite3.connect(db)
+    rows = conn.execute("SELECT key, status FROM runs").fetchall()
+    assert len(rows) == 12 and len({k for k, _ in rows}) == 12
+    assert {s for _, s in rows} == {"done"}

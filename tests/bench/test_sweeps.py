@@ -1,0 +1,127 @@
+"""Sweep definitions: expansion, labels, keys, and the quick/full versions."""
+
+from __future__ import annotations
+
+import pytest
+
+from bench.runner import unique
+from bench.store import canonical
+from bench.sweeps import SWEEPS, Axis, Block, Sweep, expand, get_sweep, set_path
+from instances.errors import InputError
+
+
+def test_expand_is_the_grid_product_with_labels_and_paths() -> None:
+    sweep = Sweep(
+        name="x",
+        title="x",
+        figure="table",
+        metrics=("makespan",),
+        blocks=(
+            Block(
+                "episode",
+                {"sim": {"mrta": "sa"}},
+                (
+                    Axis(
+                        "scheme",
+                        ("a", "b"),
+                        variants={
+                            "a": {"sim.scheme": "local"},
+                            "b": {"sim.scheme": "comm", "sim.sigma": 0.1},
+                        },
+                    ),
+                    Axis("K", (2, 5, 10), paths=("instance.agents",)),
+                ),
+                seeds=(0, 1),
+                point={"fixed": 1},
+            ),
+        ),
+    )
+    specs = expand(sweep)
+    assert len(specs) == 2 * 3 * 2
+    b10 = [s for s in specs if s.point == {"fixed": 1, "scheme": "b", "K": 10}]
+    assert [s.seed for s in b10] == [0, 1]
+    assert b10[0].config == {
+        "sim": {"mrta": "sa", "scheme": "comm", "sigma": 0.1},
+        "instance": {"agents": 10},
+    }
+    assert len({s.key for s in specs}) == len(specs)
+    # the base is not mutated by expansion
+    assert sweep.blocks[0].base == {"sim": {"mrta": "sa"}}
+
+
+def test_set_path_creates_parents() -> None:
+    c: dict[str, object] = {"a": {"b": 1}}
+    set_path(c, "a.c.d", 2)
+    assert c == {"a": {"b": 1, "c": {"d": 2}}}
+
+
+def test_axis_checks_itself() -> None:
+    with pytest.raises(ValueError):
+        Axis("K", ())
+    with pytest.raises(ValueError):
+        Axis("s", ("a",), variants={"b": {}})
+    with pytest.raises(ValueError):
+        Axis("K", (1,))
+
+
+@pytest.mark.parametrize("name", list(SWEEPS))
+def test_every_sweep_plans_json_configs_and_quick_is_smaller(name: str) -> None:
+    full, quick = get_sweep(name), get_sweep(name, quick=True)
+    assert (full.variant, quick.variant) == ("full", "quick")
+    nf, nq = len(unique(expand(full))), len(unique(expand(quick)))
+    assert 0 < nq < nf
+    for spec in expand(full):
+        canonical(spec.config)  # JSON-able, no NaN
+
+
+def test_paper_grids() -> None:
+    fig5 = get_sweep("fig5")
+    pts = {(s.point["scheme"], s.point["K"]) for s in expand(fig5)}
+    ks = {k for _, k in pts}
+    assert {2, 30, 60, 80, 100} <= ks and min(ks) == 2
+    assert {p for p, _ in pts} == {
+        "uncontrolled",
+        "local",
+        "comm ideal",
+        "comm sigma=0.1",
+        "comm sigma=0.3",
+    }
+    assert all(
+        len([s for s in expand(fig5) if s.point == p]) == 5 for p in [{"scheme": "local", "K": 60}]
+    )
+    fig8 = get_sweep("fig8")
+    grid = {(s.point["C"], s.point["K"]) for s in expand(fig8)}
+    assert len(grid) == 72
+    fig7 = expand(get_sweep("fig7"))
+    assert {s.point["K"] for s in fig7} == {2, 5, 10, 20, 30, 40, 50, 60}
+    assert all(
+        s.config["sim"]["channel"]["C"] == 60 and s.config["sim"]["channel"]["D"] == 2 for s in fig7
+    )
+    fig6 = expand(get_sweep("fig6"))
+    assert all(s.config["instance"]["agents"] == 60 for s in fig6)
+    assert all(
+        s.config["sim"]["channel"]["C"] == s.config["sim"]["channel"]["S"] == 1
+        for s in fig6
+        if "channel" in s.config["sim"]
+    )
+
+
+def test_identical_runs_are_shared_between_sweeps() -> None:
+    fig5_local60 = {
+        s.key for s in expand(get_sweep("fig5")) if s.point == {"scheme": "local", "K": 60}
+    }
+    fig6_local = {s.key for s in expand(get_sweep("fig6")) if s.point == {"scheme": "local"}}
+    assert len(fig5_local60) == 5 and fig5_local60 == fig6_local
+
+
+@pytest.mark.parametrize("name", ["fig4", "fig5", "fig6", "fig7", "fig8"])
+def test_full_figures_have_five_seeds_per_point(name: str) -> None:
+    seeds: dict[str, set[int]] = {}
+    for spec in expand(get_sweep(name)):
+        seeds.setdefault(canonical(spec.point), set()).add(spec.seed)
+    assert seeds and all(v == {0, 1, 2, 3, 4} for v in seeds.values())
+
+
+def test_unknown_sweep_is_an_input_error() -> None:
+    with pytest.raises(InputError, match="unknown sweep"):
+        get_sweep("fig9")
