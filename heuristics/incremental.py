@@ -165,6 +165,8 @@ class SeqTimer:
         end = t
         if bound is not None and ((t if t > floor else floor) + penalty * excess, t_m) >= bound:
             return None
+        dl = delivery[m]
+        row, vrow = self.dist[dl], self.via_cost[dl]
         for pos in range(i, len(seq)):
             j = seq[pos]
             pj = pickup[j]

@@ -1,0 +1,309 @@
+"""The paper's navigation schemes (Section 5.1, DESIGN section 7) as ``sim.protocols.FleetPolicy``.
+
+- :class:`UncontrolledPolicy`: each AGV follows a shortest path to its goal and never looks
+  at the others.
+- :class:`LocalPolicy`: each AGV plans with congestion-aware A* on a *local* map built from
+  what it senses (neighbours within r, their next cell predicted from their last action);
+  on a predicted conflict without the right of way it stays, plus ``safety_stay`` slots.
+- :class:`CommPolicy`: every slot each AGV plans (only when it deviates from its plan or
+  its goal changes) on the merge (element-wise max) of its last received M_global and its
+  local map; AGVs whose uplink gets through upload their route; the edge server rebuilds
+  M_global from the routes it holds and broadcasts it (to the AGVs whose uplink got through,
+  or to all); then each mover checks the received routes (and, for neighbours whose route
+  is stale, their last action) for a conflict on its next move and yields by right-of-way.
+
+A conflict on a move ``p -> q``: another AGV predicted to enter ``q`` in the same slot, or
+to move ``q -> p`` (a swap). Each AGV reads only its own observation and what it received.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from heuristics.astar import SpaceTimeAStar
+from heuristics.right_of_way import RightOfWay
+from instances.model import Instance
+from sim.config import SimConfig
+from sim.congestion import EdgeServer, Snapshot
+from sim.floor import UNREACH, Grid
+from sim.observe import neighbour_lists
+from sim.protocols import FleetView, Goal
+from sim.trace import ReceptionTrace
+
+_EMPTY: frozenset[int] = frozenset()
+
+
+class _Planned:
+    """Shared route bookkeeping and planner accounting."""
+
+    def __init__(self, grid: Grid, cfg: SimConfig, n_agents: int) -> None:
+        self.grid, self.cfg = grid, cfg
+        self.planner = SpaceTimeAStar(grid, cfg.p_congestion, cfg.astar_slack, cfg.astar_heuristic)
+        self.rule = RightOfWay(grid)
+        self.route: list[tuple[int, ...]] = [()] * n_agents
+        self.route_t0 = [0] * n_agents
+        self.route_key = [-1] * n_agents
+        self.yields = 0
+        self.replans = 0
+        self.late_plans = 0
+        self.no_path = 0
+        self.planner_cpu_s = 0.0
+
+    def _plan(self, k: int, t: int, p: int, goal: Goal, pen: frozenset[int]) -> None:
+        c0 = time.process_time()
+        res = self.planner.plan(p, t, goal.cells, pen, goal.latest)
+        self.planner_cpu_s += time.process_time() - c0
+        if self.route_key[k] == goal.key:
+            self.replans += 1
+        self.late_plans += int(res.late)
+        cells = res.cells
+        if not res.found:
+            self.no_path += 1
+            cells = shortest_path(self.grid, p, goal.cells)
+        self.route[k], self.route_t0[k], self.route_key[k] = cells, t, goal.key
+
+    def _on_plan(self, k: int, t: int, p: int, goal: Goal) -> bool:
+        if self.route_key[k] != goal.key:
+            return False
+        i = t - self.route_t0[k]
+        r = self.route[k]
+        return 0 <= i < len(r) and r[i] == p
+
+    def _next(self, k: int, t: int) -> int:
+        r, i = self.route[k], t - self.route_t0[k]
+        return r[i + 1] if i + 1 < len(r) else r[-1]
+
+    def base_stats(self) -> dict[str, float | int | None]:
+        return {
+            "yields": self.yields,
+            "replans": self.replans,
+            "astar_calls": self.planner.calls,
+            "astar_expanded": self.planner.expanded,
+            "astar_late": self.late_plans,
+            "astar_no_path": self.no_path,
+            "planner_cpu_s": round(self.planner_cpu_s, 6),
+        }
+
+
+def shortest_path(grid: Grid, start: int, goals: frozenset[int]) -> tuple[int, ...]:
+    """A shortest path by descending the goal's distance field (N, S, E, W tie order)."""
+    field = grid.distance_field(goals)
+    if field[start] >= UNREACH:
+        return (start,)
+    path = [start]
+    v = start
+    while field[v] > 0:
+        v = min(grid.nbrs[v], key=lambda w: field[w])
+        path.append(v)
+    return tuple(path)
+
+
+def _active(goal: Goal, p: int) -> bool:
+    return bool(goal.cells) and not goal.hold and p not in goal.cells
+
+
+class UncontrolledPolicy(_Planned):
+    """Shortest paths (A* on an empty map, once per leg), no conflict checks."""
+
+    def __init__(self, grid: Grid, cfg: SimConfig, n_agents: int) -> None:
+        super().__init__(grid, cfg, n_agents)
+        self.index: list[dict[int, int]] = [{} for _ in range(n_agents)]
+
+    def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]:
+        pos = floor.pos
+        desired = list(pos)
+        for k, p in enumerate(pos):
+            goal = goals[k]
+            if floor.frozen[k] > 0 or not _active(goal, p):
+                continue
+            if self.route_key[k] != goal.key or p not in self.index[k]:
+                self._plan(k, t, p, goal, _EMPTY)
+                self.index[k] = {c: i for i, c in enumerate(self.route[k])}
+            r = self.route[k]
+            i = self.index[k][p]
+            desired[k] = r[i + 1] if i + 1 < len(r) else p
+        return desired
+
+    def stats(self) -> dict[str, float | int | None]:
+        return self.base_stats()
+
+
+class LocalPolicy(_Planned):
+    """Local reasoning: local map from sensing, last-action prediction, yield + safety stay."""
+
+    def __init__(self, grid: Grid, cfg: SimConfig, n_agents: int) -> None:
+        super().__init__(grid, cfg, n_agents)
+        self.stay_left = [0] * n_agents
+        self.safety_slots = 0
+
+    def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]:
+        pos, last = floor.pos, floor.last_action
+        grid, rule = self.grid, self.rule
+        near = neighbour_lists(grid, pos, self.cfg.radius)
+        pred = [grid.apply(p, a) for p, a in zip(pos, last, strict=True)]
+        desired = list(pos)
+        for k, p in enumerate(pos):
+            goal = goals[k]
+            if floor.frozen[k] > 0 or not _active(goal, p):
+                continue
+            if self.stay_left[k] > 0:
+                self.stay_left[k] -= 1
+                self.safety_slots += 1
+                continue
+            if not self._on_plan(k, t, p, goal):
+                self._plan(k, t, p, goal, local_keys(near[k], pred, t, grid.n, self.threshold))
+            nxt = self._next(k, t)
+            if nxt == p:
+                continue
+            for j in near[k]:
+                pj, qj = pos[j], pred[j]
+                if qj == pj or not (qj == nxt or (qj == p and nxt == pj)):
+                    continue
+                if rule.yields(k, p, nxt, j, pj, qj):
+                    self.yields += 1
+                    self.stay_left[k] = self.cfg.safety_stay
+                    nxt = p
+                    break
+            desired[k] = nxt
+        return desired
+
+    @property
+    def threshold(self) -> int:
+        return self.cfg.congestion_threshold
+
+    def stats(self) -> dict[str, float | int | None]:
+        return {**self.base_stats(), "safety_slots": self.safety_slots}
+
+
+def local_keys(near: list[int], pred: list[int], t: int, n: int, threshold: int) -> frozenset[int]:
+    """The local map's penalised keys: slot t+1 cells where the predicted load of the sensed
+    neighbours reaches ``threshold``."""
+    if len(near) < threshold:
+        return _EMPTY
+    load: dict[int, int] = {}
+    for j in near:
+        load[pred[j]] = load.get(pred[j], 0) + 1
+    base = (t + 1) * n
+    return frozenset(base + c for c, x in load.items() if x >= threshold)
+
+
+class CommPolicy(_Planned):
+    """Communication-enabled scheme: routes up, M_global down, merged-map A*, right-of-way."""
+
+    def __init__(self, grid: Grid, cfg: SimConfig, n_agents: int, trace: ReceptionTrace) -> None:
+        super().__init__(grid, cfg, n_agents)
+        if trace.n_agents != n_agents:
+            raise ValueError(f"trace has {trace.n_agents} AGVs, the instance {n_agents}")
+        self.trace = trace
+        thr = cfg.congestion_threshold
+        self.server = EdgeServer(n_agents, grid.n, cfg.map_horizon, cfg.hold_slots, thr)
+        self.snap: list[Snapshot | None] = [None] * n_agents
+        self.uplink_ok = np.zeros(n_agents, dtype=np.int64)
+        self.slots = 0
+        self.age_sum = 0
+        self.age_n = 0
+
+    def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]:
+        pos, last = floor.pos, floor.last_action
+        grid = self.grid
+        near = neighbour_lists(grid, pos, max(2, self.cfg.radius))
+        sense = near if self.cfg.radius >= 2 else neighbour_lists(grid, pos, self.cfg.radius)
+        pred = [grid.apply(p, a) for p, a in zip(pos, last, strict=True)]
+        intent = self._intend(t, floor, goals, sense, pred)
+        self._communicate(t, floor, goals, intent)
+        return self._resolve(t, pos, intent, near, pred)
+
+    def _intend(
+        self, t: int, floor: FleetView, goals: list[Goal], sense: list[list[int]], pred: list[int]
+    ) -> list[int]:
+        pos = floor.pos
+        intent = list(pos)
+        thr = self.cfg.congestion_threshold
+        for k, p in enumerate(pos):
+            goal = goals[k]
+            if floor.frozen[k] > 0 or not _active(goal, p):
+                continue
+            if not self._on_plan(k, t, p, goal):
+                snap = self.snap[k]
+                local = local_keys(sense[k], pred, t, self.grid.n, thr)
+                if snap is None:
+                    pen = local
+                else:
+                    pen = snap.penalised_for(k)
+                    if local:
+                        pen = pen | local
+                    self.age_sum += t - 1 - snap.t
+                    self.age_n += 1
+                self._plan(k, t, p, goal, pen)
+            intent[k] = self._next(k, t)
+        return intent
+
+    def _communicate(self, t: int, floor: FleetView, goals: list[Goal], intent: list[int]) -> None:
+        ok = np.asarray(self.trace.uplink(t), dtype=bool)
+        self.slots += 1
+        self.uplink_ok += ok
+        pos = floor.pos
+        for k in np.flatnonzero(ok).tolist():
+            p = pos[k]
+            if floor.frozen[k] == 0 and _active(goals[k], p):  # planned in _intend
+                i = t - self.route_t0[k]
+                cells = list(self.route[k][i:])
+            else:
+                cells = [p] * (floor.frozen[k] + 1)
+            self.server.receive(k, t, t, cells)
+        snap = self.server.snapshot(t)
+        receivers = range(len(pos)) if self.cfg.downlink == "all" else np.flatnonzero(ok).tolist()
+        for k in receivers:
+            self.snap[k] = snap
+
+    def _resolve(
+        self, t: int, pos: list[int], intent: list[int], near: list[list[int]], pred: list[int]
+    ) -> list[int]:
+        rule = self.rule
+        desired = list(intent)
+        for k, p in enumerate(pos):
+            nxt = intent[k]
+            if nxt == p:
+                continue
+            snap = self.snap[k]
+            for j in near[k]:
+                pj = pos[j]
+                qj = pred[j]
+                if snap is not None and snap.position(j, t) == pj:
+                    q = snap.position(j, t + 1)
+                    qj = pj if q < 0 else q
+                if qj == pj or not (qj == nxt or (qj == p and nxt == pj)):
+                    continue
+                if rule.yields(k, p, nxt, j, pj, qj):
+                    self.yields += 1
+                    desired[k] = p
+                    break
+        return desired
+
+    def stats(self) -> dict[str, float | int | None]:
+        rates = self.uplink_ok / max(1, self.slots)
+        return {
+            **self.base_stats(),
+            "uplink_success_rate": round(float(rates.mean()), 6) if rates.size else None,
+            "uplink_success_rate_min": round(float(rates.min()), 6) if rates.size else None,
+            "mean_info_age": round(self.age_sum / self.age_n, 6) if self.age_n else None,
+        }
+
+    def per_agent(self) -> dict[str, list[float]]:
+        return {"uplink_success_rate": (self.uplink_ok / max(1, self.slots)).round(6).tolist()}
+
+
+def make_policy(
+    inst: Instance, grid: Grid, cfg: SimConfig, trace: ReceptionTrace | None
+) -> UncontrolledPolicy | LocalPolicy | CommPolicy:
+    """The scheme ``cfg.scheme`` for the fleet of ``inst`` (comm needs a reception trace)."""
+    k = inst.n_agents
+    if cfg.scheme == "uncontrolled":
+        return UncontrolledPolicy(grid, cfg, k)
+    if cfg.scheme == "local":
+        return LocalPolicy(grid, cfg, k)
+    if trace is None:
+        raise ValueError("the comm scheme needs a reception trace")
+    return CommPolicy(grid, cfg, k, trace)

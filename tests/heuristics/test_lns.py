@@ -1,0 +1,218 @@
+"""LNS operators and the incremental timing: deadlock safety, coverage, exactness."""
+
+from __future__ import annotations
+
+from itertools import pairwise
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from heuristics.incremental import Estimates, SeqTimer, fcfs_ready, true_times
+from heuristics.lns import (
+    LNSState,
+    _remove,
+    best_insertion,
+    insert_best,
+    remove_by_mu,
+    remove_critical,
+)
+from heuristics.sa import initial_state, objective, penalised
+from instances.evaluate import evaluate
+from instances.generate import config_for, generate
+from instances.greedy import greedy_plan
+from instances.model import Instance
+from instances.plan import Plan
+
+
+def _inst(seed: int, agents: int, lines: int, preset: str = "small") -> Instance:
+    if preset == "small":
+        return generate(config_for("small", agents=agents, lines=lines, seed=seed))
+    return generate(config_for("paper", agents=agents, lines=lines, batches=2, seed=seed))
+
+
+def _state(inst: Instance, destroy_size: int = 4, bias: float = 1.0) -> LNSState:
+    plan = greedy_plan(inst)
+    todo = list(range(inst.n_tasks))
+    times = true_times(inst, plan, None)
+    return LNSState.start(
+        inst,
+        plan.sequences,
+        times,
+        todo,
+        None,
+        penalty=10.0,
+        destroy_size=destroy_size,
+        removal_bias=bias,
+    )
+
+
+def _assert_keys_topological(st_: LNSState) -> None:
+    up = st_.inst.arrays.upstream
+    for seq in st_.seqs:
+        for a, b in pairwise(seq):
+            assert st_.key[a] < st_.key[b]
+    for m in st_.tasks():
+        if up[m] >= 0:
+            assert st_.key[up[m]] < st_.key[m]
+
+
+def test_true_times_equal_evaluate() -> None:
+    inst = _inst(3, 5, 12, "paper")
+    plan = greedy_plan(inst)
+    sched, raw = evaluate(inst, plan), true_times(inst, plan, None)
+    assert raw.makespan == sched.makespan and raw.feasible == sched.feasible
+    for t in sched.times:
+        assert raw.delivered[t.task] == t.delivered
+        assert raw.ready[t.task] == t.ready
+        assert raw.stock_after[t.task] == t.stock_after
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    agents=st.integers(1, 4),
+    lines=st.integers(1, 6),
+    rounds=st.integers(1, 15),
+)
+def test_destroy_repair_never_deadlocks_and_keeps_tasks(
+    seed: int, agents: int, lines: int, rounds: int
+) -> None:
+    inst = _inst(seed, agents, lines)
+    rng = np.random.default_rng(seed)
+    cur = _state(inst)
+    for r in range(rounds):
+        cand = cur.copy()
+        (remove_by_mu if r % 2 else remove_critical)(cand, rng)
+        assert cand.removed and not set(cand.removed) & set(cand.tasks())
+        best_insertion(cand, rng)
+        assert not cand.removed
+        assert sorted(cand.tasks()) == list(range(inst.n_tasks))
+        _assert_keys_topological(cand)
+        sched = evaluate(inst, cand.plan())
+        assert not sched.deadlock
+        cand.refresh(cand.plan().sequences, true_times(inst, cand.plan(), None))
+        _assert_keys_topological(cand)
+        cur = cand
+
+
+def test_adversarial_repair_stays_deadlock_free() -> None:
+    """Remove whole lines, many tasks at once, on a larger fleet: still no cycle."""
+    inst = _inst(7, 6, 16, "paper")
+    rng = np.random.default_rng(1)
+    cur = _state(inst, destroy_size=30, bias=3.0)
+    for _ in range(30):
+        cand = cur.copy()
+        remove_by_mu(cand, rng)
+        best_insertion(cand, rng)
+        assert not evaluate(inst, cand.plan()).deadlock
+        cur = cand
+
+
+def test_removal_bias_prefers_high_mu() -> None:
+    inst = _inst(0, 3, 20, "paper")  # 4 stages per line
+    rng = np.random.default_rng(0)
+    base = _state(inst, destroy_size=1, bias=2.0)
+    counts = np.zeros(5)
+    for _ in range(400):
+        cand = base.copy()
+        remove_by_mu(cand, rng)
+        counts[inst.arrays.mu[cand.removed[0]]] += 1
+    # P(mu) proportional to mu^2 over equal numbers of tasks per stage: 1:4:9:16
+    assert counts[4] > 8 * counts[1] and counts[1] > 0
+    uniform = _state(inst, destroy_size=1, bias=0.0)
+    counts[:] = 0
+    for _ in range(400):
+        cand = uniform.copy()
+        remove_by_mu(cand, rng)
+        counts[inst.arrays.mu[cand.removed[0]]] += 1
+    assert counts[4] < 2 * counts[1]
+
+
+def test_retime_is_exact_given_true_ready_times() -> None:
+    """The per-AGV recursion equals the evaluator when fed the evaluator's ready times."""
+    inst = _inst(5, 8, 20, "paper")
+    plan = greedy_plan(inst)
+    raw = true_times(inst, plan, None)
+    timer = SeqTimer(inst, None)
+    deliv, qafter = [0] * inst.n_tasks, [0] * inst.n_tasks
+    for k, seq in enumerate(plan.sequences):
+        timer.retime(k, list(seq), 0, raw.ready, deliv, qafter)
+    for seq in plan.sequences:
+        for m in seq:
+            assert deliv[m] == raw.delivered[m] and qafter[m] == raw.stock_after[m]
+
+
+def test_insertion_estimate_matches_evaluator_when_nothing_else_moves() -> None:
+    """Insert a last-stage task anywhere: whenever the true evaluation leaves every other
+    AGV's times unchanged and m's ready time is the FCFS estimate, the estimated new end of
+    the AGV must equal the evaluator's."""
+    inst = _inst(2, 4, 10, "paper")
+    plan = greedy_plan(inst)
+    a = inst.arrays
+    state0 = initial_state(inst)
+    checked = 0
+    for m in [t for t in range(inst.n_tasks) if a.downstream[t] < 0][:12]:
+        rest = [[t for t in s if t != m] for s in plan.sequences]
+        tasks = [t for s in rest for t in s]
+        part = Plan.of(rest)
+        raw = true_times(inst, part, state0)
+        st_ = LNSState.start(
+            inst, part.sequences, raw, tasks, state0, penalty=0.0, destroy_size=1, removal_bias=1.0
+        )
+        st_.planned[m] = True
+        inp = raw.delivered[a.upstream[m]] if a.upstream[m] >= 0 else a.release[m]
+        est_ready = fcfs_ready(st_.jobs[a.pickup[m]], inp, m, a.t_p[m])
+        est = Estimates(st_.ready, st_.deliv, st_.qafter, list(a.upstream))
+        for k, seq in enumerate(rest):
+            for i in range(len(seq) + 1):
+                res = st_.timer.try_insert(k, seq, i, m, est_ready, est, 0, 0.0, None)
+                assert res is not None
+                new = [list(s) for s in rest]
+                new[k].insert(i, m)
+                true = true_times(inst, Plan.of(new), state0)
+                others_same = all(
+                    true.delivered[t] == raw.delivered[t]
+                    for j, s in enumerate(rest)
+                    if j != k
+                    for t in s
+                )
+                ready_same = all(true.ready[t] == raw.ready[t] for t in seq)
+                if others_same and ready_same and true.ready[m] == est_ready:
+                    assert res[0] == true.delivered[new[k][-1]]
+                    checked += 1
+    assert checked > 20
+
+
+def test_insert_best_places_task_and_updates_estimates() -> None:
+    inst = _inst(4, 3, 6)
+    st_ = _state(inst)
+    m = st_.tasks()[-1]
+    cand = st_.copy()
+    _remove(cand, [m])
+    cand.removed = []
+    insert_best(cand, m)
+    assert cand.agent[m] >= 0 and m in cand.seqs[cand.agent[m]]
+    assert any(j[1] == m for j in cand.jobs[inst.arrays.pickup[m]])
+
+
+@pytest.mark.parametrize("slack", [1.0, 1.5])
+def test_penalised_equals_objective(slack: float) -> None:
+    inst = generate(
+        config_for(
+            "paper",
+            agents=3,
+            lines=12,
+            batches=2,
+            seed=9,
+            deadline_slack=slack,
+            deadline_ref_agents=12,
+        )
+    )
+    plan = greedy_plan(inst)
+    sched = evaluate(inst, plan)
+    w = penalised(inst, list(range(inst.n_tasks)), true_times(inst, plan, None), 10.0)
+    assert w == objective(sched, inst, 10.0)
+    if not sched.feasible:
+        assert w > sched.makespan
