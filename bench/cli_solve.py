@@ -85,6 +85,15 @@ def run_method(inst: Instance, method: str, opts: SolveOptions) -> Result:
     return _run_sa(inst, opts)
 
 
+def _as_flag(e: InputError) -> InputError:
+    """A parameter object's error, re-labelled with the CLI flag that set the field."""
+    field = f"--{e.field.replace('_', '-')}" if e.field and e.field.isidentifier() else e.field
+    text = str(e)
+    if e.field and text.startswith(f"{e.field} "):
+        text = text[len(e.field) + 1 :]
+    return InputError(text, field=field)
+
+
 def _run_exact(inst: Instance, method: str, opts: SolveOptions) -> Result:
     try:
         from models.params import ExactParams
@@ -103,9 +112,9 @@ def _run_exact(inst: Instance, method: str, opts: SolveOptions) -> Result:
         kw["threads"] = opts.threads
     try:
         params = ExactParams(**kw)
+    except InputError as e:
+        raise _as_flag(e) from None
     except (TypeError, ValueError) as e:
-        if isinstance(e, InputError):
-            raise
         fail(f"{method} parameters: {e}")
     return solve(inst, params)
 
@@ -117,9 +126,9 @@ def _run_sa(inst: Instance, opts: SolveOptions) -> Result:
         fail(f"method sa is not available: {e}")
     try:
         params = SAParams(**opts.sa_fields())
+    except InputError as e:
+        raise _as_flag(e) from None
     except (TypeError, ValueError) as e:
-        if isinstance(e, InputError):
-            raise
         fail(f"sa parameters: {e}")
     return solve_sa(inst, params, np.random.default_rng(opts.seed))
 
