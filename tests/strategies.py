@@ -1,0 +1,146 @@
+"""Hypothesis strategies shared by every package's tests: small instances, plans, states.
+
+Import as ``from tests.strategies import small_instances, plans, ...`` (run pytest as
+``python -m pytest`` from the repository root, as the Makefile does).
+
+- :func:`small_instances`: the ``small`` preset with random seed, fleet, lines, stages,
+  batches, blocked cells and resupply points (about 1 to 12 tasks).
+- :func:`consistent_plans`: random assignment, each sequence sorted by (release, mu, id);
+  such plans never deadlock under FCFS stations.
+- :func:`random_plans`: random assignment and random order (may deadlock).
+- :func:`plans`: either of the two.
+- :func:`cut_state`: a mid-episode :class:`EvalState` cut from a schedule at a time.
+"""
+
+from __future__ import annotations
+
+from hypothesis import strategies as st
+
+from instances.evaluate import EvalState
+from instances.generate import GeneratorConfig, config_for, generate
+from instances.model import Instance
+from instances.plan import Plan, Schedule
+
+
+@st.composite
+def small_configs(draw: st.DrawFn, max_agents: int = 4, max_tasks: int = 12) -> GeneratorConfig:
+    """A valid ``small``-preset generator config with random sizes."""
+    omega = draw(st.integers(1, 3))
+    lines = draw(st.integers(1, max(1, max_tasks // omega)))
+    batches = draw(st.integers(1, min(2, lines)))
+    return config_for(
+        "small",
+        seed=draw(st.integers(0, 10_000)),
+        agents=draw(st.integers(1, max_agents)),
+        lines=lines,
+        tasks_per_line=omega,
+        batches=batches,
+        release_interval=draw(st.sampled_from([0, 5, 20])),
+        width=max(7, 2 * (omega + 1)),
+        blocked=draw(st.integers(0, 2)),
+        resupply_points=draw(st.integers(1, 2)),
+        refill_time=draw(st.integers(0, 2)),
+    )
+
+
+@st.composite
+def small_instances(draw: st.DrawFn, max_agents: int = 4, max_tasks: int = 12) -> Instance:
+    """A generated small instance (see :func:`small_configs`)."""
+    return generate(draw(small_configs(max_agents=max_agents, max_tasks=max_tasks)))
+
+
+def _assignment(draw: st.DrawFn, inst: Instance, tasks: list[int]) -> list[list[int]]:
+    owner = draw(
+        st.lists(st.integers(0, inst.n_agents - 1), min_size=len(tasks), max_size=len(tasks))
+    )
+    seqs: list[list[int]] = [[] for _ in range(inst.n_agents)]
+    for m, k in zip(tasks, owner, strict=True):
+        seqs[k].append(m)
+    return seqs
+
+
+@st.composite
+def consistent_plans(draw: st.DrawFn, inst: Instance, tasks: list[int] | None = None) -> Plan:
+    """Random assignment; each sequence in (release, mu, id) order, so no deadlock."""
+    a = inst.arrays
+    todo = list(range(inst.n_tasks)) if tasks is None else list(tasks)
+    seqs = _assignment(draw, inst, todo)
+    return Plan.of([sorted(s, key=lambda m: (a.release[m], a.mu[m], m)) for s in seqs])
+
+
+@st.composite
+def random_plans(draw: st.DrawFn, inst: Instance, tasks: list[int] | None = None) -> Plan:
+    """Random assignment and random order in each sequence (may deadlock)."""
+    todo = list(range(inst.n_tasks)) if tasks is None else list(tasks)
+    seqs = _assignment(draw, inst, todo)
+    return Plan.of([draw(st.permutations(s)) for s in seqs])
+
+
+def plans(inst: Instance, tasks: list[int] | None = None) -> st.SearchStrategy[Plan]:
+    """Either a consistent or a fully random plan."""
+    return st.one_of(consistent_plans(inst, tasks), random_plans(inst, tasks))
+
+
+def cut_state(inst: Instance, schedule: Schedule, cut: int) -> tuple[EvalState, list[int]]:
+    """The state at time ``cut`` of a (deadlock-free) schedule, and the tasks left to plan.
+
+    Tasks picked up by ``cut`` (``depart_pickup <= cut``) are done; each AGV is then free at
+    the later of ``cut`` and its last done delivery, at the first access cell of that
+    delivery station (its start cell if it did nothing). Stations are busy until the last
+    done task's ready time; left tasks whose upstream is done get its delivery as input.
+    """
+    times = {t.task: t for t in schedule.times}
+    done = {m for m, t in times.items() if t.depart_pickup <= cut}
+    cells, when, stock = [], [], []
+    for k, seq in enumerate(schedule.plan.sequences):
+        mine = [m for m in seq if m in done]
+        if mine:
+            last = times[mine[-1]]
+            cells.append(inst.access_cells[inst.tasks[last.task].delivery][0])
+            when.append(max(cut, last.delivered))
+            stock.append(last.stock_after)
+        else:
+            cells.append(inst.agents[k].start)
+            when.append(cut)
+            stock.append(inst.agents[k].stock)
+    free = [0] * inst.n_stations
+    for m in done:
+        s = inst.tasks[m].pickup
+        free[s] = max(free[s], times[m].ready)
+    left = sorted(set(times) - done)
+    inputs = {
+        m: times[up].delivered
+        for m in left
+        if (up := inst.tasks[m].upstream) is not None and up in done
+    }
+    state = EvalState(
+        agent_time=tuple(when),
+        agent_cell=tuple(cells),
+        agent_stock=tuple(stock),
+        input_time=inputs,
+        station_free=tuple(free),
+    )
+    return state, left
+
+
+@st.composite
+def with_explicit_choices(draw: st.DrawFn, inst: Instance, plan: Plan) -> Plan:
+    """``plan`` plus random explicit resupply visits and/or random station orders.
+
+    Random resupply choices can break stock limits and random orders can deadlock: use
+    these to exercise the infeasible paths.
+    """
+    tasks = [m for s in plan.sequences for m in s]
+    resupply = None
+    if inst.n_resupply and draw(st.booleans()):
+        chosen = draw(st.lists(st.sampled_from(tasks), unique=True)) if tasks else []
+        resupply = {m: draw(st.integers(0, inst.n_resupply - 1)) for m in chosen}
+    orders = None
+    if draw(st.booleans()):
+        pick = inst.arrays.pickup
+        stations = sorted({pick[m] for m in tasks})
+        chosen_st = draw(st.lists(st.sampled_from(stations), unique=True)) if stations else []
+        orders = {
+            s: tuple(draw(st.permutations([m for m in tasks if pick[m] == s]))) for s in chosen_st
+        }
+    return Plan.of(plan.sequences, resupply=resupply, station_orders=orders)
