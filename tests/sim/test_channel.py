@@ -266,3 +266,23 @@ def test_montecarlo_agrees_randomised(
     exact = p_success(cfg, k)
     # 5 sd here: hypothesis runs many cases, and tiny p gives a noisy se estimate.
     assert abs(p_hat - exact) <= 5 * se + 1e-3
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    c=st.integers(1, 10),
+    s_frac=st.floats(0, 1),
+    d=st.integers(1, 4),
+    k=st.integers(1, 25),
+    access=st.sampled_from(["bernoulli", "periodic"]),
+    seed=st.integers(0, 2**31),
+)
+def test_trace_invariants(c: int, s_frac: float, d: int, k: int, access: str, seed: int) -> None:
+    """Each received AGV owns a channel alone in that slot, so at most C receptions per slot;
+    sigma = 1 erases everything."""
+    s = 1 + int(s_frac * (c - 1))
+    cfg = ChannelConfig(c, s, d, 0.0, access)  # type: ignore[arg-type]
+    ok = generate_trace(cfg, k, 200, np.random.default_rng(seed)).ok
+    assert (ok.sum(axis=1) <= c).all()
+    lossy = ChannelConfig(c, s, d, 1.0, access)  # type: ignore[arg-type]
+    assert not generate_trace(lossy, k, 50, np.random.default_rng(seed)).ok.any()
