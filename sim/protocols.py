@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -31,5 +32,76 @@ class AssignmentRequest:
 class TaskAssigner(Protocol):
     """Multi-robot task allocation, called at every batch release."""
 
-    def assign(self, inst: Instance, request: AssignmentRequest,
-               rng: np.random.Generator) -> Plan: ...
+    def assign(
+        self, inst: Instance, request: AssignmentRequest, rng: np.random.Generator
+    ) -> Plan: ...
+
+
+class PlannedPath(Protocol):
+    """A planner's answer: ``cells[i]`` is the position at slot ``t0 + i``."""
+
+    @property
+    def found(self) -> bool: ...
+
+    @property
+    def cells(self) -> tuple[int, ...]: ...
+
+    @property
+    def late(self) -> bool: ...
+
+    @property
+    def expanded(self) -> int: ...
+
+
+class RoutePlanner(Protocol):
+    """Space-time route planning on the flat grid (heuristics.astar.SpaceTimeAStar)."""
+
+    def plan(
+        self,
+        start: int,
+        t0: int,
+        goals: frozenset[int],
+        penalised: AbstractSet[int] = ...,
+        latest: int | None = None,
+    ) -> PlannedPath: ...
+
+
+class ConflictRule(Protocol):
+    """Right-of-way between two AGVs about to conflict (heuristics.right_of_way)."""
+
+    def yields(self, k: int, k_src: int, k_dst: int, j: int, j_src: int, j_dst: int) -> bool:
+        """True when AGV k (moving k_src -> k_dst) must give way to AGV j."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class Goal:
+    """Where production sends an AGV now. ``cells`` empty: idle. ``hold``: it is at its goal
+    and must stay (waiting for a product or refilling). ``key`` changes when the goal does;
+    ``latest`` is the last arrival slot that meets the task's deadline (None: no deadline)."""
+
+    cells: frozenset[int]
+    key: int
+    latest: int | None
+    hold: bool
+
+
+class FleetView(Protocol):
+    """Read-only floor state a policy may use (each AGV only reads what it may observe)."""
+
+    @property
+    def pos(self) -> list[int]: ...
+
+    @property
+    def last_action(self) -> list[int]: ...
+
+    @property
+    def frozen(self) -> list[int]: ...
+
+
+class FleetPolicy(Protocol):
+    """A navigation scheme: every slot, each AGV's desired next cell."""
+
+    def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]: ...
+
+    def stats(self) -> dict[str, float | int | None]: ...

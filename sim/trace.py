@@ -66,12 +66,13 @@ class ArrayTrace:
         raise IndexError(f"trace has {self.n_slots} slots; slot {slot} requested")
 
 
-def independent_error_trace(n_agents: int, n_slots: int, sigma: float, select: int,
-                            rng: np.random.Generator) -> ArrayTrace:
+def independent_error_trace(
+    n_agents: int, n_slots: int, sigma: float, select: int, rng: np.random.Generator
+) -> ArrayTrace:
     """No contention, per-copy loss ``sigma`` on ``select`` copies: P(ok) = 1 - sigma**select."""
     if not 0.0 <= sigma <= 1.0:
         raise ValueError(f"sigma must be in [0, 1], got {sigma}")
     if select < 1:
         raise ValueError(f"select must be >= 1, got {select}")
     lost = rng.random((n_slots, n_agents, select)) < sigma
-    return ArrayTrace(~lost.all(axis=2))
+    return ArrayTrace(np.asarray(~lost.all(axis=2), dtype=bool))

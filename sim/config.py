@@ -1,0 +1,91 @@
+"""Episode parameters: scheme, task assignment, floor physics, planner and channel.
+
+Every field is a CLI flag of ``agvbench simulate`` with the same default. The defaults the
+paper fixes are kept (r = 2, kappa_star = 3, 2 safety slots); the ones it leaves open are
+our choices, documented in ``docs/simulator.md``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Scheme = Literal["uncontrolled", "local", "comm"]
+Mrta = Literal["sa", "greedy"]
+Downlink = Literal["uplink_ok", "all"]
+Heuristic = Literal["manhattan", "exact"]
+
+
+class SimConfig(BaseModel):
+    """One episode's configuration (validated; frozen)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    scheme: Scheme = Field("comm", description="Navigation scheme: uncontrolled, local or comm.")
+    mrta: Mrta = Field("sa", description="Task assignment at batch releases: SA/LNS or greedy.")
+    mrta_time_limit: float = Field(
+        0.5, gt=0, description="Wall-time limit (s) of one SA/LNS call at a batch release."
+    )
+    collision_delay: int = Field(
+        3, ge=0, description="Slots an AGV is frozen after a collision (its move also fails)."
+    )
+    collision_jitter: int = Field(
+        2,
+        ge=0,
+        description="Extra U{0..jitter} slots of collision recovery (breaks retry livelock).",
+    )
+    congestion_delay: int = Field(
+        3, ge=0, description="Slots every AGV in a congested cell is stuck."
+    )
+    radius: int = Field(2, ge=0, description="Sensing radius r (Manhattan).")
+    kappa_star: int = Field(3, ge=2, description="AGVs in one cell that make it congested.")
+    p_congestion: int = Field(
+        10, ge=0, description="A* penalty for a state whose predicted load is congested."
+    )
+    safety_stay: int = Field(
+        2, ge=0, description="Extra slots the local scheme stays after yielding."
+    )
+    slot_cap: int = Field(
+        5000, ge=1, description="Slots after which an unfinished episode is a failure."
+    )
+    sigma: float = Field(0.0, ge=0.0, le=1.0, description="Per-copy uplink error probability.")
+    select: int = Field(1, ge=1, description="Copies (channels) per uplink packet, S.")
+    channel: str | None = Field(
+        None, description="Contention channel spec, e.g. 'C=60,S=2,D=2,sigma=0.1' (sim.channel)."
+    )
+    downlink: Downlink = Field(
+        "uplink_ok", description="Map broadcast reaches: AGVs whose uplink got through, or all."
+    )
+    map_horizon: int = Field(48, ge=1, description="Slots ahead covered by the congestion map.")
+    hold_slots: int = Field(
+        4, ge=0, description="Slots an AGV is assumed to stay at its route's last cell."
+    )
+    astar_slack: int = Field(
+        32, ge=0, description="A* time horizon: shortest distance + this many slots."
+    )
+    astar_heuristic: Heuristic = Field(
+        "exact",
+        description="A* h: Manhattan (paper) or exact distance (same cost, faster).",
+    )
+    count_self: bool = Field(
+        True,
+        description="Penalise a state when others' load + 1 >= kappa_star (else load >= kappa).",
+    )
+    keep_station_orders: bool = Field(
+        True, description="With --plan: stations follow the plan's station orders if it has them."
+    )
+    record_events: bool = Field(
+        False, description="Keep the event log and the per-slot positions in the result."
+    )
+
+    @model_validator(mode="after")
+    def _consistent(self) -> SimConfig:
+        if self.channel is not None and self.sigma > 0:
+            raise ValueError("sigma: give the error inside the channel spec, not both")
+        return self
+
+    @property
+    def congestion_threshold(self) -> int:
+        """Load of *other* AGVs at which a state is penalised (kappa_star - 1 with count_self)."""
+        return self.kappa_star - 1 if self.count_self else self.kappa_star

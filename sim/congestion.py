@@ -1,0 +1,128 @@
+"""Space-time congestion maps and the edge server that builds M_global from received routes.
+
+A route is ``(t0, cells)``: the AGV plans to be at ``cells[i]`` at slot ``t0 + i``; after its
+last cell it is assumed to stay there ``hold`` more slots (it waits at a pickup, refills or
+idles). A map over the window ``[t, t + horizon)`` is a flat count array indexed
+``(s - t) * n_cells + cell``, built in one ``np.bincount`` over all routes.
+
+The planner never reads counts: it reads the set of *penalised keys* ``s * n_cells + cell``
+(absolute slot s) whose load reaches the threshold. Sets give O(1) membership in the A* inner
+loop and make the paper's element-wise max merge of two maps a set union (``max(a, b) >= x``
+iff ``a >= x`` or ``b >= x``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+Route = tuple[int, np.ndarray]
+
+
+def extend(cells: list[int] | np.ndarray, hold: int) -> np.ndarray:
+    """The route's cells followed by ``hold`` copies of its last cell (int32)."""
+    arr = np.asarray(cells, dtype=np.int32)
+    if hold <= 0 or arr.size == 0:
+        return arr
+    return np.concatenate([arr, np.full(hold, arr[-1], dtype=np.int32)])
+
+
+def window_keys(route: Route, t: int, horizon: int, n_cells: int) -> np.ndarray:
+    """Relative keys ``(s - t) * n + cell`` of an (already extended) route over the window."""
+    t0, ext = route
+    i0 = t - t0
+    if i0 < 0:
+        ext = np.concatenate([np.full(-i0, ext[0], dtype=np.int32), ext])
+        i0 = 0
+    seg = ext[i0 : i0 + horizon]
+    return np.arange(seg.size, dtype=np.int64) * n_cells + seg
+
+
+def occupancy(routes: list[Route | None], t: int, horizon: int, n_cells: int) -> np.ndarray:
+    """Predicted AGV count per (slot, cell) over ``[t, t + horizon)``: shape (horizon, n_cells)."""
+    parts = [window_keys(r, t, horizon, n_cells) for r in routes if r is not None]
+    size = horizon * n_cells
+    if not parts:
+        return np.zeros((horizon, n_cells), dtype=np.int64)
+    counts = np.bincount(np.concatenate(parts), minlength=size)
+    return counts[:size].reshape(horizon, n_cells)
+
+
+def penalised(counts: np.ndarray, t: int, threshold: int) -> frozenset[int]:
+    """Absolute keys ``s * n + cell`` where the count reaches ``threshold``."""
+    n = counts.shape[1]
+    return frozenset((np.flatnonzero(counts.ravel() >= threshold) + t * n).tolist())
+
+
+@dataclass(frozen=True, eq=False)
+class Snapshot:
+    """What the edge server broadcasts at slot ``t``: the routes it holds and M_global.
+
+    ``pen`` holds the keys where M_global >= threshold, ``pen_plus`` where it is >= threshold
+    + 1: an AGV removes its own contribution with :meth:`penalised_for`.
+    """
+
+    t: int
+    n_cells: int
+    horizon: int
+    routes: tuple[Route | None, ...]
+    received_at: tuple[int, ...]
+    counts: np.ndarray
+    pen: frozenset[int]
+    pen_plus: frozenset[int]
+
+    def position(self, k: int, s: int) -> int:
+        """Cell where AGV k's received route puts it at slot s, or -1 when unknown."""
+        r = self.routes[k]
+        if r is None:
+            return -1
+        t0, ext = r
+        i = s - t0
+        if i < 0 or i >= ext.size:
+            return -1
+        return int(ext[i])
+
+    def own_keys(self, k: int) -> frozenset[int]:
+        r = self.routes[k]
+        if r is None:
+            return frozenset()
+        rel = window_keys(r, self.t, self.horizon, self.n_cells)
+        return frozenset((rel + self.t * self.n_cells).tolist())
+
+    def penalised_for(self, k: int) -> frozenset[int]:
+        """Penalised keys of M_global without AGV k's own route (it must not avoid itself)."""
+        own = self.own_keys(k)
+        if not own or not self.pen:
+            return self.pen
+        return self.pen - (own - self.pen_plus)
+
+
+class EdgeServer:
+    """Keeps each AGV's last received route and its reception slot; builds snapshots."""
+
+    def __init__(self, n_agents: int, n_cells: int, horizon: int, hold: int, threshold: int):
+        self.n_cells, self.horizon, self.hold, self.threshold = n_cells, horizon, hold, threshold
+        self.routes: list[Route | None] = [None] * n_agents
+        self.received_at = [-1] * n_agents
+
+    def receive(self, k: int, t: int, t0: int, cells: list[int]) -> None:
+        self.routes[k] = (t0, extend(cells, self.hold))
+        self.received_at[k] = t
+
+    def age(self, k: int, t: int) -> int:
+        """Slots since AGV k's route was last received (-1 if never)."""
+        return -1 if self.received_at[k] < 0 else t - self.received_at[k]
+
+    def snapshot(self, t: int) -> Snapshot:
+        counts = occupancy(self.routes, t, self.horizon, self.n_cells)
+        return Snapshot(
+            t=t,
+            n_cells=self.n_cells,
+            horizon=self.horizon,
+            routes=tuple(self.routes),
+            received_at=tuple(self.received_at),
+            counts=counts,
+            pen=penalised(counts, t, self.threshold),
+            pen_plus=penalised(counts, t, self.threshold + 1),
+        )

@@ -1,0 +1,254 @@
+"""The slotted floor: a flat 4-connected grid and the physics of one slot (DESIGN section 6).
+
+In each slot every AGV moves to a 4-neighbour free cell or stays. Cells hold several AGVs.
+
+- **Collision**: two or more AGVs *enter* the same cell in the same slot, or two AGVs swap
+  cells across one edge. Those moves fail (the AGVs stay) and the AGVs are frozen for
+  ``collision_delay + U{0..collision_jitter}`` further slots (the jitter, drawn from the
+  episode's seeded generator, breaks the livelock of two deterministic AGVs that would
+  otherwise retry the same move in the same slot forever). One event per contested cell
+  and one per swapped edge.
+- **Congestion**: when an AGV enters a cell that then holds ``kappa_star`` or more AGVs,
+  every AGV in that cell is stuck for ``congestion_delay`` slots (one event per cell and
+  slot). Triggering on entry, not on occupancy, lets a stuck crowd disperse afterwards.
+
+Actions are coded ``STAY, N, S, E, W = 0..4``; row 0 is north, so N is ``-width``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from instances.model import CellKind, Instance
+
+STAY, NORTH, SOUTH, EAST, WEST = 0, 1, 2, 3, 4
+UNREACH = 1 << 30
+
+
+class Grid:
+    """Free cells of a W x H floor with flat indices ``y * W + x`` and cached distance fields."""
+
+    def __init__(self, width: int, height: int, free: list[bool]) -> None:
+        if len(free) != width * height:
+            raise ValueError("free mask must have width * height entries")
+        self.width, self.height, self.n = width, height, width * height
+        self.free = list(free)
+        self.xs = [v % width for v in range(self.n)]
+        self.ys = [v // width for v in range(self.n)]
+        self.nbrs: list[tuple[int, ...]] = [self._neighbours(v) for v in range(self.n)]
+        # successors of a space-time state: the moves, then the wait
+        self.succ: list[tuple[int, ...]] = [(*nb, v) for v, nb in enumerate(self.nbrs)]
+        self._fields: dict[frozenset[int], list[int]] = {}
+        self._manhattan: dict[frozenset[int], list[int]] = {}
+        self._within: dict[int, list[tuple[int, ...]]] = {}
+
+    @classmethod
+    def of(cls, inst: Instance) -> Grid:
+        kind = inst.cell_kind.ravel()
+        return cls(inst.width, inst.height, [bool(k == CellKind.FREE) for k in kind])
+
+    def _neighbours(self, v: int) -> tuple[int, ...]:
+        if not self.free[v]:
+            return ()
+        x, y, w = v % self.width, v // self.width, self.width
+        cand = []
+        if y > 0:
+            cand.append(v - w)
+        if y < self.height - 1:
+            cand.append(v + w)
+        if x < w - 1:
+            cand.append(v + 1)
+        if x > 0:
+            cand.append(v - 1)
+        return tuple(c for c in cand if self.free[c])
+
+    def action(self, src: int, dst: int) -> int:
+        """Action code of the move ``src -> dst`` (STAY if equal)."""
+        d = dst - src
+        if d == 0:
+            return STAY
+        if d == -self.width:
+            return NORTH
+        if d == self.width:
+            return SOUTH
+        return EAST if d == 1 else WEST
+
+    def apply(self, src: int, action: int) -> int:
+        """Cell reached by ``action`` from ``src`` if it is a free neighbour, else ``src``."""
+        if action == STAY:
+            return src
+        dst = src + (0, -self.width, self.width, 1, -1)[action]
+        return dst if dst in self.nbrs[src] else src
+
+    def distance_field(self, goals: frozenset[int]) -> list[int]:
+        """Shortest distance from every cell to the nearest goal cell (multi-source BFS; cached)."""
+        got = self._fields.get(goals)
+        if got is not None:
+            return got
+        dist = [UNREACH] * self.n
+        queue: deque[int] = deque()
+        for g in goals:
+            dist[g] = 0
+            queue.append(g)
+        nbrs = self.nbrs
+        while queue:
+            v = queue.popleft()
+            d = dist[v] + 1
+            for w in nbrs[v]:
+                if dist[w] > d:
+                    dist[w] = d
+                    queue.append(w)
+        self._fields[goals] = dist
+        return dist
+
+    def manhattan_field(self, goals: frozenset[int]) -> list[int]:
+        """Manhattan distance from every cell to the nearest goal cell (cached)."""
+        got = self._manhattan.get(goals)
+        if got is not None:
+            return got
+        xs, ys = np.array(self.xs), np.array(self.ys)
+        best = np.full(self.n, UNREACH, dtype=np.int64)
+        for g in goals:
+            best = np.minimum(best, np.abs(xs - self.xs[g]) + np.abs(ys - self.ys[g]))
+        out: list[int] = best.tolist()
+        self._manhattan[goals] = out
+        return out
+
+    def within(self, r: int) -> list[tuple[int, ...]]:
+        """For each cell, the free cells within Manhattan distance ``r`` (cached per r)."""
+        got = self._within.get(r)
+        if got is not None:
+            return got
+        w, h = self.width, self.height
+        out = []
+        for v in range(self.n):
+            x, y = v % w, v // w
+            cells = [
+                yy * w + xx
+                for yy in range(max(0, y - r), min(h, y + r + 1))
+                for xx in range(max(0, x - r), min(w, x + r + 1))
+                if abs(xx - x) + abs(yy - y) <= r and self.free[yy * w + xx]
+            ]
+            out.append(tuple(cells))
+        self._within[r] = out
+        return out
+
+
+@dataclass(slots=True)
+class StepOutcome:
+    """What happened in one slot."""
+
+    collisions: int = 0
+    congestion_events: int = 0
+    collided: list[int] = field(default_factory=list)
+    congested: list[int] = field(default_factory=list)
+    contested_cells: list[int] = field(default_factory=list)
+    congested_cells: list[int] = field(default_factory=list)
+
+
+class Floor:
+    """Positions, last actions and freeze counters of the fleet; :meth:`step` is one slot."""
+
+    def __init__(
+        self,
+        grid: Grid,
+        starts: list[int],
+        collision_delay: int,
+        congestion_delay: int,
+        kappa_star: int,
+        rng: np.random.Generator,
+        collision_jitter: int = 0,
+    ) -> None:
+        for s in starts:
+            if not grid.free[s]:
+                raise ValueError(f"start cell {s} is not free")
+        self.grid = grid
+        self.pos = list(starts)
+        self.last_action = [STAY] * len(starts)
+        self.frozen = [0] * len(starts)
+        self.count = [0] * grid.n
+        for s in starts:
+            self.count[s] += 1
+        self.collision_delay = collision_delay
+        self.congestion_delay = congestion_delay
+        self.kappa_star = kappa_star
+        self.rng = rng
+        self.collision_jitter = collision_jitter
+
+    @property
+    def n_agents(self) -> int:
+        return len(self.pos)
+
+    def step(self, desired: list[int]) -> StepOutcome:
+        """Advance one slot. ``desired[k]`` is AGV k's own cell or a free 4-neighbour of it.
+
+        Frozen AGVs stay whatever they asked. Raises ``ValueError`` on an illegal move (a
+        policy bug, never the physics).
+        """
+        pos, frozen, nbrs = self.pos, self.frozen, self.grid.nbrs
+        out = StepOutcome()
+        movers: dict[int, int] = {}
+        for k, d in enumerate(desired):
+            p = pos[k]
+            if frozen[k] > 0:
+                frozen[k] -= 1
+                continue
+            if d != p:
+                if d not in nbrs[p]:
+                    raise ValueError(f"AGV {k}: illegal move {p} -> {d}")
+                movers[k] = d
+        failed = self._conflicts(movers, out)
+        count, actions = self.count, self.last_action
+        entered: set[int] = set()
+        for k in range(len(pos)):
+            dst = movers.get(k)
+            if dst is None or k in failed:
+                actions[k] = STAY
+                continue
+            src = pos[k]
+            actions[k] = self.grid.action(src, dst)
+            count[src] -= 1
+            count[dst] += 1
+            pos[k] = dst
+            entered.add(dst)
+        if failed:
+            jit = self.collision_jitter
+            extra = self.rng.integers(0, jit + 1, size=len(failed)).tolist() if jit else None
+            for i, k in enumerate(sorted(failed)):
+                frozen[k] = max(frozen[k], self.collision_delay + (extra[i] if extra else 0))
+        out.collided = sorted(failed)
+        for c in sorted(entered):
+            if count[c] >= self.kappa_star:
+                out.congestion_events += 1
+                out.congested_cells.append(c)
+                for k in range(len(pos)):
+                    if pos[k] == c:
+                        frozen[k] = max(frozen[k], self.congestion_delay)
+                        out.congested.append(k)
+        return out
+
+    def _conflicts(self, movers: dict[int, int], out: StepOutcome) -> set[int]:
+        """AGVs whose move fails: shared targets and edge swaps (counted into ``out``)."""
+        pos = self.pos
+        by_target: dict[int, list[int]] = {}
+        edges: dict[tuple[int, int], int] = {}
+        for k, d in movers.items():
+            by_target.setdefault(d, []).append(k)
+            edges[(pos[k], d)] = k
+        failed: set[int] = set()
+        for cell, ks in by_target.items():
+            if len(ks) > 1:
+                out.collisions += 1
+                out.contested_cells.append(cell)
+                failed.update(ks)
+        for (src, dst), k in edges.items():
+            j = edges.get((dst, src))
+            if j is not None and k < j:
+                out.collisions += 1
+                out.contested_cells.append(dst)
+                failed.add(k)
+                failed.add(j)
+        return failed
