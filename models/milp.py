@@ -34,6 +34,10 @@ from models.common import (
 from models.params import ExactParams
 
 METHOD = "milp"
+# appsi's set_instance (Pyomo -> HiGHS) takes about twice as long as building the Pyomo model
+TRANSFER_FACTOR = 2.5
+# measured Pyomo build cost per arc on the 2-core reference machine (about 1e-4 s), padded
+SECONDS_PER_ARC = 1.5e-4
 
 
 def _bigm(value: float) -> float:
@@ -126,7 +130,7 @@ def _timing(m: pyo.ConcreteModel, p: Prep, dl: Deadline) -> None:
         m.c_st.add(m.S[i] >= m.S[j] + a.t_p[j] - m_ji * m.o[i, j])
 
 
-def _stock(m: pyo.ConcreteModel, p: Prep) -> None:
+def _stock(m: pyo.ConcreteModel, p: Prep, dl: Deadline) -> None:
     """Resupply sets ``q_j = cap - d_plus_j``; otherwise ``q_j = q_i - d_minus_i`` along an arc,
     ``q_j = stock_k`` after a start; big-Ms from the stock ranges."""
     a = p.inst.arrays
@@ -134,7 +138,9 @@ def _stock(m: pyo.ConcreteModel, p: Prep) -> None:
     lo = a.d_minus
     m.c_res = pyo.Constraint(m.N, rule=lambda _, j: m.q[j] >= hi[j] - (hi[j] - lo[j]) * (1 - m.r[j]))
     m.c_q = pyo.ConstraintList()
-    for i, j in p.arcs:
+    for idx, (i, j) in enumerate(p.arcs):
+        if idx % 256 == 0:
+            dl.check()
         off = 1 - m.x[i, j] + m.r[j]
         up, down = _bigm(hi[j]), _bigm(hi[i] - lo[i] - lo[j])
         m.c_q.add(m.q[j] <= m.q[i] - lo[i] + up * off)
@@ -163,8 +169,10 @@ def build(p: Prep, dl: Deadline) -> pyo.ConcreteModel:
     _variables(m, p)
     _routing(m, p)
     _timing(m, p, dl)
-    _stock(m, p)
+    _stock(m, p, dl)
+    dl.check()
     _bounds(m, p)
+    dl.check()
     m.obj = pyo.Objective(expr=m.C, sense=pyo.minimize)
     return m
 
@@ -215,9 +223,12 @@ def _extract(m: pyo.ConcreteModel, p: Prep) -> Any:
     return plan_from_decisions(p.inst, seqs, resupplied, orders)
 
 
-def _solver(params: ExactParams, dl: Deadline, warm: bool) -> Highs:
+def _solver(params: ExactParams, warm: bool) -> Highs:
     opt = Highs()
-    opt.config.time_limit = max(0.05, dl.remaining())
+    for flag in ("check_for_new_or_removed_constraints", "check_for_new_or_removed_vars",
+                 "check_for_new_or_removed_params", "check_for_new_objective",
+                 "update_constraints", "update_vars", "update_params", "update_named_expressions"):
+        setattr(opt.update_config, flag, False)  # the model does not change after set_instance
     opt.config.stream_solver = params.log
     opt.config.load_solution = False
     opt.config.warmstart = warm
@@ -235,6 +246,12 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
     p = prepare(inst, params.warm_start)
     if p.infeasible is not None:
         return infeasible_result(METHOD, p.infeasible, dl, {"proof": "time windows"})
+    predicted = (len(p.arcs) + len(p.start_arcs)) * SECONDS_PER_ARC * (1 + TRANSFER_FACTOR)
+    if predicted > dl.remaining():
+        return build_result(METHOD, p, dl, None, False, None, None,
+                            {"build": "skipped", "predicted_build_s": round(predicted, 2)},
+                            f"model too large for the time limit (about {predicted:.0f} s to "
+                            "build and pass to HiGHS)")
     try:
         m = build(p, dl)
     except BuildTimeout:
@@ -242,7 +259,17 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
                             {"build": "timeout"}, "time limit reached while building the model")
     warm = _warm(m, p)
     build_s = dl.elapsed()
-    opt = _solver(params, dl, warm)
+    if dl.remaining() < TRANSFER_FACTOR * build_s:  # handing the model to HiGHS would overrun
+        return build_result(METHOD, p, dl, None, False, None, None,
+                            {"build": "timeout", "build_s": round(build_s, 4)},
+                            "time limit too short to pass the model to HiGHS")
+    opt = _solver(params, warm)
+    opt.set_instance(m)  # Pyomo -> HiGHS now, so that HiGHS gets only the time that is left
+    if dl.remaining() <= 0.05:
+        return build_result(METHOD, p, dl, None, False, None, None,
+                            {"build": "timeout", "build_s": round(build_s, 4)},
+                            "time limit reached while passing the model to HiGHS")
+    opt.config.time_limit = dl.remaining()
     res = opt.solve(m)
     tc = res.termination_condition
     stats: dict[str, Any] = {
