@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from heuristics.sa import SAParams, solve_sa
 from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan
@@ -20,3 +21,21 @@ class GreedyAssigner:
 
     def assign(self, inst: Instance, request: AssignmentRequest, rng: np.random.Generator) -> Plan:
         return greedy_plan(inst, tasks=sorted(request.tasks), state=request.state)
+
+
+class SAAssigner:
+    """Simulated annealing with LNS (:func:`heuristics.sa.solve_sa`) from the request's state.
+
+    Starts from the same greedy plan as :class:`GreedyAssigner`, so it is never worse by the
+    estimated objective; ``rng`` drives the search (deterministic for a given generator).
+    """
+
+    def __init__(self, params: SAParams) -> None:
+        self.params = params
+
+    def assign(self, inst: Instance, request: AssignmentRequest, rng: np.random.Generator) -> Plan:
+        if not request.tasks:
+            return Plan(tuple(() for _ in range(inst.n_agents)))
+        result = solve_sa(inst, self.params, rng, state=request.state, tasks=set(request.tasks))
+        assert result.plan is not None
+        return result.plan

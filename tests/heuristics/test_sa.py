@@ -1,0 +1,271 @@
+"""SA/LNS (Algorithm 1): bounds, determinism, validity, online re-planning, parameters."""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from heuristics.acceptance import IterationStop, Metropolis, Progress, TemperatureStop
+from heuristics.plots import plot_convergence
+from heuristics.sa import SAParams, initial_state, solve_sa
+from instances.errors import InputError
+from instances.evaluate import EvalState, estimated_makespan, evaluate
+from instances.generate import config_for, generate
+from instances.greedy import greedy_plan
+from instances.model import Instance
+from instances.plan import Plan, Schedule
+
+SMALL_SET = Path(__file__).resolve().parents[2] / "instances" / "sets" / "small"
+
+
+def _small(agents: int, lines: int, seed: int) -> Instance:
+    return generate(config_for("small", agents=agents, lines=lines, seed=seed))
+
+
+def _validate(
+    inst: Instance, sched: Schedule, state: EvalState | None = None, tasks: set[int] | None = None
+) -> list[str]:
+    validate = pytest.importorskip("instances.validate").validate_schedule
+    return validate(inst, sched, tasks=tasks, state=state)
+
+
+def _brute_force(inst: Instance) -> int:
+    """Best estimated makespan over every plan (FCFS stations, resupply when needed)."""
+    n, k = inst.n_tasks, inst.n_agents
+    best = 1 << 60
+    for perm in itertools.permutations(range(n)):
+        for cuts in itertools.combinations_with_replacement(range(n + 1), k - 1):
+            bounds = (0, *cuts, n)
+            seqs = [perm[bounds[i] : bounds[i + 1]] for i in range(k)]
+            ms, ok = estimated_makespan(inst, Plan.of(seqs))
+            if ok and ms < best:
+                best = ms
+    return best
+
+
+FAST = SAParams(time_limit=20.0)
+
+
+@pytest.mark.parametrize(("agents", "lines", "seed"), [(2, 2, 0), (2, 3, 1), (3, 2, 2), (2, 3, 4)])
+def test_tiny_instances_reach_the_brute_force_optimum(agents: int, lines: int, seed: int) -> None:
+    inst = _small(agents, lines, seed)
+    opt = _brute_force(inst)
+    res = solve_sa(inst, FAST, np.random.default_rng(seed))
+    assert res.makespan is not None and res.makespan >= opt  # nothing beats the optimum
+    assert res.makespan == opt
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 10_000), agents=st.integers(1, 4), lines=st.integers(1, 6))
+def test_never_above_greedy_and_always_valid(seed: int, agents: int, lines: int) -> None:
+    inst = _small(agents, lines, seed)
+    res = solve_sa(inst, SAParams(iterations=150), np.random.default_rng(seed))
+    greedy = evaluate(inst, greedy_plan(inst))
+    assert res.makespan is not None and res.makespan <= greedy.makespan
+    assert res.schedule is not None and res.plan is not None
+    assert res.status == "feasible" and res.schedule.feasible
+    assert evaluate(inst, res.plan).makespan == res.makespan
+    assert _validate(inst, res.schedule) == []
+
+
+def test_never_below_cpsat_optimum() -> None:
+    cpsat = pytest.importorskip("models.cpsat")
+    params = pytest.importorskip("models.params")
+    for name in ("small-s0-k2-m8", "small-s1-k3-m8"):
+        path = SMALL_SET / f"{name}.json"
+        if not path.exists():
+            pytest.skip("small set not built")
+        from instances.io import load_instance
+
+        inst = load_instance(path)
+        opt = cpsat.solve_cpsat(inst, params.ExactParams(time_limit=20.0))
+        res = solve_sa(inst, FAST, np.random.default_rng(0))
+        if opt.status == "optimal":
+            assert res.makespan is not None and res.makespan >= opt.makespan
+
+
+def test_same_seed_same_plan_other_seed_runs() -> None:
+    inst = generate(config_for("paper", agents=6, lines=16, batches=2, seed=3))
+    params = SAParams(iterations=120)
+    a = solve_sa(inst, params, np.random.default_rng(42))
+    b = solve_sa(inst, params, np.random.default_rng(42))
+    assert a.plan == b.plan and a.makespan == b.makespan
+    assert a.stats["history_current"] == b.stats["history_current"]
+    c = solve_sa(inst, params, np.random.default_rng(43))
+    assert c.makespan is not None
+
+
+def test_stats_and_history() -> None:
+    inst = generate(config_for("paper", agents=5, lines=12, batches=2, seed=1))
+    res = solve_sa(inst, SAParams(iterations=200), np.random.default_rng(0))
+    s = res.stats
+    assert s["iterations"] == 200 == len(s["history_current"]) == len(s["history_best"])
+    assert 0 <= s["accepted"] <= s["iterations"]
+    best = s["history_best"]
+    assert all(x >= y for x, y in itertools.pairwise(best))
+    assert best[-1] == res.makespan <= s["greedy_makespan"]
+    assert all(c >= b for c, b in zip(s["history_current"], best, strict=True))
+    assert s["t0"] > s["t_end"] > 0
+    assert res.to_json()["iterations"] == 200
+
+
+def test_full_cooling_schedule_length() -> None:
+    """Without an iteration cap the temperature stops it: ceil(ln(t0/t_end)/-ln(alpha))."""
+    inst = _small(2, 3, 0)
+    res = solve_sa(inst, SAParams(t0=10.0, t_end=1.0, alpha=0.9), np.random.default_rng(0))
+    assert res.stats["iterations"] == 22  # 0.9^22 = 0.098 <= 0.1 < 0.9^21
+
+
+def test_zero_iterations_returns_greedy() -> None:
+    inst = _small(2, 4, 5)
+    res = solve_sa(inst, SAParams(iterations=0), np.random.default_rng(0))
+    assert res.plan == greedy_plan(inst)
+
+
+def test_time_limit_is_honoured() -> None:
+    inst = generate(config_for("paper", agents=30, seed=0))
+    res = solve_sa(inst, SAParams(time_limit=0.2, t0=50.0, t_end=1e-9), np.random.default_rng(0))
+    assert res.runtime_s < 2.0  # one iteration plus the final evaluation past the limit
+    assert res.status == "feasible"
+
+
+def test_pluggable_acceptance_and_stop() -> None:
+    class Never:
+        def accept(self, delta: float, temperature: float, rng: np.random.Generator) -> bool:
+            return False
+
+    inst = _small(3, 4, 2)
+    res = solve_sa(
+        inst, SAParams(t0=5.0), np.random.default_rng(0), acceptance=Never(), stop=IterationStop(7)
+    )
+    assert res.stats["iterations"] == 7 and res.stats["accepted"] == 0
+    assert res.plan == greedy_plan(inst)
+
+
+def test_metropolis_and_temperature_stop() -> None:
+    rng = np.random.default_rng(0)
+    acc = Metropolis()
+    assert acc.accept(-1.0, 1e-9, rng)
+    assert not acc.accept(float("inf"), 100.0, rng)
+    hits = sum(acc.accept(1.0, 1.0 / np.log(2.0), rng) for _ in range(4000))
+    assert 1800 < hits < 2200  # exp(-ln 2) = 0.5
+    assert TemperatureStop(0.5).should_stop(Progress(3, 0.5, 0.0))
+    assert not TemperatureStop(0.5).should_stop(Progress(3, 0.51, 0.0))
+
+
+@pytest.mark.parametrize(
+    ("kw", "field"),
+    [
+        ({"alpha": 1.0}, "alpha"),
+        ({"alpha": 0.0}, "alpha"),
+        ({"t0": -1.0}, "t0"),
+        ({"t0": 1.0, "t_end": 2.0}, "t_end"),
+        ({"t_end": 0.0}, "t_end"),
+        ({"iterations": -1}, "iterations"),
+        ({"time_limit": 0.0}, "time_limit"),
+        ({"destroy_size": 0}, "destroy_size"),
+        ({"removal_bias": -0.5}, "removal_bias"),
+        ({"critical_share": 1.5}, "critical_share"),
+        ({"penalty": -1.0}, "penalty"),
+    ],
+)
+def test_bad_params_raise_input_error(kw: dict[str, float], field: str) -> None:
+    with pytest.raises(InputError) as err:
+        SAParams(**kw)  # type: ignore[arg-type]
+    assert err.value.field == field
+
+
+def test_cli_keyword_names_exist() -> None:
+    p = SAParams(alpha=0.99, t0=None, t_end=None, iterations=None, time_limit=1.0)
+    assert p.alpha == 0.99
+
+
+def test_tardiness_is_penalised_not_hidden() -> None:
+    """With impossible deadlines the result is reported infeasible, never silently feasible."""
+    inst = generate(
+        config_for(
+            "paper", agents=2, lines=8, batches=1, seed=4, deadline_slack=1.0, deadline_ref_agents=8
+        )
+    )
+    res = solve_sa(inst, SAParams(iterations=100), np.random.default_rng(0))
+    assert res.schedule is not None
+    assert res.status == ("feasible" if res.schedule.feasible else "infeasible")
+    greedy = evaluate(inst, greedy_plan(inst))
+    if not greedy.feasible:
+        excess = [max(0, t.tardiness - inst.tasks[t.task].tau) for t in res.schedule.times]
+        g_excess = [max(0, t.tardiness - inst.tasks[t.task].tau) for t in greedy.times]
+        assert res.makespan + 10 * sum(excess) <= greedy.makespan + 10 * sum(g_excess)
+
+
+# --------------------------------------------------------------------------- online
+def mid_episode(
+    inst: Instance, sched: Schedule, now: int
+) -> tuple[EvalState, set[int], dict[int, int]]:
+    """State at ``now`` of executing ``sched``: tasks picked up by then stay with their AGV."""
+    a = inst.arrays
+    locked = {t.task: t.agent for t in sched.times if t.depart_pickup <= now}
+    agent_time, agent_cell, agent_stock = [], [], []
+    for k, ag in enumerate(inst.agents):
+        mine = [t for t in sched.times if t.agent == k and t.task in locked]
+        if mine:
+            last = max(mine, key=lambda t: t.delivered)
+            agent_time.append(max(now, last.delivered))
+            agent_cell.append(inst.access_cells[a.delivery[last.task]][0])
+            agent_stock.append(last.stock_after)
+        else:
+            agent_time.append(now)
+            agent_cell.append(ag.start)
+            agent_stock.append(ag.stock)
+    todo = set(range(inst.n_tasks)) - set(locked)
+    inputs = {
+        m: sched.times[a.upstream[m]].delivered
+        for m in todo
+        if a.upstream[m] >= 0 and a.upstream[m] in locked
+    }
+    free = [0] * inst.n_stations
+    for m in locked:
+        free[a.pickup[m]] = max(free[a.pickup[m]], sched.times[m].ready)
+    state = EvalState(tuple(agent_time), tuple(agent_cell), tuple(agent_stock), inputs, tuple(free))
+    return state, todo, locked
+
+
+def test_online_replan_keeps_picked_up_tasks_and_agent_timing() -> None:
+    inst = generate(config_for("paper", agents=6, lines=20, batches=1, seed=2))
+    sched = evaluate(inst, greedy_plan(inst))
+    state, todo, locked = mid_episode(inst, sched, now=sched.makespan // 3)
+    assert locked and todo
+    res = solve_sa(
+        inst, SAParams(iterations=200), np.random.default_rng(0), state=state, tasks=todo
+    )
+    assert res.plan is not None and res.schedule is not None
+    planned = {t for s in res.plan.sequences for t in s}
+    assert planned == todo and not planned & set(locked)
+    for t in res.schedule.times:  # no AGV starts a new task before it is free
+        first = res.plan.sequences[t.agent][0]
+        if t.task == first:
+            assert t.arrive_pickup >= state.agent_time[t.agent]
+    assert res.makespan is not None
+    assert res.makespan <= evaluate(inst, greedy_plan(inst, sorted(todo), state), state).makespan
+    assert evaluate(inst, res.plan, state).makespan == res.makespan
+    assert _validate(inst, res.schedule, state=state, tasks=todo) == []
+
+
+def test_subset_without_state_uses_the_initial_state() -> None:
+    inst = _small(2, 4, 3)
+    first_stage = {m for m in range(inst.n_tasks) if inst.arrays.upstream[m] < 0}
+    res = solve_sa(inst, SAParams(iterations=50), np.random.default_rng(0), tasks=first_stage)
+    assert res.plan is not None
+    assert {t for s in res.plan.sequences for t in s} == first_stage
+    assert evaluate(inst, res.plan, initial_state(inst)).makespan == res.makespan
+
+
+def test_plot_convergence_writes_png(tmp_path: Path) -> None:
+    inst = _small(2, 3, 1)
+    res = solve_sa(inst, SAParams(iterations=60), np.random.default_rng(0))
+    out = plot_convergence(res, tmp_path / "conv.png")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
