@@ -302,3 +302,74 @@ def test_plan_file_of_another_fleet_is_rejected(small: Instance, tmp_path: Path)
     save_plan(tmp_path / "p.json", res.plan, res.schedule)
     with pytest.raises(InputError, match="3 sequences for 2 AGVs"):
         load_plan(tmp_path / "p.json", small)
+
+
+# ------------------------------------------------------------------ fuzz: only InputError escapes
+JSON_VALUES = st.recursive(
+    st.none()
+    | st.booleans()
+    | st.integers(-3, 10**12)
+    | st.floats(allow_nan=False)
+    | st.text(max_size=8),
+    lambda inner: (
+        st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=5), inner, max_size=3)
+    ),
+    max_leaves=6,
+)
+
+
+def _paths(obj: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    out = [prefix]
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            out += _paths(v, (*prefix, k))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            out += _paths(v, (*prefix, i))
+    return out
+
+
+def _damage(d: dict[str, Any], data: st.DataObject) -> None:
+    """Delete or replace 1 to 3 random fields anywhere in ``d``."""
+    for _ in range(data.draw(st.integers(1, 3))):
+        paths = [p for p in _paths(d) if p]
+        if not paths:
+            return
+        path = data.draw(st.sampled_from(paths))
+        parent = d
+        for key in path[:-1]:
+            parent = parent[key]
+        if data.draw(st.booleans()) and isinstance(parent, dict):
+            parent.pop(path[-1])
+        else:
+            parent[path[-1]] = data.draw(JSON_VALUES)
+
+
+@given(data=st.data())
+@settings(max_examples=100)
+def test_random_damage_gives_input_error_or_an_instance(
+    small_dict: dict[str, Any], data: st.DataObject
+) -> None:
+    d = copy.deepcopy(small_dict)
+    _damage(d, data)
+    try:
+        inst = instance_from_dict(d, source="fuzz.json")
+    except InputError as e:
+        assert "\n" not in e.one_line()
+    else:
+        assert instance_from_dict(instance_to_dict(inst)) == inst
+
+
+@given(data=st.data())
+@settings(max_examples=100)
+def test_random_damage_gives_input_error_or_a_plan(
+    small: Instance, plan_dict: dict[str, Any], data: st.DataObject
+) -> None:
+    d = copy.deepcopy(plan_dict)
+    _damage(d, data)
+    try:
+        got = plan_from_dict(d, small, source="fuzz.json")
+    except InputError as e:
+        assert "\n" not in e.one_line()
+    else:
+        assert sorted(m for s in got.plan.sequences for m in s) == list(range(small.n_tasks))
