@@ -225,6 +225,13 @@ def prepare(inst: Instance, warm: Plan | None) -> Prep:
         min_extra.append(max(0, min(ext)))
 
     lb, parts = _lower_bound(inst, est_s, est_t, dd, cost, s_cost, stations, arr)
+    if lb > horizon:
+        if incumbent is None:
+            infeasible = infeasible or (f"makespan lower bound {lb} exceeds the latest allowed "
+                                        f"delivery (deadline + tau) {horizon}")
+        else:  # cannot happen with valid bounds; never hide it
+            notes.append(f"model bug: lower bound {lb} above a feasible makespan {horizon}")
+        lb = horizon
     groups = _identical_groups(inst)
     return Prep(
         inst=inst,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+from dataclasses import replace
 
 import pytest
 
@@ -27,6 +28,7 @@ def check_result(inst: Instance, res: Result) -> None:
     assert "extraction_error" not in res.stats
     assert not res.stats.get("objective_mismatch")
     assert not res.stats.get("bound_above_makespan")
+    assert "bug" not in res.message
     if res.status == "optimal":
         assert res.bound == res.makespan
     try:
@@ -34,6 +36,13 @@ def check_result(inst: Instance, res: Result) -> None:
     except (ImportError, AttributeError):  # the validator is being written by another engineer
         return
     assert validate(inst, sched) == []
+
+
+def squeeze_last_stage(inst: Instance, latest: int) -> Instance:
+    """Every line must end by ``latest`` (no slack); earlier stages keep their deadlines."""
+    tasks = tuple(replace(t, deadline=latest, tau=0) if t.downstream is None else t
+                  for t in inst.tasks)
+    return replace(inst, tasks=tasks)
 
 
 @pytest.fixture(scope="session")

@@ -1,0 +1,141 @@
+"""CP-SAT model: proven optima on the small preset, bounds, limits, warm start, infeasibility."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from instances.errors import InputError
+from instances.evaluate import evaluate
+from instances.generate import config_for, generate
+from instances.greedy import solve_greedy
+from instances.model import Agent, Instance
+from models.cpsat import solve_cpsat
+from models.params import ExactParams
+from tests.models.conftest import check_result, small, squeeze_last_stage
+from tests.strategies import plans, small_instances
+
+P = ExactParams(time_limit=20)
+
+
+@pytest.mark.parametrize("agents", [2, 3, 4])
+@pytest.mark.parametrize("lines", [2, 4, 6])
+def test_small_preset_proven_optimal(agents: int, lines: int) -> None:
+    inst = small(agents, lines, seed=0)
+    res = solve_cpsat(inst, P)
+    assert res.status == "optimal", res.summary()
+    check_result(inst, res)
+    assert res.makespan <= solve_greedy(inst).makespan
+
+
+@settings(max_examples=12)
+@given(data=st.data())
+def test_optimum_below_greedy_and_random_plans(data: st.DataObject) -> None:
+    inst = data.draw(small_instances(max_agents=3, max_tasks=6))
+    res = solve_cpsat(inst, P)
+    greedy = solve_greedy(inst)
+    if res.status == "infeasible":
+        assert not greedy.is_feasible()
+        return
+    assert res.status == "optimal", res.summary()
+    check_result(inst, res)
+    if greedy.is_feasible():
+        assert res.makespan <= greedy.makespan
+    for _ in range(5):
+        sched = evaluate(inst, data.draw(plans(inst)))
+        if sched.feasible:
+            assert res.makespan <= sched.makespan
+
+
+def test_infeasible_deadlines_are_reported() -> None:
+    inst = small(2, 2, seed=0)
+    tight = replace(inst, tasks=tuple(replace(t, deadline=1, tau=0) for t in inst.tasks))
+    res = solve_cpsat(tight, P)
+    assert res.status == "infeasible"
+    assert res.plan is None and res.makespan is None
+    assert "deadline" in res.message
+
+
+def test_infeasible_found_by_search() -> None:
+    # windows alone allow each task, but the station cannot serve all of them in time
+    inst = small(2, 4, seed=1)
+    opt = solve_cpsat(inst, P).makespan
+    assert opt is not None
+    res = solve_cpsat(squeeze_last_stage(inst, opt - 1), P)
+    assert res.status == "infeasible", res.summary()
+    assert res.stats["solver_status"] == "INFEASIBLE"
+    assert res.message.startswith("infeasible")
+
+
+def _identical_fleet(inst: Instance) -> Instance:
+    a0 = inst.agents[0]
+    agents = tuple(Agent(id=k, start=a0.start, stock=a0.stock, capacity=a0.capacity)
+                   for k in range(inst.n_agents))
+    return inst.with_agents(agents)
+
+
+def test_symmetry_breaking_keeps_the_optimum() -> None:
+    from tests.models.test_bruteforce import brute_force
+
+    for seed in (0, 1, 2):
+        inst = _identical_fleet(small(2, 2, seed))
+        res = solve_cpsat(inst, P)
+        assert res.stats["lb_chain"] >= 0
+        assert res.makespan == brute_force(inst), res.summary()
+        check_result(inst, res)
+
+
+def test_warm_start_is_used_and_kept() -> None:
+    inst = small(3, 6, seed=1)
+    best = solve_cpsat(inst, P)
+    assert best.plan is not None
+    res = solve_cpsat(inst, ExactParams(time_limit=0.05, warm_start=best.plan))
+    # with almost no time the warm start is at least the incumbent
+    assert res.makespan is not None and res.makespan <= best.makespan
+    assert res.stats["horizon"] == best.makespan
+    check_result(inst, res)
+
+
+def test_bad_warm_start_is_an_input_error() -> None:
+    from instances.plan import Plan
+
+    inst = small(2, 2, seed=0)
+    with pytest.raises(InputError):
+        solve_cpsat(inst, ExactParams(warm_start=Plan.of([[0], [1]])))
+
+
+def test_mixed_capacities_rejected() -> None:
+    inst = small(2, 2, seed=0)
+    agents = (inst.agents[0], replace(inst.agents[1], capacity=inst.agents[1].capacity + 1))
+    with pytest.raises(InputError, match="capacity"):
+        solve_cpsat(inst.with_agents(agents), P)
+
+
+@pytest.mark.parametrize("bad", [dict(time_limit=0), dict(time_limit=float("nan")),
+                                 dict(threads=0), dict(threads=1.5), dict(log="yes")])
+def test_params_check_themselves(bad: dict[str, object]) -> None:
+    with pytest.raises(InputError):
+        ExactParams(**bad)  # type: ignore[arg-type]
+
+
+def test_paper_preset_time_limited() -> None:
+    inst = generate(config_for("paper", agents=10, seed=0))
+    limit = 2.0
+    t0 = time.perf_counter()
+    res = solve_cpsat(inst, ExactParams(time_limit=limit))
+    took = time.perf_counter() - t0
+    assert took <= limit + 1.5, took
+    assert res.status in ("feasible", "optimal")
+    assert res.bound is not None and res.makespan is not None and res.bound <= res.makespan
+    check_result(inst, res)
+
+
+def test_threads_and_log(capfd: pytest.CaptureFixture[str]) -> None:
+    inst = small(2, 2, seed=0)
+    res = solve_cpsat(inst, ExactParams(time_limit=5, threads=2, log=True))
+    assert res.status == "optimal" and res.stats["threads"] == 2
+    assert "CP-SAT" in capfd.readouterr().out

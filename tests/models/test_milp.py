@@ -1,0 +1,113 @@
+"""MILP model: agrees with CP-SAT on proven optima, limits, warm start, infeasibility."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from instances.evaluate import evaluate
+from instances.generate import config_for, generate
+from instances.greedy import solve_greedy
+from models.cpsat import solve_cpsat
+from models.milp import solve_milp
+from models.params import ExactParams
+from tests.models.conftest import check_result, small, squeeze_last_stage
+from tests.strategies import plans, small_instances
+
+P = ExactParams(time_limit=60)
+
+
+@pytest.mark.parametrize("agents", [2, 3, 4])
+@pytest.mark.parametrize("lines", [2, 4])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_agrees_with_cpsat(agents: int, lines: int, seed: int) -> None:
+    inst = small(agents, lines, seed)
+    a, b = solve_cpsat(inst, P), solve_milp(inst, P)
+    assert a.status == b.status == "optimal", (a.summary(), b.summary())
+    assert a.makespan == b.makespan
+    check_result(inst, b)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("agents", [2, 3, 4])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_agrees_with_cpsat_12_tasks(agents: int, seed: int) -> None:
+    inst = small(agents, 6, seed)
+    a, b = solve_cpsat(inst, P), solve_milp(inst, P)
+    assert a.status == b.status == "optimal", (a.summary(), b.summary())
+    assert a.makespan == b.makespan
+    check_result(inst, b)
+
+
+@settings(max_examples=10)
+@given(data=st.data())
+def test_optimum_below_greedy_and_random_plans(data: st.DataObject) -> None:
+    inst = data.draw(small_instances(max_agents=3, max_tasks=6))
+    res = solve_milp(inst, P)
+    if res.status == "infeasible":
+        assert solve_cpsat(inst, P).status == "infeasible"
+        return
+    assert res.status == "optimal", res.summary()
+    check_result(inst, res)
+    greedy = solve_greedy(inst)
+    if greedy.is_feasible():
+        assert res.makespan <= greedy.makespan
+    for _ in range(5):
+        sched = evaluate(inst, data.draw(plans(inst)))
+        if sched.feasible:
+            assert res.makespan <= sched.makespan
+
+
+def test_infeasible_reported() -> None:
+    inst = small(2, 4, seed=1)
+    opt = solve_cpsat(inst, P).makespan
+    assert opt is not None
+    res = solve_milp(squeeze_last_stage(inst, opt - 1), P)
+    assert res.status == "infeasible", res.summary()
+    assert res.stats["solver_status"] == "infeasible"
+    tight = replace(inst, tasks=tuple(replace(t, deadline=1, tau=0) for t in inst.tasks))
+    assert solve_milp(tight, P).status == "infeasible"
+
+
+def test_warm_start_passed_to_highs() -> None:
+    inst = small(2, 6, seed=1)
+    best = solve_cpsat(inst, ExactParams(time_limit=20))
+    assert best.plan is not None
+    res = solve_milp(inst, ExactParams(time_limit=0.5, warm_start=best.plan))
+    assert res.stats.get("warm_start_passed") is True
+    assert res.makespan is not None and res.makespan <= best.makespan
+    assert res.stats["horizon"] == best.makespan
+    check_result(inst, res)
+
+
+def test_paper_preset_time_limited() -> None:
+    inst = generate(config_for("paper", agents=10, seed=0))
+    limit = 2.0
+    t0 = time.perf_counter()
+    res = solve_milp(inst, ExactParams(time_limit=limit))
+    assert time.perf_counter() - t0 <= limit + 1.5
+    assert res.status in ("feasible", "optimal")
+    assert res.bound is not None and res.makespan is not None and res.bound <= res.makespan
+    check_result(inst, res)
+
+
+@pytest.mark.slow
+def test_paper_preset_solver_runs_within_limit() -> None:
+    # long enough for the model to be built and handed to HiGHS
+    inst = generate(config_for("paper", agents=10, seed=0))
+    limit = 40.0
+    t0 = time.perf_counter()
+    res = solve_milp(inst, ExactParams(time_limit=limit))
+    assert time.perf_counter() - t0 <= limit + 3
+    assert "solver_status" in res.stats
+    assert res.bound is not None and res.makespan is not None and res.bound <= res.makespan
+
+
+def test_log_streams_highs_output(capfd: pytest.CaptureFixture[str]) -> None:
+    res = solve_milp(small(2, 2, seed=0), ExactParams(time_limit=10, log=True, threads=2))
+    assert res.status == "optimal"
+    assert "HiGHS" in capfd.readouterr().out
