@@ -207,23 +207,26 @@ def test_same_trace_two_schedulers_same_uplinks() -> None:
 
 
 def test_channel_spec_is_common_random_numbers() -> None:
-    """With ``channel=SPEC`` and one seed, the trace the simulator builds does not depend on
-    the scheduler: two runs report the same uplink success over the slots both ran if they
-    ran equally long, and both match the closed form loosely."""
+    """With ``channel=SPEC`` the simulator builds the trace from the seed alone: a rerun is
+    identical, the per-AGV uplink rates of two schedulers agree when their episodes are
+    equally long, and every rate is near the closed form. (The slot-by-slot check is
+    test_same_trace_two_schedulers_same_uplinks.)"""
     simulate = _simulate()
     inst = _instance(4)
-    rates = []
-    for mrta in ("greedy", "sa"):
-        cfg = _sim_config(scheme="comm", mrta=mrta, mrta_time_limit=0.2, channel=SPEC)
-        m = simulate(inst, cfg, seed=2).metrics
-        assert not m["failed"]
-        rates.append((m["makespan"], m["uplink_success_rate"]))
-    (ma, ra), (mb, rb) = rates
-    if ma == mb:
-        assert ra == rb
+    cfg = _sim_config(scheme="comm", mrta="greedy", channel=SPEC)
+    runs = [simulate(inst, cfg, seed=2, plan=plan) for plan in (None, _rotated_greedy_plan(inst))]
+    runs.append(simulate(inst, cfg, seed=2))  # the same scheduler again: identical
+    for res in runs:
+        assert not res.metrics["failed"]
+    timing = {"runtime_s", "planner_cpu_s", "assign_cpu_s"}
+    same = [{k: v for k, v in r.metrics.items() if k not in timing} for r in (runs[0], runs[2])]
+    assert same[0] == same[1]
+    (a, b) = (r.metrics for r in runs[:2])
+    if a["makespan"] == b["makespan"]:
+        assert runs[0].per_agent["uplink_success_rate"] == runs[1].per_agent["uplink_success_rate"]
     exact = p_success(parse_channel_spec(SPEC), 4)
-    for _, r in rates:
-        assert abs(r - exact) < 0.15
+    for m in (a, b):
+        assert abs(m["uplink_success_rate"] - exact) < 0.15
 
 
 def test_comm_reports_trace_uplink_rate() -> None:
