@@ -83,14 +83,15 @@ class SweepData:
 def load_runs(store: Store, name: str, variant: str) -> pd.DataFrame:
     rows = []
     for point, run in store.sweep_rows(name, variant):
+        metrics = {k: _num(v) for k, v in run.metrics.items() if k not in point}
         rows.append(
             {
+                **metrics,
                 **point,
                 "seed": run.seed,
                 "status": run.status,
                 "duration_s": run.duration_s,
                 "error": (run.error or "").split("\n")[0],
-                **{k: _num(v) for k, v in run.metrics.items()},
             }
         )
     return pd.DataFrame(rows)
@@ -127,7 +128,9 @@ def aggregate(runs: pd.DataFrame, keys: list[str], metrics: list[str]) -> pd.Dat
 def _sorted(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
     def order(col: pd.Series) -> pd.Series:
         num = pd.to_numeric(col, errors="coerce")
-        return num if num.notna().all() else col.astype(str)
+        if (num.notna() | col.isna()).all():  # numeric, with missing values sorted last
+            return num.fillna(np.inf)
+        return col.astype(str)
 
     return df.sort_values(keys, key=order, kind="stable").reset_index(drop=True) if keys else df
 
@@ -282,10 +285,10 @@ def _fig4(data: SweepData, plt: Any) -> Any:
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     a, bc = _sel(t, panel="a"), _sel(t, panel="bc")
     for d in _values(a, "D"):
-        _panel4(axes[0], _sel(a, D=d), "throughput", f"D = {d}")
+        _panel4(axes[0], _sel(a, D=d), "throughput", f"D = {_cell(d)}")
     for s in _values(bc, "S"):
-        _panel4(axes[1], _sel(bc, S=s), "p_success", f"S = {s}")
-        _panel4(axes[2], _sel(bc, S=s), "throughput", f"S = {s}")
+        _panel4(axes[1], _sel(bc, S=s), "p_success", f"S = {_cell(s)}")
+        _panel4(axes[2], _sel(bc, S=s), "throughput", f"S = {_cell(s)}")
     titles = (
         "(a) throughput, C = S = 1",
         "(b) success probability, C = 60, D = 2",
@@ -371,8 +374,8 @@ def _heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
                 grid[i, j] = float(sel["makespan_mean"].iloc[0])
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
     im = axes[0].imshow(grid, aspect="auto", origin="lower", cmap="viridis")
-    axes[0].set_xticks(range(len(ks)), [str(k) for k in ks])
-    axes[0].set_yticks(range(len(rows)), [str(r) for r in rows])
+    axes[0].set_xticks(range(len(ks)), [_cell(k) for k in ks])
+    axes[0].set_yticks(range(len(rows)), [_cell(r) for r in rows])
     for i in range(len(rows)):
         for j in range(len(ks)):
             if not np.isnan(grid[i, j]):
@@ -382,7 +385,7 @@ def _heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
     fig.colorbar(im, ax=axes[0], label="makespan W (slots)")
     axes[0].set(title=f"{title}: mean makespan", xlabel="number of AGVs K", ylabel=row)
     for r in rows:
-        _line(axes[1], _sel(t, **{row: r}), "K", "makespan", f"{row} = {r}")
+        _line(axes[1], _sel(t, **{row: r}), "K", "makespan", f"{row} = {_cell(r)}")
     axes[1].set(
         title=f"{title}: makespan vs K, one line per {row}",
         xlabel="number of AGVs K",

@@ -121,9 +121,10 @@ PAPER_K = (2, 5, 10, 20, 30, 40, 50, 60)
 FIG5_K = (2, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 80, 100)
 SEEDS = (0, 1, 2, 3, 4)
 
-# SA inside the episodes (at every batch release). Quick versions cool faster.
-SA_FULL: dict[str, Any] = {}
-SA_QUICK: dict[str, Any] = {"iterations": 300}
+# Task assignment inside the episodes (SA/LNS at every batch release). The wall-clock limit
+# is set far above the SA's own stop (T_end = T0/100, ~919 iterations at alpha = 0.995) so it
+# never binds: a binding wall-clock limit would make a run depend on the machine's load.
+MRTA: dict[str, Any] = {"mrta": "sa", "mrta_time_limit": 30.0}
 
 SCHEMES: dict[str, dict[str, Value]] = {
     "uncontrolled": {"sim.scheme": "uncontrolled"},
@@ -135,12 +136,7 @@ SCHEMES: dict[str, dict[str, Value]] = {
 
 
 def _sim(quick: bool, **fields: Value) -> dict[str, Any]:
-    base: dict[str, Any] = {"mrta": "sa"}
-    sa = SA_QUICK if quick else SA_FULL
-    if sa:
-        base["sa"] = dict(sa)
-    base.update(fields)
-    return base
+    return {**MRTA, **fields}
 
 
 def _paper(quick: bool) -> dict[str, Any]:
@@ -177,7 +173,7 @@ def gap(quick: bool) -> Sweep:
     )
     exact = {"threads": 1, "time_limit": 10.0 if quick else 30.0}
     milp = {"threads": 1, "time_limit": 20.0 if quick else 60.0}
-    sa = {"iterations": 2000} if quick else {}
+    sa = {"time_limit": None, "iterations": 500 if quick else None}  # no wall-clock stop
     heuristic = {
         "stage": "heuristic",
         "cpsat": exact,
@@ -227,7 +223,11 @@ def gap(quick: bool) -> Sweep:
 
 
 def fig4(quick: bool) -> Sweep:
-    ks_a = (1, 2, 5, 10, 20, 30, 40, 60, 80, 100)
+    ks_a = (
+        (1, 2, 5, 10, 20, 30, 40, 60, 80, 100)
+        if quick
+        else (1, 2, 3, 5, 8, 10, 15, 20, 25, 30, 40, 50, 60, 70, 80, 90, 100)
+    )
     ks_bc = (
         (1, 10, 20, 40, 60, 72, 100, 150)
         if quick
