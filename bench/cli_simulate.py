@@ -1,9 +1,212 @@
-"""Placeholder: this command group is being built (see the open issues)."""
+"""``agvbench simulate``: one episode of the floor simulator under a navigation scheme.
+
+INSTANCE is an instance file, or ``gen:PRESET[,key=value...]`` to generate one in memory
+(e.g. ``gen:paper,agents=40,seed=1``). Every physics flag defaults to the value of the same
+field of :class:`sim.config.SimConfig`.
+"""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
 import typer
+from pydantic import ValidationError
+from rich.table import Table
+
+from bench.cli_common import console, emit_json, fail, pydantic_one_line
+from instances.errors import InputError
+from instances.model import Instance
+from sim.config import SimConfig
+
+_F = SimConfig.model_fields
+
+
+def _h(name: str) -> str:
+    """Help text of a SimConfig field with its default."""
+    f = _F[name]
+    return f"{f.description} [default: {f.default}]"
+
+
+def load_instance_arg(spec: str) -> Instance:
+    """An instance file, or ``gen:PRESET[,key=value...]`` generated in memory."""
+    if spec.startswith("gen:"):
+        from instances.generate import config_for, generate
+
+        preset, *pairs = spec[4:].split(",")
+        if preset not in ("paper", "small"):
+            raise InputError(f"unknown preset {preset!r} (paper or small)", field="INSTANCE")
+        kw: dict[str, Any] = {}
+        for pair in pairs:
+            key, sep, val = pair.partition("=")
+            if not sep:
+                raise InputError(f"expected key=value, got {pair!r}", field="INSTANCE")
+            kw[key.strip()] = int(val) if val.strip().lstrip("-").isdigit() else val.strip()
+        try:
+            return generate(config_for(preset, **kw))  # type: ignore[arg-type]
+        except ValidationError as e:
+            raise InputError(pydantic_one_line(e), field="INSTANCE") from None
+    from instances.io import load_instance
+
+    return load_instance(spec)
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to the main app."""
+    """Add ``simulate`` to the main app."""
+    app.command(name="simulate")(simulate_cmd)
+
+
+def simulate_cmd(
+    instance: Annotated[str, typer.Argument(help="Instance file, or gen:PRESET[,key=value...].")],
+    scheme: Annotated[str, typer.Option(help=_h("scheme"))] = "comm",
+    sigma: Annotated[float | None, typer.Option(help=_h("sigma"))] = None,
+    select: Annotated[int | None, typer.Option(help=_h("select"))] = None,
+    channel: Annotated[
+        str | None, typer.Option(help="Contention channel spec, e.g. C=60,S=2,D=2,sigma=0.1.")
+    ] = None,
+    trace: Annotated[
+        Path | None, typer.Option(help="Reception trace file (.npz or .csv slot,agv,uplink_ok).")
+    ] = None,
+    plan: Annotated[
+        Path | None, typer.Option(help="Plan file (agvbench solve) replayed instead of MRTA.")
+    ] = None,
+    mrta: Annotated[str, typer.Option(help=_h("mrta"))] = "sa",
+    mrta_time_limit: Annotated[float | None, typer.Option(help=_h("mrta_time_limit"))] = None,
+    seed: Annotated[
+        int, typer.Option(help="Episode seed (assigner, channel, recovery jitter).")
+    ] = 0,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the metrics as JSON.")] = False,
+    events: Annotated[
+        Path | None, typer.Option(help="Write the event log as JSON lines to this file.")
+    ] = None,
+    animate: Annotated[
+        Path | None, typer.Option(help="Write an animated GIF of the floor to this file.")
+    ] = None,
+    animate_every: Annotated[int, typer.Option(help="Draw one frame every N slots.")] = 1,
+    collision_delay: Annotated[int | None, typer.Option(help=_h("collision_delay"))] = None,
+    collision_jitter: Annotated[int | None, typer.Option(help=_h("collision_jitter"))] = None,
+    congestion_delay: Annotated[int | None, typer.Option(help=_h("congestion_delay"))] = None,
+    radius: Annotated[int | None, typer.Option(help=_h("radius"))] = None,
+    kappa_star: Annotated[int | None, typer.Option(help=_h("kappa_star"))] = None,
+    p_congestion: Annotated[int | None, typer.Option(help=_h("p_congestion"))] = None,
+    safety_stay: Annotated[int | None, typer.Option(help=_h("safety_stay"))] = None,
+    slot_cap: Annotated[int | None, typer.Option(help=_h("slot_cap"))] = None,
+    downlink: Annotated[str | None, typer.Option(help=_h("downlink"))] = None,
+    map_horizon: Annotated[int | None, typer.Option(help=_h("map_horizon"))] = None,
+    hold_slots: Annotated[int | None, typer.Option(help=_h("hold_slots"))] = None,
+    astar_slack: Annotated[int | None, typer.Option(help=_h("astar_slack"))] = None,
+    astar_heuristic: Annotated[str | None, typer.Option(help=_h("astar_heuristic"))] = None,
+) -> None:
+    """Run one episode and print its metrics (makespan, collisions, congestion, ...)."""
+    try:
+        _run(**{k: v for k, v in locals().items()})
+    except InputError as e:  # reported here: one line, exit 2 (never a traceback)
+        fail(e.one_line())
+
+
+def _run(
+    instance: str,
+    scheme: str,
+    sigma: float | None,
+    select: int | None,
+    channel: str | None,
+    trace: Path | None,
+    plan: Path | None,
+    mrta: str,
+    mrta_time_limit: float | None,
+    seed: int,
+    json_out: bool,
+    events: Path | None,
+    animate: Path | None,
+    animate_every: int,
+    **physics: Any,
+) -> None:
+    collision_delay = physics.pop("collision_delay")
+    downlink = physics.pop("downlink")
+    if seed < 0:
+        fail(f"--seed: must be >= 0, got {seed}")
+    if animate_every < 1:
+        fail(f"--animate-every: must be >= 1, got {animate_every}")
+    if scheme != "comm":
+        for flag, val in (
+            ("--sigma", sigma),
+            ("--select", select),
+            ("--channel", channel),
+            ("--trace", trace),
+            ("--downlink", downlink),
+        ):
+            if val is not None:
+                fail(f"{flag}: applies to --scheme comm, not {scheme}")
+    if trace is not None and (channel is not None or sigma is not None):
+        fail("--trace: replaces --channel/--sigma; give only one")
+    if plan is not None and mrta_time_limit is not None:
+        fail("--mrta-time-limit: --plan replaces the task assigner")
+    fields: dict[str, Any] = dict(
+        scheme=scheme,
+        mrta=mrta,
+        sigma=sigma,
+        select=select,
+        channel=channel,
+        mrta_time_limit=mrta_time_limit,
+        collision_delay=collision_delay,
+        downlink=downlink,
+        record_events=events is not None or animate is not None,
+        **physics,
+    )
+    try:
+        cfg = SimConfig(**{k: v for k, v in fields.items() if v is not None})
+    except ValidationError as e:
+        fail("--" + pydantic_one_line(e).replace("_", "-"))
+        return
+    inst = load_instance_arg(instance)
+    the_plan = None
+    if plan is not None:
+        from instances.io import load_plan
+
+        the_plan = load_plan(plan, inst)
+    the_trace = None
+    if trace is not None:
+        from sim.trace_io import load_trace
+
+        the_trace = load_trace(trace, n_agents=inst.n_agents, min_slots=cfg.slot_cap + 1)
+    if channel is not None:
+        from sim.channel import parse_channel_spec
+
+        parse_channel_spec(channel)  # a bad spec fails here with its own one-line message
+    from bench.simulate import simulate
+
+    res = simulate(inst, cfg, seed, plan=the_plan, trace=the_trace)
+    if events is not None:
+        _write_events(events, res.events or [], res.metrics)
+    if animate is not None:
+        from sim.animate import animate_episode
+
+        animate_episode(inst, res, animate, every=animate_every, kappa_star=cfg.kappa_star)
+    if json_out:
+        emit_json({"instance": inst.name, **res.metrics})
+        return
+    _print(inst, res.metrics)
+
+
+def _write_events(path: Path, events: list[dict[str, Any]], metrics: dict[str, Any]) -> None:
+    with path.open("w") as f:
+        for ev in events:
+            f.write(json.dumps(ev) + "\n")
+        f.write(json.dumps({"event": "end", **metrics}) + "\n")
+
+
+def _print(inst: Instance, m: dict[str, Any]) -> None:
+    table = Table(title=f"{inst.name}: scheme {m['scheme']}, seed {m['seed']}")
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for key, val in m.items():
+        if key in ("scheme", "seed"):
+            continue
+        table.add_row(key, "-" if val is None else str(val))
+    console.print(table)
+    if m["failed"]:
+        console.print(
+            f"[red]failed: slot cap reached with {m['tasks_done']} of "
+            f"{m['n_tasks']} tasks delivered[/red]"
+        )

@@ -274,9 +274,9 @@ class Production:
         m = self.queue[k][0]
         a = self.a
         q, cap = self.stock[k], self.cap[k]
-        explicit = self.hint.get(m, -1)
+        explicit = self.hint.get(m, -1) if self.resupplied_for[k] != m else -1
         need = q + a.d_plus[m] > cap or q < a.d_minus[m]
-        if self.resupplied_for[k] != m and (need or explicit >= 0):
+        if need or explicit >= 0:
             r = explicit if explicit >= 0 else self._resupply_point(p, a.pickup[m])
             leg = ("resupply", m, frozenset((self.res_cells[r],)), r)
         else:
@@ -331,6 +331,7 @@ class Production:
         if self.stock[k] + a.d_plus[m] > self.cap[k] or self.stock[k] < a.d_minus[m]:
             self.stats.stock_violations += 1
         self.queue[k].popleft()
+        self.resupplied_for[k] = -1
         self.status[m] = Status.PICKED
         self.carrying[k] = m
         self.rec.picked[m] = t
