@@ -203,6 +203,8 @@ def gap(quick: bool) -> Sweep:
             ),
         ),
         metrics=(
+            "n_agents",
+            "n_tasks",
             "cpsat_makespan",
             "cpsat_bound",
             "cpsat_time_s",
