@@ -46,8 +46,10 @@ DOWNLINK_MODES: tuple[str, ...] = ("uplink_ok", "all")
 
 # Floyd's sampler costs O(S^2) per packet; past this many copies random-key argpartition wins.
 _FLOYD_MAX_SELECT = 8
-# Elements (packets x copies) per chunk of slots: bounds memory at a few tens of MB.
-_CHUNK_ELEMENTS = 2_000_000
+# Packet copies per chunk of slots: small enough to stay in cache (measured: 2e5 beats 2e6
+# by 1.3-2.5x), large enough that per-chunk Python overhead is negligible.
+_CHUNK_ELEMENTS = 200_000
+_MAX_CHUNK_SLOTS = 4096
 
 
 @dataclass(frozen=True)
@@ -203,19 +205,42 @@ def generate_trace(
     past_end: PastEnd = "wrap",
 ) -> ArrayTrace:
     """Seeded reception trace: ``ok[t, k]`` is True iff AGV k transmitted in slot t and the
-    packet got through. An AGV that does not transmit has ``ok`` False. Worked in chunks of
-    slots so memory stays bounded for long traces."""
+    packet got through. An AGV that does not transmit has ``ok`` False.
+
+    Prefix-consistent: with the same (cfg, n_agents) and generator state, a shorter trace is
+    the first slots of a longer one (slots are made in whole chunks of a size fixed by cfg
+    and n_agents; the last chunk is cut), so changing an episode's slot cap does not change
+    its channel."""
     _check_int(n_agents, "agents", 1)
     _check_int(n_slots, "slots", 1)
-    ok = np.zeros((n_slots, n_agents), dtype=bool)
-    phase = rng.integers(cfg.interval, size=n_agents) if cfg.access == "periodic" else None
+    phases = rng.integers(cfg.interval, size=(1, n_agents)) if cfg.access == "periodic" else None
+    return ArrayTrace(_outcomes(cfg, n_agents, n_slots, rng, phases, n_slots), past_end=past_end)
+
+
+def chunk_slots(cfg: ChannelConfig, n_agents: int) -> int:
+    """Slots per generation chunk: about _CHUNK_ELEMENTS packet copies (cache-sized)."""
     expected = max(1.0, n_agents * cfg.select * cfg.p_transmit)
-    chunk = max(1, int(_CHUNK_ELEMENTS // expected))
+    return int(min(_MAX_CHUNK_SLOTS, max(1, _CHUNK_ELEMENTS // expected)))
+
+
+def _outcomes(
+    cfg: ChannelConfig,
+    n_agents: int,
+    n_slots: int,
+    rng: np.random.Generator,
+    phases: np.ndarray | None,
+    block: int,
+) -> np.ndarray:
+    """(n_slots, n_agents) outcomes. ``phases`` (B, K): periodic phases, row t // block used
+    in slot t (B = 1: one draw for the whole trace)."""
+    ok = np.zeros((n_slots, n_agents), dtype=bool)
+    chunk = chunk_slots(cfg, n_agents)
     for start in range(0, n_slots, chunk):
+        tx = _transmitters(cfg, n_agents, start, start + chunk, phases, block, rng)
+        got = _receive(cfg, tx, rng)
         stop = min(n_slots, start + chunk)
-        tx = _transmitters(cfg, n_agents, start, stop, phase, rng)
-        _receive(cfg, tx, ok[start:stop], rng)
-    return ArrayTrace(ok, past_end=past_end)
+        ok[start:stop] = got[: stop - start]
+    return ok
 
 
 def _transmitters(
@@ -223,24 +248,27 @@ def _transmitters(
     n_agents: int,
     start: int,
     stop: int,
-    phase: np.ndarray | None,
+    phases: np.ndarray | None,
+    block: int,
     rng: np.random.Generator,
 ) -> np.ndarray:
     """(slots, agents) bool: who transmits. Periodic: slot t with (t + phase_k) % D == 0."""
-    if phase is not None:
-        t = np.arange(start, stop)[:, None]
-        return ((t + phase[None, :]) % cfg.interval) == 0
+    if phases is not None:
+        t = np.arange(start, stop)
+        rows = np.minimum(t // block, phases.shape[0] - 1)
+        return ((t[:, None] + phases[rows]) % cfg.interval) == 0
     if cfg.interval == 1:
         return np.ones((stop - start, n_agents), dtype=bool)
     return rng.random((stop - start, n_agents)) < cfg.p_transmit
 
 
-def _receive(cfg: ChannelConfig, tx: np.ndarray, out: np.ndarray, rng: np.random.Generator) -> None:
-    """Fill ``out`` (a C-contiguous view of the trace) with the outcomes of ``tx``."""
+def _receive(cfg: ChannelConfig, tx: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Outcomes (same shape as ``tx``) of the transmissions ``tx``."""
+    out = np.zeros(tx.shape, dtype=bool)
     flat = np.flatnonzero(tx)
     n = flat.size
     if n == 0:
-        return
+        return out
     c = cfg.channels
     base = (flat // tx.shape[1]) * c  # slot * C: one bin per (slot, channel)
     keys = [base + ch for ch in pick_channels(n, c, cfg.select, rng)]
@@ -252,6 +280,7 @@ def _receive(cfg: ChannelConfig, tx: np.ndarray, out: np.ndarray, rng: np.random
             good &= rng.random(n) >= cfg.sigma
         got |= good
     out.reshape(-1)[flat[got]] = True
+    return out
 
 
 def pick_channels(n: int, c: int, s: int, rng: np.random.Generator) -> list[np.ndarray]:
@@ -293,8 +322,8 @@ def montecarlo(
     Bernoulli: slots are i.i.d.; with X_t the fraction of AGVs received in slot t,
     p_hat = mean(X_t), stderr = sd(X_t)/sqrt(n_slots) (this keeps the within-slot
     correlation between AGVs). Periodic: slots sharing one phase draw are dependent, so the
-    slots are split into R independent replications with fresh phases and the stderr is
-    sd(replication means)/sqrt(R).
+    slots are split into R = min(1000, max(2, n_slots // D)) consecutive blocks, each with
+    freshly drawn phases (independent replications); stderr = sd(block means)/sqrt(R).
     """
     _check_int(n_slots, "slots", 2)
     if cfg.access == "bernoulli":
@@ -302,5 +331,7 @@ def montecarlo(
         return float(per_slot.mean()), float(per_slot.std(ddof=1) / math.sqrt(n_slots))
     reps = int(min(_MAX_REPLICATIONS, max(2, n_slots // cfg.interval)))
     length = n_slots // reps
-    means = np.array([generate_trace(cfg, n_agents, length, rng).ok.mean() for _ in range(reps)])
+    phases = rng.integers(cfg.interval, size=(reps, n_agents))
+    ok = _outcomes(cfg, n_agents, reps * length, rng, phases, length)
+    means = ok.reshape(reps, length * n_agents).mean(axis=1)
     return float(means.mean()), float(means.std(ddof=1) / math.sqrt(reps))

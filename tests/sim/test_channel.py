@@ -142,7 +142,7 @@ def test_closed_form_is_a_probability_for_large_select() -> None:
 # ---------------------------------------------------------------- generator
 
 
-@pytest.mark.parametrize(("c", "s"), [(5, 2), (6, 3), (12, 10), (4, 4)])
+@pytest.mark.parametrize(("c", "s"), [(5, 2), (6, 3), (9, 8), (10, 5), (12, 10), (4, 4)])
 def test_pick_channels_distinct_and_uniform(c: int, s: int) -> None:
     n = 30_000
     cols = pick_channels(n, c, s, np.random.default_rng(3))
@@ -286,3 +286,13 @@ def test_trace_invariants(c: int, s_frac: float, d: int, k: int, access: str, se
     assert (ok.sum(axis=1) <= c).all()
     lossy = ChannelConfig(c, s, d, 1.0, access)  # type: ignore[arg-type]
     assert not generate_trace(lossy, k, 50, np.random.default_rng(seed)).ok.any()
+
+
+@pytest.mark.parametrize("access", ["bernoulli", "periodic"])
+def test_shorter_trace_is_a_prefix(access: str) -> None:
+    """Changing the length (an episode's slot cap) does not change the earlier slots."""
+    cfg = ChannelConfig(8, 2, 3, 0.1, access)  # type: ignore[arg-type]
+    long = generate_trace(cfg, 30, 9000, np.random.default_rng(11)).ok
+    for n in (1, 57, 4096, 5000):
+        short = generate_trace(cfg, 30, n, np.random.default_rng(11)).ok
+        assert np.array_equal(short, long[:n])
