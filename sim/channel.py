@@ -276,8 +276,9 @@ def _receive(cfg: ChannelConfig, tx: np.ndarray, rng: np.random.Generator) -> np
     got = np.zeros(n, dtype=bool)
     for key in keys:
         good = users[key] == 1
-        if cfg.sigma > 0.0:
-            good &= rng.random(n) >= cfg.sigma
+        if cfg.sigma > 0.0:  # erasures drawn only for the collision-free copies
+            free = np.flatnonzero(good)
+            good[free] = rng.random(free.size) >= cfg.sigma
         got |= good
     out.reshape(-1)[flat[got]] = True
     return out
