@@ -1,0 +1,58 @@
+"""Space-time congestion maps: counts against brute force, penalised keys, own-route removal."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from sim.congestion import EdgeServer, extend, occupancy, penalised
+
+N = 12
+
+
+routes_st = st.lists(
+    st.one_of(
+        st.none(),
+        st.tuples(st.integers(0, 6), st.lists(st.integers(0, N - 1), min_size=1, max_size=10)),
+    ),
+    min_size=1,
+    max_size=6,
+)
+
+
+@given(routes=routes_st, t=st.integers(0, 8), horizon=st.integers(1, 8), hold=st.integers(0, 3))
+def test_occupancy_matches_brute_force(routes, t, horizon, hold) -> None:  # type: ignore[no-untyped-def]
+    ext = [None if r is None else (min(r[0], t), extend(r[1], hold)) for r in routes]
+    counts = occupancy(ext, t, horizon, N)
+    want = np.zeros((horizon, N), dtype=np.int64)
+    for r in ext:
+        if r is None:
+            continue
+        t0, cells = r
+        for s in range(t, t + horizon):
+            i = s - t0
+            if 0 <= i < len(cells):
+                want[s - t, cells[i]] += 1
+    assert (counts == want).all()
+    pen = penalised(counts, t, 2)
+    assert pen == {
+        s * N + c for s in range(t, t + horizon) for c in range(N) if want[s - t, c] >= 2
+    }
+
+
+def test_server_snapshot_and_own_removal() -> None:
+    srv = EdgeServer(n_agents=3, n_cells=N, horizon=4, hold=1, threshold=2)
+    srv.receive(0, 5, 5, [1, 2, 3])
+    srv.receive(1, 5, 5, [0, 2, 3])
+    srv.receive(2, 4, 4, [7, 7, 2])
+    snap = srv.snapshot(5)
+    assert snap.counts[0, 1] == 1 and snap.counts[1, 2] == 3  # slot 6: cell 2 x3 (AGV 2 holds)
+    assert snap.position(0, 7) == 3 and snap.position(0, 8) == 3 and snap.position(0, 9) == -1
+    assert 6 * N + 2 in snap.pen and 6 * N + 2 in snap.pen_plus
+    # AGV 0 sees cell 2 at slot 6 with 2 others: still penalised; at slot 7 cell 3 (0, 1 and
+    # AGV 0 itself) holds 2 with AGV 0, only 1 other: not penalised for AGV 0.
+    mine = snap.penalised_for(0)
+    assert 6 * N + 2 in mine
+    assert 7 * N + 3 in snap.pen and 7 * N + 3 not in mine
+    assert srv.age(2, 9) == 5 and srv.age(0, 5) == 0

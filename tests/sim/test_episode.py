@@ -1,0 +1,145 @@
+"""Whole episodes: invariants under every scheme, determinism, failure at the slot cap,
+simulated >= estimated makespan, and the collisions the uncontrolled scheme must produce."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bench.simulate import simulate
+from instances.evaluate import evaluate
+from instances.generate import config_for, generate
+from instances.greedy import greedy_plan
+from instances.model import Instance
+from instances.plan import Plan
+from sim.config import SimConfig
+from sim.episode import METRIC_NAMES
+from sim.trace import ArrayTrace
+from tests.sim.invariants import check_invariants
+from tests.strategies import small_instances
+
+SCHEMES = ("uncontrolled", "local", "comm")
+
+
+def cfg(**kw: Any) -> SimConfig:
+    return SimConfig(**{"mrta": "greedy", "record_events": True, **kw})
+
+
+@pytest.fixture(scope="module")
+def paper12() -> Instance:
+    return generate(config_for("paper", agents=12, seed=3, lines=16, batches=2))
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_invariants_paper_floor(paper12: Instance, scheme: str) -> None:
+    res = simulate(paper12, cfg(scheme=scheme), seed=1)
+    check_invariants(paper12, res)
+    assert not res.metrics["failed"]
+    assert set(METRIC_NAMES) <= set(res.metrics)
+
+
+@settings(max_examples=12)
+@given(
+    inst=small_instances(max_agents=4, max_tasks=8),
+    scheme=st.sampled_from(SCHEMES),
+    seed=st.integers(0, 50),
+)
+def test_invariants_small(inst: Instance, scheme: str, seed: int) -> None:
+    res = simulate(inst, cfg(scheme=scheme, sigma=0.3 if scheme == "comm" else 0.0), seed)
+    check_invariants(inst, res)
+    assert not res.metrics["failed"]
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_same_seed_same_metrics(paper12: Instance, scheme: str) -> None:
+    kw = {"sigma": 0.2} if scheme == "comm" else {}
+    a = simulate(paper12, cfg(scheme=scheme, record_events=False, **kw), seed=7).metrics
+    b = simulate(paper12, cfg(scheme=scheme, record_events=False, **kw), seed=7).metrics
+    drop = {"runtime_s", "planner_cpu_s", "assign_cpu_s"}
+    assert {k: v for k, v in a.items() if k not in drop} == {
+        k: v for k, v in b.items() if k not in drop
+    }
+
+
+def test_slot_cap_is_a_failure(paper12: Instance) -> None:
+    res = simulate(paper12, cfg(scheme="comm", slot_cap=30), seed=0)
+    m = res.metrics
+    assert m["failed"] and m["makespan"] == 30 and m["tasks_done"] < paper12.n_tasks
+    check_invariants(paper12, res)
+
+
+def test_uncontrolled_collides_at_load() -> None:
+    inst = generate(config_for("paper", agents=40, seed=0, lines=12, batches=1))
+    un = simulate(inst, cfg(scheme="uncontrolled", record_events=False), seed=0).metrics
+    comm = simulate(inst, cfg(scheme="comm", record_events=False), seed=0).metrics
+    assert un["collisions"] > 20
+    assert un["congestion_events"] > 0
+    assert comm["collisions"] < un["collisions"]
+
+
+def _with_orders(inst: Instance, plan: Plan) -> tuple[Plan, int]:
+    sched = evaluate(inst, plan)
+    orders = sched.station_orders(inst.n_stations, inst.arrays.pickup)
+    return Plan(plan.sequences, plan.resupply, orders), sched.makespan
+
+
+@settings(max_examples=10)
+@given(inst=small_instances(max_agents=3, max_tasks=8), scheme=st.sampled_from(SCHEMES))
+def test_simulated_at_least_estimated(inst: Instance, scheme: str) -> None:
+    """Holds when the sim keeps the plan's station orders and each AGV's sequence follows
+    the release order (greedy plans do): every simulated time is then a max-plus function of
+    travel times that are >= the shortest ones, hence >= the estimated time."""
+    plan, est = _with_orders(inst, greedy_plan(inst))
+    res = simulate(inst, cfg(scheme=scheme), seed=0, plan=plan)
+    check_invariants(inst, res, fcfs=False)
+    assert res.metrics["makespan"] >= est
+
+
+def test_lone_agv_never_waits_for_traffic() -> None:
+    """One AGV: every scheme drives the same shortest paths, with no collision, congestion or
+    traffic wait, and never beats the estimate (node distances are a min over access cells,
+    so they can only be shorter than the cell-level legs the AGV actually drives)."""
+    inst = generate(config_for("small", agents=1, seed=5, lines=3, tasks_per_line=2))
+    plan = greedy_plan(inst)
+    est = evaluate(inst, plan).makespan
+    runs = [simulate(inst, cfg(scheme=s), seed=0, plan=plan).metrics for s in SCHEMES]
+    assert len({m["makespan"] for m in runs}) == 1
+    for m in runs:
+        assert m["makespan"] >= est
+        assert m["collisions"] == m["congestion_events"] == m["waits"] == m["yields"] == 0
+
+
+def test_fixed_plan_is_followed(paper12: Instance) -> None:
+    plan = greedy_plan(paper12)
+    res = simulate(paper12, cfg(scheme="comm"), seed=0, plan=plan)
+    owner = plan.agent_of()
+    assert all(res.tasks.agent[m] == owner[m] for m in range(paper12.n_tasks))
+    for k, seq in enumerate(plan.sequences):
+        picks = sorted(seq, key=lambda m: res.tasks.picked[m])
+        assert picks == list(seq), f"AGV {k} changed the plan's order"
+
+
+def test_comm_uplink_metrics(paper12: Instance) -> None:
+    import numpy as np
+
+    ok = np.zeros((4000, paper12.n_agents), dtype=bool)
+    ok[::3] = True  # every third slot
+    res = simulate(paper12, cfg(scheme="comm", record_events=False), 0, trace=ArrayTrace(ok))
+    m = res.metrics
+    assert m["uplink_success_rate"] == pytest.approx(1 / 3, abs=0.01)
+    assert m["mean_info_age"] is not None and m["mean_info_age"] > 0.5
+    ideal = simulate(paper12, cfg(scheme="comm", record_events=False), 0).metrics
+    assert ideal["uplink_success_rate"] == 1.0 and ideal["mean_info_age"] == 0.0
+    assert len(res.per_agent["uplink_success_rate"]) == paper12.n_agents
+
+
+def test_trace_must_fit_fleet(paper12: Instance) -> None:
+    import numpy as np
+
+    from instances.errors import InputError
+
+    with pytest.raises(InputError):
+        simulate(paper12, cfg(scheme="comm"), 0, trace=ArrayTrace(np.ones((5, 3), dtype=bool)))
