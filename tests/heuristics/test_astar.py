@@ -3,6 +3,7 @@ time-expanded dynamic programme), deadline handling, horizon and unreachable goa
 
 from __future__ import annotations
 
+import itertools
 from collections import deque
 
 from hypothesis import given
@@ -41,7 +42,7 @@ def bfs(grid: Grid, start: int, goals: frozenset[int]) -> int | None:
 
 
 def valid(grid: Grid, cells: tuple[int, ...], start: int, goals: frozenset[int]) -> bool:
-    steps = all(b == a or b in grid.nbrs[a] for a, b in zip(cells, cells[1:], strict=False))
+    steps = all(b == a or b in grid.nbrs[a] for a, b in itertools.pairwise(cells))
     return cells[0] == start and cells[-1] in goals and steps
 
 

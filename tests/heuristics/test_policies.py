@@ -56,7 +56,7 @@ def run(
 
 def test_uncontrolled_collides_head_on() -> None:
     grid = corridor()
-    f, coll = run(UncontrolledPolicy(grid, SimConfig(collision_jitter=0), 2), grid, [0, 6], [6, 0])
+    _f, coll = run(UncontrolledPolicy(grid, SimConfig(collision_jitter=0), 2), grid, [0, 6], [6, 0])
     assert coll >= 1
 
 

@@ -8,6 +8,7 @@ release; station jobs never overlap, start after their input, and last t_p.
 
 from __future__ import annotations
 
+import itertools
 from collections import Counter
 
 from instances.model import Instance
@@ -91,7 +92,7 @@ def _check_stations(inst: Instance, res: EpisodeResult, fcfs: bool) -> None:
             by_station.setdefault(a.pickup[m], []).append(m)
     for s, ms in by_station.items():
         ms.sort(key=lambda m: rec.start[m])
-        for x, y in zip(ms, ms[1:], strict=False):
+        for x, y in itertools.pairwise(ms):
             assert rec.start[y] >= rec.ready[x], f"station {s}: jobs {x}, {y} overlap"
         if fcfs:
             assert ms == sorted(ms, key=lambda m: (rec.input_time[m], m)), f"station {s} not FCFS"
