@@ -80,6 +80,14 @@ def register(app: typer.Typer) -> None:
         list_: Annotated[
             bool, typer.Option("--list", help="List the named sweeps and exit.")
         ] = False,
+        mrta: Annotated[
+            str,
+            typer.Option(
+                "--mrta",
+                help="Task assignment in the figure sweeps' episodes: greedy "
+                "(deterministic, fast) or sa (SA/LNS at each batch release; see docs).",
+            ),
+        ] = "greedy",
         no_report: Annotated[bool, typer.Option("--no-report", help="Skip the report.")] = False,
         as_json: Annotated[
             bool,
@@ -101,7 +109,7 @@ def register(app: typer.Typer) -> None:
         from bench.sweeps import get_sweep
 
         try:  # reported here: the shared guard's click workaround can mask InputError
-            spec = get_sweep(name, quick=quick)
+            spec = get_sweep(name, quick=quick, mrta=mrta)
         except InputError as e:
             fail(e.one_line())
         with Store(db) as store:

@@ -139,7 +139,7 @@ def sweep_data(store: Store, name: str) -> SweepData | None:
     variant = store.latest_variant(name)
     if variant is None:
         return None
-    sweep = get_sweep(name, quick=variant == "quick") if name in SWEEPS else None
+    sweep = get_sweep(name, quick=variant.startswith("quick")) if name in SWEEPS else None
     if sweep is None:
         return None
     runs = load_runs(store, name, variant)

@@ -121,10 +121,30 @@ PAPER_K = (2, 5, 10, 20, 30, 40, 50, 60)
 FIG5_K = (2, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 80, 100)
 SEEDS = (0, 1, 2, 3, 4)
 
-# Task assignment inside the episodes (SA/LNS at every batch release). The wall-clock limit
-# is set far above the SA's own stop (T_end = T0/100, ~919 iterations at alpha = 0.995) so it
-# never binds: a binding wall-clock limit would make a run depend on the machine's load.
-MRTA: dict[str, Any] = {"mrta": "sa", "mrta_time_limit": 30.0}
+# Task assignment inside the episodes. ``greedy`` (the default of the figure sweeps) is
+# deterministic and cheap. ``sa`` runs SA/LNS at every batch release; it is deterministic only
+# when its stop is an iteration count (``SimConfig.mrta_iterations``, if the simulator has it),
+# never when a wall-clock limit binds, since then a run depends on the machine's load. The gap
+# sweep always uses SA: on the small set its own stop (T_end = T0/100, ~919 iterations) comes
+# long before the 30 s limit.
+MRTA_CHOICES = ("greedy", "sa")
+GAP_MRTA: dict[str, Any] = {"mrta": "sa", "mrta_time_limit": 30.0}
+
+
+def episode_mrta(choice: str, quick: bool) -> dict[str, Any]:
+    """SimConfig fields for the figure sweeps' task assignment (see the comment above)."""
+    if choice not in MRTA_CHOICES:
+        raise InputError(
+            f"unknown MRTA {choice!r}; known: {', '.join(MRTA_CHOICES)}", field="--mrta"
+        )
+    if choice == "greedy":
+        return {"mrta": "greedy"}
+    from sim.config import SimConfig
+
+    if "mrta_iterations" in SimConfig.model_fields:
+        return {"mrta": "sa", "mrta_iterations": 30 if quick else 100, "mrta_time_limit": 60.0}
+    return {"mrta": "sa", "mrta_time_limit": 0.1 if quick else 0.25}  # wall-clock: see above
+
 
 SCHEMES: dict[str, dict[str, Value]] = {
     "uncontrolled": {"sim.scheme": "uncontrolled"},
@@ -135,8 +155,9 @@ SCHEMES: dict[str, dict[str, Value]] = {
 }
 
 
-def _sim(quick: bool, **fields: Value) -> dict[str, Any]:
-    return {**MRTA, **fields}
+def _sim(quick: bool, mrta: str, **fields: Value) -> dict[str, Any]:
+    base = GAP_MRTA if mrta == "gap" else episode_mrta(mrta, quick)
+    return {**base, **fields}
 
 
 def _paper(quick: bool) -> dict[str, Any]:
@@ -164,7 +185,7 @@ def _case_label(spec: dict[str, Any]) -> str:
     return f"small-k{spec['agents']}-s{spec['seed']}"
 
 
-def gap(quick: bool) -> Sweep:
+def gap(quick: bool, mrta: str = "greedy") -> Sweep:
     cases = small_set(quick)
     case_axis = Axis(
         "instance",
@@ -180,7 +201,7 @@ def gap(quick: bool) -> Sweep:
         "sa": sa,
         "replay_exact": True,
         "schemes": ["uncontrolled", "local", "comm"],
-        "sim": _sim(quick),
+        "sim": _sim(quick, "gap"),
     }
     return Sweep(
         name="gap",
@@ -224,7 +245,7 @@ def gap(quick: bool) -> Sweep:
     )
 
 
-def fig4(quick: bool) -> Sweep:
+def fig4(quick: bool, mrta: str = "greedy") -> Sweep:
     ks_a = (
         (1, 2, 5, 10, 20, 30, 40, 60, 80, 100)
         if quick
@@ -266,7 +287,7 @@ def fig4(quick: bool) -> Sweep:
     )
 
 
-def fig5(quick: bool) -> Sweep:
+def fig5(quick: bool, mrta: str = "greedy") -> Sweep:
     ks = (2, 10, 30, 60) if quick else FIG5_K
     schemes = tuple(SCHEMES)
     return Sweep(
@@ -276,7 +297,7 @@ def fig5(quick: bool) -> Sweep:
         blocks=(
             Block(
                 "episode",
-                {"instance": _paper(quick), "sim": _sim(quick)},
+                {"instance": _paper(quick), "sim": _sim(quick, mrta)},
                 (
                     Axis("scheme", schemes, variants=SCHEMES),
                     Axis("K", ks, paths=("instance.agents",)),
@@ -288,19 +309,19 @@ def fig5(quick: bool) -> Sweep:
     )
 
 
-def _comm_channel(quick: bool, c: int, s: int, d: int) -> dict[str, Any]:
+def _comm_channel(quick: bool, mrta: str, c: int, s: int, d: int) -> dict[str, Any]:
     return {
         "instance": _paper(quick),
-        "sim": _sim(quick, scheme="comm", channel={"C": c, "S": s, "D": d}),
+        "sim": _sim(quick, mrta, scheme="comm", channel={"C": c, "S": s, "D": d}),
     }
 
 
-def fig6(quick: bool) -> Sweep:
+def fig6(quick: bool, mrta: str = "greedy") -> Sweep:
     ds = (1, 5, 25, 50) if quick else (1, 2, 5, 10, 15, 20, 25, 30, 40, 50)
     seeds = (0,) if quick else SEEDS
-    base = _comm_channel(quick, 1, 1, 1)
+    base = _comm_channel(quick, mrta, 1, 1, 1)
     base["instance"]["agents"] = 60
-    ref = {"instance": {**_paper(quick), "agents": 60}, "sim": _sim(quick)}
+    ref = {"instance": {**_paper(quick), "agents": 60}, "sim": _sim(quick, mrta)}
     return Sweep(
         name="fig6",
         title="Fig. 6: makespan vs communication interval D (K=60, C=S=1)",
@@ -321,10 +342,10 @@ def fig6(quick: bool) -> Sweep:
     )
 
 
-def fig7(quick: bool) -> Sweep:
+def fig7(quick: bool, mrta: str = "greedy") -> Sweep:
     ss = (1, 2, 10) if quick else (1, 2, 5, 10, 20, 30)
     ks = (10, 30, 60) if quick else PAPER_K
-    base = _comm_channel(quick, 60, 1, 2)
+    base = _comm_channel(quick, mrta, 60, 1, 2)
     return Sweep(
         name="fig7",
         title="Fig. 7: makespan vs selected channels S and K (C=60, D=2)",
@@ -345,10 +366,10 @@ def fig7(quick: bool) -> Sweep:
     )
 
 
-def fig8(quick: bool) -> Sweep:
+def fig8(quick: bool, mrta: str = "greedy") -> Sweep:
     cs = (1, 10, 60) if quick else (1, 2, 4, 6, 8, 10, 20, 40, 60)
     ks = (10, 30, 60) if quick else PAPER_K
-    base = _comm_channel(quick, 1, 1, 2)
+    base = _comm_channel(quick, mrta, 1, 1, 2)
     return Sweep(
         name="fig8",
         title="Fig. 8: makespan vs available channels C and K (S=1, D=2)",
@@ -369,7 +390,7 @@ def fig8(quick: bool) -> Sweep:
     )
 
 
-def smoke(quick: bool) -> Sweep:
+def smoke(quick: bool, mrta: str = "greedy") -> Sweep:
     """Greedy on generated paper instances: checks the machinery in seconds."""
     ks = (2, 10, 30) if quick else (2, 5, 10, 20, 30, 40, 50, 60)
     return Sweep(
@@ -388,7 +409,7 @@ def smoke(quick: bool) -> Sweep:
     )
 
 
-SWEEPS: dict[str, tuple[str, Callable[[bool], Sweep]]] = {
+SWEEPS: dict[str, tuple[str, Callable[[bool, str], Sweep]]] = {
     "gap": ("CP-SAT/MILP optimum, greedy/SA gaps and simulated makespans on the small set", gap),
     "fig4": ("closed-form and Monte Carlo channel curves (Fig. 4 a-c)", fig4),
     "fig5": ("makespan vs K for 5 schemes (Fig. 5)", fig5),
@@ -400,13 +421,12 @@ SWEEPS: dict[str, tuple[str, Callable[[bool], Sweep]]] = {
 REPRODUCTION = ("gap", "fig4", "fig5", "fig6", "fig7", "fig8")
 
 
-def get_sweep(name: str, quick: bool = False) -> Sweep:
-    """The named sweep's quick or full version."""
+def get_sweep(name: str, quick: bool = False, mrta: str = "greedy") -> Sweep:
+    """The named sweep's quick or full version; ``mrta`` is the figure sweeps' assignment."""
     if name not in SWEEPS:
         raise InputError(f"unknown sweep {name!r}; known: {', '.join(SWEEPS)}", field="NAME")
-    sweep = SWEEPS[name][1](quick)
-    if quick:
-        from dataclasses import replace
+    from dataclasses import replace
 
-        sweep = replace(sweep, variant="quick")
-    return sweep
+    sweep = SWEEPS[name][1](quick, mrta)
+    variant = ("quick" if quick else "full") + ("+sa" if mrta == "sa" and name != "gap" else "")
+    return replace(sweep, variant=variant)

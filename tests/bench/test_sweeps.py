@@ -125,3 +125,15 @@ def test_full_figures_have_five_seeds_per_point(name: str) -> None:
 def test_unknown_sweep_is_an_input_error() -> None:
     with pytest.raises(InputError, match="unknown sweep"):
         get_sweep("fig9")
+
+
+def test_mrta_choice_changes_configs_and_variant() -> None:
+    greedy, sa = get_sweep("fig5", quick=True), get_sweep("fig5", quick=True, mrta="sa")
+    assert sa.variant == "quick+sa" and greedy.variant == "quick"
+    assert all(s.config["sim"]["mrta"] == "greedy" for s in expand(greedy))
+    assert all(s.config["sim"]["mrta"] == "sa" for s in expand(sa))
+    assert not {s.key for s in expand(greedy)} & {s.key for s in expand(sa)}
+    gap = expand(get_sweep("gap", quick=True))
+    assert all(s.config["sim"]["mrta"] == "sa" for s in gap if "sim" in s.config)
+    with pytest.raises(InputError, match="MRTA"):
+        get_sweep("fig5", mrta="optimal")
