@@ -1,4 +1,4 @@
-"""``agvbench channel analytic | montecarlo | trace``: the contention channel (DESIGN s. 8)."""
+"""``agvbench channel analytic | montecarlo | trace | inspect``: the DESIGN s. 8 channel."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from bench.channel_repro import Row, analytic_rows, montecarlo_row, plot_fig4
 from bench.cli_common import console, emit_json, fail
 from instances.errors import InputError
 from sim.channel import ChannelConfig, generate_trace, p_success
-from sim.trace_io import save_trace
+from sim.trace_io import load_trace_with_meta, save_trace
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -234,6 +234,41 @@ def trace(
             f"wrote {output}: {slots} slots x {agents} AGVs, {cfg.spec()}, seed {seed}; "
             f"uplink rate {summary['uplink_rate']:.4f} (closed form {summary['p_success']:.4f})"
         )
+
+
+@channel_app.command()
+@_guard
+def inspect(
+    path: Annotated[Path, typer.Argument(help="Trace file (.npz or .csv slot,agv,uplink_ok).")],
+    agents: Annotated[
+        int | None, typer.Option("--agents", "-K", help="Check it has this many AGVs.")
+    ] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Check a trace file (e.g. from a network simulator or testbed) and summarise it."""
+    if agents is not None and agents < 1:
+        raise InputError(f"must be >= 1, got {agents}", field="--agents")
+    tr, meta = load_trace_with_meta(path, n_agents=agents)
+    rates = tr.ok.mean(axis=0)
+    summary = {
+        "path": str(path),
+        "agents": tr.n_agents,
+        "slots": tr.n_slots,
+        "seed": meta.seed,
+        "channel": meta.channel,
+        "uplink_rate": float(tr.ok.mean()),
+        "uplink_rate_min_agv": float(rates.min()),
+        "uplink_rate_max_agv": float(rates.max()),
+    }
+    if meta.channel is not None:
+        summary["p_success"] = p_success(ChannelConfig(**meta.channel), tr.n_agents)
+    if json_out:
+        emit_json(summary)
+        return
+    t = Table(title=str(path), show_header=False)
+    for k, v in summary.items():
+        t.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
+    console.print(t)
 
 
 def register(app: typer.Typer) -> None:

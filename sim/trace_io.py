@@ -190,6 +190,13 @@ def _parse_meta(raw: str | None, ok: np.ndarray, src: str) -> TraceMeta:
             source=src,
         )
     seed, channel = d.get("seed"), d.get("channel")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+        raise InputError(f"npz 'meta' seed must be an integer or null, got {seed!r}", source=src)
+    if channel is not None:
+        try:
+            ChannelConfig(**channel)
+        except (TypeError, InputError) as e:
+            raise InputError(f"npz 'meta' channel is invalid: {e}", source=src) from None
     return TraceMeta(cols, rows, seed, channel, version)
 
 

@@ -94,6 +94,30 @@ def test_trace_command_writes_loadable_file(
         assert meta.seed == 9 and meta.channel == ChannelConfig(6, 2, 3).to_dict()
 
 
+def test_inspect_summarises_and_checks(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "t.npz"
+    _run(capsys, "trace", "-C", "3", "-K", "2", "--slots", "50", "--seed", "4", "-o", str(out))
+    code, text, _ = _run(capsys, "inspect", str(out), "-K", "2", "--json")
+    assert code == 0
+    info = json.loads(text)
+    assert (info["agents"], info["slots"], info["seed"]) == (2, 50, 4)
+    assert info["uplink_rate"] == pytest.approx(load_trace(out).ok.mean())
+    assert info["p_success"] == pytest.approx(p_success(ChannelConfig(3, 1, 2), 2))
+    code, _, err = _run(capsys, "inspect", str(out), "-K", "3")
+    assert code == 2 and "2 AGVs, the instance has 3" in err
+
+
+@pytest.mark.parametrize("text", ["slot,agv\n0,0\n", "slot,agv,uplink_ok\n0,x,1\n", ""])
+def test_inspect_bad_csv_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str
+) -> None:
+    p = tmp_path / "bad.csv"
+    p.write_text(text)
+    code, _, err = _run(capsys, "inspect", str(p))
+    assert code == 2
+    assert err.startswith("error: ") and err.count("\n") == 1
+
+
 @pytest.mark.parametrize(
     ("args", "needle"),
     [

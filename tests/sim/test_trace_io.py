@@ -139,6 +139,10 @@ def _bad_npz(tmp_path: Path, name: str) -> Path:
     elif name == "future_version":
         meta = {"format": "agvbench-trace", "version": 99, "n_agents": 2, "n_slots": 3}
         np.savez_compressed(p, ok=np.zeros((3, 2), dtype=bool), meta=np.array(json.dumps(meta)))
+    elif name == "bad_channel":
+        meta = {"format": "agvbench-trace", "version": 1, "n_agents": 2, "n_slots": 3,
+                "channel": {"channels": 2, "select": 5}}  # fmt: skip
+        np.savez_compressed(p, ok=np.zeros((3, 2), dtype=bool), meta=np.array(json.dumps(meta)))
     elif name == "pickled":
         np.savez_compressed(p, ok=np.array([{"a": 1}], dtype=object))
     return p
@@ -154,6 +158,7 @@ def _bad_npz(tmp_path: Path, name: str) -> Path:
         ("meta_mismatch", "meta says 3 slots x 9 AGVs"),
         ("future_version", "version 99"),
         ("pickled", "not a readable npz"),
+        ("bad_channel", "channel is invalid"),
     ],
 )
 def test_bad_npz(tmp_path: Path, name: str, needle: str) -> None:
