@@ -52,6 +52,8 @@ class LNSState:
     key: list[float]
     jobs: list[list[tuple[int, int, int]]]
     removed: list[int] = field(default_factory=list)
+    orders: list[list[int]] | None = None
+    forced: list[bool] | None = None
 
     @classmethod
     def start(
@@ -65,7 +67,16 @@ class LNSState:
         penalty: float,
         destroy_size: int,
         removal_bias: float,
+        station_orders: bool = False,
+        early_resupply: bool = False,
     ) -> LNSState:
+        """The state of a complete plan and its true ``times``.
+
+        With ``station_orders`` the plan carries an explicit processing order per station
+        (starting from the executed one), which the operators keep and change. With
+        ``early_resupply`` it carries explicit resupply visits: by need, plus the ``forced``
+        ones the search adds.
+        """
         n = inst.n_tasks
         planned = [False] * n
         for m in tasks:
@@ -88,6 +99,13 @@ class LNSState:
         )
         st._fixed_input = _fixed_inputs(inst, planned, state)
         st.refresh(sequences, times)
+        if early_resupply:
+            st.forced = [False] * n
+        if station_orders:
+            pickup, start = inst.arrays.pickup, times.start
+            st.orders = [[] for _ in range(inst.n_stations)]
+            for m in sorted(tasks, key=lambda m: (start[m], m)):
+                st.orders[pickup[m]].append(m)
         return st
 
     def refresh(self, sequences: tuple[tuple[int, ...], ...], times: TrueTimes) -> None:
@@ -133,12 +151,21 @@ class LNSState:
             key=self.key.copy(),
             jobs=[list(j) for j in self.jobs],
             removed=list(self.removed),
+            orders=None if self.orders is None else [list(o) for o in self.orders],
+            forced=None if self.forced is None else self.forced.copy(),
         )
         new._fixed_input = self._fixed_input
         return new
 
     def plan(self) -> Plan:
-        return Plan(tuple(tuple(s) for s in self.seqs))
+        seqs = tuple(tuple(s) for s in self.seqs)
+        orders = None
+        if self.orders is not None:
+            orders = {s: tuple(o) for s, o in enumerate(self.orders) if o}
+        resupply = None
+        if self.forced is not None:
+            resupply = self.timer.resupply_map(self.seqs, self.forced)
+        return Plan(seqs, resupply=resupply, station_orders=orders)
 
     def tasks(self) -> list[int]:
         return [m for seq in self.seqs for m in seq]
@@ -175,9 +202,13 @@ def _remove(state: LNSState, victims: list[int]) -> None:
         state.agent[m] = -1
     for k, first in by_agent.items():
         state.seqs[k] = [m for m in state.seqs[k] if m not in gone]
-        state.timer.retime(k, state.seqs[k], first, state.ready, state.deliv, state.qafter)
+        state.timer.retime(
+            k, state.seqs[k], first, state.ready, state.deliv, state.qafter, state.forced
+        )
     for s in {pickup[m] for m in victims}:
         state.jobs[s] = [j for j in state.jobs[s] if j[1] not in gone]
+        if state.orders is not None:
+            state.orders[s] = [j for j in state.orders[s] if j not in gone]
     state.removed.extend(victims)
 
 
@@ -248,7 +279,7 @@ def insert_best(state: LNSState, m: int) -> None:
     top = max(range(len(ends)), key=ends.__getitem__) if ends else 0
     second = max((e for k, e in enumerate(ends) if k != top), default=0)
     pen = state.penalty
-    est = Estimates(ready, deliv, qafter, up)
+    est = Estimates(ready, deliv, qafter, up, state.forced)
     best: tuple[float, int, int, int] | None = None
     for k, seq in enumerate(seqs):
         others = second if k == top else ends[top]
@@ -276,8 +307,50 @@ def insert_best(state: LNSState, m: int) -> None:
     seq.insert(i, m)
     state.agent[m] = k
     ready[m], state.inp[m] = ready_m, inp
-    timer.retime(k, seq, i, ready, deliv, qafter)
+    timer.retime(k, seq, i, ready, deliv, qafter, state.forced)
     state.jobs[a.pickup[m]].append((inp, m, ready_m))
+    if state.orders is not None:
+        _order_insert(state.orders[a.pickup[m]], m, inp, state.inp)
+
+
+def toggle_resupply(state: LNSState, rng: np.random.Generator) -> None:
+    """Resupply move: force (or stop forcing) a resupply visit before a random task."""
+    if state.forced is None:
+        return
+    tasks = state.tasks()
+    if not tasks:
+        return
+    m = tasks[int(rng.integers(len(tasks)))]
+    state.forced[m] = not state.forced[m]
+    k = state.agent[m]
+    seq = state.seqs[k]
+    state.timer.retime(k, seq, seq.index(m), state.ready, state.deliv, state.qafter, state.forced)
+
+
+def _order_insert(order: list[int], m: int, inp: int, inputs: list[int]) -> None:
+    """Put m right after the last task of ``order`` whose input comes before m's (FCFS-like)."""
+    pos = 0
+    for i, j in enumerate(order):
+        if (inputs[j], j) < (inp, m):
+            pos = i + 1
+    order.insert(pos, m)
+
+
+def reorder_station(state: LNSState, rng: np.random.Generator) -> None:
+    """Station-order move: at a random station with two or more tasks, swap two neighbours
+    of its processing order (half the time) or move one task to a random other place."""
+    if state.orders is None:
+        return
+    busy = [o for o in state.orders if len(o) >= 2]
+    if not busy:
+        return
+    order = busy[int(rng.integers(len(busy)))]
+    if rng.random() < 0.5:
+        i = int(rng.integers(len(order) - 1))
+        order[i], order[i + 1] = order[i + 1], order[i]
+    else:
+        m = order.pop(int(rng.integers(len(order))))
+        order.insert(int(rng.integers(len(order) + 1)), m)
 
 
 def _descendant_key(state: LNSState, m: int) -> float:
@@ -307,4 +380,5 @@ def _between(lo: float, hi: float) -> float:
 
 Operator = Callable[[LNSState, np.random.Generator], None]
 DESTROY: dict[str, Operator] = {"mu": remove_by_mu, "critical": remove_critical}
+REORDER: dict[str, Operator] = {"station": reorder_station, "resupply": toggle_resupply}
 REPAIR: dict[str, Operator] = {"best": best_insertion}

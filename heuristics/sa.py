@@ -32,8 +32,8 @@ from heuristics.acceptance import (
     TemperatureStop,
     TimeStop,
 )
-from heuristics.incremental import TrueTimes, true_times
-from heuristics.lns import DESTROY, REPAIR, LNSState, Operator
+from heuristics.incremental import FastEvaluator, TrueTimes
+from heuristics.lns import DESTROY, REORDER, REPAIR, LNSState, Operator
 from instances.errors import InputError
 from instances.evaluate import EvalState, evaluate
 from instances.greedy import greedy_plan
@@ -49,10 +49,11 @@ class SAParams:
     """Parameters of :func:`solve_sa`; checked on construction (bad values raise InputError).
 
     - ``alpha``: cooling factor, ``T <- alpha * T`` each iteration (paper: 0.995).
-    - ``t0``: initial temperature. ``None`` fits it to the instance: ``probes`` random moves
-      (destroy + repair) are tried from the greedy plan, and ``T0 = median(positive deltas) /
-      ln 2``, so a typical worsening move is accepted with probability 0.5 at the start
-      (``T0 = 1 / ln 2`` when no probe worsens, i.e. a worsening of one slot).
+    - ``t0``: initial temperature. ``None`` fits it to the instance: a random walk of
+      ``probes`` moves (each one taken) starts at the greedy plan, and ``T0 = median(the
+      walk's worsening steps) / ln 2``, so a typical worsening move is accepted with
+      probability 0.5 at the start (``T0 = 1 / ln 2``, a worsening of one slot, when no step
+      worsens).
     - ``t_end``: termination temperature; ``None`` means ``T0 / 100``, so one full cooling
       schedule is ``ceil(ln 100 / -ln alpha)`` = 919 iterations at alpha = 0.995.
     - ``iterations``: iteration cap (``None``: only the temperature and time stop the search).
@@ -63,6 +64,16 @@ class SAParams:
       finishes last (otherwise tasks anywhere in the plan); 0 is the paper's pure rule.
     - ``penalty``: weight of tardiness beyond tau in W (per slot).
     - ``probes``: moves tried to fit T0 (not counted as iterations).
+    - ``station_orders``: also search the processing order of each station; the plan then
+      carries explicit ``station_orders`` (the exact models' space). Off by default: the
+      heuristics and the online simulator use first-come-first-served (DESIGN section 3).
+    - ``order_share``: with ``station_orders``, the probability that a move reorders a
+      station instead of destroying and repairing sequences.
+    - ``early_resupply``: also search resupply visits made before they are needed; the plan
+      then carries explicit ``resupply``. With ``station_orders`` this is the exact models'
+      plan space. Off by default (DESIGN section 4: heuristics resupply only when needed).
+    - ``resupply_share``: with ``early_resupply``, the probability that a move toggles a
+      forced resupply before a random task.
     """
 
     alpha: float = 0.995
@@ -75,6 +86,10 @@ class SAParams:
     critical_share: float = 0.5
     penalty: float = 10.0
     probes: int = 20
+    station_orders: bool = False
+    order_share: float = 0.3
+    early_resupply: bool = False
+    resupply_share: float = 0.1
 
     def __post_init__(self) -> None:
         _need(0.0 < self.alpha < 1.0, "alpha", f"must be in (0, 1), got {self.alpha}")
@@ -101,6 +116,11 @@ class SAParams:
         )
         _need(self.penalty >= 0, "penalty", f"must be >= 0, got {self.penalty}")
         _need(self.probes >= 1, "probes", f"must be >= 1, got {self.probes}")
+        _need(
+            0.0 <= self.order_share < 1.0,
+            "order_share",
+            f"must be in [0, 1), got {self.order_share}",
+        )
 
 
 def _need(cond: bool, name: str, msg: str) -> None:
@@ -145,17 +165,31 @@ def initial_state(inst: Instance) -> EvalState:
 
 
 class _Moves:
-    """One destroy + repair step, choosing the destroy operator at random."""
+    """One move: a station reorder (with ``order_share``, if orders are searched) or else a
+    destroy (critical AGV with ``critical_share``, else anywhere) followed by the repair."""
 
     def __init__(
-        self, params: SAParams, destroy: tuple[Operator, Operator] | None, repair: Operator | None
+        self,
+        params: SAParams,
+        destroy: tuple[Operator, Operator] | None,
+        repair: Operator | None,
+        evaluate: FastEvaluator,
     ) -> None:
+        self.evaluate = evaluate
         self.share = params.critical_share
+        self.order_share = params.order_share if params.station_orders else 0.0
+        self.resupply_share = params.resupply_share if params.early_resupply else 0.0
         self.destroy = destroy or (DESTROY["mu"], DESTROY["critical"])
         self.repair = repair or REPAIR["best"]
 
     def __call__(self, cur: LNSState, rng: np.random.Generator) -> LNSState:
         cand = cur.copy()
+        if self.order_share > 0 and rng.random() < self.order_share:
+            REORDER["station"](cand, rng)
+            return cand
+        if self.resupply_share > 0 and rng.random() < self.resupply_share:
+            REORDER["resupply"](cand, rng)
+            return cand
         op = self.destroy[1] if self.share > 0 and rng.random() < self.share else self.destroy[0]
         op(cand, rng)
         self.repair(cand, rng)
@@ -169,20 +203,24 @@ def fit_t0(
     w0: float,
     moves: _Moves,
     params: SAParams,
-    state: EvalState | None,
     rng: np.random.Generator,
     deadline: float,
 ) -> float:
-    """T0 from ``params.probes`` random moves (rule in :class:`SAParams`)."""
+    """T0 from a random walk of ``params.probes`` moves (rule in :class:`SAParams`)."""
     worse: list[float] = []
+    walk, w = cur, w0
     for _ in range(params.probes):
         if time.perf_counter() >= deadline:
             break
-        cand = moves(cur, rng)
-        times = true_times(inst, cand.plan(), state)
-        d = penalised(inst, todo, times, params.penalty) - w0
-        if 0 < d < math.inf:
-            worse.append(d)
+        cand = moves(walk, rng)
+        times = moves.evaluate(cand.plan())
+        w_new = penalised(inst, todo, times, params.penalty)
+        if math.isinf(w_new):
+            continue
+        if w_new > w:
+            worse.append(w_new - w)
+        cand.refresh(cand.plan().sequences, times)
+        walk, w = cand, w_new
     delta = float(np.median(worse)) if worse else 1.0
     return delta / math.log(2.0)
 
@@ -213,9 +251,11 @@ def solve_sa(
         state = initial_state(inst)
     todo = sorted(range(inst.n_tasks) if tasks is None else tasks)
     plan0 = greedy_plan(inst, tasks=todo, state=state)
-    times0 = true_times(inst, plan0, state)
+    fast = FastEvaluator(inst, state)
+    times0 = fast(plan0)
     w0 = penalised(inst, todo, times0, params.penalty)
     stats: dict[str, Any] = {
+        "penalty": params.penalty,
         "greedy_makespan": times0.makespan,
         "iterations": 0,
         "accepted": 0,
@@ -234,12 +274,14 @@ def solve_sa(
         penalty=params.penalty,
         destroy_size=params.destroy_size,
         removal_bias=params.removal_bias,
+        station_orders=params.station_orders,
+        early_resupply=params.early_resupply,
     )
-    moves = _Moves(params, destroy, repair)
+    moves = _Moves(params, destroy, repair, fast)
     if params.t0 is not None:
         t0 = params.t0
     else:
-        t0 = fit_t0(inst, todo, cur, w0, moves, params, state, rng, deadline)
+        t0 = fit_t0(inst, todo, cur, w0, moves, params, rng, deadline)
     t_end = params.t_end if params.t_end is not None else t0 / END_RATIO
     if t_end >= t0:
         raise InputError(f"t_end {t_end} must be below the fitted t0 {t0:.4g}", field="t_end")
@@ -255,7 +297,7 @@ def solve_sa(
     while not stopper.should_stop(Progress(it, temp, time.perf_counter() - t_start)):
         cand = moves(cur, rng)
         plan = cand.plan()
-        times = true_times(inst, plan, state)
+        times = fast(plan)
         w_new = penalised(inst, todo, times, params.penalty)
         if accept.accept(w_new - w, temp, rng):
             cand.refresh(plan.sequences, times)
@@ -283,6 +325,9 @@ def _result(
     state: EvalState | None,
 ) -> Result:
     final = evaluate(inst, plan, state)  # the reported makespan is always the evaluator's
+    best = stats.get("best_objective")
+    # the search's own figure must agree; a mismatch would mean the fast pass drifted
+    stats["search_agrees"] = best is None or objective(final, inst, stats["penalty"]) == best
     return Result(
         method="sa",
         status="feasible" if final.feasible else "infeasible",

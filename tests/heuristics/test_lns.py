@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from heuristics.incremental import Estimates, SeqTimer, fcfs_ready, true_times
+from heuristics.incremental import Estimates, FastEvaluator, SeqTimer, fcfs_ready, true_times
 from heuristics.lns import (
     LNSState,
     _remove,
@@ -19,7 +19,7 @@ from heuristics.lns import (
     remove_critical,
 )
 from heuristics.sa import initial_state, objective, penalised
-from instances.evaluate import evaluate
+from instances.evaluate import EvalState, evaluate
 from instances.generate import config_for, generate
 from instances.greedy import greedy_plan
 from instances.model import Instance
@@ -216,3 +216,63 @@ def test_penalised_equals_objective(slack: float) -> None:
     assert w == objective(sched, inst, 10.0)
     if not sched.feasible:
         assert w > sched.makespan
+
+
+def _random_state(inst: Instance, rng: np.random.Generator) -> EvalState:
+    free_cells = [
+        (x, y) for y in range(inst.height) for x in range(inst.width) if inst.is_free((x, y))
+    ]
+    return EvalState(
+        agent_time=tuple(int(t) for t in rng.integers(0, 30, inst.n_agents)),
+        agent_cell=tuple(
+            free_cells[int(i)] for i in rng.integers(0, len(free_cells), inst.n_agents)
+        ),
+        agent_stock=tuple(int(q) for q in rng.integers(0, 11, inst.n_agents)),
+        input_time={},
+        station_free=tuple(int(t) for t in rng.integers(0, 20, inst.n_stations)),
+    )
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    agents=st.integers(1, 4),
+    lines=st.integers(1, 5),
+    with_state=st.booleans(),
+    orders=st.booleans(),
+    resupply=st.booleans(),
+)
+def test_fast_evaluator_equals_evaluate(
+    seed: int, agents: int, lines: int, with_state: bool, orders: bool, resupply: bool
+) -> None:
+    """Random plans (any order, so deadlocks too), states, station orders, resupply maps."""
+    inst = _inst(seed, agents, lines)
+    rng = np.random.default_rng(seed)
+    perm = [int(m) for m in rng.permutation(inst.n_tasks)]
+    owner = rng.integers(0, agents, inst.n_tasks)
+    seqs = [[m for m in perm if owner[m] == k] for k in range(agents)]
+    a = inst.arrays
+    station_orders = None
+    if orders:
+        station_orders = {}
+        for s in range(inst.n_stations):
+            mine = [m for m in perm if a.pickup[m] == s]
+            if mine:
+                station_orders[s] = tuple(int(m) for m in rng.permutation(mine))
+    resupply_map = None
+    if resupply and inst.n_resupply:
+        resupply_map = {m: int(rng.integers(inst.n_resupply)) for m in perm if rng.random() < 0.4}
+    plan = Plan.of(seqs, resupply=resupply_map, station_orders=station_orders)
+    state = _random_state(inst, rng) if with_state else None
+    sched = evaluate(inst, plan, state)
+    fast = FastEvaluator(inst, state)(plan)
+    assert fast.makespan == sched.makespan
+    assert bool(fast.deadlock) == bool(sched.deadlock)
+    assert fast.feasible == sched.feasible
+    assert len(fast.violations) == len(sched.violations)
+    for t in sched.times:
+        assert fast.delivered[t.task] == t.delivered
+        assert fast.ready[t.task] == t.ready
+        assert fast.start[t.task] == t.start_processing
+        assert fast.stock_after[t.task] == t.stock_after
+    assert fast == FastEvaluator(inst, state)(plan)  # no state leaks between calls

@@ -70,6 +70,7 @@ def test_never_above_greedy_and_always_valid(seed: int, agents: int, lines: int)
     assert res.schedule is not None and res.plan is not None
     assert res.status == "feasible" and res.schedule.feasible
     assert evaluate(inst, res.plan).makespan == res.makespan
+    assert res.stats["search_agrees"]
     assert _validate(inst, res.schedule) == []
 
 
