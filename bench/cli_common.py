@@ -55,9 +55,6 @@ def run_guarded(fn: Callable[[], Any]) -> int:
     except click_exc.ClickException as e:
         print(f"error: {e.format_message()}", file=sys.stderr)
         return 2
-    except click_exc.Abort:
-        print("error: aborted", file=sys.stderr)
-        return 130
     except InputError as e:
         print(f"error: {e.one_line()}", file=sys.stderr)
         return 2

@@ -66,9 +66,10 @@ class GeneratorConfig(BaseModel):
         types = self.tasks_per_line + 1
         if 2 * types > self.width:
             raise ValueError(f"width: {types} station columns need width >= {2 * types}")
-        if 2 * self.stations_per_type + 1 > self.height:
+        span = 2 * self.stations_per_type - 1 + _row_shift(self.width, types)
+        if span > self.height:
             raise ValueError(f"stations_per_type: {self.stations_per_type} stations a column need "
-                             f"height >= {2 * self.stations_per_type + 1}")
+                             f"height >= {span}")
         if self.resupply_points > self.height:
             raise ValueError("resupply_points: more than the first column holds")
         return self
@@ -91,14 +92,27 @@ def _uniform(rng: np.random.Generator, lohi: tuple[int, int]) -> int:
     return int(rng.integers(lohi[0], lohi[1] + 1))
 
 
+def _column_gap(width: int, types: int) -> int:
+    return max(2, (width - 1) // types)
+
+
+def _row_shift(width: int, types: int) -> int:
+    """1 when station columns are only 2 apart: odd types then sit one row lower, so stations of
+    consecutive types never share an access cell (which would make their distance 0)."""
+    return 1 if types > 1 and _column_gap(width, types) == 2 else 0
+
+
 def _layout(cfg: GeneratorConfig, rng: np.random.Generator) -> tuple[list[Station], list[tuple[int, int]], set[tuple[int, int]]]:
-    """Station columns by type, spread evenly; stations on odd rows so columns stay passable."""
+    """Station columns by type, spread evenly; stations every other row so columns stay
+    passable; column 0 is left for the resupply points."""
     types = cfg.tasks_per_line + 1
-    gap = max(2, (cfg.width - 1) // types)
+    gap = _column_gap(cfg.width, types)
+    shift = _row_shift(cfg.width, types)
     offset = (cfg.width - 2 - (types - 1) * gap) // 2
     xs = [1 + offset + t * gap for t in range(types)]
-    first_y = (cfg.height - (2 * cfg.stations_per_type - 1)) // 2
-    stations = [Station(id=t * cfg.stations_per_type + i, type=t, cell=(xs[t], first_y + 2 * i))
+    first_y = (cfg.height - (2 * cfg.stations_per_type - 1 + shift)) // 2
+    stations = [Station(id=t * cfg.stations_per_type + i, type=t,
+                        cell=(xs[t], first_y + 2 * i + shift * (t % 2)))
                 for t in range(types) for i in range(cfg.stations_per_type)]
     occupied = {s.cell for s in stations}
     col0 = [(0, y) for y in range(cfg.height)]

@@ -136,7 +136,7 @@ def _corrupt(src: Path, dst: Path, edit: str) -> Path:
     elif edit == "version":
         d["version"] = 9
     elif edit == "layout":
-        d["layout"][1] = d["layout"][1].replace("0", "1", 1)
+        d["layout"][0] = d["layout"][0].replace("0", "1", 1)  # station 0 is at (1, 0)
     dst.write_text(json.dumps(d))
     return dst
 

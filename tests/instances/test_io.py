@@ -142,10 +142,10 @@ def _task(d: dict[str, Any], b: int = 0, li: int = 0, t: int = 0) -> dict[str, A
 
 
 def _isolate_station0(d: dict[str, Any]) -> None:
-    # station 0 sits at (1, 1): block its four neighbours and the corner they cut off
-    d["layout"][0] = "##" + d["layout"][0][2:]
-    d["layout"][1] = "#0#" + d["layout"][1][3:]
-    d["layout"][2] = d["layout"][2][0] + "#" + d["layout"][2][2:]
+    # station 0 sits at (1, 0) on the north edge: block its three free neighbours
+    assert d["stations"][0]["cell"] == [1, 0]
+    d["layout"][0] = "#0#" + d["layout"][0][3:]
+    d["layout"][1] = d["layout"][1][0] + "#" + d["layout"][1][2:]
     for a in d["agents"]:
         a["start"] = [6, 4]
 
@@ -177,7 +177,7 @@ BAD_INSTANCES: list[tuple[str, Mut, str]] = [
     ("mu not the stage", lambda d: _task(d, t=1).update(mu=3), "tasks[1].mu: must be 2"),
     ("duplicate task id", lambda d: _task(d, t=1).update(id=0), "tasks[1].id: task id 0"),
     ("task ids with a hole", lambda d: _task(d, li=1, t=1).update(id=77), "batches: task ids"),
-    ("unreachable station", _isolate_station0, "stations[0]: station at (1, 1) is unreachable"),
+    ("unreachable station", _isolate_station0, "stations[0]: station at (1, 0) is unreachable"),
     ("layout too few rows", lambda d: d["layout"].pop(), "layout: has 4 rows"),
     ("layout short row", lambda d: d["layout"].__setitem__(2, "R..."), "layout[2]: row has 4"),
     ("layout bad char", lambda d: d["layout"].__setitem__(0, "...x..."), "layout[0]: unknown cell"),
@@ -194,7 +194,7 @@ BAD_INSTANCES: list[tuple[str, Mut, str]] = [
     ),
     ("digit in no list", lambda d: d["layout"].__setitem__(4, "......3"), "layout[4]: '3' at x=6"),
     ("R in no list", lambda d: d.update(resupply=[]), "layout[2]: 'R' at x=0"),
-    ("agent on a station", lambda d: d["agents"][0].update(start=[1, 1]), "agents[0].start"),
+    ("agent on a station", lambda d: d["agents"][0].update(start=[1, 0]), "agents[0].start"),
     ("agent off the grid", lambda d: d["agents"][0].update(start=[70, 1]), "agents[0].start"),
     ("stock over capacity", lambda d: d["agents"][0].update(stock=99), "agents[0].stock"),
     ("empty object", lambda d: d.clear(), "format: expected 'agvbench-instance'"),
