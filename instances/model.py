@@ -11,7 +11,6 @@ of one and any access cell of the other (a station is served from any free 4-nei
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass, field
 from enum import IntEnum
 from functools import cached_property
@@ -177,20 +176,39 @@ class Instance:
         """Free 4-neighbours of each station, in N, S, E, W order."""
         return tuple(tuple(self.neighbours(s.cell)) for s in self.stations)
 
+    @cached_property
+    def _adjacency(self) -> tuple[tuple[int, ...], ...]:
+        """Flat indices of the free 4-neighbours (N, S, E, W) of every cell."""
+        w, h = self.width, self.height
+        free = (self.cell_kind == CellKind.FREE).ravel().tolist()
+        adj: list[tuple[int, ...]] = []
+        for i in range(w * h):
+            x, y = i % w, i // w
+            cand = ((x, y - 1), (x, y + 1), (x + 1, y), (x - 1, y))
+            adj.append(tuple(ny * w + nx for nx, ny in cand
+                             if 0 <= nx < w and 0 <= ny < h and free[ny * w + nx]))
+        return tuple(adj)
+
+    def _bfs_list(self, src: int) -> list[int]:
+        adj = self._adjacency
+        dist = [UNREACHABLE] * (self.width * self.height)
+        dist[src] = 0
+        frontier = [src]
+        d = 0
+        while frontier:
+            d += 1
+            nxt = []
+            for c in frontier:
+                for n in adj[c]:
+                    if dist[n] > d:
+                        dist[n] = d
+                        nxt.append(n)
+            frontier = nxt
+        return dist
+
     def bfs(self, source: Cell) -> np.ndarray:
         """Shortest 4-connected distances over free cells from ``source`` (flat array)."""
-        dist = np.full(self.width * self.height, UNREACHABLE, dtype=np.int32)
-        dist[self.flat(source)] = 0
-        queue = deque([source])
-        while queue:
-            cell = queue.popleft()
-            d = dist[self.flat(cell)] + 1
-            for nxt in self.neighbours(cell):
-                i = self.flat(nxt)
-                if dist[i] > d:
-                    dist[i] = d
-                    queue.append(nxt)
-        return dist
+        return np.array(self._bfs_list(self.flat(source)), dtype=np.int32)
 
     @cached_property
     def cell_distances(self) -> np.ndarray:
@@ -200,10 +218,10 @@ class Instance:
         """
         n = self.width * self.height
         out = np.full((n, n), UNREACHABLE, dtype=np.int32)
-        for y in range(self.height):
-            for x in range(self.width):
-                if self.cell_kind[y, x] == CellKind.FREE:
-                    out[y * self.width + x] = self.bfs((x, y))
+        free = (self.cell_kind == CellKind.FREE).ravel().tolist()
+        for i in range(n):
+            if free[i]:
+                out[i] = self._bfs_list(i)
         out.setflags(write=False)
         return out
 
@@ -225,7 +243,24 @@ class Instance:
     def dist(self) -> np.ndarray:
         """Node-to-node shortest distances (min over the nodes' cells); read-only int64."""
         cd = self.cell_distances
-        flats = [np.array([self.flat(c) for c in cells], dtype=np.int64) for cells in self.node_cells]
+        cells = self.node_cells
+        n = len(cells)
+        if n == 0 or any(not c for c in cells):
+            return self._dist_slow()
+        # pad each node's cells to the same count by repeating its first cell
+        width = max(len(c) for c in cells)
+        idx = np.array([[self.flat(c) for c in cs] + [self.flat(cs[0])] * (width - len(cs))
+                        for cs in cells], dtype=np.int64)
+        to_cells = cd[idx].min(axis=1).astype(np.int64)  # (n, W*H): node -> every cell
+        out = to_cells[:, idx].min(axis=2)
+        out.setflags(write=False)
+        return out
+
+    def _dist_slow(self) -> np.ndarray:
+        """:attr:`dist` when some node has no cell (an unreachable station)."""
+        cd = self.cell_distances
+        flats = [np.array([self.flat(c) for c in cells], dtype=np.int64)
+                 for cells in self.node_cells]
         n = len(flats)
         out = np.zeros((n, n), dtype=np.int64)
         for i, fi in enumerate(flats):
@@ -247,7 +282,8 @@ class Instance:
         r0 = self.n_stations
         d = self.dist
         # legs[a, u, b] = d[a, u] + d[u, b]
-        legs = d[:, r0 : r0 + self.n_resupply][:, :, None] + d[r0 : r0 + self.n_resupply, :][None, :, :]
+        rs = slice(r0, r0 + self.n_resupply)
+        legs = d[:, rs][:, :, None] + d[rs, :][None, :, :]
         point = legs.argmin(axis=1)
         cost = legs.min(axis=1) + self.refill_time
         cost.setflags(write=False)
