@@ -250,8 +250,10 @@ class CommPolicy(_Planned):
             if floor.frozen[k] == 0 and _active(goals[k], p):  # planned in _intend
                 i = t - self.route_t0[k]
                 cells = list(self.route[k][i:])
-            else:
+            elif floor.frozen[k] > 0:  # it will replan once it can move again
                 cells = [p] * (floor.frozen[k] + 1)
+            else:  # idle, waiting for a product or refilling: it stays, as far as it knows
+                cells = [p] * self.cfg.map_horizon
             self.server.receive(k, t, t, cells)
         snap = self.server.snapshot(t)
         receivers = range(len(pos)) if self.cfg.downlink == "all" else np.flatnonzero(ok).tolist()

@@ -99,23 +99,49 @@ class Snapshot:
 
 
 class EdgeServer:
-    """Keeps each AGV's last received route and its reception slot; builds snapshots."""
+    """Keeps each AGV's last received route and its reception slot; builds snapshots.
+
+    Routes live in one ``(K, 2 * horizon + hold)`` int32 matrix (a route's cells past that
+    are dropped: a stale route older than ``horizon + hold`` slots then says nothing), so a
+    snapshot's M_global is one gather and one ``np.bincount`` for the whole fleet.
+    """
 
     def __init__(self, n_agents: int, n_cells: int, horizon: int, hold: int, threshold: int):
         self.n_cells, self.horizon, self.hold, self.threshold = n_cells, horizon, hold, threshold
+        self.width = 2 * horizon + hold
+        self.cells = np.zeros((n_agents, self.width), dtype=np.int64)
+        self.length = np.zeros(n_agents, dtype=np.int64)
+        self.t0 = np.zeros(n_agents, dtype=np.int64)
         self.routes: list[Route | None] = [None] * n_agents
         self.received_at = [-1] * n_agents
+        self._cols = np.arange(horizon, dtype=np.int64)
 
     def receive(self, k: int, t: int, t0: int, cells: list[int]) -> None:
-        self.routes[k] = (t0, extend(cells, self.hold))
+        m = min(len(cells), self.width - self.hold)
+        row = self.cells[k]
+        row[:m] = cells[:m]
+        row[m : m + self.hold] = cells[m - 1]
+        self.length[k] = m + self.hold
+        self.t0[k] = t0
+        self.routes[k] = (t0, row[: m + self.hold].astype(np.int32))
         self.received_at[k] = t
 
     def age(self, k: int, t: int) -> int:
         """Slots since AGV k's route was last received (-1 if never)."""
         return -1 if self.received_at[k] < 0 else t - self.received_at[k]
 
+    def counts(self, t: int) -> np.ndarray:
+        """M_global over ``[t, t + horizon)``: predicted AGVs per (slot, cell)."""
+        n, h = self.n_cells, self.horizon
+        idx = (t - self.t0)[:, None] + self._cols[None, :]
+        valid = (idx >= 0) & (idx < self.length[:, None])
+        safe = np.where(valid, idx, 0)
+        cells = np.take_along_axis(self.cells, safe, axis=1)
+        keys = (self._cols[None, :] * n + cells)[valid]
+        return np.bincount(keys, minlength=h * n)[: h * n].reshape(h, n)
+
     def snapshot(self, t: int) -> Snapshot:
-        counts = occupancy(self.routes, t, self.horizon, self.n_cells)
+        counts = self.counts(t)
         return Snapshot(
             t=t,
             n_cells=self.n_cells,
