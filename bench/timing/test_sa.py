@@ -1,0 +1,103 @@
+"""SA/LNS timing: one full cooling schedule (goal: paper K=60 <= 2 s, small <= 1 s).
+
+Run: ``.venv/bin/python -m pytest bench/timing/test_sa.py --benchmark-only -o addopts=''``
+
+Each benchmark also records the makespans in ``extra_info`` so a speed-up that costs quality
+is visible in the saved JSON.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from heuristics.incremental import FastEvaluator
+from heuristics.lns import LNSState, best_insertion, remove_by_mu
+from heuristics.sa import SAParams, initial_state, solve_sa
+from instances.evaluate import estimated_makespan
+from instances.greedy import greedy_plan
+from instances.model import Instance
+
+NO_LIMIT = SAParams(time_limit=60.0)
+EXACT_SPACE = SAParams(time_limit=60.0, station_orders=True, early_resupply=True)
+
+
+def _run(
+    benchmark: Any, inst: Instance, params: SAParams, make_rng: Callable[[int], np.random.Generator]
+) -> None:
+    res = benchmark.pedantic(
+        lambda: solve_sa(inst, params, make_rng(0)), rounds=3, iterations=1, warmup_rounds=0
+    )
+    benchmark.extra_info.update(
+        makespan=res.makespan,
+        greedy=res.stats["greedy_makespan"],
+        iterations=res.stats["iterations"],
+    )
+    assert res.makespan is not None and res.makespan <= res.stats["greedy_makespan"]
+
+
+def test_sa_full_schedule_paper_k60(
+    benchmark: Any, paper_k60: Instance, make_rng: Callable[[int], np.random.Generator]
+) -> None:
+    _run(benchmark, paper_k60, NO_LIMIT, make_rng)
+
+
+def test_sa_full_schedule_paper_k20(
+    benchmark: Any, paper_k20: Instance, make_rng: Callable[[int], np.random.Generator]
+) -> None:
+    _run(benchmark, paper_k20, NO_LIMIT, make_rng)
+
+
+def test_sa_full_schedule_small(
+    benchmark: Any, small_instance: Instance, make_rng: Callable[[int], np.random.Generator]
+) -> None:
+    _run(benchmark, small_instance, NO_LIMIT, make_rng)
+
+
+def test_sa_full_schedule_small_exact_space(
+    benchmark: Any, small_instance: Instance, make_rng: Callable[[int], np.random.Generator]
+) -> None:
+    _run(benchmark, small_instance, EXACT_SPACE, make_rng)
+
+
+def test_destroy_repair_move_paper_k60(
+    benchmark: Any, paper_k60: Instance, make_rng: Callable[[int], np.random.Generator]
+) -> None:
+    """One LNS move (mu-biased destroy of up to 4 tasks + best insertion) on 240 tasks."""
+    fast = FastEvaluator(paper_k60, None)
+    plan = greedy_plan(paper_k60)
+    base = LNSState.start(
+        paper_k60,
+        plan.sequences,
+        fast(plan),
+        list(range(240)),
+        None,
+        penalty=10.0,
+        destroy_size=4,
+        removal_bias=1.0,
+    )
+    rng = make_rng(0)
+
+    def move() -> None:
+        cand = base.copy()
+        remove_by_mu(cand, rng)
+        best_insertion(cand, rng)
+
+    benchmark(move)
+
+
+def test_fast_evaluator_online_k60(benchmark: Any, paper_k60: Instance) -> None:
+    """The search's evaluator pass from a mid-episode state (origin rows cached)."""
+    state = initial_state(paper_k60)
+    plan = greedy_plan(paper_k60, list(range(240)), state)
+    fast = FastEvaluator(paper_k60, state)
+    benchmark(lambda: fast(plan))
+
+
+def test_evaluator_online_k60_reference(benchmark: Any, paper_k60: Instance) -> None:
+    """``estimated_makespan`` from the same state, for the ratio (it rebuilds origin rows)."""
+    state = initial_state(paper_k60)
+    plan = greedy_plan(paper_k60, list(range(240)), state)
+    benchmark.pedantic(lambda: estimated_makespan(paper_k60, plan, state), rounds=20, iterations=1)
