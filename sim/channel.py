@@ -173,11 +173,41 @@ def p_success(cfg: ChannelConfig, n_agents: int) -> float:
     q_i = (1-P_t) + P_t C(C-i,S)/C(C,S): the probability that a given AGV transmits in a
     given slot *and* its packet is received.
 
-    Evaluated in exact rational arithmetic (sigma as its exact binary fraction): the
-    alternating sum cancels catastrophically in floating point once S is large (S = C = 60
-    has terms near 1e15 summing to at most 1).
+    The alternating sum can cancel catastrophically in floating point (S = C = 60 has terms
+    near 1e15 summing to at most 1). It is summed in floats (q_i^(K-1) via log1p) when the
+    sum of |terms| is within 1e6 of the result (about 1e-10 relative accuracy), else in
+    exact rational arithmetic (sigma as its exact binary fraction).
     """
     _check_int(n_agents, "agents", 1)
+    fast = _p_success_float(cfg, int(n_agents))
+    if fast is not None:
+        return fast
+    return _p_success_exact(cfg, int(n_agents))
+
+
+def _p_success_float(cfg: ChannelConfig, k: int) -> float | None:
+    c, s, pt = cfg.channels, cfg.select, 1.0 / cfg.interval
+    total_sets = math.comb(c, s)
+    acc = mag = 0.0
+    for i in range(1, s + 1):
+        miss = pt * (1.0 - math.comb(c - i, s) / total_sets)  # 1 - q_i, without cancellation
+        if k == 1:
+            q_pow = 1.0
+        elif miss >= 1.0:
+            q_pow = 0.0
+        else:
+            q_pow = math.exp((k - 1) * math.log1p(-miss))
+        term = math.comb(s, i) * (1.0 - cfg.sigma) ** i * q_pow
+        acc += term if i % 2 else -term
+        mag += term
+    if mag == 0.0:
+        return 0.0
+    if acc <= 0.0 or mag > 1e6 * acc:
+        return None
+    return pt * acc
+
+
+def _p_success_exact(cfg: ChannelConfig, k: int) -> float:
     c, s = cfg.channels, cfg.select
     pt = Fraction(1, cfg.interval)
     keep = 1 - Fraction(cfg.sigma)
@@ -185,7 +215,7 @@ def p_success(cfg: ChannelConfig, n_agents: int) -> float:
     acc = Fraction(0)
     for i in range(1, s + 1):
         q = (1 - pt) + pt * Fraction(math.comb(c - i, s), total_sets)
-        acc += (-1) ** (i + 1) * math.comb(s, i) * keep**i * q ** (int(n_agents) - 1)
+        acc += (-1) ** (i + 1) * math.comb(s, i) * keep**i * q ** (k - 1)
     return float(pt * acc)
 
 

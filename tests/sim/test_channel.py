@@ -86,7 +86,7 @@ def test_single_channel_is_slotted_aloha(d: int, k: int) -> None:
 def test_single_agv_only_loses_to_errors(c: int, s: int, sigma: float) -> None:
     for d in (1, 3):
         cfg = ChannelConfig(c, s, d, sigma)
-        assert p_success(cfg, 1) == pytest.approx((1 / d) * (1 - sigma**s), abs=1e-15)
+        assert p_success(cfg, 1) == pytest.approx((1 / d) * (1 - sigma**s), rel=1e-12, abs=1e-300)
 
 
 @pytest.mark.parametrize("sigma", [0.0, 0.2])
@@ -296,3 +296,20 @@ def test_shorter_trace_is_a_prefix(access: str) -> None:
     for n in (1, 57, 4096, 5000):
         short = generate_trace(cfg, 30, n, np.random.default_rng(11)).ok
         assert np.array_equal(short, long[:n])
+
+
+def test_float_and_exact_closed_form_agree() -> None:
+    """The float fast path equals exact rational arithmetic (random grid incl. edge cases)."""
+    from sim.channel import _p_success_exact
+
+    rng = np.random.default_rng(0)
+    cases = [(2, 2, 1, 0.0, 1), (2, 2, 1, 0.0, 2), (1, 1, 1, 0.0, 1), (60, 12, 1, 1.0, 3)]
+    for _ in range(400):
+        c = int(rng.integers(1, 61))
+        cases.append(
+            (c, int(rng.integers(1, min(c, 12) + 1)), int(rng.integers(1, 31)),
+             float(rng.choice([0.0, 0.05, 0.3, 0.9, 1.0])), int(rng.integers(1, 400)))
+        )  # fmt: skip
+    for c, s, d, sigma, k in cases:
+        cfg = ChannelConfig(c, s, d, sigma)
+        assert p_success(cfg, k) == pytest.approx(_p_success_exact(cfg, k), rel=1e-11, abs=1e-300)
