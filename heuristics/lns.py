@@ -275,16 +275,23 @@ def insert_best(state: LNSState, m: int) -> None:
     k_d = _descendant_key(state, m)
     inp = state.input_of(m)
     ready_m = fcfs_ready(state.jobs[a.pickup[m]], inp, m, a.t_p[m])
-    ends = [deliv[s[-1]] if s else 0 for s in seqs]
-    top = max(range(len(ends)), key=ends.__getitem__) if ends else 0
-    second = max((e for k, e in enumerate(ends) if k != top), default=0)
+    top, first, second = _two_latest([deliv[s[-1]] if s else 0 for s in seqs])
     pen = state.penalty
     est = Estimates(ready, deliv, qafter, up, state.forced)
+    t0, lead = timer.t0, ready_m + timer.leg[m]
     best: tuple[float, int, int, int] | None = None
     for k, seq in enumerate(seqs):
-        others = second if k == top else ends[top]
+        others = second if k == top else first
+        old_end = deliv[seq[-1]] if seq else 0
+        floor = others if others > old_end else old_end
         prev_key = NEG
         for i in range(len(seq) + 1):
+            if best is not None:
+                # m is delivered no earlier than lb; both cost terms grow with lb along seq
+                t_prev = deliv[seq[i - 1]] if i else t0[k]
+                lb = (t_prev + timer.leg[m]) if t_prev > ready_m else lead
+                if (lb if lb > floor else floor, lb) >= (best[0], best[1]):
+                    break
             lo = prev_key if prev_key > k_u else k_u
             nxt_key = key[seq[i]] if i < len(seq) else POS
             hi = nxt_key if nxt_key < k_d else k_d
@@ -351,6 +358,17 @@ def reorder_station(state: LNSState, rng: np.random.Generator) -> None:
     else:
         m = order.pop(int(rng.integers(len(order))))
         order.insert(int(rng.integers(len(order) + 1)), m)
+
+
+def _two_latest(ends: list[int]) -> tuple[int, int, int]:
+    """``(index of the latest, latest, second latest)`` of the AGVs' end times."""
+    top, first, second = 0, 0, 0
+    for k, e in enumerate(ends):
+        if e > first:
+            top, first, second = k, e, first
+        elif e > second:
+            second = e
+    return top, first, second
 
 
 def _descendant_key(state: LNSState, m: int) -> float:
