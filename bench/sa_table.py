@@ -1,0 +1,155 @@
+"""SA/LNS quality and speed: gap to the CP-SAT optimum on small instances, and the paper preset.
+
+    python -m bench.sa_table                          # small set K in {2,3}, 12 tasks, + paper K=60
+    python -m bench.sa_table --extra-seeds 2-7 --sa-seeds 5 -o table.md
+
+Small part: every 12-task instance with K in {2, 3} of the shipped small set (``--set-dir``),
+plus instances generated with ``config_for("small", agents=K, lines=6, seed=s)`` for the
+``--extra-seeds``. CP-SAT proves the optimum; SA runs once per seed (``--sa-seeds``) in two
+plan spaces: ``fcfs`` (the defaults: first-come-first-served stations, resupply only when
+needed, what the simulator executes online) and ``exact`` (``station_orders`` and
+``early_resupply`` on: the exact models' plan space). Gap = (median SA - optimum) / optimum.
+Paper part: one full cooling schedule on the paper preset (240 tasks) per seed against greedy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from heuristics.sa import SAParams, solve_sa
+from instances.generate import config_for, generate
+from instances.greedy import solve_greedy
+from instances.io import load_instance
+from instances.model import Instance
+from models.cpsat import solve_cpsat
+from models.params import ExactParams
+
+SMALL = Path(__file__).resolve().parent.parent / "instances" / "sets" / "small"
+SPACES: dict[str, dict[str, bool]] = {
+    "fcfs": {},
+    "exact": {"station_orders": True, "early_resupply": True},
+}
+
+
+def _seeds(spec: str) -> list[int]:
+    if not spec:
+        return []
+    lo, _, hi = spec.partition("-")
+    return list(range(int(lo), int(hi or lo) + 1))
+
+
+def _small_instances(set_dir: Path, extra: list[int]) -> list[Instance]:
+    out: list[Instance] = []
+    shipped: set[tuple[int, int]] = set()
+    manifest = set_dir / "manifest.json"
+    if manifest.exists():
+        for e in json.loads(manifest.read_text())["files"]:
+            if e["tasks"] == 12 and e["agents"] in (2, 3):
+                out.append(load_instance(set_dir / e["file"]))
+                shipped.add((e["agents"], e["seed"]))
+    for seed in extra:
+        for k in (2, 3):
+            if (k, seed) not in shipped:
+                out.append(generate(config_for("small", agents=k, lines=6, seed=seed)))
+    return sorted(out, key=lambda i: (i.n_agents, i.name))
+
+
+def _gap(value: float, opt: float) -> float:
+    return 100.0 * (value - opt) / opt
+
+
+def small_table(instances: list[Instance], sa_seeds: int, limit: float) -> list[str]:
+    head = "| instance | K | optimum (CP-SAT) | greedy |"
+    rule = "|---|---|---|---|"
+    for name in SPACES:
+        head += f" SA {name} (median) | gap {name} | max s {name} |"
+        rule += "---|---|---|"
+    rows = [head, rule]
+    gaps: dict[str, list[float]] = {n: [] for n in SPACES}
+    times: dict[str, list[float]] = {n: [] for n in SPACES}
+    for inst in instances:
+        opt = solve_cpsat(inst, ExactParams(time_limit=limit))
+        greedy = solve_greedy(inst).makespan
+        proven = opt.status == "optimal" and opt.makespan is not None
+        label = f"{opt.makespan}" if proven else f"{opt.makespan} ({opt.status})"
+        row = f"| {inst.name} | {inst.n_agents} | {label} | {greedy} |"
+        for name, kw in SPACES.items():
+            params = SAParams(**kw)
+            runs = [solve_sa(inst, params, np.random.default_rng(s)) for s in range(sa_seeds)]
+            med = statistics.median(r.cost() for r in runs)
+            slowest = max(r.runtime_s for r in runs)
+            times[name].append(slowest)
+            if proven and opt.makespan:
+                gap = _gap(med, opt.makespan)
+                gaps[name].append(gap)
+                row += f" {med:g} | {gap:.1f}% | {slowest:.2f} |"
+            else:
+                row += f" {med:g} | - | {slowest:.2f} |"
+        rows.append(row)
+    rows.append("")
+    for name in SPACES:
+        g = gaps[name]
+        if g:
+            rows.append(
+                f"- **{name}**: median gap {statistics.median(g):.1f}%, largest "
+                f"{max(g):.1f}% over {len(g)} proven instances; slowest run "
+                f"{max(times[name]):.2f} s."
+            )
+    return rows
+
+
+def paper_table(seeds: list[int], agents: int) -> list[str]:
+    rows = [
+        "| instance | greedy | SA (fcfs) | improvement | iterations | s |",
+        "|---|---|---|---|---|---|",
+    ]
+    for seed in seeds:
+        inst = generate(config_for("paper", agents=agents, seed=seed))
+        greedy = solve_greedy(inst).makespan
+        res = solve_sa(inst, SAParams(time_limit=60.0), np.random.default_rng(seed))
+        assert res.makespan is not None and greedy is not None
+        rows.append(
+            f"| {inst.name} | {greedy} | {res.makespan} | "
+            f"{100 * (greedy - res.makespan) / greedy:.1f}% | "
+            f"{res.stats['iterations']} | {res.runtime_s:.2f} |"
+        )
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--set-dir", type=Path, default=SMALL, help="folder of the small set")
+    ap.add_argument(
+        "--extra-seeds", default="2-5", help="generated small instances, seeds lo-hi ('' for none)"
+    )
+    ap.add_argument("--sa-seeds", type=int, default=5, help="SA runs (seeds 0..n-1) per space")
+    ap.add_argument("--cpsat-limit", type=float, default=30.0, help="CP-SAT time limit (s)")
+    ap.add_argument("--paper-seeds", default="0-2", help="paper preset seeds lo-hi ('' none)")
+    ap.add_argument("--paper-agents", type=int, default=60, help="K of the paper rows")
+    ap.add_argument("-o", "--output", type=Path, help="also write the tables to this file")
+    args = ap.parse_args(argv)
+    small = _small_instances(args.set_dir, _seeds(args.extra_seeds))
+    lines = [
+        f"Machine: {platform.machine()}, Python {platform.python_version()}; "
+        f"command: python -m bench.sa_table {' '.join(argv or sys.argv[1:])}".rstrip(),
+        "",
+    ]
+    lines += small_table(small, args.sa_seeds, args.cpsat_limit)
+    if _seeds(args.paper_seeds):
+        lines += ["", *paper_table(_seeds(args.paper_seeds), args.paper_agents)]
+    text = "\n".join(lines) + "\n"
+    sys.stdout.write(text)
+    if args.output:
+        args.output.write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
