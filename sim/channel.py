@@ -44,8 +44,8 @@ Downlink = Literal["uplink_ok", "all"]
 ACCESS_MODES: tuple[str, ...] = ("bernoulli", "periodic")
 DOWNLINK_MODES: tuple[str, ...] = ("uplink_ok", "all")
 
-# Floyd's sampler costs O(S^2) per packet; past this many copies random-key argpartition wins.
-_FLOYD_MAX_SELECT = 8
+# Floyd's sampler: duplicate check by comparisons up to this S, by a membership mask above.
+_COMPARE_MAX_SELECT = 16
 # Packet copies per chunk of slots: small enough to stay in cache (measured: 2e5 beats 2e6
 # by 1.3-2.5x), large enough that per-chunk Python overhead is negligible.
 _CHUNK_ELEMENTS = 200_000
@@ -318,12 +318,14 @@ def pick_channels(n: int, c: int, s: int, rng: np.random.Generator) -> list[np.n
     """s arrays of length n: row r's s channels are distinct, uniform over the s-subsets of
     0..c-1.
 
-    Small s: Floyd's algorithm vectorised over rows (for j = c-s..c-1 draw t in [0, j]; take
-    t unless already taken, else j). Large s: the s smallest of c random keys per row."""
+    Floyd's algorithm vectorised over rows: for j = c-s..c-1 draw t in [0, j]; take t unless
+    the row already has it, else j. "Already has it" is s-1 comparisons for small s and a
+    (n, c) membership mask for larger s (O(s) per row instead of O(s^2)); both consume the
+    same random numbers, so they give identical channels."""
     if s == c:
         return [np.full(n, ch, dtype=np.int64) for ch in range(c)]
-    if s <= _FLOYD_MAX_SELECT:
-        cols: list[np.ndarray] = []
+    cols: list[np.ndarray] = []
+    if s <= _COMPARE_MAX_SELECT:
         for j in range(c - s, c):
             t = rng.integers(0, j + 1, size=n)
             if cols:
@@ -333,9 +335,14 @@ def pick_channels(n: int, c: int, s: int, rng: np.random.Generator) -> list[np.n
                 t[taken] = j
             cols.append(t)
         return cols
-    keys = rng.random((n, c))
-    chosen = np.argpartition(keys, s - 1, axis=1)[:, :s]
-    return [np.ascontiguousarray(chosen[:, k]) for k in range(s)]
+    member = np.zeros(n * c, dtype=bool)
+    row0 = np.arange(n, dtype=np.int64) * c
+    for j in range(c - s, c):
+        t = rng.integers(0, j + 1, size=n)
+        t[member[row0 + t]] = j
+        member[row0 + t] = True
+        cols.append(t)
+    return cols
 
 
 # ---------------------------------------------------------------- Monte Carlo

@@ -142,7 +142,7 @@ def test_closed_form_is_a_probability_for_large_select() -> None:
 # ---------------------------------------------------------------- generator
 
 
-@pytest.mark.parametrize(("c", "s"), [(5, 2), (6, 3), (9, 8), (10, 5), (12, 10), (4, 4)])
+@pytest.mark.parametrize(("c", "s"), [(5, 2), (6, 3), (9, 8), (10, 5), (12, 10), (19, 17), (4, 4)])
 def test_pick_channels_distinct_and_uniform(c: int, s: int) -> None:
     n = 30_000
     cols = pick_channels(n, c, s, np.random.default_rng(3))
@@ -156,6 +156,21 @@ def test_pick_channels_distinct_and_uniform(c: int, s: int) -> None:
     chi2 = sum((v - expected) ** 2 / expected for v in counts.values())
     # chi-square with n_sets-1 dof: mean n_sets-1, sd sqrt(2(n_sets-1)); 6 sd margin.
     assert chi2 < (n_sets - 1) + 6 * math.sqrt(2 * max(1, n_sets - 1)) + 1
+
+
+def test_pick_channels_samplers_identical() -> None:
+    """The comparison and membership-mask duplicate checks give the same channels."""
+    import sim.channel as ch
+
+    for s in (2, 5, 17, 30):
+        a = ch.pick_channels(500, 40, s, np.random.default_rng(s))
+        old = ch._COMPARE_MAX_SELECT
+        try:
+            ch._COMPARE_MAX_SELECT = 0 if s <= old else 100
+            b = ch.pick_channels(500, 40, s, np.random.default_rng(s))
+        finally:
+            ch._COMPARE_MAX_SELECT = old
+        assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
 
 
 def test_same_seed_same_trace() -> None:
@@ -223,7 +238,8 @@ GRID = [
     ChannelConfig(10, 3, 3, 0.1),
     ChannelConfig(60, 2, 2, 0.1),
     ChannelConfig(8, 8, 2, 0.2),
-    ChannelConfig(12, 10, 1, 0.05),  # argpartition sampler
+    ChannelConfig(12, 10, 1, 0.05),
+    ChannelConfig(40, 20, 2, 0.1),  # membership-mask sampler (S > 16)
     ChannelConfig(6, 2, 3, 0.2, "periodic"),
     ChannelConfig(1, 1, 5, 0.0, "periodic"),
 ]
