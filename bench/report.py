@@ -91,6 +91,7 @@ def load_runs(store: Store, name: str, variant: str) -> pd.DataFrame:
                 "seed": run.seed,
                 "status": run.status,
                 "duration_s": run.duration_s,
+                "version": run.version,
                 "error": (run.error or "").split("\n")[0],
             }
         )
@@ -161,9 +162,11 @@ def _point_keys(sweep: Sweep) -> list[str]:
 def fmt(mean: float, ci: float, n: int) -> str:
     if n == 0 or (isinstance(mean, float) and math.isnan(mean)):
         return "-"
+    if float(mean).is_integer() and ci == 0:
+        return f"{mean:.0f}"
     digits = 0 if abs(mean) >= 100 else 2 if abs(mean) >= 1 else 4
     text = f"{mean:.{digits}f}"
-    return f"{text} ± {ci:.{digits}f}" if n > 1 else text
+    return f"{text} ± {ci:.{digits}f}" if n > 1 and ci > 0 else text
 
 
 def markdown(data: SweepData) -> str:
@@ -199,9 +202,10 @@ def _status_line(data: SweepData) -> str:
     done = int((r["status"] == "done").sum()) if len(r) else 0
     failed = int((r["status"] == "failed").sum()) if len(r) else 0
     total = float(r["duration_s"].sum()) if len(r) else 0.0
+    versions = sorted(set(r["version"].dropna())) if "version" in r else []
     return (
         f"{done} runs done, {failed} failed, of {data.planned} planned; "
-        f"{total:.0f} s of run time in all"
+        f"{total:.0f} s of run time in all; code version {', '.join(versions) or '?'}"
     )
 
 
