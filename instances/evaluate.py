@@ -19,8 +19,10 @@ from __future__ import annotations
 import heapq
 from dataclasses import dataclass
 
+import numpy as np
+
 from instances.errors import InputError
-from instances.model import Instance
+from instances.model import UNREACHABLE, Instance
 from instances.plan import Plan, Schedule, TaskTimes
 
 
@@ -58,8 +60,9 @@ class _Raw:
 def check_plan(inst: Instance, plan: Plan, tasks: set[int] | None = None) -> None:
     """Raise :class:`InputError` if the plan names unknown AGVs/tasks or misses/repeats tasks."""
     if len(plan.sequences) != inst.n_agents:
-        raise InputError(f"plan has {len(plan.sequences)} sequences for {inst.n_agents} AGVs",
-                         field="sequences")
+        raise InputError(
+            f"plan has {len(plan.sequences)} sequences for {inst.n_agents} AGVs", field="sequences"
+        )
     expected = set(range(inst.n_tasks)) if tasks is None else tasks
     seen: set[int] = set()
     for k, seq in enumerate(plan.sequences):
@@ -74,20 +77,24 @@ def check_plan(inst: Instance, plan: Plan, tasks: set[int] | None = None) -> Non
         raise InputError(f"tasks {missing} are not assigned", field="sequences")
     for t, r in (plan.resupply or {}).items():
         if t not in expected or not 0 <= r < inst.n_resupply:
-            raise InputError(f"resupply entry {t} -> {r} names an unknown task or point",
-                             field="resupply")
+            raise InputError(
+                f"resupply entry {t} -> {r} names an unknown task or point", field="resupply"
+            )
     for s, order in (plan.station_orders or {}).items():
         if not 0 <= s < inst.n_stations:
             raise InputError(f"unknown station {s}", field="station_orders")
         pick = inst.arrays.pickup
         want = sorted(t for t in expected if pick[t] == s)
         if sorted(order) != want:
-            raise InputError(f"station {s} order must list exactly its tasks {want}",
-                             field=f"station_orders[{s}]")
+            raise InputError(
+                f"station {s} order must list exactly its tasks {want}",
+                field=f"station_orders[{s}]",
+            )
 
 
-def evaluate(inst: Instance, plan: Plan, state: EvalState | None = None,
-             check: bool = True) -> Schedule:
+def evaluate(
+    inst: Instance, plan: Plan, state: EvalState | None = None, check: bool = True
+) -> Schedule:
     """Estimated schedule of ``plan``; see the module docstring for the semantics."""
     tasks = {t for seq in plan.sequences for t in seq}
     if check:
@@ -95,46 +102,88 @@ def evaluate(inst: Instance, plan: Plan, state: EvalState | None = None,
     raw = _run(inst, plan, state)
     a = inst.arrays
     times = tuple(
-        TaskTimes(task=m, agent=k, arrive_pickup=raw.arrive[m], start_processing=raw.start[m],
-                  ready=raw.ready[m], depart_pickup=raw.depart[m], delivered=raw.delivered[m],
-                  resupply=raw.resupply[m], stock_before=raw.stock_before[m],
-                  stock_after=raw.stock_after[m],
-                  tardiness=max(0, raw.delivered[m] - a.deadline[m]) if raw.delivered[m] >= 0 else -1)
-        for k, seq in enumerate(plan.sequences) for m in seq)
+        TaskTimes(
+            task=m,
+            agent=k,
+            arrive_pickup=raw.arrive[m],
+            start_processing=raw.start[m],
+            ready=raw.ready[m],
+            depart_pickup=raw.depart[m],
+            delivered=raw.delivered[m],
+            resupply=raw.resupply[m],
+            stock_before=raw.stock_before[m],
+            stock_after=raw.stock_after[m],
+            tardiness=max(0, raw.delivered[m] - a.deadline[m]) if raw.delivered[m] >= 0 else -1,
+        )
+        for k, seq in enumerate(plan.sequences)
+        for m in seq
+    )
     times = tuple(sorted(times, key=lambda t: t.task))
     ok = not raw.violations and not raw.deadlock
-    return Schedule(plan=plan, times=times, makespan=raw.makespan, feasible=ok,
-                    violations=tuple(raw.violations), deadlock=tuple(raw.deadlock))
+    return Schedule(
+        plan=plan,
+        times=times,
+        makespan=raw.makespan,
+        feasible=ok,
+        violations=tuple(raw.violations),
+        deadlock=tuple(raw.deadlock),
+    )
 
 
-def estimated_makespan(inst: Instance, plan: Plan, state: EvalState | None = None) -> tuple[int, bool]:
+def estimated_makespan(
+    inst: Instance, plan: Plan, state: EvalState | None = None
+) -> tuple[int, bool]:
     """``(makespan, feasible)`` without building a :class:`Schedule` (for search loops)."""
     raw = _run(inst, plan, state)
     return raw.makespan, not raw.violations and not raw.deadlock
 
 
-def origin_rows(inst: Instance, state: EvalState | None) -> tuple[list[list[int]], list[list[int]], list[list[int]]]:
-    """Per AGV: distance row, resupply-detour cost row and point row from where it starts."""
+Rows = list[list[int]]
+_ORIGIN_MEMO: list[tuple[Instance, EvalState, tuple[Rows, Rows, Rows]]] = []
+_ORIGIN_MEMO_SIZE = 8
+
+
+def origin_rows(inst: Instance, state: EvalState | None) -> tuple[Rows, Rows, Rows]:
+    """Per AGV: distance row, resupply-detour cost row and point row from where it starts.
+
+    From a state cell c: ``d[n] = min over cells x of node n of cell_dist[c, x]``,
+    ``via[n] = min_u d[u] + refill + dist[u, n]`` over resupply nodes u (first argmin is the
+    point). Results for the last few (inst, state) objects are memoised, since a search
+    evaluates thousands of plans from one state; callers get fresh outer lists.
+    """
     a = inst.arrays
     if state is None:
         nodes = [inst.start_node(k) for k in range(inst.n_agents)]
-        return ([a.dist[n] for n in nodes], [a.via_cost[n] for n in nodes],
-                [a.via_point[n] for n in nodes])
-    cd = inst.cell_distances
-    dist_rows, via_rows, point_rows = [], [], []
-    r0 = inst.n_stations
-    for cell in state.agent_cell:
-        row = cd[inst.flat(cell)]
-        d = [int(min(row[inst.flat(c)] for c in cells)) for cells in inst.node_cells]
-        legs = [[d[r0 + r] + a.dist[r0 + r][s] for r in range(inst.n_resupply)]
-                for s in range(len(d))]
-        dist_rows.append(d)
-        via_rows.append([min(leg) + inst.refill_time if leg else 1 << 40 for leg in legs])
-        point_rows.append([leg.index(min(leg)) if leg else -1 for leg in legs])
-    return dist_rows, via_rows, point_rows
+        return (
+            [a.dist[n] for n in nodes],
+            [a.via_cost[n] for n in nodes],
+            [a.via_point[n] for n in nodes],
+        )
+    for m_inst, m_state, rows in _ORIGIN_MEMO:
+        if m_inst is inst and m_state is state:
+            return list(rows[0]), list(rows[1]), list(rows[2])
+    rows = _state_rows(inst, state)
+    _ORIGIN_MEMO.append((inst, state, rows))
+    if len(_ORIGIN_MEMO) > _ORIGIN_MEMO_SIZE:
+        del _ORIGIN_MEMO[0]
+    return list(rows[0]), list(rows[1]), list(rows[2])
 
 
-def _run(inst: Instance, plan: Plan, state: EvalState | None) -> _Raw:  # noqa: C901
+def _state_rows(inst: Instance, state: EvalState) -> tuple[Rows, Rows, Rows]:
+    src = np.array([inst.flat(c) for c in state.agent_cell], dtype=np.int64)
+    d = inst.cell_distances[src][:, inst.node_cell_index].min(axis=2).astype(np.int64)
+    r0, n_r = inst.n_stations, inst.n_resupply
+    if n_r == 0:
+        via = np.full_like(d, UNREACHABLE)
+        point = np.full_like(d, -1)
+    else:
+        legs = d[:, r0 : r0 + n_r][:, :, None] + inst.dist[r0 : r0 + n_r, :][None, :, :]
+        via = legs.min(axis=1) + inst.refill_time
+        point = legs.argmin(axis=1)
+    return d.tolist(), via.tolist(), point.tolist()
+
+
+def _run(inst: Instance, plan: Plan, state: EvalState | None) -> _Raw:
     a = inst.arrays
     n = inst.n_tasks
     pickup, delivery, t_p = a.pickup, a.delivery, a.t_p
@@ -182,12 +231,20 @@ def _run(inst: Instance, plan: Plan, state: EvalState | None) -> _Raw:  # noqa: 
             for m in seq:
                 up = a.upstream[m]
                 if m in state.input_time:
+                    if up >= 0 and in_plan[up]:
+                        raise InputError(
+                            f"task {m}: input time given but upstream {up} is in the plan too",
+                            field="state.input_time",
+                        )
                     events.append((state.input_time[m], m))
                 elif up < 0:
                     events.append((a.release[m], m))
                 elif not in_plan[up]:
-                    raise InputError(f"task {m}: upstream {up} is not in the plan and its "
-                                     "delivery time is not given", field="state.input_time")
+                    raise InputError(
+                        f"task {m}: upstream {up} is not in the plan and its "
+                        "delivery time is not given",
+                        field="state.input_time",
+                    )
     heapq.heapify(events)
 
     def advance(k: int) -> None:
@@ -213,8 +270,10 @@ def _run(inst: Instance, plan: Plan, state: EvalState | None) -> _Raw:  # noqa: 
                 arrive[m] = t + travel
                 q_before[m] = q
                 if q + d_plus[m] > caps[k] or q < d_minus[m]:
-                    violations.append(f"AGV {k} task {m}: stock {q} cannot serve it "
-                                      f"(d_plus {d_plus[m]}, d_minus {d_minus[m]}, cap {caps[k]})")
+                    violations.append(
+                        f"AGV {k} task {m}: stock {q} cannot serve it "
+                        f"(d_plus {d_plus[m]}, d_minus {d_minus[m]}, cap {caps[k]})"
+                    )
             if ready[m] < 0:
                 waiting[m] = k
                 break
@@ -264,17 +323,39 @@ def _run(inst: Instance, plan: Plan, state: EvalState | None) -> _Raw:  # noqa: 
     for seq in seqs:
         for m in seq:
             if delivered[m] >= 0 and delivered[m] - a.deadline[m] > a.tau[m]:
-                violations.append(f"task {m}: tardiness {delivered[m] - a.deadline[m]} > tau {a.tau[m]}")
-    return _Raw(arrive, start, ready, depart, delivered, resupply, q_before, q_after,
-                violations, deadlock, makespan)
+                violations.append(
+                    f"task {m}: tardiness {delivered[m] - a.deadline[m]} > tau {a.tau[m]}"
+                )
+    return _Raw(
+        arrive,
+        start,
+        ready,
+        depart,
+        delivered,
+        resupply,
+        q_before,
+        q_after,
+        violations,
+        deadlock,
+        makespan,
+    )
 
 
-def _describe_deadlock(inst: Instance, plan: Plan, idx: list[int], waiting: dict[int, int],
-                       input_time: list[int], orders: dict[int, tuple[int, ...]],
-                       order_next: dict[int, int]) -> list[str]:
+def _describe_deadlock(
+    inst: Instance,
+    plan: Plan,
+    idx: list[int],
+    waiting: dict[int, int],
+    input_time: list[int],
+    orders: dict[int, tuple[int, ...]],
+    order_next: dict[int, int],
+) -> list[str]:
     """Name a cycle of waits among AGVs that could not finish, or [] if all finished."""
-    blocked = {k: plan.sequences[k][idx[k]] for k in range(len(plan.sequences))
-               if idx[k] < len(plan.sequences[k])}
+    blocked = {
+        k: plan.sequences[k][idx[k]]
+        for k in range(len(plan.sequences))
+        if idx[k] < len(plan.sequences[k])
+    }
     if not blocked:
         return []
     agent_of = plan.agent_of()
@@ -287,9 +368,10 @@ def _describe_deadlock(inst: Instance, plan: Plan, idx: list[int], waiting: dict
             u = up[m]
             return agent_of.get(u, -1), f"task {m} needs task {u} delivered"
         j = orders[s][order_next[s]]
-        if up[j] < 0:
-            return agent_of.get(j, -1), f"task {m} queued at station {s} behind task {j}"
-        return agent_of.get(up[j], -1), f"task {m} queued at station {s} behind task {j}"
+        return (
+            agent_of.get(up[j], -1),
+            f"task {m} queued at station {s} behind task {j}, which needs task {up[j]}",
+        )
 
     k = next(iter(blocked))
     path: list[int] = []
@@ -300,6 +382,6 @@ def _describe_deadlock(inst: Instance, plan: Plan, idx: list[int], waiting: dict
         reasons.append(f"AGV {path[-1]} waits: {why} (held by AGV {k2})")
         k = k2
     if k in path:
-        cycle = reasons[path.index(k):]
+        cycle = reasons[path.index(k) :]
         return ["deadlock: " + "; ".join(cycle)]
     return ["deadlock: " + "; ".join(reasons)]

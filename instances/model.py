@@ -185,8 +185,13 @@ class Instance:
         for i in range(w * h):
             x, y = i % w, i // w
             cand = ((x, y - 1), (x, y + 1), (x + 1, y), (x - 1, y))
-            adj.append(tuple(ny * w + nx for nx, ny in cand
-                             if 0 <= nx < w and 0 <= ny < h and free[ny * w + nx]))
+            adj.append(
+                tuple(
+                    ny * w + nx
+                    for nx, ny in cand
+                    if 0 <= nx < w and 0 <= ny < h and free[ny * w + nx]
+                )
+            )
         return tuple(adj)
 
     def _bfs_list(self, src: int) -> list[int]:
@@ -242,25 +247,33 @@ class Instance:
     @cached_property
     def dist(self) -> np.ndarray:
         """Node-to-node shortest distances (min over the nodes' cells); read-only int64."""
-        cd = self.cell_distances
-        cells = self.node_cells
-        n = len(cells)
-        if n == 0 or any(not c for c in cells):
+        if any(not c for c in self.node_cells):
             return self._dist_slow()
-        # pad each node's cells to the same count by repeating its first cell
-        width = max(len(c) for c in cells)
-        idx = np.array([[self.flat(c) for c in cs] + [self.flat(cs[0])] * (width - len(cs))
-                        for cs in cells], dtype=np.int64)
-        to_cells = cd[idx].min(axis=1).astype(np.int64)  # (n, W*H): node -> every cell
+        idx = self.node_cell_index
+        to_cells = self.cell_distances[idx].min(axis=1).astype(np.int64)  # node -> each cell
         out = to_cells[:, idx].min(axis=2)
         out.setflags(write=False)
         return out
 
+    @cached_property
+    def node_cell_index(self) -> np.ndarray:
+        """``(nodes, c)`` flat cell indices of each node, padded by repeating its first cell,
+        so that ``cell_distances[:, node_cell_index].min(axis=2)`` is a cell-to-node distance."""
+        cells = self.node_cells
+        width = max((len(c) for c in cells), default=1)
+        idx = np.array(
+            [[self.flat(c) for c in cs] + [self.flat(cs[0])] * (width - len(cs)) for cs in cells],
+            dtype=np.int64,
+        ).reshape(len(cells), width)
+        idx.setflags(write=False)
+        return idx
+
     def _dist_slow(self) -> np.ndarray:
         """:attr:`dist` when some node has no cell (an unreachable station)."""
         cd = self.cell_distances
-        flats = [np.array([self.flat(c) for c in cells], dtype=np.int64)
-                 for cells in self.node_cells]
+        flats = [
+            np.array([self.flat(c) for c in cells], dtype=np.int64) for cells in self.node_cells
+        ]
         n = len(flats)
         out = np.zeros((n, n), dtype=np.int64)
         for i, fi in enumerate(flats):
