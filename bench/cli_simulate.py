@@ -91,6 +91,7 @@ def simulate_cmd(
     kappa_star: Annotated[int | None, typer.Option(help=_h("kappa_star"))] = None,
     p_congestion: Annotated[int | None, typer.Option(help=_h("p_congestion"))] = None,
     safety_stay: Annotated[int | None, typer.Option(help=_h("safety_stay"))] = None,
+    local_memory: Annotated[int | None, typer.Option(help=_h("local_memory"))] = None,
     slot_cap: Annotated[int | None, typer.Option(help=_h("slot_cap"))] = None,
     downlink: Annotated[str | None, typer.Option(help=_h("downlink"))] = None,
     map_horizon: Annotated[int | None, typer.Option(help=_h("map_horizon"))] = None,

@@ -88,3 +88,72 @@ def simulate(
     res.metrics["scheme"] = config.scheme
     res.metrics["seed"] = seed
     return res
+
+
+SCHEME_VARIANTS: dict[str, dict[str, object]] = {
+    "uncontrolled": {"scheme": "uncontrolled"},
+    "local": {"scheme": "local"},
+    "comm": {"scheme": "comm"},
+    "comm-s0.1": {"scheme": "comm", "sigma": 0.1},
+    "comm-s0.3": {"scheme": "comm", "sigma": 0.3},
+}
+
+
+def compare(
+    agents: list[int],
+    seeds: list[int],
+    variants: list[str],
+    mrta: str = "greedy",
+    preset: str = "paper",
+) -> list[dict[str, object]]:
+    """One row per (K, seed, variant): the paper preset instance of that seed, simulated."""
+    from instances.generate import config_for, generate
+
+    rows: list[dict[str, object]] = []
+    for k in agents:
+        for seed in seeds:
+            inst = generate(config_for(preset, agents=k, seed=seed))  # type: ignore[arg-type]
+            for name in variants:
+                cfg = SimConfig(mrta=mrta, **SCHEME_VARIANTS[name])  # type: ignore[arg-type]
+                m = simulate(inst, cfg, seed).metrics
+                rows.append({"agents": k, "seed": seed, "variant": name, **m})
+    return rows
+
+
+def _main(argv: list[str] | None = None) -> None:
+    """``python -m bench.simulate --agents 10,40 --seeds 0,1,2 --variants local,comm``:
+    prints JSON lines, one per episode, then a mean-makespan table."""
+    import argparse
+    import json
+    import statistics
+
+    ap = argparse.ArgumentParser(prog="python -m bench.simulate")
+    ap.add_argument("--agents", default="10,20,30,40")
+    ap.add_argument("--seeds", default="0,1,2")
+    ap.add_argument("--variants", default="uncontrolled,local,comm")
+    ap.add_argument("--mrta", default="greedy", choices=["greedy", "sa"])
+    a = ap.parse_args(argv)
+    ks = [int(x) for x in a.agents.split(",")]
+    rows = compare(ks, [int(x) for x in a.seeds.split(",")], a.variants.split(","), a.mrta)
+    for r in rows:
+        print(json.dumps(r), flush=True)
+    names = a.variants.split(",")
+    print("| K | " + " | ".join(names) + " |")
+    print("|---|" + "---|" * len(names))
+    for k in ks:
+        cells = []
+        for name in names:
+            ms = [
+                float(r["makespan"])
+                for r in rows  # type: ignore[arg-type]
+                if r["agents"] == k and r["variant"] == name
+            ]
+            fails = sum(
+                1 for r in rows if r["agents"] == k and r["variant"] == name and r["failed"]
+            )
+            cells.append(f"{statistics.mean(ms):.1f}" + (f" ({fails} failed)" if fails else ""))
+        print(f"| {k} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    _main()

@@ -137,6 +137,8 @@ class LocalPolicy(_Planned):
         super().__init__(grid, cfg, n_agents)
         self.stay_left = [0] * n_agents
         self.safety_slots = 0
+        # per AGV: cell -> (slot seen, AGVs seen standing there), from its own sensing
+        self.memory: list[dict[int, tuple[int, int]]] = [{} for _ in range(n_agents)]
 
     def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]:
         pos, last = floor.pos, floor.last_action
@@ -144,16 +146,35 @@ class LocalPolicy(_Planned):
         near = neighbour_lists(grid, pos, self.cfg.radius)
         pred = [grid.apply(p, a) for p, a in zip(pos, last, strict=True)]
         desired = list(pos)
+        stand: dict[int, int] = {}
+        for p, q in zip(pos, pred, strict=True):
+            if p == q:
+                stand[p] = stand.get(p, 0) + 1
+        within = grid.within(self.cfg.radius)
         for k, p in enumerate(pos):
             goal = goals[k]
             if floor.frozen[k] > 0 or not _active(goal, p):
                 continue
+            if self.cfg.local_memory:
+                self._remember(k, t, p, within[p], stand, pred)
             if self.stay_left[k] > 0:
                 self.stay_left[k] -= 1
                 self.safety_slots += 1
                 continue
             if not self._on_plan(k, t, p, goal):
-                self._plan(k, t, p, goal, local_keys(near[k], pred, t, grid.n, self.threshold))
+                pen = local_keys(
+                    near[k],
+                    pos,
+                    pred,
+                    t,
+                    grid.n,
+                    self.threshold,
+                    self.cfg.hold_slots,
+                    self.cfg.map_horizon,
+                )
+                if self.cfg.local_memory:
+                    pen = pen | self._recalled(k, t, set(within[p]))
+                self._plan(k, t, p, goal, pen)
             nxt = self._next(k, t)
             if nxt == p:
                 continue
@@ -169,6 +190,29 @@ class LocalPolicy(_Planned):
             desired[k] = nxt
         return desired
 
+    def _remember(
+        self, k: int, t: int, p: int, seen: tuple[int, ...], stand: dict[int, int], pred: list[int]
+    ) -> None:
+        """Record the standing AGVs (others than k) in every cell k senses now."""
+        mem = self.memory[k]
+        own = 1 if pred[k] == p else 0
+        for c in seen:
+            x = stand.get(c, 0) - (own if c == p else 0)
+            if x:
+                mem[c] = (t, x)
+            else:
+                mem.pop(c, None)
+
+    def _recalled(self, k: int, t: int, sensed: set[int]) -> frozenset[int]:
+        """Penalised keys from remembered crowds out of sight: assumed there for
+        ``local_memory`` slots after they were seen."""
+        thr, n, span = self.threshold, self.grid.n, self.cfg.local_memory
+        keys = []
+        for c, (seen, load) in self.memory[k].items():
+            if load >= thr and c not in sensed:
+                keys.extend(s * n + c for s in range(t + 1, seen + span + 1))
+        return frozenset(keys)
+
     @property
     def threshold(self) -> int:
         return self.cfg.congestion_threshold
@@ -177,16 +221,33 @@ class LocalPolicy(_Planned):
         return {**self.base_stats(), "safety_slots": self.safety_slots}
 
 
-def local_keys(near: list[int], pred: list[int], t: int, n: int, threshold: int) -> frozenset[int]:
-    """The local map's penalised keys: slot t+1 cells where the predicted load of the sensed
-    neighbours reaches ``threshold``."""
+def local_keys(
+    near: list[int],
+    pos: list[int],
+    pred: list[int],
+    t: int,
+    n: int,
+    threshold: int,
+    hold: int,
+    horizon: int,
+) -> frozenset[int]:
+    """The local map's penalised keys, from the sensed neighbours only.
+
+    A neighbour whose last action was a move is predicted in its next cell (``pred``) for
+    slots t+1 .. t+1+hold; one that stayed is predicted to stay for the whole map horizon
+    (predicting it gone after a few slots would make the planner postpone forever). A key is
+    penalised where the predicted load reaches ``threshold``.
+    """
     if len(near) < threshold:
         return _EMPTY
     load: dict[int, int] = {}
     for j in near:
-        load[pred[j]] = load.get(pred[j], 0) + 1
-    base = (t + 1) * n
-    return frozenset(base + c for c, x in load.items() if x >= threshold)
+        c = pred[j]
+        span = horizon if c == pos[j] else hold + 1
+        for s in range(t + 1, t + 1 + span):
+            key = s * n + c
+            load[key] = load.get(key, 0) + 1
+    return frozenset(key for key, x in load.items() if x >= threshold)
 
 
 class CommPolicy(_Planned):
@@ -227,7 +288,16 @@ class CommPolicy(_Planned):
                 continue
             if not self._on_plan(k, t, p, goal):
                 snap = self.snap[k]
-                local = local_keys(sense[k], pred, t, self.grid.n, thr)
+                local = local_keys(
+                    sense[k],
+                    pos,
+                    pred,
+                    t,
+                    self.grid.n,
+                    thr,
+                    self.cfg.hold_slots,
+                    self.cfg.map_horizon,
+                )
                 if snap is None:
                     pen = local
                 else:

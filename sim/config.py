@@ -46,6 +46,9 @@ class SimConfig(BaseModel):
     safety_stay: int = Field(
         2, ge=0, description="Extra slots the local scheme stays after yielding."
     )
+    local_memory: int = Field(
+        48, ge=0, description="Slots the local scheme remembers crowds it saw (0: memoryless)."
+    )
     slot_cap: int = Field(
         5000, ge=1, description="Slots after which an unfinished episode is a failure."
     )

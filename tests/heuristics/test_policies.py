@@ -86,10 +86,15 @@ def test_comm_without_uplink_falls_back_to_local_sensing() -> None:
     assert f.pos == [6, 0]
 
 
-def test_local_keys_threshold() -> None:
-    pred = [3, 3, 4, 3]
-    assert local_keys([0, 1, 2], pred, t=5, n=10, threshold=2) == {6 * 10 + 3}
-    assert local_keys([0, 2], pred, t=5, n=10, threshold=2) == frozenset()
+def test_local_keys_threshold_and_extrapolation() -> None:
+    pos = [2, 3, 4, 5]
+    pred = [3, 3, 4, 3]  # AGV 0 moves 2 -> 3; AGVs 1 and 2 stay; AGV 3 moves 5 -> 3
+    keys = local_keys([0, 1, 2, 3], pos, pred, t=5, n=10, threshold=2, hold=1, horizon=6)
+    # cell 3: AGV 1 stays through slot 11, AGVs 0 and 3 arrive at slot 6 and hold 1 slot
+    assert keys == {6 * 10 + 3, 7 * 10 + 3}
+    keys3 = local_keys([0, 1, 2, 3], pos, pred, t=5, n=10, threshold=3, hold=1, horizon=6)
+    assert keys3 == {6 * 10 + 3, 7 * 10 + 3}
+    assert local_keys([0, 2], pos, pred, t=5, n=10, threshold=2, hold=1, horizon=6) == set()
 
 
 def test_trace_size_must_match() -> None:
