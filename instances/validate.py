@@ -38,15 +38,15 @@ class _Grid:
 
     def __init__(self, inst: Instance) -> None:
         self.inst = inst
+        self._solid = frozenset(inst.blocked) | {s.cell for s in inst.stations}
         self._from: dict[Cell, dict[Cell, int]] = {}
+        self._pair: dict[tuple[tuple[Cell, ...], tuple[Cell, ...]], int] = {}
         self.access = [self._access(s.cell) for s in inst.stations]
 
     def _free(self, c: Cell) -> bool:
         x, y = c
         inst = self.inst
-        if not (0 <= x < inst.width and 0 <= y < inst.height) or c in inst.blocked:
-            return False
-        return all(s.cell != c for s in inst.stations)
+        return 0 <= x < inst.width and 0 <= y < inst.height and c not in self._solid
 
     def _access(self, cell: Cell) -> list[Cell]:
         x, y = cell
@@ -67,6 +67,12 @@ class _Grid:
 
     def d(self, a: list[Cell], b: list[Cell]) -> int:
         """Shortest distance between any cell of ``a`` and any cell of ``b``."""
+        key = (tuple(a), tuple(b))
+        if key not in self._pair:
+            self._pair[key] = self._d(a, b)
+        return self._pair[key]
+
+    def _d(self, a: list[Cell], b: list[Cell]) -> int:
         best = _INF
         for ca in a:
             row = self._bfs(ca)

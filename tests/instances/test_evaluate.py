@@ -13,7 +13,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from instances.errors import InputError
-from instances.evaluate import EvalState, estimated_makespan, evaluate
+from instances.evaluate import EvalState, estimated_makespan, evaluate, origin_rows
 from instances.generate import config_for, generate
 from instances.greedy import greedy_plan
 from instances.model import Instance
@@ -22,6 +22,7 @@ from instances.validate import validate_schedule
 from tests.instances.conftest import T
 from tests.strategies import (
     consistent_plans,
+    cut_state,
     plans,
     random_plans,
     small_instances,
@@ -222,7 +223,7 @@ def test_deadlock_through_station_order(make_instance: Callable[..., Instance]) 
     s = evaluate(inst, Plan.of([[0], [1, 2]], station_orders={0: (2, 0)}))
     assert not s.feasible
     msg = s.deadlock[0]
-    assert "task 0 queued at station 0 behind task 2" in msg
+    assert "task 0 queued at station 0 behind task 2, which needs task 1" in msg
     assert "task 1 needs task 0 delivered" in msg
 
 
@@ -289,3 +290,42 @@ def test_explicit_choices_agree_with_validator(data: st.DataObject) -> None:
     assert (errs == []) == s.feasible, (errs, s.violations, s.deadlock)
     if not s.deadlock and any("stock" in v for v in s.violations):
         assert any("stock" in e for e in errs)
+
+
+def test_state_input_and_planned_upstream_conflict(chain: Instance) -> None:
+    state = EvalState(
+        agent_time=(0,),
+        agent_cell=((0, 0),),
+        agent_stock=(5,),
+        input_time={1: 3},
+        station_free=(0, 0, 0),
+    )
+    with pytest.raises(InputError, match="upstream 0 is in the plan"):
+        evaluate(chain, Plan.of([[0, 1]]), state)
+
+
+@given(st.data())
+def test_origin_rows_from_state_brute_force(data: st.DataObject) -> None:
+    inst = data.draw(small_instances())
+    full = evaluate(inst, greedy_plan(inst))
+    state, _ = cut_state(inst, full, data.draw(st.integers(0, max(1, full.makespan))))
+    rows, vias, points = origin_rows(inst, state)
+    cd = inst.cell_distances
+    r0 = inst.n_stations
+    for k, cell in enumerate(state.agent_cell):
+        d = [
+            min(int(cd[inst.flat(cell), inst.flat(c)]) for c in cells) for cells in inst.node_cells
+        ]
+        assert rows[k] == d
+        for n in range(len(d)):
+            legs = [
+                d[r0 + r] + inst.refill_time + int(inst.dist[r0 + r, n])
+                for r in range(inst.n_resupply)
+            ]
+            assert vias[k][n] == min(legs) and legs[points[k][n]] == min(legs)
+    # memoised: a caller replacing rows must not change the next answer
+    rows[0] = []
+    assert origin_rows(inst, state)[0][0] == [
+        min(int(cd[inst.flat(state.agent_cell[0]), inst.flat(c)]) for c in cells)
+        for cells in inst.node_cells
+    ]
