@@ -144,8 +144,8 @@ def _main(argv: list[str] | None = None) -> None:
         cells = []
         for name in names:
             ms = [
-                float(r["makespan"])
-                for r in rows  # type: ignore[arg-type]
+                float(r["makespan"])  # type: ignore[arg-type]
+                for r in rows
                 if r["agents"] == k and r["variant"] == name
             ]
             fails = sum(
