@@ -113,13 +113,17 @@ def register(app: typer.Typer) -> None:
         except InputError as e:
             fail(e.one_line())
         with Store(db) as store:
-            summary = run_sweep(
-                spec,
-                store,
-                workers=workers or os.cpu_count() or 1,
-                scheduler=scheduler,
-                progress=True,
-            )
+            try:
+                summary = run_sweep(
+                    spec,
+                    store,
+                    workers=workers or os.cpu_count() or 1,
+                    scheduler=scheduler,
+                    progress=True,
+                )
+            except InputError as e:
+                fail(e.one_line())
+                return
             if not no_report:
                 files = write_report(store, out)
                 if not as_json:

@@ -194,7 +194,15 @@ def _dask(jobs: list[Job], scheduler: str) -> Iterator[Outcome]:
         raise InputError(
             "--scheduler needs dask: pip install -e '.[distributed]'", field="--scheduler"
         ) from None
-    with Client(scheduler, timeout=20) as client:
+    try:
+        client = Client(scheduler, timeout=20)
+    except (OSError, TimeoutError, ValueError) as exc:
+        from instances.errors import InputError
+
+        raise InputError(
+            f"cannot reach the Dask scheduler {scheduler}: {exc}", field="--scheduler"
+        ) from None
+    with client:
         futures = {
             client.submit(execute_one, *j, pure=False, key=f"agvbench-run-{j[0]}"): j for j in jobs
         }
