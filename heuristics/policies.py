@@ -28,7 +28,7 @@ from instances.model import Instance
 from sim.config import SimConfig
 from sim.congestion import EdgeServer, Snapshot
 from sim.floor import UNREACH, Grid
-from sim.observe import neighbour_lists
+from sim.observe import NeighbourIndex
 from sim.protocols import FleetView, Goal
 from sim.trace import ReceptionTrace
 
@@ -52,9 +52,9 @@ class _Planned:
         self.planner_cpu_s = 0.0
 
     def _plan(self, k: int, t: int, p: int, goal: Goal, pen: frozenset[int]) -> None:
-        c0 = time.process_time()
+        c0 = time.perf_counter()  # process_time costs ~0.3 ms a call on this VM
         res = self.planner.plan(p, t, goal.cells, pen, goal.latest)
-        self.planner_cpu_s += time.process_time() - c0
+        self.planner_cpu_s += time.perf_counter() - c0
         if self.route_key[k] == goal.key:
             self.replans += 1
         self.late_plans += int(res.late)
@@ -143,7 +143,7 @@ class LocalPolicy(_Planned):
     def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]:
         pos, last = floor.pos, floor.last_action
         grid, rule = self.grid, self.rule
-        near = neighbour_lists(grid, pos, self.cfg.radius)
+        near = NeighbourIndex(grid, pos, self.cfg.radius)
         pred = [grid.apply(p, a) for p, a in zip(pos, last, strict=True)]
         desired = list(pos)
         stand: dict[int, int] = {}
@@ -207,7 +207,7 @@ class LocalPolicy(_Planned):
         """Penalised keys from remembered crowds out of sight: assumed there for
         ``local_memory`` slots after they were seen."""
         thr, n, span = self.threshold, self.grid.n, self.cfg.local_memory
-        keys = []
+        keys: list[int] = []
         for c, (seen, load) in self.memory[k].items():
             if load >= thr and c not in sensed:
                 keys.extend(s * n + c for s in range(t + 1, seen + span + 1))
@@ -240,14 +240,19 @@ def local_keys(
     """
     if len(near) < threshold:
         return _EMPTY
-    load: dict[int, int] = {}
+    stay: dict[int, int] = {}
+    move: dict[int, int] = {}
     for j in near:
         c = pred[j]
-        span = horizon if c == pos[j] else hold + 1
-        for s in range(t + 1, t + 1 + span):
-            key = s * n + c
-            load[key] = load.get(key, 0) + 1
-    return frozenset(key for key, x in load.items() if x >= threshold)
+        d = stay if c == pos[j] else move
+        d[c] = d.get(c, 0) + 1
+    short = min(hold + 1, horizon)
+    keys: list[int] = []
+    for c in stay.keys() | move.keys():
+        x = stay.get(c, 0)
+        span = horizon if x >= threshold else short if x + move.get(c, 0) >= threshold else 0
+        keys.extend(s * n + c for s in range(t + 1, t + 1 + span))
+    return frozenset(keys)
 
 
 class CommPolicy(_Planned):
@@ -269,15 +274,15 @@ class CommPolicy(_Planned):
     def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]:
         pos, last = floor.pos, floor.last_action
         grid = self.grid
-        near = neighbour_lists(grid, pos, max(2, self.cfg.radius))
-        sense = near if self.cfg.radius >= 2 else neighbour_lists(grid, pos, self.cfg.radius)
+        near = NeighbourIndex(grid, pos, max(2, self.cfg.radius))
+        sense = near if self.cfg.radius >= 2 else NeighbourIndex(grid, pos, self.cfg.radius)
         pred = [grid.apply(p, a) for p, a in zip(pos, last, strict=True)]
         intent = self._intend(t, floor, goals, sense, pred)
         self._communicate(t, floor, goals, intent)
         return self._resolve(t, pos, intent, near, pred)
 
     def _intend(
-        self, t: int, floor: FleetView, goals: list[Goal], sense: list[list[int]], pred: list[int]
+        self, t: int, floor: FleetView, goals: list[Goal], sense: NeighbourIndex, pred: list[int]
     ) -> list[int]:
         pos = floor.pos
         intent = list(pos)
@@ -331,7 +336,7 @@ class CommPolicy(_Planned):
             self.snap[k] = snap
 
     def _resolve(
-        self, t: int, pos: list[int], intent: list[int], near: list[list[int]], pred: list[int]
+        self, t: int, pos: list[int], intent: list[int], near: NeighbourIndex, pred: list[int]
     ) -> list[int]:
         rule = self.rule
         desired = list(intent)

@@ -13,11 +13,12 @@ iff ``a >= x`` or ``b >= x``).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-Route = tuple[int, np.ndarray]
+Route = tuple[int, Sequence[int]]
 
 
 def extend(cells: list[int] | np.ndarray, hold: int) -> np.ndarray:
@@ -30,10 +31,11 @@ def extend(cells: list[int] | np.ndarray, hold: int) -> np.ndarray:
 
 def window_keys(route: Route, t: int, horizon: int, n_cells: int) -> np.ndarray:
     """Relative keys ``(s - t) * n + cell`` of an (already extended) route over the window."""
-    t0, ext = route
+    t0, cells = route
+    ext = np.asarray(cells, dtype=np.int64)
     i0 = t - t0
     if i0 < 0:
-        ext = np.concatenate([np.full(-i0, ext[0], dtype=np.int32), ext])
+        ext = np.concatenate([np.full(-i0, ext[0], dtype=np.int64), ext])
         i0 = 0
     seg = ext[i0 : i0 + horizon]
     return np.arange(seg.size, dtype=np.int64) * n_cells + seg
@@ -79,7 +81,7 @@ class Snapshot:
             return -1
         t0, ext = r
         i = s - t0
-        if i < 0 or i >= ext.size:
+        if i < 0 or i >= len(ext):
             return -1
         return int(ext[i])
 
@@ -87,8 +89,11 @@ class Snapshot:
         r = self.routes[k]
         if r is None:
             return frozenset()
-        rel = window_keys(r, self.t, self.horizon, self.n_cells)
-        return frozenset((rel + self.t * self.n_cells).tolist())
+        t0, ext = r
+        t, n = self.t, self.n_cells
+        i0 = max(0, t - t0)
+        seg = ext[i0 : i0 + self.horizon]
+        return frozenset((t0 + i0 + i) * n + c for i, c in enumerate(seg))
 
     def penalised_for(self, k: int) -> frozenset[int]:
         """Penalised keys of M_global without AGV k's own route (it must not avoid itself)."""
@@ -118,12 +123,11 @@ class EdgeServer:
 
     def receive(self, k: int, t: int, t0: int, cells: list[int]) -> None:
         m = min(len(cells), self.width - self.hold)
-        row = self.cells[k]
-        row[:m] = cells[:m]
-        row[m : m + self.hold] = cells[m - 1]
-        self.length[k] = m + self.hold
+        ext = cells[:m] + [cells[m - 1]] * self.hold
+        self.cells[k, : len(ext)] = ext
+        self.length[k] = len(ext)
         self.t0[k] = t0
-        self.routes[k] = (t0, row[: m + self.hold].astype(np.int32))
+        self.routes[k] = (t0, ext)
         self.received_at[k] = t
 
     def age(self, k: int, t: int) -> int:

@@ -34,6 +34,27 @@ def neighbour_lists(grid: Grid, pos: list[int], r: int) -> list[list[int]]:
     return out
 
 
+class NeighbourIndex:
+    """Lazy :func:`neighbour_lists`: AGVs are bucketed once per slot, an AGV's neighbours
+    (unsorted) are listed only when asked for."""
+
+    def __init__(self, grid: Grid, pos: list[int], r: int) -> None:
+        self.pos = pos
+        self.within = grid.within(r)
+        self.at: dict[int, list[int]] = {}
+        for k, p in enumerate(pos):
+            self.at.setdefault(p, []).append(k)
+        self._cache: dict[int, list[int]] = {}
+
+    def __getitem__(self, k: int) -> list[int]:
+        got = self._cache.get(k)
+        if got is None:
+            at = self.at
+            got = [j for c in self.within[self.pos[k]] for j in at.get(c, ()) if j != k]
+            self._cache[k] = got
+        return got
+
+
 def observe(grid: Grid, pos: list[int], last_action: list[int], k: int, r: int) -> Observation:
     """AGV k's observation ``(l_k, {l_j}, {a_j})`` over its neighbours within r."""
     p = pos[k]

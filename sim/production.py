@@ -180,9 +180,9 @@ class Production:
         locked = {m: k for k, m in enumerate(self.carrying) if m >= 0}
         state = self.eval_state(t, pos, frozen, tasks)
         req = AssignmentRequest(time=t, state=state, tasks=tasks, locked=locked)
-        c0 = time.process_time()
+        c0 = time.perf_counter()
         plan = self.assigner.assign(self.inst, req, self.rng)
-        self.stats.assign_cpu_s += time.process_time() - c0
+        self.stats.assign_cpu_s += time.perf_counter() - c0
         self.stats.assign_calls += 1
         check_plan(self.inst, plan, set(tasks))
         if plan.resupply is not None:
