@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 from hypothesis import assume, given
@@ -75,7 +76,7 @@ def test_processing_before_input(chain: Instance) -> None:
     assert has(errs, "task 1", "station 1", "before its input arrives at 4")
 
 
-def test_processing_before_release(make_instance) -> None:  # type: ignore[no-untyped-def]
+def test_processing_before_release(make_instance: Callable[..., Instance]) -> None:
     from tests.instances.conftest import T
 
     inst = make_instance([[T(0, 1, 3)]], [((0, 0), 10)], releases=(10,))
@@ -118,7 +119,7 @@ def test_wrong_recorded_stock(resupply_inst: Instance) -> None:
     assert has(errs, "AGV 0 task 0", "recorded stock after delivery 10")
 
 
-def test_tardiness(make_instance) -> None:  # type: ignore[no-untyped-def]
+def test_tardiness(make_instance: Callable[..., Instance]) -> None:
     from tests.instances.conftest import T
 
     inst = make_instance([[T(0, 1, 3, deadline=2, tau=1)]], [((0, 0), 10)])
@@ -222,7 +223,8 @@ def test_station_overlap_caught(data: st.DataObject) -> None:
 def test_dropped_stock_caught(data: st.DataObject) -> None:
     inst, s = feasible_schedule(data)
     visits = [t for t in s.times if t.resupply >= 0]
-    if visits and data.draw(st.booleans()):
+    use_visit: bool = data.draw(st.booleans())
+    if visits and use_visit:
         t = data.draw(st.sampled_from(visits))
         errs = validate_schedule(inst, edit(s, t.task, resupply=-1))
         assert has(errs, f"task {t.task}", "stock")
