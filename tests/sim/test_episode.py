@@ -143,3 +143,22 @@ def test_trace_must_fit_fleet(paper12: Instance) -> None:
 
     with pytest.raises(InputError):
         simulate(paper12, cfg(scheme="comm"), 0, trace=ArrayTrace(np.ones((5, 3), dtype=bool)))
+
+
+@settings(max_examples=6)
+@given(inst=small_instances(max_agents=3, max_tasks=6), scheme=st.sampled_from(SCHEMES))
+def test_simulated_at_least_exact_optimum(inst: Instance, scheme: str) -> None:
+    """The exact optimum (clairvoyant, no traffic) bounds every simulated makespan: online
+    MRTA, and the optimal plan itself replayed on the floor."""
+    models = pytest.importorskip("models.cpsat")
+    from models.params import ExactParams
+
+    res = models.solve_cpsat(inst, ExactParams(time_limit=5.0))
+    if res.status != "optimal" or res.plan is None:
+        return
+    online = simulate(inst, cfg(scheme=scheme), seed=0)
+    replay = simulate(inst, cfg(scheme=scheme), seed=0, plan=res.plan)
+    check_invariants(inst, online)
+    check_invariants(inst, replay, fcfs=res.plan.station_orders is None)
+    assert online.metrics["makespan"] >= res.makespan
+    assert replay.metrics["makespan"] >= res.makespan
