@@ -253,3 +253,12 @@ def test_from_state_agrees(data: st.DataObject) -> None:
     s = evaluate(inst, plan, state)
     errs = validate_schedule(inst, s, tasks=set(left), state=state)
     assert (errs == []) == s.feasible, (errs, s.violations, s.deadlock)
+
+
+def test_own_distances_catch_a_changed_floor(chain: Instance) -> None:
+    """The validator measures the floor itself: block (3,1) and the old times are too short."""
+    s = evaluate(chain, Plan.of([[0, 1]]))
+    walled = replace(chain, blocked=frozenset({(3, 1)})).checked()
+    assert walled.dist[0, 1] == 3  # (2,1) -> (2,0) -> (3,0) -> (4,0)
+    errs = validate_schedule(walled, s)
+    assert has(errs, "AGV 0 task 0", "delivered at 4", "earliest possible 6")
