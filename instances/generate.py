@@ -1,4 +1,5 @@
-"""Instance generator: the ``paper`` preset (DESIGN section 9) and a ``small`` one for exact solving.
+"""Instance generator: the ``paper`` preset (DESIGN section 9) and a ``small`` one for exact
+solving.
 
 Randomness comes from one seed split by :class:`numpy.random.SeedSequence` into independent
 streams for the tasks and the fleet, so the same seed with another ``agents`` gives the same
@@ -38,7 +39,9 @@ class GeneratorConfig(BaseModel):
     tasks_per_line: int = Field(4, ge=1, le=9, description="omega: tasks (stages) per line.")
     batches: int = Field(4, ge=1, description="Initial batch plus reconfigurations.")
     release_interval: int = Field(60, ge=0, description="Slots between batch releases.")
-    stations_per_type: int = Field(4, ge=1, description="Stations of each type (one column per type).")
+    stations_per_type: int = Field(
+        4, ge=1, description="Stations of each type (one column per type)."
+    )
     resupply_points: int = Field(2, ge=0, description="Resupply cells (in the first column).")
     blocked: int = Field(0, ge=0, description="Random blocked cells (connectivity kept).")
     t_p: tuple[int, int] = Field((5, 10), description="Processing time range U{lo..hi}.")
@@ -48,8 +51,12 @@ class GeneratorConfig(BaseModel):
     capacity: int = Field(20, ge=1, description="d_star: AGV payload capacity.")
     initial_stock: tuple[int, int] = Field((5, 10), description="Initial stock range per AGV.")
     refill_time: int = Field(0, ge=0, description="Slots spent at a resupply point.")
-    deadline_slack: float = Field(1.5, ge=1.0, description="Deadline = release + slack * greedy time.")
-    deadline_ref_agents: int = Field(2, ge=1, description="Fleet size of the deadline reference run.")
+    deadline_slack: float = Field(
+        1.5, ge=1.0, description="Deadline = release + slack * greedy time."
+    )
+    deadline_ref_agents: int = Field(
+        2, ge=1, description="Fleet size of the deadline reference run."
+    )
 
     @model_validator(mode="after")
     def _ranges(self) -> GeneratorConfig:
@@ -68,8 +75,10 @@ class GeneratorConfig(BaseModel):
             raise ValueError(f"width: {types} station columns need width >= {2 * types}")
         span = 2 * self.stations_per_type - 1 + _row_shift(self.width, types)
         if span > self.height:
-            raise ValueError(f"stations_per_type: {self.stations_per_type} stations a column need "
-                             f"height >= {span}")
+            raise ValueError(
+                f"stations_per_type: {self.stations_per_type} stations a column need "
+                f"height >= {span}"
+            )
         if self.resupply_points > self.height:
             raise ValueError("resupply_points: more than the first column holds")
         return self
@@ -77,8 +86,17 @@ class GeneratorConfig(BaseModel):
 
 PRESETS: dict[str, dict[str, object]] = {
     "paper": {},
-    "small": dict(agents=2, width=7, height=5, lines=3, tasks_per_line=2, batches=1,
-                  stations_per_type=2, resupply_points=1, release_interval=0),
+    "small": dict(
+        agents=2,
+        width=7,
+        height=5,
+        lines=3,
+        tasks_per_line=2,
+        batches=1,
+        stations_per_type=2,
+        resupply_points=1,
+        release_interval=0,
+    ),
 }
 
 
@@ -102,7 +120,9 @@ def _row_shift(width: int, types: int) -> int:
     return 1 if types > 1 and _column_gap(width, types) == 2 else 0
 
 
-def _layout(cfg: GeneratorConfig, rng: np.random.Generator) -> tuple[list[Station], list[tuple[int, int]], set[tuple[int, int]]]:
+def _layout(
+    cfg: GeneratorConfig, rng: np.random.Generator
+) -> tuple[list[Station], list[tuple[int, int]], set[tuple[int, int]]]:
     """Station columns by type, spread evenly; stations every other row so columns stay
     passable; column 0 is left for the resupply points."""
     types = cfg.tasks_per_line + 1
@@ -111,16 +131,28 @@ def _layout(cfg: GeneratorConfig, rng: np.random.Generator) -> tuple[list[Statio
     offset = (cfg.width - 2 - (types - 1) * gap) // 2
     xs = [1 + offset + t * gap for t in range(types)]
     first_y = (cfg.height - (2 * cfg.stations_per_type - 1 + shift)) // 2
-    stations = [Station(id=t * cfg.stations_per_type + i, type=t,
-                        cell=(xs[t], first_y + 2 * i + shift * (t % 2)))
-                for t in range(types) for i in range(cfg.stations_per_type)]
+    stations = [
+        Station(
+            id=t * cfg.stations_per_type + i,
+            type=t,
+            cell=(xs[t], first_y + 2 * i + shift * (t % 2)),
+        )
+        for t in range(types)
+        for i in range(cfg.stations_per_type)
+    ]
     occupied = {s.cell for s in stations}
     col0 = [(0, y) for y in range(cfg.height)]
-    picks = np.linspace(0, cfg.height - 1, cfg.resupply_points + 2)[1:-1] if cfg.resupply_points else []
+    picks: list[float] | np.ndarray = (
+        np.linspace(0, cfg.height - 1, cfg.resupply_points + 2)[1:-1] if cfg.resupply_points else []
+    )
     resupply = [col0[round(y)] for y in picks]
     blocked: set[tuple[int, int]] = set()
-    cand = [(x, y) for y in range(cfg.height) for x in range(cfg.width)
-            if (x, y) not in occupied and (x, y) not in resupply]
+    cand = [
+        (x, y)
+        for y in range(cfg.height)
+        for x in range(cfg.width)
+        if (x, y) not in occupied and (x, y) not in resupply
+    ]
     for i in rng.permutation(len(cand)):
         if len(blocked) >= cfg.blocked:
             break
@@ -128,13 +160,27 @@ def _layout(cfg: GeneratorConfig, rng: np.random.Generator) -> tuple[list[Statio
         if _connected(cfg, stations, trial):
             blocked = trial
     if len(blocked) < cfg.blocked:
-        raise ValueError(f"blocked: cannot place {cfg.blocked} blocked cells and keep the floor connected")
+        raise ValueError(
+            f"blocked: cannot place {cfg.blocked} blocked cells and keep the floor connected"
+        )
     return stations, resupply, blocked
 
 
-def _connected(cfg: GeneratorConfig, stations: list[Station], blocked: set[tuple[int, int]]) -> bool:
-    inst = Instance(name="probe", width=cfg.width, height=cfg.height, blocked=frozenset(blocked),
-                    stations=tuple(stations), resupply=(), agents=(), batches=(), lines=(), tasks=())
+def _connected(
+    cfg: GeneratorConfig, stations: list[Station], blocked: set[tuple[int, int]]
+) -> bool:
+    inst = Instance(
+        name="probe",
+        width=cfg.width,
+        height=cfg.height,
+        blocked=frozenset(blocked),
+        stations=tuple(stations),
+        resupply=(),
+        agents=(),
+        batches=(),
+        lines=(),
+        tasks=(),
+    )
     try:
         from instances.checks import _check_reachability
 
@@ -144,10 +190,14 @@ def _connected(cfg: GeneratorConfig, stations: list[Station], blocked: set[tuple
     return True
 
 
-def _tasks(cfg: GeneratorConfig, rng: np.random.Generator, stations: list[Station]) -> tuple[list[Batch], list[Line], list[Task]]:
+def _tasks(
+    cfg: GeneratorConfig, rng: np.random.Generator, stations: list[Station]
+) -> tuple[list[Batch], list[Line], list[Task]]:
     by_type = [[s.id for s in stations if s.type == t] for t in range(cfg.tasks_per_line + 1)]
     per_batch = np.array_split(np.arange(cfg.lines), cfg.batches)
-    batches, lines, tasks = [], [], []
+    batches: list[Batch] = []
+    lines: list[Line] = []
+    tasks: list[Task] = []
     for b, line_ids in enumerate(per_batch):
         release = b * cfg.release_interval
         batches.append(Batch(id=b, release=release, lines=tuple(int(i) for i in line_ids)))
@@ -157,22 +207,39 @@ def _tasks(cfg: GeneratorConfig, rng: np.random.Generator, stations: list[Statio
             for s in range(1, cfg.tasks_per_line + 1):
                 m = len(tasks)
                 ids.append(m)
-                tasks.append(Task(
-                    id=m, line=int(line_id), batch=b, mu=s, pickup=route[s - 1], delivery=route[s],
-                    t_p=_uniform(rng, cfg.t_p), d_plus=_uniform(rng, cfg.d_plus),
-                    d_minus=_uniform(rng, cfg.d_minus), deadline=0, tau=_uniform(rng, cfg.tau),
-                    upstream=m - 1 if s > 1 else None,
-                    downstream=m + 1 if s < cfg.tasks_per_line else None))
+                tasks.append(
+                    Task(
+                        id=m,
+                        line=int(line_id),
+                        batch=b,
+                        mu=s,
+                        pickup=route[s - 1],
+                        delivery=route[s],
+                        t_p=_uniform(rng, cfg.t_p),
+                        d_plus=_uniform(rng, cfg.d_plus),
+                        d_minus=_uniform(rng, cfg.d_minus),
+                        deadline=0,
+                        tau=_uniform(rng, cfg.tau),
+                        upstream=m - 1 if s > 1 else None,
+                        downstream=m + 1 if s < cfg.tasks_per_line else None,
+                    )
+                )
             lines.append(Line(id=int(line_id), batch=b, tasks=tuple(ids)))
     return batches, lines, tasks
 
 
-def _fleet(cfg: GeneratorConfig, rng: np.random.Generator, n: int, free: list[tuple[int, int]]) -> tuple[Agent, ...]:
+def _fleet(
+    cfg: GeneratorConfig, rng: np.random.Generator, n: int, free: list[tuple[int, int]]
+) -> tuple[Agent, ...]:
     """The first ``n`` AGVs of one seeded sequence (nested in K); cells wrap when K > free cells."""
     order = rng.permutation(len(free))
     stocks = rng.integers(cfg.initial_stock[0], cfg.initial_stock[1] + 1, size=max(n, 1000))
-    return tuple(Agent(id=k, start=free[int(order[k % len(free)])], stock=int(stocks[k]),
-                       capacity=cfg.capacity) for k in range(n))
+    return tuple(
+        Agent(
+            id=k, start=free[int(order[k % len(free)])], stock=int(stocks[k]), capacity=cfg.capacity
+        )
+        for k in range(n)
+    )
 
 
 def generate(cfg: GeneratorConfig) -> Instance:
@@ -186,19 +253,39 @@ def generate(cfg: GeneratorConfig) -> Instance:
     stations, resupply, blocked = _layout(cfg, np.random.default_rng(layout_ss))
     batches, lines, tasks = _tasks(cfg, np.random.default_rng(task_ss), stations)
     occupied = {s.cell for s in stations} | blocked
-    free = [(x, y) for y in range(cfg.height) for x in range(cfg.width)
-            if (x, y) not in occupied and (x, y) not in resupply]
+    free = [
+        (x, y)
+        for y in range(cfg.height)
+        for x in range(cfg.width)
+        if (x, y) not in occupied and (x, y) not in resupply
+    ]
     name = f"{cfg.preset}-s{cfg.seed}-k{cfg.agents}"
-    base = dict(name=name, width=cfg.width, height=cfg.height, blocked=frozenset(blocked),
-                stations=tuple(stations), resupply=tuple(resupply), batches=tuple(batches),
-                lines=tuple(lines), refill_time=cfg.refill_time,
-                meta={"generator": cfg.model_dump(mode="json")})
-    loose = [replace(t, deadline=10**9) for t in tasks]
-    ref = Instance(**base, agents=_fleet(cfg, np.random.default_rng(fleet_ss), cfg.deadline_ref_agents, free),
-                   tasks=tuple(loose))  # type: ignore[arg-type]
+
+    def build(agents: tuple[Agent, ...], tasks: tuple[Task, ...]) -> Instance:
+        return Instance(
+            name=name,
+            width=cfg.width,
+            height=cfg.height,
+            blocked=frozenset(blocked),
+            stations=tuple(stations),
+            resupply=tuple(resupply),
+            agents=agents,
+            batches=tuple(batches),
+            lines=tuple(lines),
+            tasks=tasks,
+            refill_time=cfg.refill_time,
+            meta={"generator": cfg.model_dump(mode="json")},
+        )
+
+    ref_fleet = _fleet(cfg, np.random.default_rng(fleet_ss), cfg.deadline_ref_agents, free)
+    ref = build(ref_fleet, tuple(replace(t, deadline=10**9) for t in tasks))
     sched = evaluate(ref, greedy_plan(ref))
     rel = ref.release
-    dated = tuple(replace(t, deadline=rel[t.id] + math.ceil(cfg.deadline_slack * (sched.times[t.id].delivered - rel[t.id])))
-                  for t in tasks)
-    agents = _fleet(cfg, np.random.default_rng(fleet_ss), cfg.agents, free)
-    return Instance.create(**base, agents=agents, tasks=dated)
+    slack = cfg.deadline_slack
+    dated = tuple(
+        replace(
+            t, deadline=rel[t.id] + math.ceil(slack * (sched.times[t.id].delivered - rel[t.id]))
+        )
+        for t in tasks
+    )
+    return build(_fleet(cfg, np.random.default_rng(fleet_ss), cfg.agents, free), dated).checked()
