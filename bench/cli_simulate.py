@@ -73,6 +73,7 @@ def simulate_cmd(
     ] = None,
     mrta: Annotated[str, typer.Option(help=_h("mrta"))] = "sa",
     mrta_time_limit: Annotated[float | None, typer.Option(help=_h("mrta_time_limit"))] = None,
+    mrta_iterations: Annotated[int | None, typer.Option(help=_h("mrta_iterations"))] = None,
     seed: Annotated[
         int, typer.Option(help="Episode seed (assigner, channel, recovery jitter).")
     ] = 0,
@@ -116,6 +117,7 @@ def _run(
     plan: Path | None,
     mrta: str,
     mrta_time_limit: float | None,
+    mrta_iterations: int | None,
     seed: int,
     json_out: bool,
     events: Path | None,
@@ -141,8 +143,8 @@ def _run(
                 fail(f"{flag}: applies to --scheme comm, not {scheme}")
     if trace is not None and (channel is not None or sigma is not None):
         fail("--trace: replaces --channel/--sigma; give only one")
-    if plan is not None and mrta_time_limit is not None:
-        fail("--mrta-time-limit: --plan replaces the task assigner")
+    if plan is not None and (mrta_time_limit is not None or mrta_iterations is not None):
+        fail("--mrta-time-limit/--mrta-iterations: --plan replaces the task assigner")
     fields: dict[str, Any] = dict(
         scheme=scheme,
         mrta=mrta,

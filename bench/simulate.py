@@ -43,7 +43,7 @@ def make_assigner(cfg: SimConfig) -> TaskAssigner:
     from heuristics.sa import SAParams
 
     return assigners.SAAssigner(  # type: ignore[no-any-return,unused-ignore]
-        SAParams(time_limit=cfg.mrta_time_limit)
+        SAParams(time_limit=cfg.mrta_time_limit, iterations=cfg.mrta_iterations)
     )
 
 

@@ -25,7 +25,12 @@ class SimConfig(BaseModel):
     scheme: Scheme = Field("comm", description="Navigation scheme: uncontrolled, local or comm.")
     mrta: Mrta = Field("sa", description="Task assignment at batch releases: SA/LNS or greedy.")
     mrta_time_limit: float = Field(
-        0.5, gt=0, description="Wall-time limit (s) of one SA/LNS call at a batch release."
+        5.0,
+        gt=0,
+        description="Safety time cap (s) of one SA/LNS call (a cut makes a run irreproducible).",
+    )
+    mrta_iterations: int | None = Field(
+        None, ge=1, description="SA/LNS iterations per release (None: one full cooling schedule)."
     )
     collision_delay: int = Field(
         3, ge=0, description="Slots an AGV is frozen after a collision (its move also fails)."

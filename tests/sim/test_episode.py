@@ -162,3 +162,13 @@ def test_simulated_at_least_exact_optimum(inst: Instance, scheme: str) -> None:
     check_invariants(inst, replay, fcfs=res.plan.station_orders is None)
     assert online.metrics["makespan"] >= res.makespan
     assert replay.metrics["makespan"] >= res.makespan
+
+
+def test_same_seed_same_metrics_with_sa(paper12: Instance) -> None:
+    pytest.importorskip("heuristics.assigners")
+    c = cfg(scheme="comm", mrta="sa", mrta_iterations=150, record_events=False)
+    a, b = (simulate(paper12, c, seed=4).metrics for _ in range(2))
+    drop = {"runtime_s", "planner_cpu_s", "assign_cpu_s"}
+    assert {k: v for k, v in a.items() if k not in drop} == {
+        k: v for k, v in b.items() if k not in drop
+    }
