@@ -188,7 +188,8 @@ def markdown(data: SweepData) -> str:
             fmt(r[f"{m}_mean"], r[f"{m}_ci95"], int(r[f"{m}_n"])) for m in metrics
         ]
         lines.append("| " + " | ".join([*cells, str(n)]) + " |")
-    return "\n".join(lines) + "\n"
+    pivot = pivot_markdown(data)
+    return "\n".join(lines) + "\n" + (f"\n{pivot}" if pivot else "")
 
 
 def _cell(v: Any) -> str:
@@ -521,6 +522,12 @@ def claim_fig5(d: SweepData | None) -> Claim:
     g = float(np.mean(list(gains.values())))
     each = ", ".join(f"K={k}: {100 * v:.1f}%" for k, v in gains.items())
     c.ours, c.verdict = f"{100 * g:.2f}% ({each})", _gain_verdict(g, 54.42)
+    capped = [_mean(d.table, "failed", scheme="local", K=k) or 0.0 for k in gains]
+    if any(capped):
+        c.ours += (
+            f"; local hit the slot cap in {100 * float(np.mean(capped)):.0f}% of these "
+            "runs (its makespan is then the cap, so the gain is a lower bound)"
+        )
     return c
 
 
@@ -675,4 +682,72 @@ def reproduction_markdown(datas: dict[str, SweepData]) -> str:
     ]
     for c in claims:
         lines.append(f"| {c.figure} | {c.claim} | {c.paper} | {c.ours} | {c.verdict} | {c.how} |")
+    for name in ("fig5", "fig6", "fig7", "fig8"):
+        d = datas.get(name)
+        pivot = pivot_markdown(d) if d is not None else ""
+        if pivot and d is not None:
+            lines += [
+                "",
+                f"### {d.sweep.title} ({d.sweep.variant})",
+                "",
+                _status_line(d) + ".",
+                "",
+                pivot.rstrip(),
+            ]
+    return "\n".join(lines) + "\n"
+
+
+# ====================================================================== pivots
+_PIVOTS: dict[str, tuple[str, str]] = {  # figure -> (row column, column column) of makespan
+    "fig5": ("K", "scheme"),
+    "fig6": ("D", "scheme"),
+    "fig7": ("S", "K"),
+    "fig8": ("C", "K"),
+}
+
+
+def pivot_markdown(data: SweepData, metric: str = "makespan") -> str:
+    """Mean ``metric`` (± 95% CI) laid out like the figure: rows x columns; '' if n/a."""
+    if data.sweep.figure not in _PIVOTS or not len(data.table):
+        return ""
+    rcol, ccol = _PIVOTS[data.sweep.figure]
+    t = data.table
+    if rcol not in t or ccol not in t or f"{metric}_mean" not in t:
+        return ""
+    t = t[t[rcol].notna()]  # fig6's references have no D: shown below the table
+    rows, cols = _values(t, rcol), _values(t, ccol)
+    if data.sweep.figure == "fig5":
+        from bench.sweeps import SCHEMES
+
+        cols = [c for c in SCHEMES if c in cols] + [c for c in cols if c not in SCHEMES]
+    lines = [
+        f"{metric} (mean ± 95% CI over seeds), {rcol} down, {ccol} across:",
+        "",
+        "| " + " | ".join([f"{rcol} \\ {ccol}", *map(_cell, cols)]) + " |",
+        "|" + "---|" * (len(cols) + 1),
+    ]
+    for r in rows:
+        cells = []
+        for c in cols:
+            sel = _sel(t, **{rcol: r, ccol: c})
+            cells.append(
+                fmt(
+                    sel[f"{metric}_mean"].iloc[0],
+                    sel[f"{metric}_ci95"].iloc[0],
+                    int(sel[f"{metric}_n"].iloc[0]),
+                )
+                if len(sel)
+                else "-"
+            )
+        lines.append("| " + " | ".join([_cell(r), *cells]) + " |")
+    if data.sweep.figure == "fig6":  # the D-independent references
+        for ref in ("local", "comm ideal"):
+            sel = _sel(data.table, scheme=ref)
+            if len(sel):
+                v = fmt(
+                    sel[f"{metric}_mean"].iloc[0],
+                    sel[f"{metric}_ci95"].iloc[0],
+                    int(sel[f"{metric}_n"].iloc[0]),
+                )
+                lines.append(f"\nReference without a channel: {ref} = {v}.")
     return "\n".join(lines) + "\n"

@@ -305,7 +305,7 @@ def fig5(quick: bool, mrta: str = "greedy") -> Sweep:
                 seeds=(0,) if quick else SEEDS,
             ),
         ),
-        metrics=("makespan", "collisions", "congestion_events", "replans", "runtime_s"),
+        metrics=("makespan", "failed", "collisions", "congestion_events", "replans", "runtime_s"),
     )
 
 
@@ -338,7 +338,7 @@ def fig6(quick: bool, mrta: str = "greedy") -> Sweep:
                 "episode", ref, (Axis("scheme", ("local", "comm ideal"), variants=SCHEMES),), seeds
             ),
         ),
-        metrics=("makespan", "uplink_success_rate", "mean_info_age", "collisions"),
+        metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age", "collisions"),
     )
 
 
@@ -362,7 +362,7 @@ def fig7(quick: bool, mrta: str = "greedy") -> Sweep:
                 point={"scheme": "comm"},
             ),
         ),
-        metrics=("makespan", "uplink_success_rate", "mean_info_age"),
+        metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age"),
     )
 
 
@@ -386,7 +386,7 @@ def fig8(quick: bool, mrta: str = "greedy") -> Sweep:
                 point={"scheme": "comm"},
             ),
         ),
-        metrics=("makespan", "uplink_success_rate", "mean_info_age"),
+        metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age"),
     )
 
 
