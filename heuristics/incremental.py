@@ -69,7 +69,11 @@ class FastEvaluator:
         a = inst.arrays
         self.roots = [m for m in range(inst.n_tasks) if a.upstream[m] < 0]
 
-    def __call__(self, plan: Plan) -> TrueTimes:
+    def __call__(self, plan: Plan, inputs: dict[int, int] | None = None) -> TrueTimes:
+        """Times of ``plan``. ``inputs`` adds known input times (as ``state.input_time`` does)
+        for tasks whose upstream is not in the plan, so that a partial plan can be timed; it
+        needs a state.
+        """
         inst, state = self.inst, self.state
         a = inst.arrays
         n = inst.n_tasks
@@ -107,7 +111,9 @@ class FastEvaluator:
         else:
             for seq in seqs:
                 for m in seq:
-                    if m in state.input_time:
+                    if inputs is not None and m in inputs:
+                        events.append((inputs[m], m))
+                    elif m in state.input_time:
                         events.append((state.input_time[m], m))
                     elif a.upstream[m] < 0:
                         events.append((a.release[m], m))
@@ -306,8 +312,8 @@ class SeqTimer:
         others: int,
         penalty: float,
         bound: tuple[float, int] | None,
-    ) -> tuple[float, int] | None:
-        """Estimated ``(cost, tie)`` of inserting m before position ``i`` of AGV k's ``seq``.
+    ) -> tuple[float, int, int] | None:
+        """Estimated ``(cost, tie, t_m)`` of inserting m before position ``i`` of AGV k's ``seq``.
 
         ``cost = max(new end of seq, others) + penalty * (added tardiness beyond tau)`` with
         ``others`` the latest end of the other AGVs; ``tie`` = m's delivery + the delay added
@@ -373,7 +379,7 @@ class SeqTimer:
                 return None
             dl = delivery[j]
             row, vrow = self.dist[dl], self.via_cost[dl]
-        return (end if end > others else others) + penalty * excess, t_m + shift
+        return (end if end > others else others) + penalty * excess, t_m + shift, t_m
 
 
 @dataclass(frozen=True, slots=True)

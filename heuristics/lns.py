@@ -155,6 +155,7 @@ class LNSState:
             forced=None if self.forced is None else self.forced.copy(),
         )
         new._fixed_input = self._fixed_input
+        new.score, new.timed, new.confirm_top = self.score, self.timed, self.confirm_top
         return new
 
     def plan(self) -> Plan:
@@ -171,6 +172,11 @@ class LNSState:
         return [m for seq in self.seqs for m in seq]
 
     _fixed_input: dict[int, int] = field(default_factory=dict, repr=False)
+    #: objective of a plan of this state (set by the search; used by the best-reposition move)
+    score: Callable[[Plan], float] | None = field(default=None, repr=False)
+    #: objective of a partial plan given extra input times (set by the search, see insert_best)
+    timed: Callable[[Plan, dict[int, int]], float] | None = field(default=None, repr=False)
+    confirm_top: int = 0
 
 
 def _fixed_inputs(inst: Instance, planned: list[bool], state: EvalState | None) -> dict[int, int]:
@@ -261,12 +267,27 @@ def best_insertion(state: LNSState, rng: np.random.Generator) -> None:
     order = [state.removed[int(i)] for i in rng.permutation(len(state.removed))]
     order.sort(key=lambda m: mu[m])
     state.removed = []
-    for m in order:
-        insert_best(state, m)
+    for n, m in enumerate(order):
+        insert_best(state, m, order[n + 1 :])
 
 
-def insert_best(state: LNSState, m: int) -> None:
-    """Insert one task at its best deadlock-safe position (see :func:`best_insertion`)."""
+def insert_best(state: LNSState, m: int, pending: list[int] | None = None) -> None:
+    """Insert one task at its best deadlock-safe position (see :func:`best_insertion`).
+
+    With ``state.confirm_top = c > 1`` (and ``state.timed`` set) the c best positions by the
+    estimate are timed by the true evaluator pass on the partial plan (``pending`` tasks are
+    still out; their placed downstream tasks get the pending task's last delivery estimate as
+    input) and the best of them by the true objective wins.
+    """
+    if state.confirm_top > 1 and state.timed is not None:
+        k, i = _confirmed_position(state, m, pending or [])
+    else:
+        k, i = _estimated_position(state, m)
+    _place(state, m, k, i)
+
+
+def _estimated_position(state: LNSState, m: int) -> tuple[int, int]:
+    """The best deadlock-safe position of m by the relaxed estimate (pruned scan)."""
     a = state.inst.arrays
     timer, seqs, key = state.timer, state.seqs, state.key
     ready, deliv, qafter, up = state.ready, state.deliv, state.qafter, a.upstream
@@ -302,11 +323,90 @@ def insert_best(state: LNSState, m: int) -> None:
                 continue
             bound = None if best is None else (best[0], best[1])
             res = timer.try_insert(k, seq, i, m, ready_m, est, others, pen, bound)
-            if res is not None and (bound is None or res < bound):
+            if res is not None and (bound is None or res[:2] < bound):
                 best = (res[0], res[1], k, i)
     if best is None:  # cannot happen: right after u in u's sequence (or position 0) is safe
         raise RuntimeError(f"no deadlock-safe position for task {m}")
-    _, _, k, i = best
+    return best[2], best[3]
+
+
+def _safe_positions(state: LNSState, m: int) -> list[tuple[int, int]]:
+    """Every deadlock-safe ``(agent, position)`` for m (see the module docstring)."""
+    seqs, key = state.seqs, state.key
+    u = state.inst.arrays.upstream[m]
+    k_u = key[u] if u >= 0 and state.agent[u] >= 0 else NEG
+    k_d = _descendant_key(state, m)
+    out = []
+    for k, seq in enumerate(seqs):
+        prev_key = NEG
+        for i in range(len(seq) + 1):
+            lo = prev_key if prev_key > k_u else k_u
+            nxt_key = key[seq[i]] if i < len(seq) else POS
+            hi = nxt_key if nxt_key < k_d else k_d
+            prev_key = nxt_key
+            if lo < hi:
+                out.append((k, i))
+            elif hi == k_d:
+                break
+    return out
+
+
+def _confirmed_position(state: LNSState, m: int, pending: list[int]) -> tuple[int, int]:
+    """The best of the ``confirm_top`` best-estimated positions by the true objective."""
+    a = state.inst.arrays
+    inp = state.input_of(m)
+    ready_m = fcfs_ready(state.jobs[a.pickup[m]], inp, m, a.t_p[m])
+    top, first, second = _two_latest([state.deliv[s[-1]] if s else 0 for s in state.seqs])
+    est = Estimates(state.ready, state.deliv, state.qafter, a.upstream, state.forced)
+    ranked = []
+    for k, i in _safe_positions(state, m):
+        others = second if k == top else first
+        res = state.timer.try_insert(
+            k, state.seqs[k], i, m, ready_m, est, others, state.penalty, None
+        )
+        assert res is not None
+        ranked.append((res[0], res[1], k, i, res[2]))
+    ranked.sort()
+    inputs = {
+        a.downstream[p]: state.deliv[p]
+        for p in pending
+        if a.downstream[p] >= 0 and state.agent[a.downstream[p]] >= 0
+    }
+    assert state.timed is not None
+    best: tuple[float, int, int] | None = None
+    old_deliv = state.deliv[m]
+    for _, _, k, i, t_m in ranked[: state.confirm_top]:
+        seqs = list(state.seqs)
+        seqs[k] = [*seqs[k][:i], m, *seqs[k][i:]]
+        orders = None
+        if state.orders is not None:
+            state.deliv[m] = t_m
+            orders = {s: tuple(o) for s, o in enumerate(state.orders) if o}
+            order = list(state.orders[a.pickup[m]])
+            _order_insert(order, m, state)
+            orders[a.pickup[m]] = tuple(order)
+        resupply = None
+        if state.forced is not None:
+            resupply = state.timer.resupply_map(seqs, state.forced)
+        plan = Plan(tuple(tuple(q) for q in seqs), resupply=resupply, station_orders=orders)
+        w = state.timed(plan, inputs)
+        if best is None or w < best[0]:  # ties: the better estimate (ranked first) wins
+            best = (w, k, i)
+    state.deliv[m] = old_deliv
+    assert best is not None
+    return best[1], best[2]
+
+
+def _place(state: LNSState, m: int, k: int, i: int) -> None:
+    """Insert m before position ``i`` of AGV k and update the estimates and station lists."""
+    a = state.inst.arrays
+    timer, seqs, key = state.timer, state.seqs, state.key
+    ready, deliv, qafter = state.ready, state.deliv, state.qafter
+    u = a.upstream[m]
+    k_u = key[u] if u >= 0 and state.agent[u] >= 0 else NEG
+    k_d = _descendant_key(state, m)
+    inp = state.input_of(m)
+    ready_m = fcfs_ready(state.jobs[a.pickup[m]], inp, m, a.t_p[m])
     seq = seqs[k]
     lo = max(key[seq[i - 1]] if i > 0 else NEG, k_u)
     hi = min(key[seq[i]] if i < len(seq) else POS, k_d)
@@ -317,7 +417,7 @@ def insert_best(state: LNSState, m: int) -> None:
     timer.retime(k, seq, i, ready, deliv, qafter, state.forced)
     state.jobs[a.pickup[m]].append((inp, m, ready_m))
     if state.orders is not None:
-        _order_insert(state.orders[a.pickup[m]], m, inp, state.inp)
+        _order_insert(state.orders[a.pickup[m]], m, state)
 
 
 def toggle_resupply(state: LNSState, rng: np.random.Generator) -> None:
@@ -334,11 +434,18 @@ def toggle_resupply(state: LNSState, rng: np.random.Generator) -> None:
     state.timer.retime(k, seq, seq.index(m), state.ready, state.deliv, state.qafter, state.forced)
 
 
-def _order_insert(order: list[int], m: int, inp: int, inputs: list[int]) -> None:
-    """Put m right after the last task of ``order`` whose input comes before m's (FCFS-like)."""
+def _order_insert(order: list[int], m: int, state: LNSState) -> None:
+    """Put m into its station's order just in time: after the last task whose AGV is estimated
+    to leave the station before m's does (departure = delivery - pickup-to-delivery leg).
+
+    Ordering by when the products are collected, not by when inputs arrive, is what lets the
+    station serve the task its AGV comes for first (the exact models' advantage over FCFS).
+    """
+    deliv, leg = state.deliv, state.timer.leg
+    mine = (deliv[m] - leg[m], m)
     pos = 0
     for i, j in enumerate(order):
-        if (inputs[j], j) < (inp, m):
+        if (deliv[j] - leg[j], j) < mine:
             pos = i + 1
     order.insert(pos, m)
 
@@ -358,6 +465,31 @@ def reorder_station(state: LNSState, rng: np.random.Generator) -> None:
     else:
         m = order.pop(int(rng.integers(len(order))))
         order.insert(int(rng.integers(len(order) + 1)), m)
+
+
+def reposition_best(state: LNSState, rng: np.random.Generator) -> None:
+    """Station-order move: take a random task of a random busy station and put it at the
+    place in that station's order where the true objective (``state.score``) is lowest (ties:
+    the earliest place); a random move when the state has no ``score``."""
+    if state.orders is None:
+        return
+    if state.score is None:
+        reorder_station(state, rng)
+        return
+    busy = [o for o in state.orders if len(o) >= 2]
+    if not busy:
+        return
+    order = busy[int(rng.integers(len(busy)))]
+    m = order.pop(int(rng.integers(len(order))))
+    best: tuple[float, int] | None = None
+    for pos in range(len(order) + 1):
+        order.insert(pos, m)
+        w = state.score(state.plan())
+        order.pop(pos)
+        if best is None or w < best[0]:
+            best = (w, pos)
+    assert best is not None
+    order.insert(best[1], m)
 
 
 def _two_latest(ends: list[int]) -> tuple[int, int, int]:
@@ -398,5 +530,9 @@ def _between(lo: float, hi: float) -> float:
 
 Operator = Callable[[LNSState, np.random.Generator], None]
 DESTROY: dict[str, Operator] = {"mu": remove_by_mu, "critical": remove_critical}
-REORDER: dict[str, Operator] = {"station": reorder_station, "resupply": toggle_resupply}
+REORDER: dict[str, Operator] = {
+    "station": reorder_station,
+    "station_best": reposition_best,
+    "resupply": toggle_resupply,
+}
 REPAIR: dict[str, Operator] = {"best": best_insertion}

@@ -74,6 +74,10 @@ class SAParams:
       plan space. Off by default (DESIGN section 4: heuristics resupply only when needed).
     - ``resupply_share``: with ``early_resupply``, the probability that a move toggles a
       forced resupply before a random task.
+    - ``confirm_top``: the repair ranks positions by the relaxed per-AGV estimate
+      (:mod:`heuristics.incremental`); with c > 1 it times the c best of them with the true
+      evaluator pass on the partial plan and takes the best (c more passes per inserted task:
+      worth it on small instances, too slow at 240 tasks).
     """
 
     alpha: float = 0.995
@@ -90,6 +94,7 @@ class SAParams:
     order_share: float = 0.3
     early_resupply: bool = False
     resupply_share: float = 0.1
+    confirm_top: int = 1
 
     def __post_init__(self) -> None:
         _need(0.0 < self.alpha < 1.0, "alpha", f"must be in (0, 1), got {self.alpha}")
@@ -116,6 +121,7 @@ class SAParams:
         )
         _need(self.penalty >= 0, "penalty", f"must be >= 0, got {self.penalty}")
         _need(self.probes >= 1, "probes", f"must be >= 1, got {self.probes}")
+        _need(self.confirm_top >= 1, "confirm_top", f"must be >= 1, got {self.confirm_top}")
         _need(
             0.0 <= self.order_share < 1.0,
             "order_share",
@@ -185,7 +191,7 @@ class _Moves:
     def __call__(self, cur: LNSState, rng: np.random.Generator) -> LNSState:
         cand = cur.copy()
         if self.order_share > 0 and rng.random() < self.order_share:
-            REORDER["station"](cand, rng)
+            REORDER["station_best"](cand, rng)
             return cand
         if self.resupply_share > 0 and rng.random() < self.resupply_share:
             REORDER["resupply"](cand, rng)
@@ -278,6 +284,13 @@ def solve_sa(
         early_resupply=params.early_resupply,
     )
     moves = _Moves(params, destroy, repair, fast)
+    cur.score = lambda plan: penalised(inst, todo, fast(plan), params.penalty)
+    if params.confirm_top > 1:
+        partial = FastEvaluator(inst, state if state is not None else initial_state(inst))
+        cur.confirm_top = params.confirm_top
+        cur.timed = lambda plan, inputs: penalised(
+            inst, [m for q in plan.sequences for m in q], partial(plan, inputs), params.penalty
+        )
     if params.t0 is not None:
         t0 = params.t0
     else:

@@ -276,3 +276,14 @@ def test_fast_evaluator_equals_evaluate(
         assert fast.start[t.task] == t.start_processing
         assert fast.stock_after[t.task] == t.stock_after
     assert fast == FastEvaluator(inst, state)(plan)  # no state leaks between calls
+    if state is not None:  # extra inputs behave exactly like the state's known inputs
+        first = {m for s in seqs for m in s[:1]}
+        extra = {m: 5 + m for m in first if a.upstream[m] >= 0}
+        partial = [[m for m in s if m not in {a.upstream[x] for x in extra}] for s in seqs]
+        plan2 = Plan.of(partial)
+        with_inputs = EvalState(
+            state.agent_time, state.agent_cell, state.agent_stock, {**extra}, state.station_free
+        )
+        ref = evaluate(inst, plan2, with_inputs, check=False)
+        got = FastEvaluator(inst, state)(plan2, extra)
+        assert got.makespan == ref.makespan and bool(got.deadlock) == bool(ref.deadlock)

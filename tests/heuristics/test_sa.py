@@ -270,3 +270,38 @@ def test_plot_convergence_writes_png(tmp_path: Path) -> None:
     res = solve_sa(inst, SAParams(iterations=60), np.random.default_rng(0))
     out = plot_convergence(res, tmp_path / "conv.png")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"station_orders": True},
+        {"early_resupply": True},
+        {"station_orders": True, "early_resupply": True, "confirm_top": 3},
+        {"confirm_top": 4},
+    ],
+)
+def test_extended_plan_spaces_are_valid_and_no_worse_than_greedy(kw: dict[str, object]) -> None:
+    inst = _small(3, 5, 11)
+    res = solve_sa(inst, SAParams(iterations=150, **kw), np.random.default_rng(1))  # type: ignore[arg-type]
+    assert res.plan is not None and res.schedule is not None and res.makespan is not None
+    assert res.makespan <= evaluate(inst, greedy_plan(inst)).makespan
+    assert (res.plan.station_orders is not None) == bool(kw.get("station_orders"))
+    assert (res.plan.resupply is not None) == bool(kw.get("early_resupply"))
+    assert res.stats["search_agrees"]
+    assert evaluate(inst, res.plan).makespan == res.makespan
+    assert _validate(inst, res.schedule) == []
+    again = solve_sa(inst, SAParams(iterations=150, **kw), np.random.default_rng(1))  # type: ignore[arg-type]
+    assert again.plan == res.plan
+
+
+def test_extended_space_online() -> None:
+    inst = generate(config_for("paper", agents=4, lines=10, batches=1, seed=8))
+    sched = evaluate(inst, greedy_plan(inst))
+    state, todo, _ = mid_episode(inst, sched, now=sched.makespan // 2)
+    params = SAParams(iterations=100, station_orders=True, early_resupply=True, confirm_top=2)
+    res = solve_sa(inst, params, np.random.default_rng(0), state=state, tasks=todo)
+    assert res.plan is not None and res.schedule is not None
+    assert {t for s in res.plan.sequences for t in s} == todo
+    assert res.stats["search_agrees"]
+    assert _validate(inst, res.schedule, state=state, tasks=todo) == []
