@@ -50,6 +50,8 @@ class _Planned:
         self.late_plans = 0
         self.no_path = 0
         self.planner_cpu_s = 0.0
+        # per AGV: cell -> (slot seen, AGVs seen standing there), from its own sensing
+        self.memory: list[dict[int, tuple[int, int]]] = [{} for _ in range(n_agents)]
 
     def _plan(self, k: int, t: int, p: int, goal: Goal, pen: frozenset[int]) -> None:
         c0 = time.perf_counter()  # process_time costs ~0.3 ms a call on this VM
@@ -75,6 +77,29 @@ class _Planned:
         r, i = self.route[k], t - self.route_t0[k]
         return r[i + 1] if i + 1 < len(r) else r[-1]
 
+    def _remember(
+        self, k: int, t: int, p: int, seen: tuple[int, ...], stand: dict[int, int], pred: list[int]
+    ) -> None:
+        """Record the standing AGVs (others than k) in every cell k senses now."""
+        mem = self.memory[k]
+        own = 1 if pred[k] == p else 0
+        for c in seen:
+            x = stand.get(c, 0) - (own if c == p else 0)
+            if x:
+                mem[c] = (t, x)
+            else:
+                mem.pop(c, None)
+
+    def _recalled(self, k: int, t: int, sensed: set[int]) -> frozenset[int]:
+        """Penalised keys from remembered crowds out of sight: assumed there for
+        ``local_memory`` slots after they were seen."""
+        thr, n, span = self.cfg.congestion_threshold, self.grid.n, self.cfg.local_memory
+        keys: list[int] = []
+        for c, (seen, load) in self.memory[k].items():
+            if load >= thr and c not in sensed:
+                keys.extend(s * n + c for s in range(t + 1, seen + span + 1))
+        return frozenset(keys)
+
     def base_stats(self) -> dict[str, float | int | None]:
         return {
             "yields": self.yields,
@@ -85,6 +110,15 @@ class _Planned:
             "astar_no_path": self.no_path,
             "planner_cpu_s": round(self.planner_cpu_s, 6),
         }
+
+
+def standing(pos: list[int], pred: list[int]) -> dict[int, int]:
+    """AGVs per cell whose last action was to stay (what sensing reports as standing)."""
+    stand: dict[int, int] = {}
+    for p, q in zip(pos, pred, strict=True):
+        if p == q:
+            stand[p] = stand.get(p, 0) + 1
+    return stand
 
 
 def shortest_path(grid: Grid, start: int, goals: frozenset[int]) -> tuple[int, ...]:
@@ -137,8 +171,6 @@ class LocalPolicy(_Planned):
         super().__init__(grid, cfg, n_agents)
         self.stay_left = [0] * n_agents
         self.safety_slots = 0
-        # per AGV: cell -> (slot seen, AGVs seen standing there), from its own sensing
-        self.memory: list[dict[int, tuple[int, int]]] = [{} for _ in range(n_agents)]
 
     def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]:
         pos, last = floor.pos, floor.last_action
@@ -146,10 +178,7 @@ class LocalPolicy(_Planned):
         near = NeighbourIndex(grid, pos, self.cfg.radius)
         pred = [grid.apply(p, a) for p, a in zip(pos, last, strict=True)]
         desired = list(pos)
-        stand: dict[int, int] = {}
-        for p, q in zip(pos, pred, strict=True):
-            if p == q:
-                stand[p] = stand.get(p, 0) + 1
+        stand = standing(pos, pred)
         within = grid.within(self.cfg.radius)
         for k, p in enumerate(pos):
             goal = goals[k]
@@ -189,29 +218,6 @@ class LocalPolicy(_Planned):
                     break
             desired[k] = nxt
         return desired
-
-    def _remember(
-        self, k: int, t: int, p: int, seen: tuple[int, ...], stand: dict[int, int], pred: list[int]
-    ) -> None:
-        """Record the standing AGVs (others than k) in every cell k senses now."""
-        mem = self.memory[k]
-        own = 1 if pred[k] == p else 0
-        for c in seen:
-            x = stand.get(c, 0) - (own if c == p else 0)
-            if x:
-                mem[c] = (t, x)
-            else:
-                mem.pop(c, None)
-
-    def _recalled(self, k: int, t: int, sensed: set[int]) -> frozenset[int]:
-        """Penalised keys from remembered crowds out of sight: assumed there for
-        ``local_memory`` slots after they were seen."""
-        thr, n, span = self.threshold, self.grid.n, self.cfg.local_memory
-        keys: list[int] = []
-        for c, (seen, load) in self.memory[k].items():
-            if load >= thr and c not in sensed:
-                keys.extend(s * n + c for s in range(t + 1, seen + span + 1))
-        return frozenset(keys)
 
     @property
     def threshold(self) -> int:
@@ -287,10 +293,14 @@ class CommPolicy(_Planned):
         pos = floor.pos
         intent = list(pos)
         thr = self.cfg.congestion_threshold
+        stand = standing(pos, pred)
+        within = self.grid.within(self.cfg.radius)
         for k, p in enumerate(pos):
             goal = goals[k]
             if floor.frozen[k] > 0 or not _active(goal, p):
                 continue
+            if self.cfg.local_memory:
+                self._remember(k, t, p, within[p], stand, pred)
             if not self._on_plan(k, t, p, goal):
                 snap = self.snap[k]
                 local = local_keys(
@@ -311,6 +321,8 @@ class CommPolicy(_Planned):
                         pen = pen | local
                     self.age_sum += t - 1 - snap.t
                     self.age_n += 1
+                if self.cfg.local_memory:
+                    pen = pen | self._recalled(k, t, set(within[p]))
                 self._plan(k, t, p, goal, pen)
             intent[k] = self._next(k, t)
         return intent
