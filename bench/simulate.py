@@ -120,6 +120,32 @@ def compare(
     return rows
 
 
+def gap_rows(seeds: list[int], time_limit: float = 10.0) -> list[dict[str, object]]:
+    """Small preset (K=2): CP-SAT optimum, greedy estimate, and simulated makespans (online
+    greedy MRTA, and the optimal plan replayed) under each scheme."""
+    from instances.evaluate import evaluate
+    from instances.generate import config_for, generate
+    from models.cpsat import solve_cpsat
+    from models.params import ExactParams
+
+    rows: list[dict[str, object]] = []
+    for seed in seeds:
+        inst = generate(config_for("small", seed=seed))
+        opt = solve_cpsat(inst, ExactParams(time_limit=time_limit))
+        row: dict[str, object] = {
+            "seed": seed,
+            "status": opt.status,
+            "optimum": opt.makespan,
+            "greedy_est": evaluate(inst, greedy_plan(inst)).makespan,
+        }
+        for scheme in ("uncontrolled", "local", "comm"):
+            cfg = SimConfig(scheme=scheme, mrta="greedy")
+            row[f"{scheme}_online"] = simulate(inst, cfg, seed).metrics["makespan"]
+            row[f"{scheme}_replay"] = simulate(inst, cfg, seed, plan=opt.plan).metrics["makespan"]
+        rows.append(row)
+    return rows
+
+
 def _main(argv: list[str] | None = None) -> None:
     """``python -m bench.simulate --agents 10,40 --seeds 0,1,2 --variants local,comm``:
     prints JSON lines, one per episode, then a mean-makespan table."""
@@ -132,7 +158,16 @@ def _main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seeds", default="0,1,2")
     ap.add_argument("--variants", default="uncontrolled,local,comm")
     ap.add_argument("--mrta", default="greedy", choices=["greedy", "sa"])
+    ap.add_argument("--gap", action="store_true", help="small-preset optimum vs simulated")
     a = ap.parse_args(argv)
+    if a.gap:
+        rows = gap_rows([int(x) for x in a.seeds.split(",")])
+        keys = list(rows[0])
+        print("| " + " | ".join(keys) + " |")
+        print("|" + "---|" * len(keys))
+        for r in rows:
+            print("| " + " | ".join(str(r[k]) for k in keys) + " |")
+        return
     ks = [int(x) for x in a.agents.split(",")]
     rows = compare(ks, [int(x) for x in a.seeds.split(",")], a.variants.split(","), a.mrta)
     for r in rows:

@@ -22,69 +22,86 @@ class SimConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    scheme: Scheme = Field("comm", description="Navigation scheme: uncontrolled, local or comm.")
-    mrta: Mrta = Field("sa", description="Task assignment at batch releases: SA/LNS or greedy.")
+    scheme: Scheme = Field(
+        default="comm", description="Navigation scheme: uncontrolled, local or comm."
+    )
+    mrta: Mrta = Field(
+        default="sa", description="Task assignment at batch releases: SA/LNS or greedy."
+    )
     mrta_time_limit: float = Field(
-        5.0,
+        default=5.0,
         gt=0,
         description="Safety time cap (s) of one SA/LNS call (a cut makes a run irreproducible).",
     )
     mrta_iterations: int | None = Field(
-        None, ge=1, description="SA/LNS iterations per release (None: one full cooling schedule)."
+        default=None,
+        ge=1,
+        description="SA/LNS iterations per release (None: one full cooling schedule).",
     )
     collision_delay: int = Field(
-        3, ge=0, description="Slots an AGV is frozen after a collision (its move also fails)."
+        default=3,
+        ge=0,
+        description="Slots an AGV is frozen after a collision (its move also fails).",
     )
     collision_jitter: int = Field(
-        2,
+        default=2,
         ge=0,
         description="Extra U{0..jitter} slots of collision recovery (breaks retry livelock).",
     )
     congestion_delay: int = Field(
-        3, ge=0, description="Slots every AGV in a congested cell is stuck."
+        default=3, ge=0, description="Slots every AGV in a congested cell is stuck."
     )
-    radius: int = Field(2, ge=0, description="Sensing radius r (Manhattan).")
-    kappa_star: int = Field(3, ge=2, description="AGVs in one cell that make it congested.")
+    radius: int = Field(default=2, ge=0, description="Sensing radius r (Manhattan).")
+    kappa_star: int = Field(default=3, ge=2, description="AGVs in one cell that make it congested.")
     p_congestion: int = Field(
-        10, ge=0, description="A* penalty for a state whose predicted load is congested."
+        default=10, ge=0, description="A* penalty for a state whose predicted load is congested."
     )
     safety_stay: int = Field(
-        2, ge=0, description="Extra slots the local scheme stays after yielding."
+        default=2, ge=0, description="Extra slots the local scheme stays after yielding."
     )
     local_memory: int = Field(
-        48, ge=0, description="Slots the local scheme remembers crowds it saw (0: memoryless)."
+        default=48,
+        ge=0,
+        description="Slots the local scheme remembers crowds it saw (0: memoryless).",
     )
     slot_cap: int = Field(
-        5000, ge=1, description="Slots after which an unfinished episode is a failure."
+        default=5000, ge=1, description="Slots after which an unfinished episode is a failure."
     )
-    sigma: float = Field(0.0, ge=0.0, le=1.0, description="Per-copy uplink error probability.")
-    select: int = Field(1, ge=1, description="Copies (channels) per uplink packet, S.")
+    sigma: float = Field(
+        default=0.0, ge=0.0, le=1.0, description="Per-copy uplink error probability."
+    )
+    select: int = Field(default=1, ge=1, description="Copies (channels) per uplink packet, S.")
     channel: str | None = Field(
-        None, description="Contention channel spec, e.g. 'C=60,S=2,D=2,sigma=0.1' (sim.channel)."
+        default=None,
+        description="Contention channel spec, e.g. 'C=60,S=2,D=2,sigma=0.1' (sim.channel).",
     )
     downlink: Downlink = Field(
-        "uplink_ok", description="Map broadcast reaches: AGVs whose uplink got through, or all."
+        default="uplink_ok",
+        description="Map broadcast reaches: AGVs whose uplink got through, or all.",
     )
-    map_horizon: int = Field(48, ge=1, description="Slots ahead covered by the congestion map.")
+    map_horizon: int = Field(
+        default=48, ge=1, description="Slots ahead covered by the congestion map."
+    )
     hold_slots: int = Field(
-        4, ge=0, description="Slots an AGV is assumed to stay at its route's last cell."
+        default=4, ge=0, description="Slots an AGV is assumed to stay at its route's last cell."
     )
     astar_slack: int = Field(
-        32, ge=0, description="A* time horizon: shortest distance + this many slots."
+        default=32, ge=0, description="A* time horizon: shortest distance + this many slots."
     )
     astar_heuristic: Heuristic = Field(
-        "exact",
+        default="exact",
         description="A* h: Manhattan (paper) or exact distance (same cost, faster).",
     )
     count_self: bool = Field(
-        True,
+        default=True,
         description="Penalise a state when others' load + 1 >= kappa_star (else load >= kappa).",
     )
     keep_station_orders: bool = Field(
-        True, description="With --plan: stations follow the plan's station orders if it has them."
+        default=True,
+        description="With --plan: stations follow the plan's station orders if it has them.",
     )
     record_events: bool = Field(
-        False, description="Keep the event log and the per-slot positions in the result."
+        default=False, description="Keep the event log and the per-slot positions in the result."
     )
 
     @model_validator(mode="after")
