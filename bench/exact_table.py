@@ -47,9 +47,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--milp-limit", type=float, default=60.0, help="MILP time limit (s)")
     ap.add_argument("-o", "--output", type=Path, help="also write the table to this file")
     args = ap.parse_args(argv)
-    rows = ["| instance | K | tasks | greedy | CP-SAT status | makespan | bound | s "
-            "| MILP status | makespan | bound | s | agree |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| instance | K | tasks | greedy | CP-SAT status | makespan | bound | s "
+        "| MILP status | makespan | bound | s | agree |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     worst = {"cpsat": 0.0, "milp": 0.0}
     for path in _files(args.set_dir):
         inst = load_instance(path)
@@ -59,13 +61,17 @@ def main(argv: list[str] | None = None) -> int:
         worst["cpsat"] = max(worst["cpsat"], a.runtime_s)
         worst["milp"] = max(worst["milp"], b.runtime_s)
         agree = "yes" if a.status == b.status == "optimal" and a.makespan == b.makespan else "NO"
-        rows.append(f"| {path.stem} | {inst.n_agents} | {inst.n_tasks} | {g.makespan} | "
-                    f"{_cell(a)} | {_cell(b)} | {agree} |")
+        rows.append(
+            f"| {path.stem} | {inst.n_agents} | {inst.n_tasks} | {g.makespan} | "
+            f"{_cell(a)} | {_cell(b)} | {agree} |"
+        )
         print(rows[-1], file=sys.stderr, flush=True)
     rows.append("")
-    rows.append(f"Slowest: CP-SAT {worst['cpsat']:.2f} s, MILP {worst['milp']:.2f} s "
-                f"(threads={args.threads}, {platform.python_implementation()} "
-                f"{platform.python_version()}).")
+    rows.append(
+        f"Slowest: CP-SAT {worst['cpsat']:.2f} s, MILP {worst['milp']:.2f} s "
+        f"(threads={args.threads}, {platform.python_implementation()} "
+        f"{platform.python_version()})."
+    )
     text = "\n".join(rows)
     print(text)
     if args.output:

@@ -133,6 +133,60 @@ def _incumbent(inst: Instance, warm: Plan | None) -> tuple[Incumbent | None, lis
     return min(cands, key=lambda c: c.schedule.makespan), notes
 
 
+def polish_budget(time_limit: float) -> float:
+    """Seconds of incumbent polishing: 5% of the limit, at most one second."""
+    return min(0.05 * time_limit, 1.0)
+
+
+def polish(inst: Instance, inc: Incumbent, budget_s: float) -> Incumbent:
+    """First-improvement relocation of single tasks (evaluator-timed) on the incumbent.
+
+    A cheap primal step only: a better incumbent gives a smaller horizon ``H``, hence tighter
+    windows, fewer arcs and smaller big-Ms. Key: (makespan, sum of delivery times).
+    """
+    stop = time.perf_counter() + budget_s
+    seqs = [list(s) for s in inc.plan.sequences]
+    sched = inc.schedule
+
+    def key(sc: Schedule) -> tuple[int, int]:
+        return sc.makespan, sum(t.delivered for t in sc.times)
+
+    best = key(sched)
+    improved = True
+    while improved and time.perf_counter() < stop:
+        improved = False
+        moves = [(k, i, m) for k, seq in enumerate(seqs) for i, m in enumerate(seq)]
+        for k, i, m in moves:
+            if time.perf_counter() >= stop:
+                break
+            found = _best_insertion(inst, seqs, k, i, m, best)
+            if found is not None:  # restart from the new plan
+                seqs, sched = found
+                best, improved = key(sched), True
+                break
+    if sched is inc.schedule:
+        return inc
+    return Incumbent(sched.plan, sched, inc.source + "+polish")
+
+
+def _best_insertion(
+    inst: Instance, seqs: list[list[int]], k: int, i: int, m: int, best: tuple[int, int]
+) -> tuple[list[list[int]], Schedule] | None:
+    """The first relocation of task ``m`` (position i of AGV k) that beats ``best``."""
+    base = [list(s) for s in seqs]
+    del base[k][i]
+    for k2 in range(len(base)):
+        for pos in range(len(base[k2]) + 1):
+            if k2 == k and pos == i:
+                continue
+            trial = [list(s) for s in base]
+            trial[k2].insert(pos, m)
+            sc = evaluate(inst, Plan.of(trial), check=False)
+            if sc.feasible and (sc.makespan, sum(t.delivered for t in sc.times)) < best:
+                return trial, sc
+    return None
+
+
 def _uniform_capacity(inst: Instance) -> int:
     caps = {a.capacity for a in inst.agents}
     if len(caps) != 1:
@@ -143,12 +197,14 @@ def _uniform_capacity(inst: Instance) -> int:
     return caps.pop()
 
 
-def prepare(inst: Instance, warm: Plan | None) -> Prep:
+def prepare(inst: Instance, warm: Plan | None, polish_s: float = 0.0) -> Prep:
     """Windows, bounds, allowed arcs and the incumbent of ``inst`` (see the module docstring)."""
     a = inst.arrays
     n, k_n = inst.n_tasks, inst.n_agents
     cap = _uniform_capacity(inst)
     incumbent, notes = _incumbent(inst, warm)
+    if incumbent is not None and polish_s > 0:
+        incumbent = polish(inst, incumbent, polish_s)
     dist, vc = a.dist, a.via_cost
     dd = [dist[a.pickup[m]][a.delivery[m]] for m in range(n)]
     cost = [[dist[a.delivery[i]][a.pickup[j]] for j in range(n)] for i in range(n)]
@@ -227,8 +283,10 @@ def prepare(inst: Instance, warm: Plan | None) -> Prep:
     lb, parts = _lower_bound(inst, est_s, est_t, dd, cost, s_cost, stations, arr)
     if lb > horizon:
         if incumbent is None:
-            infeasible = infeasible or (f"makespan lower bound {lb} exceeds the latest allowed "
-                                        f"delivery (deadline + tau) {horizon}")
+            infeasible = infeasible or (
+                f"makespan lower bound {lb} exceeds the latest allowed "
+                f"delivery (deadline + tau) {horizon}"
+            )
         else:  # cannot happen with valid bounds; never hide it
             notes.append(f"model bug: lower bound {lb} above a feasible makespan {horizon}")
         lb = horizon

@@ -25,6 +25,7 @@ from models.common import (
     empty_result,
     infeasible_result,
     plan_from_decisions,
+    polish_budget,
     prepare,
     schedule_values,
 )
@@ -49,19 +50,19 @@ def _task_vars(
     model: cp_model.CpModel, p: Prep
 ) -> tuple[list[Any], list[Any], list[Any], list[Any]]:
     a = p.inst.arrays
-    T = [model.NewIntVar(p.est_t[m], p.lst_t[m], f"T{m}") for m in range(p.n)]
-    S = [model.NewIntVar(p.est_s[m], p.lst_s[m], f"S{m}") for m in range(p.n)]
-    q = [model.NewIntVar(a.d_minus[m], p.cap - a.d_plus[m], f"q{m}") for m in range(p.n)]
-    r: list[Any] = [model.NewBoolVar(f"r{m}") if p.can_resupply else None for m in range(p.n)]
+    T = [model.new_int_var(p.est_t[m], p.lst_t[m], f"T{m}") for m in range(p.n)]
+    S = [model.new_int_var(p.est_s[m], p.lst_s[m], f"S{m}") for m in range(p.n)]
+    q = [model.new_int_var(a.d_minus[m], p.cap - a.d_plus[m], f"q{m}") for m in range(p.n)]
+    r: list[Any] = [model.new_bool_var(f"r{m}") if p.can_resupply else None for m in range(p.n)]
     for m in range(p.n):
-        model.Add(T[m] >= S[m] + a.t_p[m] + p.dd[m])
+        model.add(T[m] >= S[m] + a.t_p[m] + p.dd[m])
         if a.upstream[m] >= 0:
-            model.Add(S[m] >= T[a.upstream[m]])
+            model.add(S[m] >= T[a.upstream[m]])
         if r[m] is not None:  # a resupply visit refills to cap - d_plus
-            model.Add(q[m] == p.cap - a.d_plus[m]).OnlyEnforceIf(r[m])
+            model.add(q[m] == p.cap - a.d_plus[m]).only_enforce_if(r[m])
     for s, ms in p.stations.items():
-        ivs = [model.NewIntervalVar(S[m], a.t_p[m], S[m] + a.t_p[m], f"I{s}_{m}") for m in ms]
-        model.AddNoOverlap(ivs)
+        ivs = [model.new_interval_var(S[m], a.t_p[m], S[m] + a.t_p[m], f"I{s}_{m}") for m in ms]
+        model.add_no_overlap(ivs)
     return T, S, q, r
 
 
@@ -70,51 +71,51 @@ def _leg(
 ) -> None:
     """``T_j >= base + c + dd + (v - c) r_j`` when ``lit`` (r_j = None: no resupply possible)."""
     if r_j is None:
-        model.Add(t_j >= base + c + dd).OnlyEnforceIf(lit)
+        model.add(t_j >= base + c + dd).only_enforce_if(lit)
     else:
-        model.Add(t_j >= base + c + dd + (v - c) * r_j).OnlyEnforceIf(lit)
+        model.add(t_j >= base + c + dd + (v - c) * r_j).only_enforce_if(lit)
 
 
 def _build(model: cp_model.CpModel, p: Prep, dl: Deadline) -> _Vars:
     a = p.inst.arrays
     n, k_n = p.n, p.k
     T, S, q, r = _task_vars(model, p)
-    C = model.NewIntVar(p.lb, p.horizon, "C")
+    C = model.new_int_var(p.lb, p.horizon, "C")
     for m in range(n):
-        model.Add(T[m] <= C)
+        model.add(T[m] <= C)
     arcs: list[tuple[int, int, Any]] = []
     node = lambda m: 1 + k_n + m  # noqa: E731
     unused = []
     for k in range(k_n):
-        arcs.append((0, 1 + k, model.NewConstant(1)))
-        u = model.NewBoolVar(f"idle{k}")
+        arcs.append((0, 1 + k, model.new_constant(1)))
+        u = model.new_bool_var(f"idle{k}")
         unused.append(u)
         arcs.append((1 + k, 0, u))
     x_start: dict[tuple[int, int], Any] = {}
     for k, j in p.start_arcs:
-        lit = model.NewBoolVar(f"xs{k}_{j}")
+        lit = model.new_bool_var(f"xs{k}_{j}")
         x_start[k, j] = lit
         arcs.append((1 + k, node(j), lit))
         _leg(model, lit, T[j], 0, p.s_cost[k][j], p.s_via[k][j], p.dd[j], r[j])
         if a.d_minus[j] <= p.stock[k] <= p.cap - a.d_plus[j]:
             enf = [lit] if r[j] is None else [lit, r[j].Not()]
-            model.Add(q[j] == p.stock[k]).OnlyEnforceIf(enf)
+            model.add(q[j] == p.stock[k]).only_enforce_if(enf)
         else:
             assert r[j] is not None  # prepare() keeps such an arc only with resupply points
-            model.AddImplication(lit, r[j])
+            model.add_implication(lit, r[j])
     x: dict[tuple[int, int], Any] = {}
     for idx, (i, j) in enumerate(p.arcs):
         if idx % 256 == 0:
             dl.check()
-        lit = model.NewBoolVar(f"x{i}_{j}")
+        lit = model.new_bool_var(f"x{i}_{j}")
         x[i, j] = lit
         arcs.append((node(i), node(j), lit))
         _leg(model, lit, T[j], T[i], p.cost[i][j], p.via[i][j], p.dd[j], r[j])
         enf = [lit] if r[j] is None else [lit, r[j].Not()]
-        model.Add(q[j] == q[i] - a.d_minus[i]).OnlyEnforceIf(enf)
+        model.add(q[j] == q[i] - a.d_minus[i]).only_enforce_if(enf)
     for m in range(n):
-        arcs.append((node(m), 0, model.NewBoolVar(f"end{m}")))
-    model.AddMultipleCircuit(arcs)
+        arcs.append((node(m), 0, model.new_bool_var(f"end{m}")))
+    model.add_multiple_circuit(arcs)
     _redundant(model, p, C, x_start, x, r, unused)
     return _Vars(T, S, q, r, C, x_start, x, unused)
 
@@ -132,14 +133,14 @@ def _redundant(
     work = [p.s_cost[k][j] * lit for (k, j), lit in x_start.items()]
     work += [p.cost[i][j] * lit for (i, j), lit in x.items()]
     work += [p.min_extra[m] * r[m] for m in range(p.n) if r[m] is not None and p.min_extra[m]]
-    model.Add(p.k * C >= sum(work) + sum(p.dd))
+    model.add(p.k * C >= sum(work) + sum(p.dd))
     for group in p.groups:
         for k1, k2 in itertools.pairwise(group):
             # idle AGVs last; otherwise the first tasks increase along the group
-            model.AddImplication(unused[k1], unused[k2])
+            model.add_implication(unused[k1], unused[k2])
             f1 = sum((j + 1) * lit for (k, j), lit in x_start.items() if k == k1)
             f2 = sum((j + 1) * lit for (k, j), lit in x_start.items() if k == k2)
-            model.Add(f1 < f2).OnlyEnforceIf(unused[k2].Not())
+            model.add(f1 < f2).only_enforce_if(unused[k2].Not())
 
 
 def _hint(model: cp_model.CpModel, p: Prep, v: _Vars) -> None:
@@ -147,34 +148,35 @@ def _hint(model: cp_model.CpModel, p: Prep, v: _Vars) -> None:
         return
     h = schedule_values(p, p.incumbent.schedule)
     for m in range(p.n):
-        model.AddHint(v.T[m], h["T"][m])
-        model.AddHint(v.S[m], h["S"][m])
-        model.AddHint(v.q[m], h["q"][m])
-        if v.r[m] is not None:
-            model.AddHint(v.r[m], int(h["r"][m]))
-    model.AddHint(v.C, h["C"])
+        model.add_hint(v.T[m], h["T"][m])
+        model.add_hint(v.S[m], h["S"][m])
+        model.add_hint(v.q[m], h["q"][m])
+        r_m = v.r[m]
+        if r_m is not None:
+            model.add_hint(r_m, int(h["r"][m]))
+    model.add_hint(v.C, h["C"])
     for (k, j), lit in v.x_start.items():
-        model.AddHint(lit, int(h["first"].get(k) == j))
+        model.add_hint(lit, int(h["first"].get(k) == j))
     for (i, j), lit in v.x.items():
-        model.AddHint(lit, int(h["succ"].get(i) == j))
+        model.add_hint(lit, int(h["succ"].get(i) == j))
     for k, u in enumerate(v.unused):
-        model.AddHint(u, int(k not in h["first"]))
+        model.add_hint(u, int(k not in h["first"]))
 
 
 def _extract(solver: cp_model.CpSolver, p: Prep, v: _Vars) -> Any:
-    succ = {i: j for (i, j), lit in v.x.items() if solver.BooleanValue(lit)}
+    succ = {i: j for (i, j), lit in v.x.items() if solver.boolean_value(lit)}
     seqs: list[list[int]] = []
     for k in range(p.k):
-        first = [j for (kk, j), lit in v.x_start.items() if kk == k and solver.BooleanValue(lit)]
+        first = [j for (kk, j), lit in v.x_start.items() if kk == k and solver.boolean_value(lit)]
         seq = []
         cur = first[0] if first else None
         while cur is not None:
             seq.append(cur)
             cur = succ.get(cur)
         seqs.append(seq)
-    resupplied = {m for m in range(p.n) if v.r[m] is not None and solver.BooleanValue(v.r[m])}
+    resupplied = {m for m, r in enumerate(v.r) if r is not None and solver.boolean_value(r)}
     orders = {
-        s: sorted(ms, key=lambda m: (solver.Value(v.S[m]), m)) for s, ms in p.stations.items()
+        s: sorted(ms, key=lambda m: (solver.value(v.S[m]), m)) for s, ms in p.stations.items()
     }
     return plan_from_decisions(p.inst, seqs, resupplied, orders)
 
@@ -184,7 +186,7 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
     dl = Deadline.start(params.time_limit)
     if inst.n_tasks == 0:
         return empty_result(METHOD, inst, dl)
-    p = prepare(inst, params.warm_start)
+    p = prepare(inst, params.warm_start, polish_budget(params.time_limit))
     if p.infeasible is not None:
         return infeasible_result(METHOD, p.infeasible, dl, {"proof": "time windows"})
     model = cp_model.CpModel()
@@ -203,19 +205,19 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
             "time limit reached while building the model",
         )
     _hint(model, p, v)
-    model.Minimize(v.C)
+    model.minimize(v.C)
     solver = cp_model.CpSolver()
     prm = solver.parameters
     prm.max_time_in_seconds = max(0.05, dl.remaining())
     prm.num_workers = params.threads
     prm.log_search_progress = params.log
     prm.log_to_stdout = params.log
-    status = solver.Solve(model)
+    status = solver.solve(model)
     stats: dict[str, Any] = {
-        "solver_status": solver.StatusName(status),
-        "branches": solver.NumBranches(),
-        "conflicts": solver.NumConflicts(),
-        "solver_wall_s": solver.WallTime(),
+        "solver_status": solver.status_name(status),
+        "branches": solver.num_branches,
+        "conflicts": solver.num_conflicts,
+        "solver_wall_s": solver.wall_time,
         "n_arcs": len(v.x) + len(v.x_start),
         "threads": params.threads,
     }
@@ -234,10 +236,10 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
             dl,
             plan,
             status == cp_model.OPTIMAL,
-            solver.ObjectiveValue(),
-            solver.BestObjectiveBound(),
+            solver.objective_value,
+            solver.best_objective_bound,
             stats,
         )
     if status == cp_model.MODEL_INVALID:
-        raise RuntimeError(f"CP-SAT model invalid: {model.Validate()}")
-    return build_result(METHOD, p, dl, None, False, None, solver.BestObjectiveBound(), stats)
+        raise RuntimeError(f"CP-SAT model invalid: {model.validate()}")
+    return build_result(METHOD, p, dl, None, False, None, solver.best_objective_bound, stats)

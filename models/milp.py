@@ -21,7 +21,6 @@ from pyomo.contrib.appsi.solvers import Highs
 from instances.model import Instance
 from instances.result import Result
 from models.common import (
-    EPS,
     BuildTimeout,
     Deadline,
     Prep,
@@ -29,6 +28,7 @@ from models.common import (
     empty_result,
     infeasible_result,
     plan_from_decisions,
+    polish_budget,
     prepare,
     schedule_values,
 )
@@ -81,11 +81,13 @@ def _routing(m: pyo.ConcreteModel, p: Prep) -> None:
         into[j].append(m.xs[k, j])
         first[k].append(m.xs[k, j])
     m.c_in = pyo.Constraint(m.N, rule=lambda _, j: sum(into[j]) == 1)
-    m.c_out = pyo.Constraint(m.N, rule=lambda _, i: sum(out[i]) <= 1 if out[i] else
-                             pyo.Constraint.Skip)
+    m.c_out = pyo.Constraint(
+        m.N, rule=lambda _, i: sum(out[i]) <= 1 if out[i] else pyo.Constraint.Skip
+    )
     m.K = pyo.RangeSet(0, p.k - 1)
-    m.c_first = pyo.Constraint(m.K, rule=lambda _, k: sum(first[k]) <= 1 if first[k] else
-                               pyo.Constraint.Skip)
+    m.c_first = pyo.Constraint(
+        m.K, rule=lambda _, k: sum(first[k]) <= 1 if first[k] else pyo.Constraint.Skip
+    )
     m.c_mtz = pyo.Constraint(m.Z, rule=lambda _, i, j: m.u[j] >= m.u[i] + 1 - n * (1 - m.x[i, j]))
     # identical AGVs: idle ones last, else first tasks increase along the group
     rows = []
@@ -107,9 +109,13 @@ def _timing(m: pyo.ConcreteModel, p: Prep, dl: Deadline) -> None:
     est_t[j]``; from a start: ``T_j >= (s + dd_j + (sv - s) r_j) - M (1 - xs_kj)``."""
     a = p.inst.arrays
     m.c_proc = pyo.Constraint(m.N, rule=lambda _, j: m.T[j] >= m.S[j] + a.t_p[j] + p.dd[j])
-    m.c_up = pyo.Constraint(m.N, rule=lambda _, j: m.S[j] >= m.T[a.upstream[j]]
-                            if a.upstream[j] >= 0 else pyo.Constraint.Skip)
-    m.c_mk = pyo.Constraint(m.N, rule=lambda _, j: m.C >= m.T[j])
+    m.c_up = pyo.Constraint(
+        m.N,
+        rule=lambda _, j: (
+            m.S[j] >= m.T[a.upstream[j]] if a.upstream[j] >= 0 else pyo.Constraint.Skip
+        ),
+    )
+    m.c_mk = pyo.Constraint(m.N, rule=lambda _, j: m.T[j] <= m.C)
     m.c_arc = pyo.ConstraintList()
     for idx, (i, j) in enumerate(p.arcs):
         if idx % 256 == 0:
@@ -137,7 +143,9 @@ def _stock(m: pyo.ConcreteModel, p: Prep, dl: Deadline) -> None:
     a = p.inst.arrays
     hi = [p.cap - a.d_plus[j] for j in range(p.n)]
     lo = a.d_minus
-    m.c_res = pyo.Constraint(m.N, rule=lambda _, j: m.q[j] >= hi[j] - (hi[j] - lo[j]) * (1 - m.r[j]))
+    m.c_res = pyo.Constraint(
+        m.N, rule=lambda _, j: m.q[j] >= hi[j] - (hi[j] - lo[j]) * (1 - m.r[j])
+    )
     m.c_q = pyo.ConstraintList()
     for idx, (i, j) in enumerate(p.arcs):
         if idx % 256 == 0:
@@ -158,7 +166,21 @@ def _stock(m: pyo.ConcreteModel, p: Prep, dl: Deadline) -> None:
 
 
 def _bounds(m: pyo.ConcreteModel, p: Prep) -> None:
-    """Total route length ``<= K C`` (the work bound, with the arcs chosen)."""
+    """Valid inequalities that tighten the LP relaxation:
+
+    * ``T_j >= sum_i (est_t[i] + c_ij + dd_j) x_ij + sum_k (s_kj + dd_j) xs_kj`` (j has exactly
+      one predecessor, which ends no earlier than its window opens);
+    * total route length ``<= K C`` (the work bound, with the arcs chosen).
+
+    (``C >= T_i + sum_j (c_ij + dd_j) x_ij`` and ``x_ij + x_ji <= 1`` were tried and did not
+    pay off on the small set.)
+    """
+    into: dict[int, list[Any]] = {j: [] for j in range(p.n)}
+    for i, j in p.arcs:
+        into[j].append((p.est_t[i] + p.cost[i][j] + p.dd[j]) * m.x[i, j])
+    for k, j in p.start_arcs:
+        into[j].append((p.s_cost[k][j] + p.dd[j]) * m.xs[k, j])
+    m.c_pred = pyo.Constraint(m.N, rule=lambda _, j: m.T[j] >= sum(into[j]))
     work = sum(p.s_cost[k][j] * m.xs[k, j] for k, j in p.start_arcs)
     work += sum(p.cost[i][j] * m.x[i, j] for i, j in p.arcs)
     work += sum(p.min_extra[j] * m.r[j] for j in range(p.n) if p.min_extra[j])
@@ -218,8 +240,10 @@ def _extract(m: pyo.ConcreteModel, p: Prep) -> Any:
     for s, ms in p.stations.items():
         before = {(i, j): on(m.o[i, j]) for i, j in itertools.combinations(sorted(ms), 2)}
         # rank by how many station mates go after each task (a total order by the o variables)
-        key = {t: -sum(before.get((t, u), False) or not before.get((u, t), True)
-                       for u in ms if u != t) for t in ms}
+        key = {
+            t: -sum(before.get((t, u), False) or not before.get((u, t), True) for u in ms if u != t)
+            for t in ms
+        }
         orders[s] = sorted(ms, key=lambda t: (key[t], t))
     return plan_from_decisions(p.inst, seqs, resupplied, orders)
 
@@ -236,16 +260,27 @@ def _use_threads(threads: int) -> None:
 
 def _solver(params: ExactParams, warm: bool) -> Highs:
     opt = Highs()
-    for flag in ("check_for_new_or_removed_constraints", "check_for_new_or_removed_vars",
-                 "check_for_new_or_removed_params", "check_for_new_objective",
-                 "update_constraints", "update_vars", "update_params", "update_named_expressions"):
+    for flag in (
+        "check_for_new_or_removed_constraints",
+        "check_for_new_or_removed_vars",
+        "check_for_new_or_removed_params",
+        "check_for_new_objective",
+        "update_constraints",
+        "update_vars",
+        "update_params",
+        "update_named_expressions",
+    ):
         setattr(opt.update_config, flag, False)  # the model does not change after set_instance
     opt.config.stream_solver = params.log
     opt.config.load_solution = False
     opt.config.warmstart = warm
     # the objective is integral at every vertex with integral times: a gap below 1 proves it
-    opt.highs_options = {"threads": params.threads, "mip_abs_gap": 1 - 1e-4,
-                         "mip_rel_gap": 0.0, "random_seed": 0}
+    opt.highs_options = {
+        "threads": params.threads,
+        "mip_abs_gap": 1 - 1e-4,
+        "mip_rel_gap": 0.0,
+        "random_seed": 0,
+    }
     return opt
 
 
@@ -254,45 +289,86 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
     dl = Deadline.start(params.time_limit)
     if inst.n_tasks == 0:
         return empty_result(METHOD, inst, dl)
-    p = prepare(inst, params.warm_start)
+    p = prepare(inst, params.warm_start, polish_budget(params.time_limit))
     if p.infeasible is not None:
         return infeasible_result(METHOD, p.infeasible, dl, {"proof": "time windows"})
     predicted = (len(p.arcs) + len(p.start_arcs)) * SECONDS_PER_ARC * (1 + TRANSFER_FACTOR)
     if predicted > dl.remaining():
-        return build_result(METHOD, p, dl, None, False, None, None,
-                            {"build": "skipped", "predicted_build_s": round(predicted, 2)},
-                            f"model too large for the time limit (about {predicted:.0f} s to "
-                            "build and pass to HiGHS)")
+        return build_result(
+            METHOD,
+            p,
+            dl,
+            None,
+            False,
+            None,
+            None,
+            {"build": "skipped", "predicted_build_s": round(predicted, 2)},
+            f"model too large for the time limit (about {predicted:.0f} s to "
+            "build and pass to HiGHS)",
+        )
     try:
         m = build(p, dl)
     except BuildTimeout:
-        return build_result(METHOD, p, dl, None, False, None, None,
-                            {"build": "timeout"}, "time limit reached while building the model")
+        return build_result(
+            METHOD,
+            p,
+            dl,
+            None,
+            False,
+            None,
+            None,
+            {"build": "timeout"},
+            "time limit reached while building the model",
+        )
     warm = _warm(m, p)
     build_s = dl.elapsed()
     if dl.remaining() < TRANSFER_FACTOR * build_s:  # handing the model to HiGHS would overrun
-        return build_result(METHOD, p, dl, None, False, None, None,
-                            {"build": "timeout", "build_s": round(build_s, 4)},
-                            "time limit too short to pass the model to HiGHS")
+        return build_result(
+            METHOD,
+            p,
+            dl,
+            None,
+            False,
+            None,
+            None,
+            {"build": "timeout", "build_s": round(build_s, 4)},
+            "time limit too short to pass the model to HiGHS",
+        )
     _use_threads(params.threads)
     opt = _solver(params, warm)
     opt.set_instance(m)  # Pyomo -> HiGHS now, so that HiGHS gets only the time that is left
     if dl.remaining() <= 0.05:
-        return build_result(METHOD, p, dl, None, False, None, None,
-                            {"build": "timeout", "build_s": round(build_s, 4)},
-                            "time limit reached while passing the model to HiGHS")
+        return build_result(
+            METHOD,
+            p,
+            dl,
+            None,
+            False,
+            None,
+            None,
+            {"build": "timeout", "build_s": round(build_s, 4)},
+            "time limit reached while passing the model to HiGHS",
+        )
     opt.config.time_limit = dl.remaining()
     res = opt.solve(m)
     tc = res.termination_condition
     stats: dict[str, Any] = {
-        "solver_status": str(tc.name), "n_vars": m.nvariables(),
-        "n_constraints": m.nconstraints(), "threads": params.threads,
-        "interface": "appsi_highs", "warm_start_passed": warm, "build_s": round(build_s, 4),
+        "solver_status": str(tc.name),
+        "n_vars": m.nvariables(),
+        "n_constraints": m.nconstraints(),
+        "threads": params.threads,
+        "interface": "appsi_highs",
+        "warm_start_passed": warm,
+        "build_s": round(build_s, 4),
         **_highs_info(opt),
     }
     if tc == TerminationCondition.infeasible:
-        return infeasible_result(METHOD, "HiGHS proved that no plan meets every deadline + tau "
-                                 "and stock limit", dl, stats)
+        return infeasible_result(
+            METHOD,
+            "HiGHS proved that no plan meets every deadline + tau and stock limit",
+            dl,
+            stats,
+        )
     bound = res.best_objective_bound
     bound = None if bound is None or not math.isfinite(bound) else float(bound)
     objective = res.best_feasible_objective
@@ -310,5 +386,9 @@ def _highs_info(opt: Highs) -> dict[str, Any]:
     if h is None:
         return {}
     info = h.getInfo()
-    return {"nodes": int(info.mip_node_count), "simplex_iterations": int(info.simplex_iteration_count),
-            "highs_gap": float(info.mip_gap), "highs_runtime_s": float(h.getRunTime())}
+    return {
+        "nodes": int(info.mip_node_count),
+        "simplex_iterations": int(info.simplex_iteration_count),
+        "highs_gap": float(info.mip_gap),
+        "highs_runtime_s": float(h.getRunTime()),
+    }

@@ -40,8 +40,9 @@ def check_result(inst: Instance, res: Result) -> None:
 
 def squeeze_last_stage(inst: Instance, latest: int) -> Instance:
     """Every line must end by ``latest`` (no slack); earlier stages keep their deadlines."""
-    tasks = tuple(replace(t, deadline=latest, tau=0) if t.downstream is None else t
-                  for t in inst.tasks)
+    tasks = tuple(
+        replace(t, deadline=latest, tau=0) if t.downstream is None else t for t in inst.tasks
+    )
     return replace(inst, tasks=tasks)
 
 

@@ -15,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from instances.evaluate import estimated_makespan
+from instances.generate import generate
 from instances.model import Instance
 from models.common import plan_from_decisions
 from models.cpsat import solve_cpsat
@@ -22,7 +23,6 @@ from models.milp import solve_milp
 from models.params import ExactParams
 from tests.models.conftest import check_result
 from tests.strategies import small_configs
-from instances.generate import generate
 
 
 def _partitions(tasks: list[int], k: int) -> list[list[list[int]]]:
@@ -31,7 +31,7 @@ def _partitions(tasks: list[int], k: int) -> list[list[list[int]]]:
     for perm in itertools.permutations(tasks):
         for cuts in itertools.combinations_with_replacement(range(len(tasks) + 1), k - 1):
             bounds = (0, *cuts, len(tasks))
-            out.append([list(perm[bounds[i]:bounds[i + 1]]) for i in range(k)])
+            out.append([list(perm[bounds[i] : bounds[i + 1]]) for i in range(k)])
     return out
 
 
@@ -48,7 +48,9 @@ def brute_force(inst: Instance) -> int | None:
     for seqs in _partitions(tasks, inst.n_agents):
         for resupplied in res_sets:
             for combo in itertools.product(*orders):
-                plan = plan_from_decisions(inst, seqs, resupplied, dict(zip(stations, combo)))
+                plan = plan_from_decisions(
+                    inst, seqs, resupplied, dict(zip(stations, combo, strict=True))
+                )
                 ms, ok = estimated_makespan(inst, plan)
                 if ok and (best is None or ms < best):
                     best = ms

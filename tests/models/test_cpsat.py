@@ -73,8 +73,10 @@ def test_infeasible_found_by_search() -> None:
 
 def _identical_fleet(inst: Instance) -> Instance:
     a0 = inst.agents[0]
-    agents = tuple(Agent(id=k, start=a0.start, stock=a0.stock, capacity=a0.capacity)
-                   for k in range(inst.n_agents))
+    agents = tuple(
+        Agent(id=k, start=a0.start, stock=a0.stock, capacity=a0.capacity)
+        for k in range(inst.n_agents)
+    )
     return inst.with_agents(agents)
 
 
@@ -115,8 +117,16 @@ def test_mixed_capacities_rejected() -> None:
         solve_cpsat(inst.with_agents(agents), P)
 
 
-@pytest.mark.parametrize("bad", [dict(time_limit=0), dict(time_limit=float("nan")),
-                                 dict(threads=0), dict(threads=1.5), dict(log="yes")])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        dict(time_limit=0),
+        dict(time_limit=float("nan")),
+        dict(threads=0),
+        dict(threads=1.5),
+        dict(log="yes"),
+    ],
+)
 def test_params_check_themselves(bad: dict[str, object]) -> None:
     with pytest.raises(InputError):
         ExactParams(**bad)  # type: ignore[arg-type]
