@@ -117,8 +117,8 @@ def test_networkx_astar_50x50(benchmark: Any, world: Any) -> None:
     benchmark(lambda: run(*next(it)))
 
 
-def side_by_side(repeat: int = 3) -> dict[str, float]:
-    """Median ms per plan of each variant, measured interleaved in one process."""
+def side_by_side(repeat: int = 3) -> dict[str, tuple[float, float]]:
+    """(median, p95) ms per plan of each variant, measured interleaved in one process."""
     grid, pen, queries = setup(threshold=2)
     _, dense, _ = setup(threshold=1)
     for _, b in queries:
@@ -140,16 +140,27 @@ def side_by_side(repeat: int = 3) -> dict[str, float]:
                 t0 = time.perf_counter()
                 fn(a, b)
                 times[name].append(time.perf_counter() - t0)
-    return {k: 1000 * statistics.median(v) for k, v in times.items()}
+    return {
+        k: (1000 * statistics.median(v), 1000 * statistics.quantiles(v, n=20)[-1])
+        for k, v in times.items()
+    }
 
 
 if __name__ == "__main__":
     for thr in (2, 1):
         _, pen, _ = setup(threshold=thr)
         print(f"50x50 aisles, {N_ROUTES} routes, load >= {thr}: {len(pen)} penalised states")
+    grid, pen, queries = setup(threshold=2)
+    planner = SpaceTimeAStar(grid, 10, 32, "manhattan")
+    exp = [planner.plan(a, 0, frozenset({b}), pen).expanded for a, b in queries]
+    dist = [grid.distance_field(frozenset({b}))[a] for a, b in queries]
+    print(
+        f"queries: median distance {statistics.median(dist)}, median expansions "
+        f"(congested, manhattan) {statistics.median(exp)}, max {max(exp)}"
+    )
     res = side_by_side()
-    ref = res["networkx.astar_path (static)"]
-    print("| variant | median ms/plan | ratio to networkx |")
-    print("|---|---|---|")
-    for k, v in res.items():
-        print(f"| {k} | {v:.3f} | {v / ref:.2f} |")
+    ref = res["networkx.astar_path (static)"][0]
+    print("| variant | median ms/plan | p95 ms | median ratio to networkx |")
+    print("|---|---|---|---|")
+    for k, (med, p95) in res.items():
+        print(f"| {k} | {med:.3f} | {p95:.3f} | {med / ref:.2f} |")
