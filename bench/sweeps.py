@@ -120,6 +120,7 @@ def expand(sweep: Sweep) -> list[RunSpec]:
 PAPER_K = (2, 5, 10, 20, 30, 40, 50, 60)
 FIG5_K = (2, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 80, 100)
 SEEDS = (0, 1, 2, 3, 4)
+QUICK_SEEDS = (0, 1)
 
 # Task assignment inside the episodes. ``greedy`` (the default of the figure sweeps) is
 # deterministic and cheap. ``sa`` runs SA/LNS at every batch release; it is deterministic only
@@ -288,7 +289,7 @@ def fig4(quick: bool, mrta: str = "greedy") -> Sweep:
 
 
 def fig5(quick: bool, mrta: str = "greedy") -> Sweep:
-    ks = (2, 10, 30, 60) if quick else FIG5_K
+    ks = (2, 5, 10, 20, 30, 40, 60, 100) if quick else FIG5_K
     schemes = tuple(SCHEMES)
     return Sweep(
         name="fig5",
@@ -302,7 +303,7 @@ def fig5(quick: bool, mrta: str = "greedy") -> Sweep:
                     Axis("scheme", schemes, variants=SCHEMES),
                     Axis("K", ks, paths=("instance.agents",)),
                 ),
-                seeds=(0,) if quick else SEEDS,
+                seeds=QUICK_SEEDS if quick else SEEDS,
             ),
         ),
         metrics=("makespan", "failed", "collisions", "congestion_events", "replans", "runtime_s"),
@@ -317,8 +318,8 @@ def _comm_channel(quick: bool, mrta: str, c: int, s: int, d: int) -> dict[str, A
 
 
 def fig6(quick: bool, mrta: str = "greedy") -> Sweep:
-    ds = (1, 5, 25, 50) if quick else (1, 2, 5, 10, 15, 20, 25, 30, 40, 50)
-    seeds = (0,) if quick else SEEDS
+    ds = (1, 5, 10, 25, 50) if quick else (1, 2, 5, 10, 15, 20, 25, 30, 40, 50)
+    seeds = QUICK_SEEDS if quick else SEEDS
     base = _comm_channel(quick, mrta, 1, 1, 1)
     base["instance"]["agents"] = 60
     ref = {"instance": {**_paper(quick), "agents": 60}, "sim": _sim(quick, mrta)}
@@ -358,7 +359,7 @@ def fig7(quick: bool, mrta: str = "greedy") -> Sweep:
                     Axis("S", ss, paths=("sim.channel.S",)),
                     Axis("K", ks, paths=("instance.agents",)),
                 ),
-                seeds=(0,) if quick else SEEDS,
+                seeds=QUICK_SEEDS if quick else SEEDS,
                 point={"scheme": "comm"},
             ),
         ),
@@ -382,7 +383,7 @@ def fig8(quick: bool, mrta: str = "greedy") -> Sweep:
                     Axis("C", cs, paths=("sim.channel.C",)),
                     Axis("K", ks, paths=("instance.agents",)),
                 ),
-                seeds=(0,) if quick else SEEDS,
+                seeds=QUICK_SEEDS if quick else SEEDS,
                 point={"scheme": "comm"},
             ),
         ),
