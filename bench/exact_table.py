@@ -2,6 +2,7 @@
 
     python -m bench.exact_table                       # the shipped small set, both models
     python -m bench.exact_table --threads 2 -o table.md
+    python -m bench.exact_table --lines 8 10 --agents 2 3 --seeds 0 1   # generated, harder
 
 Each instance is solved once per model with the given limits; the table gives status,
 makespan, bound and wall time, the greedy makespan and whether the proven optima agree.
@@ -13,10 +14,13 @@ import argparse
 import json
 import platform
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
+from instances.generate import config_for, generate
 from instances.greedy import solve_greedy
 from instances.io import load_instance
+from instances.model import Instance
 from instances.result import Result
 from models.cpsat import solve_cpsat
 from models.milp import solve_milp
@@ -34,6 +38,18 @@ def _files(set_dir: Path) -> list[Path]:
     return sorted(set_dir.glob("*.json"))
 
 
+def _instances(args: argparse.Namespace) -> Iterator[tuple[str, Instance]]:
+    if not args.lines:
+        for path in _files(args.set_dir):
+            yield path.stem, load_instance(path)
+        return
+    for lines in args.lines:
+        for k in args.agents:
+            for seed in args.seeds:
+                inst = generate(config_for("small", agents=k, lines=lines, seed=seed))
+                yield f"small-s{seed}-k{k}-m{inst.n_tasks} (generated)", inst
+
+
 def _cell(r: Result) -> str:
     bound = "-" if r.bound is None else f"{r.bound:g}"
     return f"{r.status} | {r.makespan} | {bound} | {r.runtime_s:.2f}"
@@ -45,6 +61,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=1, help="solver threads")
     ap.add_argument("--cpsat-limit", type=float, default=10.0, help="CP-SAT time limit (s)")
     ap.add_argument("--milp-limit", type=float, default=60.0, help="MILP time limit (s)")
+    ap.add_argument(
+        "--lines",
+        type=int,
+        nargs="*",
+        help="generate the small preset with these "
+        "line counts (2 tasks each) instead of reading --set-dir",
+    )
+    ap.add_argument("--agents", type=int, nargs="*", default=[2, 3, 4], help="K values (generated)")
+    ap.add_argument("--seeds", type=int, nargs="*", default=[0, 1], help="seeds (generated)")
     ap.add_argument("-o", "--output", type=Path, help="also write the table to this file")
     args = ap.parse_args(argv)
     rows = [
@@ -53,8 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     worst = {"cpsat": 0.0, "milp": 0.0}
-    for path in _files(args.set_dir):
-        inst = load_instance(path)
+    for name, inst in _instances(args):
         g = solve_greedy(inst)
         a = solve_cpsat(inst, ExactParams(time_limit=args.cpsat_limit, threads=args.threads))
         b = solve_milp(inst, ExactParams(time_limit=args.milp_limit, threads=args.threads))
@@ -62,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         worst["milp"] = max(worst["milp"], b.runtime_s)
         agree = "yes" if a.status == b.status == "optimal" and a.makespan == b.makespan else "NO"
         rows.append(
-            f"| {path.stem} | {inst.n_agents} | {inst.n_tasks} | {g.makespan} | "
+            f"| {name} | {inst.n_agents} | {inst.n_tasks} | {g.makespan} | "
             f"{_cell(a)} | {_cell(b)} | {agree} |"
         )
         print(rows[-1], file=sys.stderr, flush=True)

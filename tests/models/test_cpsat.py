@@ -149,3 +149,26 @@ def test_threads_and_log(capfd: pytest.CaptureFixture[str]) -> None:
     res = solve_cpsat(inst, ExactParams(time_limit=5, threads=2, log=True))
     assert res.status == "optimal" and res.stats["threads"] == 2
     assert "CP-SAT" in capfd.readouterr().out
+
+
+def test_no_incumbent_at_the_limit_is_timeout() -> None:
+    from models.common import Deadline, build_result, prepare
+
+    inst = small(2, 2, seed=0)
+    prep = replace(prepare(inst, None), incumbent=None)
+    res = build_result("cpsat", prep, Deadline.start(1.0), None, False, None, None, {})
+    assert res.status == "timeout" and res.plan is None and res.makespan is None
+    assert res.bound == prep.lb and "time limit" in res.message
+
+
+def test_polished_incumbent_is_feasible_and_no_worse() -> None:
+    from instances.greedy import greedy_plan
+    from models.common import Incumbent, polish
+
+    inst = small(2, 6, seed=0)
+    plan = greedy_plan(inst)
+    inc = Incumbent(plan, evaluate(inst, plan), "greedy")
+    out = polish(inst, inc, 1.0)
+    again = evaluate(inst, out.plan)
+    assert again.feasible and again.makespan == out.schedule.makespan
+    assert out.schedule.makespan <= inc.schedule.makespan
