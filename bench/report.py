@@ -188,7 +188,7 @@ def markdown(data: SweepData) -> str:
             fmt(r[f"{m}_mean"], r[f"{m}_ci95"], int(r[f"{m}_n"])) for m in metrics
         ]
         lines.append("| " + " | ".join([*cells, str(n)]) + " |")
-    pivot = pivot_markdown(data)
+    pivot = pivot_markdown(data) or gap_markdown(data)
     return "\n".join(lines) + "\n" + (f"\n{pivot}" if pivot else "")
 
 
@@ -682,9 +682,9 @@ def reproduction_markdown(datas: dict[str, SweepData]) -> str:
     ]
     for c in claims:
         lines.append(f"| {c.figure} | {c.claim} | {c.paper} | {c.ours} | {c.verdict} | {c.how} |")
-    for name in ("fig5", "fig6", "fig7", "fig8"):
+    for name in ("gap", "fig5", "fig6", "fig7", "fig8"):
         d = datas.get(name)
-        pivot = pivot_markdown(d) if d is not None else ""
+        pivot = (pivot_markdown(d) or gap_markdown(d)) if d is not None else ""
         if pivot and d is not None:
             lines += [
                 "",
@@ -751,3 +751,56 @@ def pivot_markdown(data: SweepData, metric: str = "makespan") -> str:
                 )
                 lines.append(f"\nReference without a channel: {ref} = {v}.")
     return "\n".join(lines) + "\n"
+
+
+_GAP_COLS: tuple[tuple[str, str, str], ...] = (  # header, metric, kind (n: number, p: percent)
+    ("K", "n_agents", "n"),
+    ("tasks", "n_tasks", "n"),
+    ("W* CP-SAT", "cpsat_makespan", "n"),
+    ("CP-SAT s", "cpsat_time_s", "n"),
+    ("W* MILP", "milp_makespan", "n"),
+    ("MILP s", "milp_time_s", "n"),
+    ("greedy gap", "greedy_gap", "p"),
+    ("SA/LNS gap", "sa_gap", "p"),
+    ("sim uncontrolled", "sim_uncontrolled_makespan", "n"),
+    ("sim local", "sim_local_makespan", "n"),
+    ("sim comm", "sim_comm_makespan", "n"),
+    ("sim comm, exact plan", "sim_comm_exact_makespan", "n"),
+)
+
+
+def gap_markdown(data: SweepData) -> str:
+    """The gap table: optimum and solve times, estimated gaps (W - W*) / W* in %, then the
+    simulated makespans; means ± 95% CI over the heuristic seeds. Summary line at the end."""
+    t = data.table
+    if data.sweep.figure != "gap" or not len(t):
+        return ""
+    lines = [
+        "| instance | " + " | ".join(h for h, _, _ in _GAP_COLS) + " |",
+        "|" + "---|" * (len(_GAP_COLS) + 1),
+    ]
+    for _, r in t.iterrows():
+        cells = []
+        for _, m, kind in _GAP_COLS:
+            mean, ci, n = r.get(f"{m}_mean"), r.get(f"{m}_ci95", 0.0), int(r.get(f"{m}_n", 0))
+            if kind == "p" and n:
+                cells.append(f"{100 * mean:.1f}%" + (f" ± {100 * ci:.1f}" if ci >= 5e-4 else ""))
+            else:
+                cells.append(fmt(mean, ci, n))
+        lines.append(f"| {str(r['instance']).removeprefix('small-')} | " + " | ".join(cells) + " |")
+    summary = []
+    for label, m in (("greedy", "greedy_gap"), ("SA/LNS", "sa_gap")):
+        if f"{m}_mean" in t and t[f"{m}_n"].sum() > 0:
+            v = t[f"{m}_mean"].dropna()
+            summary.append(f"{label} gap median {100 * v.median():.1f}%, max {100 * v.max():.1f}%")
+    opt = t.get("cpsat_makespan_mean")
+    for label, m in (
+        ("uncontrolled", "sim_uncontrolled_makespan"),
+        ("local", "sim_local_makespan"),
+        ("comm", "sim_comm_makespan"),
+        ("comm with the exact plan", "sim_comm_exact_makespan"),
+    ):
+        if opt is not None and f"{m}_mean" in t and t[f"{m}_n"].sum() > 0:
+            ratio = (t[f"{m}_mean"] / opt).dropna()
+            summary.append(f"simulated {label} / W* mean {ratio.mean():.2f}")
+    return "\n".join(lines) + "\n\n" + "; ".join(summary) + ".\n"
