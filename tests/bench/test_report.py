@@ -110,3 +110,25 @@ def test_failed_runs_are_excluded_from_means(tmp_path: Path) -> None:
     assert data is not None
     assert set(data.table["makespan_mean"]) == {10.0}
     assert data.table["makespan_n"].sum() == len(specs) // 2
+
+
+def test_gap_table_shows_optimum_and_gaps(tmp_path: Path) -> None:
+    from bench.report import gap_markdown
+
+    sweep = get_sweep("gap", quick=True)
+    specs = expand(sweep)
+    with Store(tmp_path / "g.sqlite") as st:
+        st.register(sweep.name, sweep.variant, [(s.key, s.point) for s in specs])
+        for s in specs:
+            if s.config["stage"] == "exact":
+                m = {"cpsat_makespan": 40, "milp_makespan": 40, "cpsat_time_s": 0.5}
+            else:
+                m = {"greedy_gap": 0.1, "sa_gap": 0.0, "sim_comm_makespan": 60}
+            st.record(s.kind, s.config, s.seed, Outcome(s.key, "done", m, None, "h", 0, 1), "t")
+        data = sweep_data(st, "gap")
+    assert data is not None
+    md = gap_markdown(data)
+    rows = [line for line in md.splitlines() if line.startswith("| ") and "instance" not in line]
+    assert len(rows) == len({s.point["instance"] for s in specs}) == 4
+    assert all("| 40 |" in r and "10.0%" in r and "0.0%" in r for r in rows)
+    assert "greedy gap median 10.0%" in md and "simulated comm / W* mean 1.50" in md

@@ -105,3 +105,29 @@ def test_dask_local_cluster_matches_local_pool(tmp_path: Path) -> None:
         dask = _results(sd)
     assert summary.to_json() == {"planned": 16, "done": 13, "new": 13, "failed": 3}
     assert dask == pool
+
+
+def test_cli_sweep_json_last_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from bench.cli import main
+
+    args = [
+        "sweep",
+        "smoke",
+        "--quick",
+        "--workers",
+        "1",
+        "--db",
+        str(tmp_path / "c.sqlite"),
+        "--out",
+        str(tmp_path / "out"),
+        "--json",
+    ]
+    assert main(args) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert json.loads(last) == {"planned": 6, "done": 6, "new": 6, "failed": 0}
+    assert (tmp_path / "out" / "smoke.csv").is_file() and (tmp_path / "out" / "smoke.png").is_file()
+    assert main(args) == 0
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["new"] == 0
+    assert main(["sweep", "nope", "--db", str(tmp_path / "c.sqlite")]) == 2
