@@ -25,7 +25,6 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from instances.errors import InputError
 from instances.evaluate import evaluate
 from instances.greedy import greedy_plan
 from instances.model import Instance
@@ -75,7 +74,8 @@ class Prep:
     inst: Instance
     n: int
     k: int
-    cap: int
+    cap: int  # the largest capacity (the only one when the fleet is uniform)
+    caps: list[int]
     stock: list[int]
     dd: list[int]
     cost: list[list[int]]
@@ -98,6 +98,10 @@ class Prep:
     incumbent: Incumbent | None
     infeasible: str | None = None
     notes: list[str] = field(default_factory=list)
+
+    @property
+    def uniform_cap(self) -> bool:
+        return len(set(self.caps)) == 1
 
 
 def _ancestors(inst: Instance) -> list[set[int]]:
@@ -187,21 +191,12 @@ def _best_insertion(
     return None
 
 
-def _uniform_capacity(inst: Instance) -> int:
-    caps = {a.capacity for a in inst.agents}
-    if len(caps) != 1:
-        raise InputError(
-            f"the exact models need one capacity for the whole fleet, got {sorted(caps)}",
-            field="agents.capacity",
-        )
-    return caps.pop()
-
-
 def prepare(inst: Instance, warm: Plan | None, polish_s: float = 0.0) -> Prep:
     """Windows, bounds, allowed arcs and the incumbent of ``inst`` (see the module docstring)."""
     a = inst.arrays
     n, k_n = inst.n_tasks, inst.n_agents
-    cap = _uniform_capacity(inst)
+    caps = [ag.capacity for ag in inst.agents]
+    cap = max(caps)
     incumbent, notes = _incumbent(inst, warm)
     if incumbent is not None and polish_s > 0:
         incumbent = polish(inst, incumbent, polish_s)
@@ -266,7 +261,7 @@ def prepare(inst: Instance, warm: Plan | None, polish_s: float = 0.0) -> Prep:
     start_arcs = []
     for k in range(k_n):
         for j in range(n):
-            ok_stock = a.d_minus[j] <= stock[k] <= cap - a.d_plus[j]
+            ok_stock = a.d_minus[j] <= stock[k] <= caps[k] - a.d_plus[j]
             c = s_cost[k][j] if ok_stock else (s_via[k][j] if can_resupply else None)
             if c is not None and c + dd[j] <= lst_t[j]:
                 start_arcs.append((k, j))
@@ -296,6 +291,7 @@ def prepare(inst: Instance, warm: Plan | None, polish_s: float = 0.0) -> Prep:
         n=n,
         k=k_n,
         cap=cap,
+        caps=caps,
         stock=stock,
         dd=dd,
         cost=cost,

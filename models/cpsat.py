@@ -58,12 +58,26 @@ def _task_vars(
         model.add(T[m] >= S[m] + a.t_p[m] + p.dd[m])
         if a.upstream[m] >= 0:
             model.add(S[m] >= T[a.upstream[m]])
-        if r[m] is not None:  # a resupply visit refills to cap - d_plus
+        if r[m] is not None and p.uniform_cap:  # a resupply visit refills to cap - d_plus
             model.add(q[m] == p.cap - a.d_plus[m]).only_enforce_if(r[m])
     for s, ms in p.stations.items():
         ivs = [model.new_interval_var(S[m], a.t_p[m], S[m] + a.t_p[m], f"I{s}_{m}") for m in ms]
         model.add_no_overlap(ivs)
     return T, S, q, r
+
+
+def _agent_capacity(model: cp_model.CpModel, p: Prep, q: list[Any], r: list[Any]) -> list[Any]:
+    """Mixed capacities: agent index ``a_j`` per task and ``cap_j = caps[a_j]`` (element);
+    ``q_j + d_plus_j <= cap_j`` and a resupply sets ``q_j = cap_j - d_plus_j``."""
+    d_plus = p.inst.arrays.d_plus
+    agent = [model.new_int_var(0, p.k - 1, f"a{m}") for m in range(p.n)]
+    for m in range(p.n):
+        cap_m = model.new_int_var(min(p.caps), max(p.caps), f"cap{m}")
+        model.add_element(agent[m], p.caps, cap_m)
+        model.add(q[m] + d_plus[m] <= cap_m)
+        if r[m] is not None:
+            model.add(q[m] == cap_m - d_plus[m]).only_enforce_if(r[m])
+    return agent
 
 
 def _leg(
@@ -80,6 +94,7 @@ def _build(model: cp_model.CpModel, p: Prep, dl: Deadline) -> _Vars:
     a = p.inst.arrays
     n, k_n = p.n, p.k
     T, S, q, r = _task_vars(model, p)
+    agent = None if p.uniform_cap else _agent_capacity(model, p, q, r)
     C = model.new_int_var(p.lb, p.horizon, "C")
     for m in range(n):
         model.add(T[m] <= C)
@@ -96,6 +111,8 @@ def _build(model: cp_model.CpModel, p: Prep, dl: Deadline) -> _Vars:
         lit = model.new_bool_var(f"xs{k}_{j}")
         x_start[k, j] = lit
         arcs.append((1 + k, node(j), lit))
+        if agent is not None:
+            model.add(agent[j] == k).only_enforce_if(lit)
         _leg(model, lit, T[j], 0, p.s_cost[k][j], p.s_via[k][j], p.dd[j], r[j])
         if a.d_minus[j] <= p.stock[k] <= p.cap - a.d_plus[j]:
             enf = [lit] if r[j] is None else [lit, r[j].Not()]
@@ -110,6 +127,8 @@ def _build(model: cp_model.CpModel, p: Prep, dl: Deadline) -> _Vars:
         lit = model.new_bool_var(f"x{i}_{j}")
         x[i, j] = lit
         arcs.append((node(i), node(j), lit))
+        if agent is not None:
+            model.add(agent[j] == agent[i]).only_enforce_if(lit)
         _leg(model, lit, T[j], T[i], p.cost[i][j], p.via[i][j], p.dd[j], r[j])
         enf = [lit] if r[j] is None else [lit, r[j].Not()]
         model.add(q[j] == q[i] - a.d_minus[i]).only_enforce_if(enf)

@@ -143,9 +143,12 @@ def _stock(m: pyo.ConcreteModel, p: Prep, dl: Deadline) -> None:
     a = p.inst.arrays
     hi = [p.cap - a.d_plus[j] for j in range(p.n)]
     lo = a.d_minus
-    m.c_res = pyo.Constraint(
-        m.N, rule=lambda _, j: m.q[j] >= hi[j] - (hi[j] - lo[j]) * (1 - m.r[j])
-    )
+    if p.uniform_cap:
+        m.c_res = pyo.Constraint(
+            m.N, rule=lambda _, j: m.q[j] >= hi[j] - (hi[j] - lo[j]) * (1 - m.r[j])
+        )
+    else:
+        _agent_capacity(m, p)
     m.c_q = pyo.ConstraintList()
     for idx, (i, j) in enumerate(p.arcs):
         if idx % 256 == 0:
@@ -163,6 +166,27 @@ def _stock(m: pyo.ConcreteModel, p: Prep, dl: Deadline) -> None:
             m.c_q.add(m.q[j] >= s - _bigm(s - lo[j]) * off)
         else:
             m.c_q.add(m.xs[k, j] <= m.r[j])
+
+
+def _agent_capacity(m: pyo.ConcreteModel, p: Prep) -> None:
+    """Mixed capacities: ``z[j,k] = 1`` iff AGV k serves j, propagated along the arcs;
+    ``q_j <= sum_k cap_k z_jk - d_plus_j``, and a resupply sets ``q_j`` to that value."""
+    a = p.inst.arrays
+    m.z = pyo.Var(m.N, m.K, domain=pyo.Binary)
+    m.c_z = pyo.ConstraintList()
+    for j in range(p.n):
+        m.c_z.add(sum(m.z[j, k] for k in range(p.k)) == 1)
+        cap_j = sum(p.caps[k] * m.z[j, k] for k in range(p.k))
+        m.c_z.add(m.q[j] <= cap_j - a.d_plus[j])
+        m.c_z.add(
+            m.q[j] >= cap_j - a.d_plus[j] - (p.cap - a.d_plus[j] - a.d_minus[j]) * (1 - m.r[j])
+        )
+    for k, j in p.start_arcs:
+        m.c_z.add(m.xs[k, j] <= m.z[j, k])
+    for i, j in p.arcs:
+        for k in range(p.k):
+            m.c_z.add(m.z[j, k] - m.z[i, k] <= 1 - m.x[i, j])
+            m.c_z.add(m.z[i, k] - m.z[j, k] <= 1 - m.x[i, j])
 
 
 def _bounds(m: pyo.ConcreteModel, p: Prep) -> None:
@@ -217,6 +241,11 @@ def _warm(m: pyo.ConcreteModel, p: Prep) -> bool:
         m.xs[k, j].set_value(int(h["first"].get(k) == j))
     for i, j in p.arcs:
         m.x[i, j].set_value(int(h["succ"].get(i) == j))
+    if hasattr(m, "z"):
+        owner = p.incumbent.plan.agent_of()
+        for j in range(p.n):
+            for k in range(p.k):
+                m.z[j, k].set_value(int(owner[j] == k))
     rank = {t: i for o in h["orders"].values() for i, t in enumerate(o)}
     for i, j in m.P:
         m.o[i, j].set_value(int(rank[i] < rank[j]))

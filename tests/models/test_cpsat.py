@@ -110,11 +110,19 @@ def test_bad_warm_start_is_an_input_error() -> None:
         solve_cpsat(inst, ExactParams(warm_start=Plan.of([[0], [1]])))
 
 
-def test_mixed_capacities_rejected() -> None:
-    inst = small(2, 2, seed=0)
-    agents = (inst.agents[0], replace(inst.agents[1], capacity=inst.agents[1].capacity + 1))
-    with pytest.raises(InputError, match="capacity"):
-        solve_cpsat(inst.with_agents(agents), P)
+def test_mixed_capacities_match_brute_force() -> None:
+    from models.milp import solve_milp
+    from tests.models.test_bruteforce import brute_force
+
+    for seed in (0, 1, 2):
+        inst = small(2, 2, seed)
+        big = replace(inst.agents[1], capacity=30, stock=2)
+        inst = inst.with_agents((replace(inst.agents[0], stock=3), big))
+        want = brute_force(inst)
+        for solve in (solve_cpsat, solve_milp):
+            res = solve(inst, P)
+            assert res.status == "optimal" and res.makespan == want, (solve, res.summary(), want)
+            check_result(inst, res)
 
 
 @pytest.mark.parametrize(
