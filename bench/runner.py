@@ -82,7 +82,8 @@ class RateColumn(ProgressColumn):
 
     def render(self, task: Task) -> Text:
         elapsed = task.elapsed or 0.0
-        rate = task.completed / elapsed if elapsed > 0 else 0.0
+        fresh = task.completed - task.fields.get("skipped", 0)  # runs done in this call
+        rate = fresh / elapsed if elapsed > 0 else 0.0
         return Text(
             f"{rate:.2f} runs/s" if rate >= 0.1 else f"{60 * rate:.1f} runs/min",
             style="progress.data.speed",
@@ -147,7 +148,9 @@ def run_specs(
     version = code_version()
     new = 0
     with make_progress(progress) as bar:
-        task = bar.add_task(label, total=len(specs), completed=len(done_before), failed=0)
+        task = bar.add_task(
+            label, total=len(specs), completed=len(done_before), failed=0, skipped=len(done_before)
+        )
         failed_now = 0
         jobs = [(s.key, s.kind, s.config, s.seed) for s in todo]
         for out in _backend(jobs, workers, scheduler):
