@@ -46,9 +46,11 @@ def test_invariants_paper_floor(paper12: Instance, scheme: str) -> None:
     inst=small_instances(max_agents=4, max_tasks=8),
     scheme=st.sampled_from(SCHEMES),
     seed=st.integers(0, 50),
+    downlink=st.sampled_from(["uplink_ok", "all"]),
 )
-def test_invariants_small(inst: Instance, scheme: str, seed: int) -> None:
-    res = simulate(inst, cfg(scheme=scheme, sigma=0.3 if scheme == "comm" else 0.0), seed)
+def test_invariants_small(inst: Instance, scheme: str, seed: int, downlink: str) -> None:
+    kw: dict[str, Any] = {"sigma": 0.3, "downlink": downlink} if scheme == "comm" else {}
+    res = simulate(inst, cfg(scheme=scheme, **kw), seed)
     check_invariants(inst, res)
     assert not res.metrics["failed"]
 
@@ -172,3 +174,11 @@ def test_same_seed_same_metrics_with_sa(paper12: Instance) -> None:
     assert {k: v for k, v in a.items() if k not in drop} == {
         k: v for k, v in b.items() if k not in drop
     }
+
+
+def test_downlink_all_keeps_maps_fresher(paper12: Instance) -> None:
+    base = {"scheme": "comm", "sigma": 0.5, "record_events": False}
+    ok = simulate(paper12, cfg(**base), seed=2).metrics
+    every = simulate(paper12, cfg(**base, downlink="all"), seed=2).metrics
+    assert ok["uplink_success_rate"] == pytest.approx(every["uplink_success_rate"], abs=0.03)
+    assert every["mean_info_age"] == 0.0 < ok["mean_info_age"]
