@@ -18,6 +18,8 @@ insertion can close a cycle, within an AGV or across AGVs.
 
 from __future__ import annotations
 
+import heapq
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -223,6 +225,21 @@ def destroy_size(state: LNSState, rng: np.random.Generator, n_tasks: int) -> int
     return int(rng.integers(1, min(state.destroy_size, n_tasks) + 1))
 
 
+def _biased_sample(state: LNSState, tasks: list[int], rng: np.random.Generator) -> list[int]:
+    """``destroy_size`` draws without replacement, P(task) proportional to ``mu ** bias``.
+
+    Efraimidis-Spirakis: the tasks with the largest ``log(u) / w`` (u uniform) form such a
+    sample; one vector of uniforms, no normalisation.
+    """
+    size = destroy_size(state, rng, len(tasks))
+    mu, bias = state.inst.arrays.mu, state.removal_bias
+    u = rng.random(len(tasks)).tolist()
+    keys = [
+        math.log(x if x > 0 else 1e-300) / (mu[m] ** bias) for x, m in zip(u, tasks, strict=True)
+    ]
+    return [tasks[i] for i in heapq.nlargest(size, range(len(tasks)), key=keys.__getitem__)]
+
+
 def remove_by_mu(state: LNSState, rng: np.random.Generator) -> None:
     """The paper's destroy: remove tasks with probability proportional to ``mu ** removal_bias``.
 
@@ -231,11 +248,7 @@ def remove_by_mu(state: LNSState, rng: np.random.Generator) -> None:
     tasks = state.tasks()
     if not tasks:
         return
-    mu = np.array([state.inst.arrays.mu[m] for m in tasks], dtype=float)
-    w = mu**state.removal_bias
-    size = destroy_size(state, rng, len(tasks))
-    pick = rng.choice(len(tasks), size=size, replace=False, p=w / w.sum())
-    _remove(state, [tasks[int(i)] for i in pick])
+    _remove(state, _biased_sample(state, tasks, rng))
 
 
 def remove_critical(state: LNSState, rng: np.random.Generator) -> None:
@@ -248,11 +261,7 @@ def remove_critical(state: LNSState, rng: np.random.Generator) -> None:
     tasks = state.seqs[k]
     if not tasks:
         return
-    mu = np.array([state.inst.arrays.mu[m] for m in tasks], dtype=float)
-    w = mu**state.removal_bias
-    size = destroy_size(state, rng, len(tasks))
-    pick = rng.choice(len(tasks), size=size, replace=False, p=w / w.sum())
-    _remove(state, [tasks[int(i)] for i in pick])
+    _remove(state, _biased_sample(state, tasks, rng))
 
 
 # --------------------------------------------------------------------------- repair

@@ -148,15 +148,26 @@ def penalised(inst: Instance, tasks: list[int], times: TrueTimes, penalty: float
     """W from the evaluator's raw times; the same formula as :func:`objective`."""
     if times.deadlock:
         return math.inf
+    if not times.violations:  # the evaluator flags every tardiness beyond tau
+        return float(times.makespan)
     deliv, limit = times.delivered, _limits(inst)
     excess = sum(max(0, deliv[m] - limit[m]) for m in tasks)
     n_stock = sum(1 for v in times.violations if "stock" in v)
     return times.makespan + penalty * excess + 100.0 * penalty * n_stock
 
 
+_LIMITS: dict[int, tuple[Instance, list[int]]] = {}
+
+
 def _limits(inst: Instance) -> list[int]:
-    a = inst.arrays
-    return [d + t for d, t in zip(a.deadline, a.tau, strict=True)]
+    """``deadline + tau`` per task, cached per instance object (hashing one is slow)."""
+    hit = _LIMITS.get(id(inst))
+    if hit is None or hit[0] is not inst:
+        a = inst.arrays
+        if len(_LIMITS) > 16:
+            _LIMITS.clear()
+        hit = _LIMITS[id(inst)] = (inst, [d + t for d, t in zip(a.deadline, a.tau, strict=True)])
+    return hit[1]
 
 
 def initial_state(inst: Instance) -> EvalState:
