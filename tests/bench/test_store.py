@@ -80,7 +80,7 @@ SCRIPT = textwrap.dedent("""
 
     SWEEP = Sweep(name="crash", title="crash test", figure="table", metrics=("makespan",),
                   blocks=(Block("greedy", {"instance": {"preset": "paper"}},
-                                (Axis("K", (10, 20, 30), paths=("instance.agents",)),),
+                                (Axis("K", tuple(range(10, 101, 10)), paths=("instance.agents",)),),
                                 seeds=(0, 1, 2, 3)),))
 
     if __name__ == "__main__":
@@ -112,11 +112,11 @@ def test_kill_minus_9_then_resume_gives_exactly_one_row_per_run(tmp_path: Path) 
     )
     deadline = time.time() + 30
     while _done(db) < 3 and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.02)
+        time.sleep(0.005)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     at_kill = _done(db)
-    assert 3 <= at_kill < 12, f"kill did not land mid-sweep ({at_kill} runs done)"
+    assert 3 <= at_kill < 40, f"kill did not land mid-sweep ({at_kill} runs done)"
     out = subprocess.run(
         [sys.executable, str(script), str(db), "2"],
         env=env,
@@ -126,8 +126,8 @@ def test_kill_minus_9_then_resume_gives_exactly_one_row_per_run(tmp_path: Path) 
         timeout=60,
     ).stdout
     summary = json.loads(out.strip().splitlines()[-1])
-    assert summary == {"planned": 12, "done": 12, "new": 12 - at_kill, "failed": 0}
+    assert summary == {"planned": 40, "done": 40, "new": 40 - at_kill, "failed": 0}
     conn = sqlite3.connect(db)
     rows = conn.execute("SELECT key, status FROM runs").fetchall()
-    assert len(rows) == 12 and len({k for k, _ in rows}) == 12
+    assert len(rows) == 40 and len({k for k, _ in rows}) == 40
     assert {s for _, s in rows} == {"done"}
