@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from heuristics.acceptance import IterationStop, Metropolis, Progress, TemperatureStop
 from heuristics.plots import plot_convergence
-from heuristics.sa import SAParams, initial_state, solve_sa
+from heuristics.sa import SAParams, initial_state, objective, solve_sa
 from instances.errors import InputError
 from instances.evaluate import EvalState, estimated_makespan, evaluate
 from instances.generate import config_for, generate
@@ -66,9 +66,13 @@ def test_never_above_greedy_and_always_valid(seed: int, agents: int, lines: int)
     inst = _small(agents, lines, seed)
     res = solve_sa(inst, SAParams(iterations=150), np.random.default_rng(seed))
     greedy = evaluate(inst, greedy_plan(inst))
-    assert res.makespan is not None and res.makespan <= greedy.makespan
-    assert res.schedule is not None and res.plan is not None
-    assert res.status == "feasible" and res.schedule.feasible
+    assert res.schedule is not None and res.plan is not None and res.makespan is not None
+    if greedy.feasible:
+        assert res.makespan <= greedy.makespan
+    assert objective(res.schedule, inst, 10.0) <= objective(greedy, inst, 10.0)
+    assert res.status == ("feasible" if res.schedule.feasible else "infeasible")
+    if greedy.feasible:  # feasible plans rank first, so SA never trades feasibility away
+        assert res.schedule.feasible
     assert evaluate(inst, res.plan).makespan == res.makespan
     assert res.stats["search_agrees"]
     assert _validate(inst, res.schedule) == []
