@@ -560,6 +560,12 @@ def claim_fig6(d: SweepData | None) -> Claim:
         f"({'interior' if interior else 'at the edge of the grid'})"
     )
     c.verdict = _gain_verdict(g, 17.27)
+    capped = float(local["failed_mean"].iloc[0]) if "failed_mean" in local else 0.0
+    if capped > 0:
+        c.ours += (
+            f"; local hit the slot cap in {100 * capped:.0f}% of its runs (the gain is "
+            "then a lower bound)"
+        )
     return c
 
 
@@ -661,8 +667,35 @@ def claim_fig4() -> Claim:
     return c
 
 
+def claim_fig4a(d: SweepData | None) -> Claim:
+    c = Claim(
+        "Fig. 4(a)",
+        "with C = S = 1, a larger interval D raises throughput at high load",
+        "throughput improves with larger D",
+        "-",
+        "not run",
+        "fig4 panel (a): at the largest swept K, the D with the highest closed-form "
+        "throughput; 'yes' if it is the largest swept D and throughput rises with D there",
+    )
+    if d is None or "panel" not in d.table:
+        return c
+    a = _sel(d.table, panel="a")
+    if not len(a):
+        return c
+    k = _values(a, "K")[-1]
+    sub = _sel(a, K=k).assign(_d=lambda x: pd.to_numeric(x["D"])).sort_values("_d")
+    eta = sub["throughput_mean"].to_numpy(float)
+    ds = sub["_d"].to_numpy(float)
+    rising = bool(np.all(np.diff(eta) > 0))
+    curve = ", ".join(f"D={dd:g}: {e:.3g}" for dd, e in zip(ds, eta, strict=True))
+    c.ours = f"at K = {k}: {curve}"
+    c.verdict = "yes" if rising else "no"
+    return c
+
+
 def reproduction_markdown(datas: dict[str, SweepData]) -> str:
     claims = [
+        claim_fig4a(datas.get("fig4")),
         claim_fig4(),
         claim_fig5(datas.get("fig5")),
         claim_fig6(datas.get("fig6")),

@@ -269,7 +269,14 @@ def fig4(quick: bool, mrta: str = "greedy") -> Sweep:
             Block(
                 "channel",
                 {"channel": {"C": 1, "S": 1}, "mc_slots": slots},
-                (Axis("D", (1, 2, 5, 10, 20), paths=("channel.D",)), k_axis_a),
+                (
+                    Axis(
+                        "D",
+                        (1, 2, 5, 10, 20) if quick else (1, 2, 5, 10, 20, 50, 100),
+                        paths=("channel.D",),
+                    ),
+                    k_axis_a,
+                ),
                 seeds,
                 point={"panel": "a"},
             ),
