@@ -123,11 +123,11 @@ SEEDS = (0, 1, 2, 3, 4)
 QUICK_SEEDS = (0, 1)
 
 # Task assignment inside the episodes. ``greedy`` (the default of the figure sweeps) is
-# deterministic and cheap. ``sa`` runs SA/LNS at every batch release; it is deterministic only
-# when its stop is an iteration count (``SimConfig.mrta_iterations``, if the simulator has it),
-# never when a wall-clock limit binds, since then a run depends on the machine's load. The gap
-# sweep always uses SA: on the small set its own stop (T_end = T0/100, ~919 iterations) comes
-# long before the 30 s limit.
+# deterministic and cheap (~1 s per episode). ``sa`` runs SA/LNS at every batch release with
+# its own stop (T_end = T0/100: 919 iterations at alpha = 0.995; 0.4-1.7 s per release on the
+# paper preset, about 4 s per episode); the wall-clock limit is set far above that so it never
+# binds -- a binding wall-clock stop would make a run depend on the machine's load. If the
+# simulator offers an iteration cap (``SimConfig.mrta_iterations``), quick versions use it.
 MRTA_CHOICES = ("greedy", "sa")
 GAP_MRTA: dict[str, Any] = {"mrta": "sa", "mrta_time_limit": 30.0}
 
@@ -142,18 +142,9 @@ def episode_mrta(choice: str, quick: bool) -> dict[str, Any]:
         return {"mrta": "greedy"}
     from sim.config import SimConfig
 
-    if "mrta_iterations" in SimConfig.model_fields:
-        return {"mrta": "sa", "mrta_iterations": 30 if quick else 100, "mrta_time_limit": 60.0}
-    return {"mrta": "sa", "mrta_time_limit": 0.1 if quick else 0.25}  # wall-clock: see above
-
-
-SCHEMES: dict[str, dict[str, Value]] = {
-    "uncontrolled": {"sim.scheme": "uncontrolled"},
-    "local": {"sim.scheme": "local"},
-    "comm ideal": {"sim.scheme": "comm"},
-    "comm sigma=0.1": {"sim.scheme": "comm", "sim.sigma": 0.1},
-    "comm sigma=0.3": {"sim.scheme": "comm", "sim.sigma": 0.3},
-}
+    if quick and "mrta_iterations" in SimConfig.model_fields:
+        return {"mrta": "sa", "mrta_iterations": 100, "mrta_time_limit": 60.0}
+    return {"mrta": "sa", "mrta_time_limit": 60.0}
 
 
 def _sim(quick: bool, mrta: str, **fields: Value) -> dict[str, Any]:
