@@ -147,6 +147,15 @@ def episode_mrta(choice: str, quick: bool) -> dict[str, Any]:
     return {"mrta": "sa", "mrta_time_limit": 60.0}
 
 
+SCHEMES: dict[str, dict[str, Value]] = {
+    "uncontrolled": {"sim.scheme": "uncontrolled"},
+    "local": {"sim.scheme": "local"},
+    "comm ideal": {"sim.scheme": "comm"},
+    "comm sigma=0.1": {"sim.scheme": "comm", "sim.sigma": 0.1},
+    "comm sigma=0.3": {"sim.scheme": "comm", "sim.sigma": 0.3},
+}
+
+
 def _sim(quick: bool, mrta: str, **fields: Value) -> dict[str, Any]:
     base = GAP_MRTA if mrta == "gap" else episode_mrta(mrta, quick)
     return {**base, **fields}
