@@ -8,7 +8,8 @@ plus instances generated with ``config_for("small", agents=K, lines=6, seed=s)``
 ``--extra-seeds``. CP-SAT proves the optimum; SA runs once per seed (``--sa-seeds``) in two
 plan spaces: ``fcfs`` (the defaults: first-come-first-served stations, resupply only when
 needed, what the simulator executes online) and ``exact`` (``station_orders`` and
-``early_resupply`` on: the exact models' plan space). Gap = (median SA - optimum) / optimum.
+``early_resupply`` on: the exact models' plan space), the latter also with four cooling
+schedules (``exact x4``, ``restarts=4``). Gap = (median SA - optimum) / optimum.
 Paper part: one full cooling schedule on the paper preset (240 tasks) per seed against greedy.
 """
 
@@ -32,9 +33,10 @@ from models.cpsat import solve_cpsat
 from models.params import ExactParams
 
 SMALL = Path(__file__).resolve().parent.parent / "instances" / "sets" / "small"
-SPACES: dict[str, dict[str, bool]] = {
+SPACES: dict[str, dict[str, bool | int]] = {
     "fcfs": {},
     "exact": {"station_orders": True, "early_resupply": True},
+    "exact x4": {"station_orders": True, "early_resupply": True, "restarts": 4},
 }
 
 

@@ -74,6 +74,8 @@ class SAParams:
       plan space. Off by default (DESIGN section 4: heuristics resupply only when needed).
     - ``resupply_share``: with ``early_resupply``, the probability that a move toggles a
       forced resupply before a random task.
+    - ``restarts``: number of cooling schedules; each one after the first restarts at T0 from
+      the best plan so far (1 = the paper's single schedule).
     - ``confirm_top``: the repair ranks positions by the relaxed per-AGV estimate
       (:mod:`heuristics.incremental`); with c > 1 it times the c best of them with the true
       evaluator pass on the partial plan and takes the best (c more passes per inserted task:
@@ -95,6 +97,7 @@ class SAParams:
     early_resupply: bool = False
     resupply_share: float = 0.1
     confirm_top: int = 1
+    restarts: int = 1
 
     def __post_init__(self) -> None:
         _need(0.0 < self.alpha < 1.0, "alpha", f"must be in (0, 1), got {self.alpha}")
@@ -122,6 +125,7 @@ class SAParams:
         _need(self.penalty >= 0, "penalty", f"must be >= 0, got {self.penalty}")
         _need(self.probes >= 1, "probes", f"must be >= 1, got {self.probes}")
         _need(self.confirm_top >= 1, "confirm_top", f"must be >= 1, got {self.confirm_top}")
+        _need(self.restarts >= 1, "restarts", f"must be >= 1, got {self.restarts}")
         _need(
             0.0 <= self.order_share < 1.0,
             "order_share",
@@ -309,16 +313,28 @@ def solve_sa(
     t_end = params.t_end if params.t_end is not None else t0 / END_RATIO
     if t_end >= t0:
         raise InputError(f"t_end {t_end} must be below the fitted t0 {t0:.4g}", field="t_end")
-    rules: list[StopRule] = [TemperatureStop(t_end), TimeStop(deadline - t_start)]
+    cooled = TemperatureStop(t_end)
+    rules: list[StopRule] = [TimeStop(deadline - t_start)]
     if params.iterations is not None:
         rules.append(IterationStop(params.iterations))
-    stopper = stop or AnyStop(tuple(rules))
+    limits = AnyStop(tuple(rules))
     accept = acceptance or Metropolis()
-    best_plan, best_rank = plan0, (not times0.feasible, w0)
-    w, temp, it = w0, t0, 0
+    best_plan, best_rank, best_state = plan0, (not times0.feasible, w0), cur
+    w, temp, it, schedules = w0, t0, 0, 1
     hist_cur: list[float] = stats["history_current"]
     hist_best: list[float] = stats["history_best"]
-    while not stopper.should_stop(Progress(it, temp, time.perf_counter() - t_start)):
+    while True:
+        progress = Progress(it, temp, time.perf_counter() - t_start)
+        if stop is not None:
+            if stop.should_stop(progress):
+                break
+        elif limits.should_stop(progress):
+            break
+        elif cooled.should_stop(progress):
+            if schedules >= params.restarts:
+                break
+            # reheat: the next cooling schedule starts from the best plan so far
+            cur, w, temp, schedules = best_state, best_rank[1], t0, schedules + 1
         cand = moves(cur, rng)
         plan = cand.plan()
         times = fast(plan)
@@ -329,12 +345,13 @@ def solve_sa(
             stats["accepted"] += 1
             rank = (not times.feasible, w_new)
             if rank < best_rank:
-                best_rank, best_plan = rank, plan
+                best_rank, best_plan, best_state = rank, plan, cand
                 stats["improved"] += 1
         hist_cur.append(w)
         hist_best.append(best_rank[1])
         temp *= params.alpha
         it += 1
+    stats["schedules"] = schedules
     stats.update(
         iterations=it, t0=t0, t_end=t_end, temperature_final=temp, best_objective=best_rank[1]
     )

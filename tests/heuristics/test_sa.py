@@ -309,3 +309,15 @@ def test_extended_space_online() -> None:
     assert {t for s in res.plan.sequences for t in s} == todo
     assert res.stats["search_agrees"]
     assert _validate(inst, res.schedule, state=state, tasks=todo) == []
+
+
+def test_restarts_run_whole_cooling_schedules_from_the_best() -> None:
+    inst = _small(2, 3, 0)
+    one = solve_sa(inst, SAParams(t0=10.0, t_end=1.0, alpha=0.9), np.random.default_rng(0))
+    three = solve_sa(
+        inst, SAParams(t0=10.0, t_end=1.0, alpha=0.9, restarts=3), np.random.default_rng(0)
+    )
+    assert three.stats["schedules"] == 3 and three.stats["iterations"] == 66
+    assert three.stats["history_current"][:22] == one.stats["history_current"]
+    assert three.makespan is not None and one.makespan is not None
+    assert three.makespan <= one.makespan
