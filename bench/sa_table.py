@@ -83,7 +83,7 @@ def small_table(instances: list[Instance], sa_seeds: int, limit: float) -> list[
         label = f"{opt.makespan}" if proven else f"{opt.makespan} ({opt.status})"
         row = f"| {inst.name} | {inst.n_agents} | {label} | {greedy} |"
         for name, kw in SPACES.items():
-            params = SAParams(**kw)
+            params = SAParams(**kw)  # type: ignore[arg-type]
             runs = [solve_sa(inst, params, np.random.default_rng(s)) for s in range(sa_seeds)]
             med = statistics.median(r.cost() for r in runs)
             slowest = max(r.runtime_s for r in runs)
