@@ -32,6 +32,7 @@ from models.common import (
 from models.params import ExactParams
 
 METHOD = "cpsat"
+USE_OCCUPANCY = False  # AGV-occupancy cumulative (see _occupancy): slower on the small set, off
 
 
 @dataclass
@@ -136,7 +137,39 @@ def _build(model: cp_model.CpModel, p: Prep, dl: Deadline) -> _Vars:
         arcs.append((node(m), 0, model.new_bool_var(f"end{m}")))
     model.add_multiple_circuit(arcs)
     _redundant(model, p, C, x_start, x, r, unused)
+    if USE_OCCUPANCY:
+        _occupancy(model, p, T, x_start, x)
     return _Vars(T, S, q, r, C, x_start, x, unused)
+
+
+def _occupancy(
+    model: cp_model.CpModel,
+    p: Prep,
+    T: list[Any],
+    x_start: dict[tuple[int, int], Any],
+    x: dict[tuple[int, int], Any],
+) -> None:
+    """AGV occupancy: task j holds its AGV over ``[P_j, T_j)``, ``P_j`` = the predecessor's
+    delivery (0 for a first task). One AGV's intervals are disjoint, so at most K overlap:
+    ``Cumulative(demand 1, capacity K)``; ``T_j - P_j >= dd_j + min incoming leg``."""
+    min_in = [p.horizon] * p.n
+    for k, j in x_start:
+        min_in[j] = min(min_in[j], p.s_cost[k][j])
+    for i, j in x:
+        min_in[j] = min(min_in[j], p.cost[i][j])
+    ivs = []
+    pred = []
+    for j in range(p.n):
+        lo = min(p.dd[j] + min_in[j], p.lst_t[j])
+        pj = model.new_int_var(0, p.lst_t[j] - lo, f"P{j}")
+        size = model.new_int_var(lo, p.lst_t[j], f"hold{j}")
+        ivs.append(model.new_interval_var(pj, size, T[j], f"H{j}"))
+        pred.append(pj)
+    for (_, j), lit in x_start.items():
+        model.add(pred[j] == 0).only_enforce_if(lit)
+    for (i, j), lit in x.items():
+        model.add(pred[j] == T[i]).only_enforce_if(lit)
+    model.add_cumulative(ivs, [1] * p.n, p.k)
 
 
 def _redundant(

@@ -11,6 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -89,3 +90,15 @@ def test_random_tiny_instances(cfg, tau) -> None:  # type: ignore[no-untyped-def
         tasks = tuple(replace(t, tau=0, deadline=t.deadline * 2 // 3) for t in inst.tasks)
         inst = replace(inst, tasks=tasks)
     _agree(inst)
+
+
+def test_occupancy_cumulative_is_valid(
+    tiny_instances: list[Instance], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the optional AGV-occupancy constraint (off by default) must not cut off the optimum
+    import models.cpsat
+
+    monkeypatch.setattr(models.cpsat, "USE_OCCUPANCY", True)
+    for inst in tiny_instances[:4]:
+        res = solve_cpsat(inst, ExactParams(time_limit=30))
+        assert res.status == "optimal" and res.makespan == brute_force(inst)
