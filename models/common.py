@@ -240,10 +240,13 @@ def prepare(inst: Instance, warm: Plan | None, polish_s: float = 0.0) -> Prep:
     infeasible = None
     for m in range(n):
         if est_t[m] > lst_t[m] or est_s[m] > lst_s[m]:
-            infeasible = (
-                f"task {m} cannot meet its deadline: earliest delivery {est_t[m]} > "
-                f"deadline + tau (and downstream slack) {lst_t[m]}"
+            own = a.deadline[m] + a.tau[m]
+            why = (
+                f"deadline + tau is {own}"
+                if est_t[m] > own
+                else f"its line's later deadlines need it delivered by {lst_t[m]}"
             )
+            infeasible = f"task {m} cannot be on time: earliest delivery {est_t[m]}, but {why}"
             break
 
     stations: dict[int, list[int]] = {}
