@@ -21,8 +21,7 @@ station: ``ready_m = max(input_m, ready of the last job whose input arrives befo
 
 from __future__ import annotations
 
-import heapq
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from instances.evaluate import EvalState, origin_rows
 from instances.evaluate import _run as _evaluator_pass
@@ -51,151 +50,24 @@ class TrueTimes:
 
 
 class FastEvaluator:
-    """The evaluator's event pass (``instances.evaluate._run``) with the origin rows cached.
+    """Times plans from one starting point with the one evaluator pass (no ``Schedule``).
 
-    ``evaluate(inst, plan, state)`` recomputes every AGV's distance rows from its state cell
-    on each call (13 ms at K = 60, twenty times the pass itself). A search evaluates thousands
-    of plans from one state, so this class computes them once and then runs the same
-    recursion, line for line. ``tests/heuristics/test_lns.py`` checks that every time it
-    produces equals ``evaluate``'s, on random plans, states, station orders and resupply maps;
-    the search reports only ``evaluate``'s final makespan. A deadlock is reported as
-    ``["deadlock"]`` without naming the cycle.
+    ``inputs`` adds known input times (as ``state.input_time`` does) for tasks whose upstream
+    is not in the plan, so that a partial plan can be timed; it needs a state. The same
+    state object is passed on every call, so the evaluator's memo of the AGVs' origin rows
+    (keyed on the state object) is hit.
     """
 
     def __init__(self, inst: Instance, state: EvalState | None) -> None:
         self.inst, self.state = inst, state
-        self.rows, self.vrows, self.prows = origin_rows(inst, state)
-        self.caps = [ag.capacity for ag in inst.agents]
-        a = inst.arrays
-        self.roots = [m for m in range(inst.n_tasks) if a.upstream[m] < 0]
 
     def __call__(self, plan: Plan, inputs: dict[int, int] | None = None) -> TrueTimes:
-        """Times of ``plan``. ``inputs`` adds known input times (as ``state.input_time`` does)
-        for tasks whose upstream is not in the plan, so that a partial plan can be timed; it
-        needs a state.
-        """
-        inst, state = self.inst, self.state
-        a = inst.arrays
-        n = inst.n_tasks
-        pickup, delivery, t_p = a.pickup, a.delivery, a.t_p
-        d_plus, d_minus, dist = a.d_plus, a.d_minus, a.dist
-        via_cost, via_point, downstream = a.via_cost, a.via_point, a.downstream
-        r0 = inst.n_stations
-        refill = inst.refill_time
-        explicit = plan.resupply
-        orders = plan.station_orders or {}
-        arrive, start, ready = [-1] * n, [-1] * n, [-1] * n
-        delivered, q_after = [-1] * n, [-1] * n
-        violations: list[str] = []
-        seqs = plan.sequences
-        caps = self.caps
-        if state is None:
-            t_agent = [0] * len(seqs)
-            stock = [ag.stock for ag in inst.agents]
-            free = [0] * inst.n_stations
-        else:
-            t_agent, stock = list(state.agent_time), list(state.agent_stock)
-            free = list(state.station_free)
-        rows, vrows, prows = list(self.rows), list(self.vrows), list(self.prows)
-        idx = [0] * len(seqs)
-        waiting: dict[int, int] = {}
-        input_time = [-1] * n
-        order_next = dict.fromkeys(orders, 0)
-        in_plan = [False] * n
-        for seq in seqs:
-            for m in seq:
-                in_plan[m] = True
-        events: list[tuple[int, int]] = []
-        if state is None:
-            events = [(a.release[m], m) for m in self.roots]
-        else:
-            for seq in seqs:
-                for m in seq:
-                    if inputs is not None and m in inputs:
-                        events.append((inputs[m], m))
-                    elif m in state.input_time:
-                        events.append((state.input_time[m], m))
-                    elif a.upstream[m] < 0:
-                        events.append((a.release[m], m))
-        heapq.heapify(events)
-
-        def advance(k: int) -> None:
-            seq = seqs[k]
-            i = idx[k]
-            t, q = t_agent[k], stock[k]
-            row, vrow, prow = rows[k], vrows[k], prows[k]
-            while i < len(seq):
-                m = seq[i]
-                if arrive[m] < 0:
-                    p = pickup[m]
-                    if explicit is not None:
-                        r = explicit.get(m, -1)
-                        travel = row[r0 + r] + refill + dist[r0 + r][p] if r >= 0 else row[p]
-                    elif q + d_plus[m] > caps[k] or q < d_minus[m]:
-                        r = prow[p]
-                        travel = vrow[p]
-                    else:
-                        r, travel = -1, row[p]
-                    if r >= 0:
-                        q = caps[k] - d_plus[m]
-                    arrive[m] = t + travel
-                    if q + d_plus[m] > caps[k] or q < d_minus[m]:
-                        violations.append(f"AGV {k} task {m}: stock {q} cannot serve it")
-                if ready[m] < 0:
-                    waiting[m] = k
-                    break
-                dep = arrive[m] if arrive[m] > ready[m] else ready[m]
-                t = dep + dist[pickup[m]][delivery[m]]
-                delivered[m] = t
-                q -= d_minus[m]
-                q_after[m] = q
-                nxt = downstream[m]
-                if nxt >= 0 and in_plan[nxt]:
-                    heapq.heappush(events, (t, nxt))
-                dl = delivery[m]
-                row, vrow, prow = dist[dl], via_cost[dl], via_point[dl]
-                i += 1
-            idx[k], t_agent[k], stock[k] = i, t, q
-            rows[k], vrows[k], prows[k] = row, vrow, prow
-
-        def process(m: int) -> None:
-            s = pickup[m]
-            st = free[s] if free[s] > input_time[m] else input_time[m]
-            start[m] = st
-            ready[m] = free[s] = st + t_p[m]
-            k = waiting.pop(m, -1)
-            if k >= 0:
-                advance(k)
-
-        for k in range(len(seqs)):
-            advance(k)
-        while events:
-            t, m = heapq.heappop(events)
-            input_time[m] = t
-            s = pickup[m]
-            if s not in orders:
-                process(m)
-                continue
-            order = orders[s]
-            while order_next[s] < len(order) and input_time[order[order_next[s]]] >= 0:
-                j = order[order_next[s]]
-                order_next[s] += 1
-                process(j)
-        stuck = any(idx[k] < len(seqs[k]) for k in range(len(seqs)))
-        makespan = max((delivered[m] for seq in seqs for m in seq), default=0)
-        for seq in seqs:
-            for m in seq:
-                if delivered[m] >= 0 and delivered[m] - a.deadline[m] > a.tau[m]:
-                    violations.append(f"task {m}: tardiness beyond tau")
-        return TrueTimes(
-            makespan=makespan,
-            start=start,
-            ready=ready,
-            delivered=delivered,
-            stock_after=q_after,
-            violations=violations,
-            deadlock=["deadlock"] if stuck else [],
-        )
+        state = self.state
+        if inputs:
+            if state is None:
+                raise ValueError("timing a partial plan needs a state")
+            state = replace(state, input_time={**state.input_time, **inputs})
+        return true_times(self.inst, plan, state)
 
 
 def true_times(inst: Instance, plan: Plan, state: EvalState | None) -> TrueTimes:
