@@ -476,6 +476,8 @@ def build_result(
             stats["objective_mismatch"] = True
             notes.append(f"model objective {objective:g} != evaluated makespan {sched.makespan}")
     inc = prep.incumbent
+    if inc is not None and stats.get("solver_status") in ("INFEASIBLE", "infeasible"):
+        notes.append("model bug: the solver reports infeasible but the incumbent is feasible")
     if inc is not None and (sched is None or inc.schedule.makespan < sched.makespan):
         plan, sched, source = inc.plan, inc.schedule, inc.source
     lb = float(prep.lb)

@@ -273,7 +273,7 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
         "n_arcs": len(v.x) + len(v.x_start),
         "threads": params.threads,
     }
-    if status == cp_model.INFEASIBLE:
+    if p.incumbent is None and status == cp_model.INFEASIBLE:
         return infeasible_result(
             METHOD,
             "CP-SAT proved that no plan meets every deadline + tau and stock limit",

@@ -391,7 +391,7 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
         "build_s": round(build_s, 4),
         **_highs_info(opt),
     }
-    if tc == TerminationCondition.infeasible:
+    if p.incumbent is None and tc == TerminationCondition.infeasible:
         return infeasible_result(
             METHOD,
             "HiGHS proved that no plan meets every deadline + tau and stock limit",

@@ -102,3 +102,20 @@ def test_occupancy_cumulative_is_valid(
     for inst in tiny_instances[:4]:
         res = solve_cpsat(inst, ExactParams(time_limit=30))
         assert res.status == "optimal" and res.makespan == brute_force(inst)
+
+
+def test_no_resupply_points() -> None:
+    # without resupply points the stock decides who can serve what
+    from instances.generate import config_for
+
+    for seed in (0, 3, 6):
+        cfg = config_for(
+            "small",
+            agents=2,
+            lines=2,
+            seed=seed,
+            resupply_points=0,
+            capacity=30,
+            initial_stock=(14, 20),
+        )
+        _agree(generate(cfg))
