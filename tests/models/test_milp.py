@@ -111,3 +111,12 @@ def test_log_streams_highs_output(capfd: pytest.CaptureFixture[str]) -> None:
     res = solve_milp(small(2, 2, seed=0), ExactParams(time_limit=10, log=True, threads=2))
     assert res.status == "optimal"
     assert "HiGHS" in capfd.readouterr().out
+
+
+def test_no_tasks_is_trivially_optimal() -> None:
+    inst = small(2, 2, seed=0)
+    empty = replace(inst, tasks=(), lines=(), batches=())
+    for solve in (solve_cpsat, solve_milp):
+        res = solve(empty, P)
+        assert res.status == "optimal" and res.makespan == 0 and res.bound == 0
+        assert res.plan is not None and res.plan.n_tasks == 0
