@@ -67,7 +67,9 @@ def _gap(value: float, opt: float) -> float:
     return 100.0 * (value - opt) / opt
 
 
-def small_table(instances: list[Instance], sa_seeds: int, limit: float) -> list[str]:
+def small_table(
+    instances: list[Instance], sa_seeds: int, limit: float, alpha: float = 0.995
+) -> list[str]:
     head = "| instance | K | optimum (CP-SAT) | greedy |"
     rule = "|---|---|---|---|"
     for name in SPACES:
@@ -83,7 +85,7 @@ def small_table(instances: list[Instance], sa_seeds: int, limit: float) -> list[
         label = f"{opt.makespan}" if proven else f"{opt.makespan} ({opt.status})"
         row = f"| {inst.name} | {inst.n_agents} | {label} | {greedy} |"
         for name, kw in SPACES.items():
-            params = SAParams(**kw)  # type: ignore[arg-type]
+            params = SAParams(alpha=alpha, time_limit=60.0, **kw)  # type: ignore[arg-type]
             runs = [solve_sa(inst, params, np.random.default_rng(s)) for s in range(sa_seeds)]
             med = statistics.median(r.cost() for r in runs)
             slowest = max(r.runtime_s for r in runs)
@@ -132,6 +134,12 @@ def main(argv: list[str] | None = None) -> int:
         "--extra-seeds", default="2-5", help="generated small instances, seeds lo-hi ('' for none)"
     )
     ap.add_argument("--sa-seeds", type=int, default=5, help="SA runs (seeds 0..n-1) per space")
+    ap.add_argument(
+        "--alpha",
+        type=float,
+        default=0.995,
+        help="cooling factor of the small-instance runs (longer schedules: closer to 1)",
+    )
     ap.add_argument("--cpsat-limit", type=float, default=30.0, help="CP-SAT time limit (s)")
     ap.add_argument("--paper-seeds", default="0-2", help="paper preset seeds lo-hi ('' none)")
     ap.add_argument("--paper-agents", type=int, default=60, help="K of the paper rows")
@@ -143,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
         f"command: python -m bench.sa_table {' '.join(argv or sys.argv[1:])}".rstrip(),
         "",
     ]
-    lines += small_table(small, args.sa_seeds, args.cpsat_limit)
+    lines += small_table(small, args.sa_seeds, args.cpsat_limit, args.alpha)
     if _seeds(args.paper_seeds):
         lines += ["", *paper_table(_seeds(args.paper_seeds), args.paper_agents)]
     text = "\n".join(lines) + "\n"

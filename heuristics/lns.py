@@ -545,3 +545,55 @@ REORDER: dict[str, Operator] = {
     "resupply": toggle_resupply,
 }
 REPAIR: dict[str, Operator] = {"best": best_insertion}
+
+
+def polish(
+    plan: Plan, w: float, score: Callable[[Plan], float], pickup: list[int], deadline: float
+) -> tuple[Plan, float]:
+    """Best-improvement descent on a complete plan, every candidate timed by the evaluator.
+
+    A move takes one task to any position of any AGV and, when the plan has explicit station
+    orders, to any place in its station's order too (``(len + 1) * places`` plans per task, so
+    this is meant for small instances). Candidates resupply by need (``resupply=None``).
+    Deadlocked candidates score ``inf`` and are skipped.
+    Stops at a local optimum or at ``deadline`` (``time.perf_counter()`` seconds).
+    """
+    import time
+
+    while time.perf_counter() < deadline:
+        best: tuple[float, Plan] | None = None
+        for cand in _relocations(plan, pickup):
+            if time.perf_counter() >= deadline:
+                break
+            wc = score(cand)
+            if wc < w and (best is None or wc < best[0]):
+                best = (wc, cand)
+        if best is None:
+            break
+        w, plan = best
+    return plan, w
+
+
+def _relocations(plan: Plan, pickup: list[int]) -> list[Plan]:
+    seqs = [list(s) for s in plan.sequences]
+    out: list[Plan] = []
+    orders = plan.station_orders
+    for k, seq in enumerate(seqs):
+        for pos, m in enumerate(seq):
+            rest = [list(s) for s in seqs]
+            del rest[k][pos]
+            order_opts: list[dict[int, tuple[int, ...]] | None] = [orders]
+            if orders is not None:
+                o = [j for j in orders[pickup[m]] if j != m]
+                order_opts = [{**orders, pickup[m]: (*o[:p], m, *o[p:])} for p in range(len(o) + 1)]
+            for k2, seq2 in enumerate(rest):
+                for i in range(len(seq2) + 1):
+                    same_seq = k2 == k and i == pos
+                    new = [list(s) for s in rest]
+                    new[k2].insert(i, m)
+                    seqs_t = tuple(tuple(s) for s in new)
+                    for oo in order_opts:
+                        if same_seq and oo == orders:
+                            continue
+                        out.append(Plan(seqs_t, station_orders=oo))
+    return out

@@ -33,7 +33,7 @@ from heuristics.acceptance import (
     TimeStop,
 )
 from heuristics.incremental import FastEvaluator, TrueTimes
-from heuristics.lns import DESTROY, REORDER, REPAIR, LNSState, Operator
+from heuristics.lns import DESTROY, REORDER, REPAIR, LNSState, Operator, polish
 from instances.errors import InputError
 from instances.evaluate import EvalState, evaluate
 from instances.greedy import greedy_plan
@@ -76,6 +76,10 @@ class SAParams:
       forced resupply before a random task.
     - ``restarts``: number of cooling schedules; each one after the first restarts at T0 from
       the best plan so far (1 = the paper's single schedule).
+    - ``polish``: after the annealing, a best-improvement descent that moves one task at a
+      time to any position (and any place in its station's order), each candidate timed by
+      the evaluator, until a local optimum or the time limit; O(N^2) plans per round, for
+      small instances.
     - ``confirm_top``: the repair ranks positions by the relaxed per-AGV estimate
       (:mod:`heuristics.incremental`); with c > 1 it times the c best of them with the true
       evaluator pass on the partial plan and takes the best (c more passes per inserted task:
@@ -98,6 +102,7 @@ class SAParams:
     resupply_share: float = 0.1
     confirm_top: int = 1
     restarts: int = 1
+    polish: bool = False
 
     def __post_init__(self) -> None:
         _need(0.0 < self.alpha < 1.0, "alpha", f"must be in (0, 1), got {self.alpha}")
@@ -299,7 +304,7 @@ def solve_sa(
         early_resupply=params.early_resupply,
     )
     moves = _Moves(params, destroy, repair, fast)
-    cur.score = lambda plan: penalised(inst, todo, fast(plan), params.penalty)
+    score = cur.score = lambda plan: penalised(inst, todo, fast(plan), params.penalty)
     if params.confirm_top > 1:
         partial = FastEvaluator(inst, state if state is not None else initial_state(inst))
         cur.confirm_top = params.confirm_top
@@ -352,6 +357,11 @@ def solve_sa(
         temp *= params.alpha
         it += 1
     stats["schedules"] = schedules
+    if params.polish and time.perf_counter() < deadline:
+        polished, w_pol = polish(best_plan, best_rank[1], score, inst.arrays.pickup, deadline)
+        if w_pol < best_rank[1] and (fast(polished).feasible or best_rank[0]):
+            best_plan, best_rank = polished, (not fast(polished).feasible, w_pol)
+        stats["polish_gain"] = best_rank[1] - w_pol if w_pol < best_rank[1] else 0.0
     stats.update(
         iterations=it, t0=t0, t_end=t_end, temperature_final=temp, best_objective=best_rank[1]
     )

@@ -321,3 +321,14 @@ def test_restarts_run_whole_cooling_schedules_from_the_best() -> None:
     assert three.stats["history_current"][:22] == one.stats["history_current"]
     assert three.makespan is not None and one.makespan is not None
     assert three.makespan <= one.makespan
+
+
+def test_polish_never_worsens_and_stays_valid() -> None:
+    inst = _small(2, 4, 7)
+    base = solve_sa(inst, SAParams(iterations=30, station_orders=True), np.random.default_rng(2))
+    pol = solve_sa(
+        inst, SAParams(iterations=30, station_orders=True, polish=True), np.random.default_rng(2)
+    )
+    assert pol.makespan is not None and base.makespan is not None
+    assert pol.makespan <= base.makespan and pol.stats["polish_gain"] >= 0
+    assert pol.schedule is not None and _validate(inst, pol.schedule) == []
