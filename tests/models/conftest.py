@@ -50,3 +50,11 @@ def squeeze_last_stage(inst: Instance, latest: int) -> Instance:
 def tiny_instances() -> list[Instance]:
     """K=2 with 2 and 4 tasks, two seeds: small enough for the brute force."""
     return [small(2, lines, seed) for lines in (1, 2) for seed in (0, 1, 2)]
+
+
+def shipped_small() -> list[str]:
+    """Paths of the shipped ``small`` set (empty if the set is not there)."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2] / "instances" / "sets" / "small"
+    return sorted(str(p) for p in root.glob("small-*.json"))

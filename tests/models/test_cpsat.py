@@ -16,7 +16,7 @@ from instances.greedy import solve_greedy
 from instances.model import Agent, Instance
 from models.cpsat import solve_cpsat
 from models.params import ExactParams
-from tests.models.conftest import check_result, small, squeeze_last_stage
+from tests.models.conftest import check_result, shipped_small, small, squeeze_last_stage
 from tests.strategies import plans, small_instances
 
 P = ExactParams(time_limit=20)
@@ -180,3 +180,13 @@ def test_polished_incumbent_is_feasible_and_no_worse() -> None:
     again = evaluate(inst, out.plan)
     assert again.feasible and again.makespan == out.schedule.makespan
     assert out.schedule.makespan <= inc.schedule.makespan
+
+
+@pytest.mark.parametrize("path", shipped_small())
+def test_shipped_small_set_proven(path: str) -> None:
+    from instances.io import load_instance
+
+    inst = load_instance(path)
+    res = solve_cpsat(inst, ExactParams(time_limit=10))
+    assert res.status == "optimal", res.summary()
+    check_result(inst, res)

@@ -15,7 +15,7 @@ from instances.greedy import solve_greedy
 from models.cpsat import solve_cpsat
 from models.milp import solve_milp
 from models.params import ExactParams
-from tests.models.conftest import check_result, small, squeeze_last_stage
+from tests.models.conftest import check_result, shipped_small, small, squeeze_last_stage
 from tests.strategies import plans, small_instances
 
 P = ExactParams(time_limit=60)
@@ -120,3 +120,16 @@ def test_no_tasks_is_trivially_optimal() -> None:
         res = solve(empty, P)
         assert res.status == "optimal" and res.makespan == 0 and res.bound == 0
         assert res.plan is not None and res.plan.n_tasks == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", shipped_small())
+def test_shipped_small_set_agrees(path: str) -> None:
+    from instances.io import load_instance
+
+    inst = load_instance(path)
+    a = solve_cpsat(inst, ExactParams(time_limit=10))
+    b = solve_milp(inst, ExactParams(time_limit=60))
+    assert a.status == b.status == "optimal", (a.summary(), b.summary())
+    assert a.makespan == b.makespan
+    check_result(inst, b)
