@@ -333,9 +333,10 @@ def _lower_bound(
     """Makespan lower bounds.
 
     * chain:   ``max_m est_t[m]`` (release, upstream chain, first leg);
-    * station: ``min_{m in s} est_s[m] + sum_{m in s} t_p[m] + min_{m in s} tail[m]`` with
-      ``tail[m] = dd[m] + sum_{u downstream of m} (t_p[u] + dd[u])``: the station's last job
-      ends no earlier, and its product still has to be carried down its line;
+    * station: for every subset ``J`` of a station's tasks with ``est_s >= r`` and
+      ``tail >= q``: ``r + sum_{m in J} t_p[m] + q``, with
+      ``tail[m] = dd[m] + sum_{u downstream of m} (t_p[u] + dd[u])``: the last job of J
+      ends no earlier than ``r + load``, and its product still has to go down its line;
     * work:    ``ceil(sum_m (dd[m] + in[m]) / K)`` with ``in[m]`` the shortest leg into
       ``pickup_m`` from any start or delivery: the AGVs' routes together are that long.
     """
@@ -348,10 +349,7 @@ def _lower_bound(
         d = a.downstream[m]
         tail[m] = dd[m] + (a.t_p[d] + tail[d] if d >= 0 else 0)
     chain = max(est_t)
-    station = max(
-        min(est_s[m] for m in ms) + sum(a.t_p[m] for m in ms) + min(tail[m] for m in ms)
-        for ms in stations.values()
-    )
+    station = max(_one_machine(ms, est_s, a.t_p, tail) for ms in stations.values())
     work_sum = 0
     for j in range(n):
         legs = [s_cost[k][j] for k in range(k_n)] + [cost[i][j] for i in range(n) if i != j]
@@ -359,6 +357,18 @@ def _lower_bound(
     work = math.ceil(work_sum / k_n)
     parts = {"chain": chain, "station": station, "work": work}
     return max(parts.values()), parts
+
+
+def _one_machine(ms: list[int], head: list[int], t_p: list[int], tail: list[int]) -> int:
+    """One-machine bound with heads and tails over every threshold pair:
+    ``max_{r, q} r + sum_{j: head_j >= r, tail_j >= q} t_p[j] + q``."""
+    best = 0
+    for r in {head[j] for j in ms}:
+        for q in {tail[j] for j in ms}:
+            load = sum(t_p[j] for j in ms if head[j] >= r and tail[j] >= q)
+            if load:
+                best = max(best, r + load + q)
+    return best
 
 
 def _identical_groups(inst: Instance) -> list[list[int]]:
