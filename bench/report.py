@@ -638,7 +638,7 @@ def claim_fig8(d: SweepData | None) -> Claim:
 def crossover_k(channels: int, select: int, interval: int, k_max: int = 500) -> int | None:
     """Smallest K > 1 from which single-link throughput exceeds ``select``-link throughput for
     every larger K up to ``k_max`` (closed form of :mod:`sim.channel`)."""
-    from sim.channel import parse_channel_spec, throughput  # type: ignore[import-not-found, unused-ignore]
+    from sim.channel import parse_channel_spec, throughput
 
     one = parse_channel_spec(f"C={channels},S=1,D={interval}")
     many = parse_channel_spec(f"C={channels},S={select},D={interval}")

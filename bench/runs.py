@@ -53,7 +53,7 @@ def resolve_path(path: str | Path) -> Path:
 def load_case(spec: dict[str, Any], seed: int) -> Instance:
     """The instance a spec names (see the module docstring)."""
     if "file" in spec:
-        from instances.io import load_instance  # type: ignore[import-not-found, unused-ignore]
+        from instances.io import load_instance
 
         path = resolve_path(spec["file"])
         want = spec.get("sha256")
@@ -125,15 +125,15 @@ def evaluate_run(config: dict[str, Any], seed: int) -> Metrics:
 
 # ---------------------------------------------------------------------- gap
 def _exact(inst: Instance, method: str, opts: dict[str, Any]) -> tuple[Metrics, Any]:
-    from models.params import ExactParams  # type: ignore[import-not-found, unused-ignore]
+    from models.params import ExactParams
 
     params = ExactParams(**opts)
     if method == "cpsat":
-        from models.cpsat import solve_cpsat  # type: ignore[import-not-found, unused-ignore]
+        from models.cpsat import solve_cpsat
 
         res = solve_cpsat(inst, params)
     else:
-        from models.milp import solve_milp  # type: ignore[import-not-found, unused-ignore]
+        from models.milp import solve_milp
 
         res = solve_milp(inst, params)
     m = {
@@ -171,7 +171,7 @@ def gap_run(config: dict[str, Any], seed: int) -> Metrics:
     out.update({"opt_makespan": opt, "opt_bound": ref.bound, "opt_status": ref.status})
     greedy = solve_greedy(inst)
     out.update(greedy_makespan=greedy.makespan, greedy_gap=_gap(greedy.makespan, opt))
-    from heuristics.sa import SAParams, solve_sa  # type: ignore[import-not-found, unused-ignore]
+    from heuristics.sa import SAParams, solve_sa
 
     sa = solve_sa(inst, SAParams(**config["sa"]), np.random.default_rng(seed))
     out.update(
@@ -200,8 +200,8 @@ def channel_spec(channel: dict[str, Any]) -> str:
 
 
 def _episode(inst: Instance, sim: dict[str, Any], seed: int, plan: Any = None) -> Metrics:
-    from bench.simulate import simulate  # type: ignore[import-not-found, unused-ignore]
-    from sim.config import SimConfig  # type: ignore[import-not-found, unused-ignore]
+    from bench.simulate import simulate
+    from sim.config import SimConfig
 
     sim = dict(sim)
     if isinstance(sim.get("channel"), dict):
@@ -228,7 +228,7 @@ def channel_run(config: dict[str, Any], seed: int) -> Metrics:
     Metrics: ``p_success``, ``throughput`` (closed form, eta = K * P_success), and
     ``mc_p_success``, ``mc_stderr``, ``mc_throughput``.
     """
-    from sim.channel import (  # type: ignore[import-not-found, unused-ignore]
+    from sim.channel import (
         montecarlo,
         p_success,
         parse_channel_spec,
