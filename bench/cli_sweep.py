@@ -12,7 +12,6 @@ from rich.table import Table
 
 from bench.cli_common import console, emit_json, fail
 from bench.store import DEFAULT_DB
-from instances.errors import InputError
 
 DEFAULT_OUT = Path("results") / "report"
 
@@ -108,22 +107,15 @@ def register(app: typer.Typer) -> None:
         from bench.store import Store
         from bench.sweeps import get_sweep
 
-        try:  # reported here: the shared guard's click workaround can mask InputError
-            spec = get_sweep(name, quick=quick, mrta=mrta)
-        except InputError as e:
-            fail(e.one_line())
+        spec = get_sweep(name, quick=quick, mrta=mrta)  # bad input: InputError -> one line
         with Store(db) as store:
-            try:
-                summary = run_sweep(
-                    spec,
-                    store,
-                    workers=workers or os.cpu_count() or 1,
-                    scheduler=scheduler,
-                    progress=True,
-                )
-            except InputError as e:
-                fail(e.one_line())
-                return
+            summary = run_sweep(
+                spec,
+                store,
+                workers=workers or os.cpu_count() or 1,
+                scheduler=scheduler,
+                progress=True,
+            )
             if not no_report:
                 files = write_report(store, out)
                 if not as_json:

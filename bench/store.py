@@ -139,10 +139,18 @@ class Store:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.conn = sqlite3.connect(self.path, timeout=30.0)
-        self.conn.execute("PRAGMA journal_mode=WAL")
-        self.conn.execute("PRAGMA synchronous=NORMAL")  # durable across process kills in WAL
-        self.conn.executescript(_SCHEMA)
-        self.conn.commit()
+        try:
+            self.conn.execute("PRAGMA journal_mode=WAL")
+            self.conn.execute("PRAGMA synchronous=NORMAL")  # durable across kills in WAL mode
+            self.conn.executescript(_SCHEMA)
+            self.conn.commit()
+        except sqlite3.DatabaseError as exc:
+            self.conn.close()
+            from instances.errors import InputError
+
+            raise InputError(
+                f"{self.path}: not an agvbench results file ({exc})", field="--db"
+            ) from None
 
     def close(self) -> None:
         self.conn.close()
