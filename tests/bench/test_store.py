@@ -131,3 +131,14 @@ def test_kill_minus_9_then_resume_gives_exactly_one_row_per_run(tmp_path: Path) 
     rows = conn.execute("SELECT key, status FROM runs").fetchall()
     assert len(rows) == 40 and len({k for k, _ in rows}) == 40
     assert {s for _, s in rows} == {"done"}
+
+
+def test_a_file_that_is_not_sqlite_is_an_input_error(tmp_path: Path) -> None:
+    import pytest
+
+    from instances.errors import InputError
+
+    bad = tmp_path / "notes.sqlite"
+    bad.write_text("not a database, just text\n" * 10)
+    with pytest.raises(InputError, match="not an agvbench results file"):
+        Store(bad)
