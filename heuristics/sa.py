@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from heuristics.acceptance import (
+    Acceptance,
     AnyStop,
     IterationStop,
     Metropolis,
@@ -258,7 +259,7 @@ def solve_sa(
     state: EvalState | None = None,
     tasks: set[int] | frozenset[int] | None = None,
     *,
-    acceptance: Metropolis | None = None,
+    acceptance: Acceptance | None = None,
     stop: StopRule | None = None,
     destroy: tuple[Operator, Operator] | None = None,
     repair: Operator | None = None,

@@ -41,7 +41,7 @@ def _brute_force(inst: Instance) -> int:
     for perm in itertools.permutations(range(n)):
         for cuts in itertools.combinations_with_replacement(range(n + 1), k - 1):
             bounds = (0, *cuts, n)
-            seqs = [perm[bounds[i] : bounds[i + 1]] for i in range(k)]
+            seqs = [list(perm[bounds[i] : bounds[i + 1]]) for i in range(k)]
             ms, ok = estimated_makespan(inst, Plan.of(seqs))
             if ok and ms < best:
                 best = ms
@@ -204,6 +204,7 @@ def test_tardiness_is_penalised_not_hidden() -> None:
     if not greedy.feasible:
         excess = [max(0, t.tardiness - inst.tasks[t.task].tau) for t in res.schedule.times]
         g_excess = [max(0, t.tardiness - inst.tasks[t.task].tau) for t in greedy.times]
+        assert res.makespan is not None
         assert res.makespan + 10 * sum(excess) <= greedy.makespan + 10 * sum(g_excess)
 
 
