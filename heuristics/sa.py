@@ -58,7 +58,8 @@ class SAParams:
     - ``t_end``: termination temperature; ``None`` means ``T0 / 100``, so one full cooling
       schedule is ``ceil(ln 100 / -ln alpha)`` = 919 iterations at alpha = 0.995.
     - ``iterations``: iteration cap (``None``: only the temperature and time stop the search).
-    - ``time_limit``: wall-clock seconds, always honoured (checked every iteration).
+    - ``time_limit``: wall-clock seconds, honoured (checked every iteration; ``None``: no
+      limit, the cooling schedule still ends).
     - ``destroy_size``: at most this many tasks are removed per iteration (uniform on 1..this).
     - ``removal_bias``: a task is removed with probability proportional to ``mu ** bias``.
     - ``critical_share``: probability that an iteration destroys tasks of the AGV that
