@@ -1,4 +1,4 @@
-"""CP-SAT model (OR-Tools) of the whole problem; see docs/formulation.md for the formulation.
+"""CP-SAT model (OR-Tools) of the whole problem; see docs/model.md (section 10) for the formulation.
 
 Routes: one ``AddMultipleCircuit`` over a depot 0, one start node per AGV (forced after the
 depot) and one node per task; an arc start_k -> j makes j AGV k's first task, i -> j puts j

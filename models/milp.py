@@ -1,4 +1,4 @@
-"""MILP model (Pyomo, solved by HiGHS through ``appsi_highs``); see docs/formulation.md.
+"""MILP model (Pyomo, solved by HiGHS through ``appsi_highs``); see docs/model.md (section 10).
 
 Arc variables: ``xs[k,j]`` (j is AGV k's first task) and ``x[i,j]`` (j right after i on the
 same AGV); each task has one predecessor and at most one successor, each AGV at most one
