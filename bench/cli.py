@@ -28,7 +28,6 @@ COMMAND_MODULES = (
 )
 
 
-
 @app.command()
 def version() -> None:
     """Print the agvbench version."""

@@ -16,7 +16,7 @@ try:  # typer >= 0.20 vendors click
 except ImportError:  # pragma: no cover
     from click import exceptions as click_exc  # type: ignore[no-redef]
 
-from instances.errors import InputError, InfeasiblePlanError
+from instances.errors import InfeasiblePlanError, InputError
 
 console = Console(stderr=False)
 err_console = Console(stderr=True)
@@ -25,7 +25,9 @@ err_console = Console(stderr=True)
 def pydantic_one_line(exc: ValidationError, source: str | None = None) -> str:
     """First error of a pydantic ValidationError as ``source: field.path: message``."""
     e = exc.errors()[0]
-    loc = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in e["loc"]).replace(".[", "[")
+    loc = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in e["loc"]).replace(
+        ".[", "["
+    )
     msg = e["msg"].replace("\n", " ")
     return ": ".join(x for x in (source, loc or None, msg) if x)
 

@@ -36,16 +36,26 @@ def _check_cells(inst: Instance) -> None:
 
 
 def _check_reachability(inst: Instance) -> None:
-    free = [(x, y) for y in range(inst.height) for x in range(inst.width)
-            if inst.cell_kind[y, x] == CellKind.FREE]
+    free = [
+        (x, y)
+        for y in range(inst.height)
+        for x in range(inst.width)
+        if inst.cell_kind[y, x] == CellKind.FREE
+    ]
     require(len(free) > 0, "layout", "the floor has no free cell")
     reach = inst.bfs(free[0])
     for c in free:
-        require(reach[inst.flat(c)] < UNREACHABLE, "layout",
-                f"free cell {c} cannot reach free cell {free[0]}")
+        require(
+            reach[inst.flat(c)] < UNREACHABLE,
+            "layout",
+            f"free cell {c} cannot reach free cell {free[0]}",
+        )
     for i, cells in enumerate(inst.access_cells):
-        require(len(cells) > 0, f"stations[{i}]",
-                f"station at {inst.stations[i].cell} is unreachable (no free neighbour)")
+        require(
+            len(cells) > 0,
+            f"stations[{i}]",
+            f"station at {inst.stations[i].cell} is unreachable (no free neighbour)",
+        )
 
 
 def _check_fleet(inst: Instance) -> None:
@@ -73,13 +83,19 @@ def _check_tasks(inst: Instance) -> None:
         require(t.mu >= 1, f"{f}.mu", "must be >= 1")
         cap = min(a.capacity for a in inst.agents)
         require(t.d_plus <= cap, f"{f}.d_plus", f"exceeds the smallest AGV capacity {cap}")
-        require(inst.n_resupply == 0 or t.d_minus <= cap - t.d_plus, f"{f}.d_minus",
-                "d_plus + d_minus exceeds capacity: resupply cannot make the task servable")
+        require(
+            inst.n_resupply == 0 or t.d_minus <= cap - t.d_plus,
+            f"{f}.d_minus",
+            "d_plus + d_minus exceeds capacity: resupply cannot make the task servable",
+        )
         if t.upstream is not None:
             u = inst.tasks[t.upstream]
             require(u.downstream == t.id and u.line == t.line, f"{f}.upstream", "broken chain")
-            require(u.delivery == t.pickup, f"{f}.pickup",
-                    f"must equal upstream task {u.id}'s delivery station {u.delivery}")
+            require(
+                u.delivery == t.pickup,
+                f"{f}.pickup",
+                f"must equal upstream task {u.id}'s delivery station {u.delivery}",
+            )
     for b_i, b in enumerate(inst.batches):
         require(b.id == b_i, f"batches[{b_i}].id", "batch ids must be 0..B-1 in order")
         require(b.release >= 0, f"batches[{b_i}].release", "must be >= 0")
@@ -91,5 +107,8 @@ def _check_no_resupply_needed(inst: Instance) -> None:
     """Without resupply points every AGV must carry enough stock for any one task."""
     need = max((t.d_minus for t in inst.tasks), default=0)
     total = sum(t.d_minus for t in inst.tasks)
-    require(sum(a.stock for a in inst.agents) >= total or need == 0, "resupply",
-            "no resupply point and the fleet's stock cannot cover the demand")
+    require(
+        sum(a.stock for a in inst.agents) >= total or need == 0,
+        "resupply",
+        "no resupply point and the fleet's stock cannot cover the demand",
+    )

@@ -15,12 +15,14 @@ from instances.plan import Plan
 from instances.result import Result
 
 
-def greedy_plan(inst: Instance, tasks: list[int] | None = None,
-                state: EvalState | None = None) -> Plan:
+def greedy_plan(
+    inst: Instance, tasks: list[int] | None = None, state: EvalState | None = None
+) -> Plan:
     """Greedy plan over ``tasks`` (all by default), optionally from a mid-episode ``state``."""
     a = inst.arrays
-    todo = sorted(range(inst.n_tasks) if tasks is None else tasks,
-                  key=lambda m: (a.release[m], a.mu[m], m))
+    todo = sorted(
+        range(inst.n_tasks) if tasks is None else tasks, key=lambda m: (a.release[m], a.mu[m], m)
+    )
     dist, pickup, delivery = a.dist, a.pickup, a.delivery
     k_n = inst.n_agents
     rows, vrows, _ = origin_rows(inst, state)
@@ -36,8 +38,10 @@ def greedy_plan(inst: Instance, tasks: list[int] | None = None,
         up = a.upstream[m]
         if m in known:
             inp = known[m]
+        elif up < 0:
+            inp = a.release[m]
         else:
-            inp = a.release[m] if up < 0 else max(done_at[up], a.release[m])
+            inp = max(done_at[up], a.release[m])
         p = pickup[m]
         ready = max(station_free[p], inp) + a.t_p[m]
         best: tuple[int, int, int] | None = None
@@ -64,7 +68,13 @@ def solve_greedy(inst: Instance) -> Result:
     t0 = time.perf_counter()
     plan = greedy_plan(inst)
     sched = evaluate(inst, plan)
-    return Result(method="greedy", status="feasible" if sched.feasible else "infeasible",
-                  makespan=sched.makespan, bound=None, runtime_s=time.perf_counter() - t0,
-                  plan=plan, schedule=sched,
-                  message="" if sched.feasible else "; ".join(sched.violations[:3]))
+    return Result(
+        method="greedy",
+        status="feasible" if sched.feasible else "infeasible",
+        makespan=sched.makespan,
+        bound=None,
+        runtime_s=time.perf_counter() - t0,
+        plan=plan,
+        schedule=sched,
+        message="" if sched.feasible else "; ".join(sched.violations[:3]),
+    )

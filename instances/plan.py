@@ -83,5 +83,8 @@ class Schedule:
         orders: dict[int, list[TaskTimes]] = {s: [] for s in range(n_stations)}
         for t in self.times:
             orders[pickup[t.task]].append(t)
-        return {s: tuple(t.task for t in sorted(v, key=lambda t: (t.start_processing, t.task)))
-                for s, v in orders.items() if v}
+        return {
+            s: tuple(t.task for t in sorted(v, key=lambda t: (t.start_processing, t.task)))
+            for s, v in orders.items()
+            if v
+        }

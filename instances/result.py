@@ -42,7 +42,8 @@ class Result:
 
     def is_feasible(self) -> bool:
         return self.status in ("optimal", "feasible") and (
-            self.schedule is None or self.schedule.feasible)
+            self.schedule is None or self.schedule.feasible
+        )
 
     @property
     def gap(self) -> float | None:
@@ -52,10 +53,16 @@ class Result:
         return max(0.0, (self.makespan - self.bound) / self.makespan)
 
     def to_json(self) -> dict[str, Any]:
-        return {"method": self.method, "status": self.status, "makespan": self.makespan,
-                "bound": self.bound, "gap": self.gap, "runtime_s": round(self.runtime_s, 6),
-                "message": self.message,
-                **{k: v for k, v in self.stats.items() if isinstance(v, int | float | str | bool)}}
+        return {
+            "method": self.method,
+            "status": self.status,
+            "makespan": self.makespan,
+            "bound": self.bound,
+            "gap": self.gap,
+            "runtime_s": round(self.runtime_s, 6),
+            "message": self.message,
+            **{k: v for k, v in self.stats.items() if isinstance(v, int | float | str | bool)},
+        }
 
     def summary(self) -> str:
         parts = [f"{self.method}: {self.status}", f"makespan {self.makespan}"]

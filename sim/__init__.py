@@ -1,1 +1,4 @@
-"""The shared factory-floor simulator. It decides nothing: deciding parts come in via sim.protocols."""
+"""The shared factory-floor simulator.
+
+It decides nothing: the deciding parts come in through the protocols of ``sim.protocols``.
+"""
