@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from heuristics.astar import SpaceTimeAStar
-from sim.congestion import extend, occupancy, penalised
+from sim.congestion import Route, extend, occupancy, penalised
 from sim.floor import Grid
 
 SIDE = 50
@@ -51,7 +51,7 @@ def setup(seed: int = 0, threshold: int = 2) -> tuple[Grid, frozenset[int], list
     grid = aisle_grid()
     rng = np.random.default_rng(seed)
     cells = [v for v in range(grid.n) if grid.free[v]]
-    routes = []
+    routes: list[Route | None] = []
     for _ in range(N_ROUTES):
         a, b = (int(x) for x in rng.choice(cells, 2, replace=False))
         t0 = int(rng.integers(0, 11))
@@ -148,7 +148,7 @@ def side_by_side(repeat: int = 3) -> dict[str, tuple[float, float]]:
 
 if __name__ == "__main__":
     for thr in (2, 1):
-        _, pen, _ = setup(threshold=thr)
+        pen = setup(threshold=thr)[1]
         print(f"50x50 aisles, {N_ROUTES} routes, load >= {thr}: {len(pen)} penalised states")
     grid, pen, queries = setup(threshold=2)
     planner = SpaceTimeAStar(grid, 10, 32, "manhattan")

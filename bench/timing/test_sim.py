@@ -15,7 +15,7 @@ import pytest
 from bench.simulate import simulate
 from instances.generate import config_for, generate
 from instances.model import Instance
-from sim.config import SimConfig
+from sim.config import Scheme, SimConfig
 from sim.congestion import EdgeServer
 from sim.floor import Floor, Grid
 
@@ -28,7 +28,7 @@ def paper(request: Any) -> Instance:
 
 
 @pytest.mark.parametrize("scheme", ["uncontrolled", "local", "comm"])
-def test_episode(benchmark: Any, paper: Instance, scheme: str) -> None:
+def test_episode(benchmark: Any, paper: Instance, scheme: Scheme) -> None:
     cfg = SimConfig(scheme=scheme, mrta="greedy")
     res = benchmark.pedantic(simulate, args=(paper, cfg, 0), rounds=2, iterations=1)
     benchmark.extra_info.update(
