@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-Route = tuple[int, Sequence[int]]
+Route = tuple[int, Sequence[int] | np.ndarray]  # (start slot, cell per slot from then on)
 
 
 def extend(cells: list[int] | np.ndarray, hold: int) -> np.ndarray:
