@@ -26,9 +26,9 @@ def _cell(row: pd.Series, metric: str, pct: bool = False) -> str:
         return "-"
     if pct:
         return f"{100 * mean:.1f}%"
-    ci, n = row.get(f"{metric}_ci95", 0.0), int(row.get(f"{metric}_n", 0))
-    text = f"{mean:.0f}" if abs(mean) >= 10 else f"{mean:.2f}"
-    return f"{text} ± {ci:.0f}" if n > 1 and abs(mean) >= 10 else text
+    from bench.report import fmt
+
+    return fmt(float(mean), float(row.get(f"{metric}_ci95", 0.0)), int(row.get(f"{metric}_n", 0)))
 
 
 def _table(title: str, table: pd.DataFrame, cols: list[tuple[str, str, bool]]) -> Table:

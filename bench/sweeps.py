@@ -120,7 +120,7 @@ def expand(sweep: Sweep) -> list[RunSpec]:
 PAPER_K = (2, 5, 10, 20, 30, 40, 50, 60)
 FIG5_K = (2, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 80, 100)
 SEEDS = (0, 1, 2, 3, 4)
-QUICK_SEEDS = (0, 1)
+QUICK_SEEDS = (0, 1, 2)
 
 # Task assignment inside the episodes. ``greedy`` (the default of the figure sweeps) is
 # deterministic and cheap (~1 s per episode). ``sa`` runs SA/LNS at every batch release with
