@@ -23,7 +23,7 @@ import socket
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any
@@ -175,16 +175,70 @@ def _backend(jobs: list[Job], workers: int | None, scheduler: str | None) -> Ite
     return _pool(jobs, min(n, len(jobs)))
 
 
+_STARTED: Any = None  # in a pool worker: the queue that announces each run as it starts
+
+
+def _init_worker(started: Any) -> None:
+    global _STARTED
+    _STARTED = started
+
+
+def _pool_job(key: str, kind: str, config: dict[str, Any], seed: int) -> Outcome:
+    if _STARTED is not None:
+        _STARTED.put(key)  # before running: a run that kills its worker is known to have started
+    return execute_one(key, kind, config, seed)
+
+
 def _pool(jobs: list[Job], n: int) -> Iterator[Outcome]:
+    """Run ``jobs`` on ``n`` processes. When a worker dies (segfault, OOM kill, ``os._exit``)
+    the pool breaks: the runs that had started are re-run one by one, each in its own
+    one-process pool, so only the run that kills its worker is recorded failed; the runs that
+    had not started go to a fresh pool."""
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(["bench.runs", "bench.runner"])
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx)
-    futures: dict[Future[Outcome], Job] = {pool.submit(execute_one, *j): j for j in jobs}
-    try:
-        for fut in as_completed(futures):
-            yield _result(fut.result, futures[fut])
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    queue = list(jobs)
+    while queue:
+        started = ctx.SimpleQueue()
+        pool = ProcessPoolExecutor(
+            max_workers=min(n, len(queue)),
+            mp_context=ctx,
+            initializer=_init_worker,
+            initargs=(started,),
+        )
+        futures = {pool.submit(_pool_job, *j): j for j in queue}
+        broken: list[Job] = []
+        try:
+            for fut in as_completed(futures):
+                try:
+                    yield fut.result()
+                except BrokenProcessPool:
+                    broken.append(futures[fut])
+                except Exception as exc:  # e.g. an unpicklable result
+                    yield _lost(futures[fut], exc)
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        began = set()
+        while broken and not started.empty():
+            began.add(started.get())
+        for job in (j for j in broken if j[0] in began):
+            yield _isolated(job, ctx)
+        queue = [j for j in broken if j[0] not in began]
+
+
+def _isolated(job: Job, ctx: Any) -> Outcome:
+    """One run in its own one-process pool (a suspect of a broken pool)."""
+    with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
+        try:
+            return pool.submit(execute_one, *job).result()
+        except BrokenProcessPool as exc:
+            return _lost(job, exc, "the worker process died running this run")
+        except Exception as exc:
+            return _lost(job, exc)
+
+
+def _lost(job: Job, exc: BaseException, why: str = "worker lost") -> Outcome:
+    now = time.time()
+    return Outcome(job[0], "failed", {}, f"{why}: {type(exc).__name__}: {exc}", "?", now, now)
 
 
 def _dask(jobs: list[Job], scheduler: str) -> Iterator[Outcome]:

@@ -251,7 +251,23 @@ def channel_run(config: dict[str, Any], seed: int) -> Metrics:
     return out
 
 
+# ---------------------------------------------------------------------- runner self-test
+def probe_run(config: dict[str, Any], seed: int) -> Metrics:
+    """Exercise the runner: sleep ``config["sleep"]`` s, then raise if ``config["raise"]``, or
+    end the worker process abruptly if ``config["crash"]`` (``os._exit``; pool workers only:
+    with ``--workers 1`` it would end the sweep itself)."""
+    time.sleep(float(config.get("sleep", 0.0)))
+    if config.get("raise"):
+        raise ValueError(f"probe asked to raise (seed {seed})")
+    if config.get("crash"):
+        import os
+
+        os._exit(17)
+    return {"value": seed * 2 + int(config.get("offset", 0))}
+
+
 RUN_KINDS: dict[str, RunFn] = {
+    "probe": probe_run,
     "greedy": greedy_run,
     "evaluate": evaluate_run,
     "gap": gap_run,

@@ -131,3 +131,14 @@ def test_cli_sweep_json_last_line(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert main(args) == 0
     assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["new"] == 0
     assert main(["sweep", "nope", "--db", str(tmp_path / "c.sqlite")]) == 2
+
+
+def test_a_worker_that_dies_fails_only_its_run(tmp_path: Path) -> None:
+    specs = [RunSpec("probe", {"sleep": 0.05, "offset": i}, i, {"i": i}) for i in range(8)]
+    specs.insert(2, RunSpec("probe", {"crash": True, "sleep": 0.02}, 99, {"i": "crash"}))
+    with Store(tmp_path / "crash.sqlite") as st:
+        summary = run_specs(specs, st, workers=2, progress=False)
+        rows = {r.seed: r for r in st.rows()}
+    assert summary.to_json() == {"planned": 9, "done": 8, "new": 8, "failed": 1}
+    assert rows[99].status == "failed" and "died" in (rows[99].error or "")
+    assert all(rows[i].metrics == {"value": 3 * i} for i in range(8))
