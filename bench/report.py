@@ -693,13 +693,52 @@ def claim_fig4a(d: SweepData | None) -> Claim:
     return c
 
 
+def _turning(t: pd.DataFrame, group: str) -> dict[Any, tuple[float, bool]]:
+    """Per value of ``group``: the K of least mean makespan and whether it is interior."""
+    out: dict[Any, tuple[float, bool]] = {}
+    for g in _values(t, group):
+        sub = _sel(t, **{group: g}).assign(_k=lambda x: pd.to_numeric(x["K"])).sort_values("_k")
+        w = sub["makespan_mean"].to_numpy(float)
+        if len(w) >= 3 and not np.isnan(w).all():
+            i = int(np.nanargmin(w))
+            out[g] = (float(sub["_k"].iloc[i]), 0 < i < len(w) - 1)
+    return out
+
+
+def claim_trend(d: SweepData | None, figure: str, group: str) -> Claim:
+    what = "scheme" if group == "scheme" else f"value of {group}"
+    c = Claim(
+        f"{figure} (trend)",
+        f"for every {what}, the makespan first falls with K "
+        "(parallel production), then rises (congestion)",
+        "a turning point in K",
+        "-",
+        "not run",
+        "K* = argmin_K mean makespan per curve; 'yes' if K* is interior "
+        "(neither the smallest nor the largest swept K) for every curve, 'direction only' "
+        "if for some",
+    )
+    if d is None or group not in d.table or "K" not in d.table:
+        return c
+    turns = _turning(d.table, group)
+    if not turns:
+        return c
+    label = "" if group == "scheme" else f"{group}="
+    c.ours = ", ".join(f"{label}{_cell(g)}: K*={k:g}" for g, (k, _) in turns.items())
+    inner = [i for _, i in turns.values()]
+    c.verdict = "yes" if all(inner) else "direction only" if any(inner) else "no"
+    return c
+
+
 def reproduction_markdown(datas: dict[str, SweepData]) -> str:
     claims = [
         claim_fig4a(datas.get("fig4")),
         claim_fig4(),
         claim_fig5(datas.get("fig5")),
+        claim_trend(datas.get("fig5"), "Fig. 5", "scheme"),
         claim_fig6(datas.get("fig6")),
         claim_fig7(datas.get("fig7")),
+        claim_trend(datas.get("fig7"), "Fig. 7", "S"),
         claim_fig8(datas.get("fig8")),
     ]
     variants = ", ".join(f"{n}: {d.sweep.variant}" for n, d in datas.items()) or "none"
