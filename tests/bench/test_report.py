@@ -132,3 +132,13 @@ def test_gap_table_shows_optimum_and_gaps(tmp_path: Path) -> None:
     assert len(rows) == len({s.point["instance"] for s in specs}) == 4
     assert all("| 40 |" in r and "10.0%" in r and "0.0%" in r for r in rows)
     assert "greedy gap median 10.0%" in md and "simulated comm / W* mean 1.50" in md
+
+
+def test_turning_point_claim(tmp_path: Path) -> None:
+    from bench.report import claim_trend
+
+    with Store(tmp_path / "t.sqlite") as st:
+        _fill(st, "fig7", {})  # makespan = 100 + seed + K: rises with K from the start
+        rising = claim_trend(sweep_data(st, "fig7"), "Fig. 7", "S")
+    assert rising.verdict == "no" and "S=1: K*=10" in rising.ours
+    assert claim_trend(None, "Fig. 7", "S").verdict == "not run"
