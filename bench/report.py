@@ -844,6 +844,9 @@ _GAP_COLS: tuple[tuple[str, str, str], ...] = (  # header, metric, kind (n: numb
 )
 
 
+_VALID = ("cpsat_valid", "milp_valid", "greedy_valid", "sa_valid")
+
+
 def gap_markdown(data: SweepData) -> str:
     """The gap table: optimum and solve times, estimated gaps (W - W*) / W* in %, then the
     simulated makespans; means ± 95% CI over the heuristic seeds. Summary line at the end."""
@@ -864,6 +867,14 @@ def gap_markdown(data: SweepData) -> str:
                 cells.append(fmt(mean, ci, n))
         lines.append(f"| {str(r['instance']).removeprefix('small-')} | " + " | ".join(cells) + " |")
     summary = []
+    checked = [(m, t[f"{m}_mean"], t[f"{m}_n"]) for m in _VALID if f"{m}_mean" in t]
+    n_plans = sum(int((mean * n).sum()) for _, mean, n in checked if n.sum() > 0)
+    n_all = sum(int(n.sum()) for _, _, n in checked)
+    if n_all:
+        summary.append(
+            f"{n_plans} of {n_all} plans (CP-SAT, MILP, greedy, SA/LNS) pass the "
+            "independent validator"
+        )
     for label, m in (("greedy", "greedy_gap"), ("SA/LNS", "sa_gap")):
         if f"{m}_mean" in t and t[f"{m}_n"].sum() > 0:
             v = t[f"{m}_mean"].dropna()

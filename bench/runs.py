@@ -124,6 +124,15 @@ def evaluate_run(config: dict[str, Any], seed: int) -> Metrics:
 
 
 # ---------------------------------------------------------------------- gap
+def _valid(inst: Instance, res: Any) -> bool | None:
+    """Whether the result's schedule passes the independent validator (None: no schedule)."""
+    if res.schedule is None:
+        return None
+    from instances.validate import validate_schedule
+
+    return not validate_schedule(inst, res.schedule)
+
+
 def _exact(inst: Instance, method: str, opts: dict[str, Any]) -> tuple[Metrics, Any]:
     from models.params import ExactParams
 
@@ -142,6 +151,7 @@ def _exact(inst: Instance, method: str, opts: dict[str, Any]) -> tuple[Metrics, 
         f"{method}_bound": res.bound,
         f"{method}_gap": res.gap,
         f"{method}_time_s": res.runtime_s,
+        f"{method}_valid": _valid(inst, res),
     }
     return m, res
 
@@ -170,7 +180,11 @@ def gap_run(config: dict[str, Any], seed: int) -> Metrics:
     opt = ref.makespan if ref.status == "optimal" else None
     out.update({"opt_makespan": opt, "opt_bound": ref.bound, "opt_status": ref.status})
     greedy = solve_greedy(inst)
-    out.update(greedy_makespan=greedy.makespan, greedy_gap=_gap(greedy.makespan, opt))
+    out.update(
+        greedy_makespan=greedy.makespan,
+        greedy_gap=_gap(greedy.makespan, opt),
+        greedy_valid=_valid(inst, greedy),
+    )
     from heuristics.sa import SAParams, solve_sa
 
     sa = solve_sa(inst, SAParams(**config["sa"]), np.random.default_rng(seed))
@@ -179,6 +193,7 @@ def gap_run(config: dict[str, Any], seed: int) -> Metrics:
         sa_gap=_gap(sa.makespan, opt),
         sa_time_s=sa.runtime_s,
         sa_iterations=sa.stats.get("iterations"),
+        sa_valid=_valid(inst, sa),
     )
     for scheme in config.get("schemes", ()):
         ep = _episode(inst, {**config["sim"], "scheme": scheme}, seed)

@@ -242,6 +242,10 @@ def gap(quick: bool, mrta: str = "greedy") -> Sweep:
             "sim_local_makespan",
             "sim_comm_makespan",
             "sim_comm_exact_makespan",
+            "cpsat_valid",
+            "milp_valid",
+            "greedy_valid",
+            "sa_valid",
         ),
     )
 
