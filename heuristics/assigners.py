@@ -7,6 +7,8 @@ the state (their AGV becomes free after delivering them), so they are not in the
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from heuristics.sa import SAParams, solve_sa
@@ -28,10 +30,20 @@ class SAAssigner:
 
     Starts from the same greedy plan as :class:`GreedyAssigner`, so it is never worse by the
     estimated objective; ``rng`` drives the search (deterministic for a given generator).
+    Re-plans keep the paper's single cooling schedule of one move per temperature in the FCFS
+    plan space (what the simulator executes) whatever the number of open tasks: settings
+    left ``None`` in ``params`` (the small-instance defaults of :func:`solve_sa`) are pinned
+    to ``steps=1, restarts=1, station_orders=False, early_resupply=False``.
     """
 
     def __init__(self, params: SAParams) -> None:
-        self.params = params
+        self.params = replace(
+            params,
+            steps=1 if params.steps is None else params.steps,
+            restarts=1 if params.restarts is None else params.restarts,
+            station_orders=bool(params.station_orders),
+            early_resupply=bool(params.early_resupply),
+        )
 
     def assign(self, inst: Instance, request: AssignmentRequest, rng: np.random.Generator) -> Plan:
         if not request.tasks:

@@ -501,6 +501,118 @@ def reposition_best(state: LNSState, rng: np.random.Generator) -> None:
     order.insert(best[1], m)
 
 
+# --------------------------------------------------------------------------- small moves
+# Whole-plan moves for small instances: they change the sequences directly and leave the
+# estimates stale; the search times every candidate with the true evaluator (a deadlocked
+# one scores inf and is rejected) and refreshes the estimates of the one it accepts.
+def swap_tasks(state: LNSState, rng: np.random.Generator) -> None:
+    """Small move: exchange two random tasks (of the same AGV or of two AGVs)."""
+    tasks = state.tasks()
+    if len(tasks) < 2:
+        return
+    i, j = (int(x) for x in rng.choice(len(tasks), size=2, replace=False))
+    a, b = tasks[i], tasks[j]
+    ka, kb = state.agent[a], state.agent[b]
+    pa, pb = state.seqs[ka].index(a), state.seqs[kb].index(b)
+    state.seqs[ka][pa], state.seqs[kb][pb] = b, a
+    state.agent[a], state.agent[b] = kb, ka
+
+
+def relocate_task(state: LNSState, rng: np.random.Generator) -> None:
+    """Small move: one random task to a random position of a random AGV (its own included)
+    and, with explicit station orders, to a random place in its station's order too."""
+    tasks = state.tasks()
+    if tasks:
+        _relocate_random(state, tasks[int(rng.integers(len(tasks)))], rng)
+
+
+def relocate_line(state: LNSState, rng: np.random.Generator) -> None:
+    """Small move: a random task and its downstream task (when planned), each relocated as
+    in :func:`relocate_task`: a line's two steps move together, which single moves cannot
+    do when the pair is the bottleneck (an early product is useless if its next step is
+    still collected late)."""
+    tasks = state.tasks()
+    if not tasks:
+        return
+    m = tasks[int(rng.integers(len(tasks)))]
+    d = state.inst.arrays.downstream[m]
+    _relocate_random(state, m, rng)
+    if d >= 0 and state.agent[d] >= 0:
+        _relocate_random(state, d, rng)
+
+
+def _relocate_random(state: LNSState, m: int, rng: np.random.Generator) -> None:
+    state.seqs[state.agent[m]].remove(m)
+    k = int(rng.integers(len(state.seqs)))
+    state.seqs[k].insert(int(rng.integers(len(state.seqs[k]) + 1)), m)
+    state.agent[m] = k
+    if state.orders is not None:
+        order = state.orders[state.inst.arrays.pickup[m]]
+        order.remove(m)
+        order.insert(int(rng.integers(len(order) + 1)), m)
+
+
+def relocate_best(state: LNSState, rng: np.random.Generator) -> None:
+    """Small move: one random task to its best other place by the true objective
+    (``state.score``; ties: the first found); a random relocation without a ``score``.
+
+    Tries every position of every AGV and, with explicit station orders, every place in
+    the task's station order: ``(N + K) * (n_s + 1)`` evaluator passes, for small instances.
+    """
+    tasks = state.tasks()
+    if tasks:
+        _relocate_best(state, tasks[int(rng.integers(len(tasks)))], rng)
+
+
+def relocate_line_best(state: LNSState, rng: np.random.Generator) -> None:
+    """Small move: a random task to its best other place, then its downstream task (when
+    planned) to its best other place, each as in :func:`relocate_best`."""
+    tasks = state.tasks()
+    if not tasks:
+        return
+    m = tasks[int(rng.integers(len(tasks)))]
+    _relocate_best(state, m, rng)
+    d = state.inst.arrays.downstream[m]
+    if d >= 0 and state.agent[d] >= 0:
+        _relocate_best(state, d, rng)
+
+
+def _relocate_best(state: LNSState, m: int, rng: np.random.Generator) -> None:
+    if state.score is None:
+        _relocate_random(state, m, rng)
+        return
+    k0 = state.agent[m]
+    i0 = state.seqs[k0].index(m)
+    state.seqs[k0].pop(i0)
+    order = state.orders[state.inst.arrays.pickup[m]] if state.orders is not None else None
+    p0 = -1
+    if order is not None:
+        p0 = order.index(m)
+        order.pop(p0)
+    places = range(len(order) + 1) if order is not None else range(-1, 0)
+    best: tuple[float, int, int, int] | None = None
+    for k, seq in enumerate(state.seqs):
+        for i in range(len(seq) + 1):
+            seq.insert(i, m)
+            for p in places:
+                if k == k0 and i == i0 and p == p0:
+                    continue
+                if order is not None:
+                    order.insert(p, m)
+                w = state.score(state.plan())
+                if order is not None:
+                    order.pop(p)
+                if best is None or w < best[0]:
+                    best = (w, k, i, p)
+            seq.pop(i)
+    if best is None:  # a lone task with nowhere else to go
+        best = (0.0, k0, i0, p0)
+    state.seqs[best[1]].insert(best[2], m)
+    state.agent[m] = best[1]
+    if order is not None:
+        order.insert(best[3], m)
+
+
 def _two_latest(ends: list[int]) -> tuple[int, int, int]:
     """``(index of the latest, latest, second latest)`` of the AGVs' end times."""
     top, first, second = 0, 0, 0
@@ -543,6 +655,14 @@ REORDER: dict[str, Operator] = {
     "station": reorder_station,
     "station_best": reposition_best,
     "resupply": toggle_resupply,
+}
+SMALL: dict[str, Operator] = {
+    "swap": swap_tasks,
+    "relocate": relocate_task,
+    "line": relocate_line,
+    "station": reorder_station,
+    "relocate_best": relocate_best,
+    "line_best": relocate_line_best,
 }
 REPAIR: dict[str, Operator] = {"best": best_insertion}
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -34,7 +34,7 @@ from heuristics.acceptance import (
     TimeStop,
 )
 from heuristics.incremental import FastEvaluator, TrueTimes
-from heuristics.lns import DESTROY, REORDER, REPAIR, LNSState, Operator, polish
+from heuristics.lns import DESTROY, REORDER, REPAIR, SMALL, LNSState, Operator, polish
 from instances.errors import InputError
 from instances.evaluate import EvalState, evaluate
 from instances.greedy import greedy_plan
@@ -56,7 +56,10 @@ class SAParams:
       probability 0.5 at the start (``T0 = 1 / ln 2``, a worsening of one slot, when no step
       worsens).
     - ``t_end``: termination temperature; ``None`` means ``T0 / 100``, so one full cooling
-      schedule is ``ceil(ln 100 / -ln alpha)`` = 919 iterations at alpha = 0.995.
+      schedule has ``ceil(ln 100 / -ln alpha)`` = 919 temperature levels at alpha = 0.995.
+    - ``steps``: moves per temperature level (``T <- alpha * T`` after every ``steps``
+      moves); ``None``: :func:`default_effort` (1 from 17 tasks on, the paper's rule; 2 for
+      at most 16 tasks).
     - ``iterations``: iteration cap (``None``: only the temperature and time stop the search).
     - ``time_limit``: wall-clock seconds, honoured (checked every iteration; ``None``: no
       limit, the cooling schedule still ends).
@@ -67,17 +70,26 @@ class SAParams:
     - ``penalty``: weight of tardiness beyond tau in W (per slot).
     - ``probes``: moves tried to fit T0 (not counted as iterations).
     - ``station_orders``: also search the processing order of each station; the plan then
-      carries explicit ``station_orders`` (the exact models' space). Off by default: the
-      heuristics and the online simulator use first-come-first-served (DESIGN section 3).
+      carries explicit ``station_orders`` (the exact models' space). ``None``: see
+      :func:`exact_space` (on for an offline solve of at most 16 tasks; off online and on
+      larger instances, where the heuristics and the simulator use first-come-first-served,
+      DESIGN section 3).
     - ``order_share``: with ``station_orders``, the probability that a move reorders a
       station instead of destroying and repairing sequences.
     - ``early_resupply``: also search resupply visits made before they are needed; the plan
       then carries explicit ``resupply``. With ``station_orders`` this is the exact models'
-      plan space. Off by default (DESIGN section 4: heuristics resupply only when needed).
+      plan space. ``None``: as ``station_orders`` (DESIGN section 4: heuristics resupply only
+      when needed).
     - ``resupply_share``: with ``early_resupply``, the probability that a move toggles a
       forced resupply before a random task.
     - ``restarts``: number of cooling schedules; each one after the first restarts at T0 from
-      the best plan so far (1 = the paper's single schedule).
+      the best plan so far (1 = the paper's single schedule; ``None``: :func:`default_effort`,
+      1 from 17 tasks on, 2 for at most 16 tasks).
+    - ``small_share``: probability that a move is one of the whole-plan ``small_moves``
+      (:data:`heuristics.lns.SMALL`: swap two tasks, relocate one task or a line's two
+      steps at random, reorder a station at random, relocate one task to its best place by
+      the evaluator) instead of a destroy/repair. 0 by default: on the small set they did
+      not beat the LNS moves at equal time (docs/results/sa.md).
     - ``polish``: after the annealing, a best-improvement descent that moves one task at a
       time to any position (and any place in its station's order), each candidate timed by
       the evaluator, until a local optimum or the time limit; O(N^2) plans per round, for
@@ -98,12 +110,15 @@ class SAParams:
     critical_share: float = 0.5
     penalty: float = 10.0
     probes: int = 20
-    station_orders: bool = False
+    station_orders: bool | None = None
     order_share: float = 0.3
-    early_resupply: bool = False
+    early_resupply: bool | None = None
     resupply_share: float = 0.1
     confirm_top: int = 1
-    restarts: int = 1
+    small_share: float = 0.0
+    steps: int | None = None
+    small_moves: tuple[str, ...] = ("swap", "relocate")
+    restarts: int | None = None
     polish: bool = False
 
     def __post_init__(self) -> None:
@@ -132,7 +147,20 @@ class SAParams:
         _need(self.penalty >= 0, "penalty", f"must be >= 0, got {self.penalty}")
         _need(self.probes >= 1, "probes", f"must be >= 1, got {self.probes}")
         _need(self.confirm_top >= 1, "confirm_top", f"must be >= 1, got {self.confirm_top}")
-        _need(self.restarts >= 1, "restarts", f"must be >= 1, got {self.restarts}")
+        _need(
+            self.restarts is None or self.restarts >= 1,
+            "restarts",
+            f"must be >= 1, got {self.restarts}",
+        )
+        _need(self.steps is None or self.steps >= 1, "steps", f"must be >= 1, got {self.steps}")
+        _need(
+            0.0 <= self.small_share <= 1.0,
+            "small_share",
+            f"must be in [0, 1], got {self.small_share}",
+        )
+        for name in self.small_moves:
+            _need(name in SMALL, "small_moves", f"unknown move {name!r} (one of {sorted(SMALL)})")
+
         _need(
             0.0 <= self.order_share < 1.0,
             "order_share",
@@ -181,6 +209,36 @@ def _limits(inst: Instance) -> list[int]:
     return hit[1]
 
 
+SMALL_TASKS = 16
+
+
+def default_effort(n_tasks: int) -> tuple[int, int]:
+    """``(moves per temperature level, cooling schedules)`` when :class:`SAParams` leaves
+    ``steps`` / ``restarts`` unset: ``(2, 2)`` for at most ``SMALL_TASKS`` = 16 tasks, else
+    ``(1, 1)``, the paper's single schedule of one move per level.
+
+    A 12-task move costs ~0.17 ms, so the paper's 919 iterations use a fifth of a 1 s budget;
+    two moves per level and a second schedule reheated from the best plan (3676 iterations,
+    ~0.7 s) measurably close the gap to the optimum (docs/results/sa.md), while 240-task
+    instances and the online re-plans (60+ open tasks at a batch release) are unchanged.
+    """
+    return (2, 2) if n_tasks <= SMALL_TASKS else (1, 1)
+
+
+def exact_space(
+    n_tasks: int, state: EvalState | None, tasks: set[int] | frozenset[int] | None
+) -> bool:
+    """Default plan space (``station_orders`` / ``early_resupply`` left ``None``): the exact
+    models' (explicit station orders and resupply visits) for an offline solve of a whole
+    instance of at most ``SMALL_TASKS`` tasks, else the heuristic FCFS space.
+
+    Offline small results are compared with the exact optimum, so they search the same
+    space; the online re-plans (a state) and large instances keep FCFS stations and
+    resupply by need, which is what the simulator executes (DESIGN sections 3-4).
+    """
+    return state is None and tasks is None and n_tasks <= SMALL_TASKS
+
+
 def initial_state(inst: Instance) -> EvalState:
     """The instance's own start (time 0, start cells and stocks) as an :class:`EvalState`."""
     return EvalState(
@@ -209,9 +267,14 @@ class _Moves:
         self.resupply_share = params.resupply_share if params.early_resupply else 0.0
         self.destroy = destroy or (DESTROY["mu"], DESTROY["critical"])
         self.repair = repair or REPAIR["best"]
+        self.small_share = params.small_share
+        self.small = [SMALL[n] for n in params.small_moves]
 
     def __call__(self, cur: LNSState, rng: np.random.Generator) -> LNSState:
         cand = cur.copy()
+        if self.small_share > 0 and rng.random() < self.small_share:
+            self.small[int(rng.integers(len(self.small)))](cand, rng)
+            return cand
         if self.order_share > 0 and rng.random() < self.order_share:
             REORDER["station_best"](cand, rng)
             return cand
@@ -275,6 +338,12 @@ def solve_sa(
     """
     t_start = time.perf_counter()
     deadline = t_start + (params.time_limit if params.time_limit is not None else math.inf)
+    exact = exact_space(inst.n_tasks if tasks is None else len(tasks), state, tasks)
+    params = replace(
+        params,
+        station_orders=exact if params.station_orders is None else params.station_orders,
+        early_resupply=exact if params.early_resupply is None else params.early_resupply,
+    )
     if tasks is not None and state is None:
         state = initial_state(inst)
     todo = sorted(range(inst.n_tasks) if tasks is None else tasks)
@@ -290,6 +359,8 @@ def solve_sa(
         "improved": 0,
         "history_current": [],
         "history_best": [],
+        "station_orders": bool(params.station_orders),
+        "early_resupply": bool(params.early_resupply),
     }
     if not todo or math.isinf(w0):
         return _result(inst, plan0, stats, t_start, state)
@@ -302,8 +373,8 @@ def solve_sa(
         penalty=params.penalty,
         destroy_size=params.destroy_size,
         removal_bias=params.removal_bias,
-        station_orders=params.station_orders,
-        early_resupply=params.early_resupply,
+        station_orders=bool(params.station_orders),
+        early_resupply=bool(params.early_resupply),
     )
     moves = _Moves(params, destroy, repair, fast)
     score = cur.score = lambda plan: penalised(inst, todo, fast(plan), params.penalty)
@@ -320,6 +391,9 @@ def solve_sa(
     t_end = params.t_end if params.t_end is not None else t0 / END_RATIO
     if t_end >= t0:
         raise InputError(f"t_end {t_end} must be below the fitted t0 {t0:.4g}", field="t_end")
+    auto_steps, auto_schedules = default_effort(len(todo))
+    steps = params.steps if params.steps is not None else auto_steps
+    n_schedules = params.restarts if params.restarts is not None else auto_schedules
     cooled = TemperatureStop(t_end)
     rules: list[StopRule] = [TimeStop(deadline - t_start)]
     if params.iterations is not None:
@@ -338,7 +412,7 @@ def solve_sa(
         elif limits.should_stop(progress):
             break
         elif cooled.should_stop(progress):
-            if schedules >= params.restarts:
+            if schedules >= n_schedules:
                 break
             # reheat: the next cooling schedule starts from the best plan so far
             cur, w, temp, schedules = best_state, best_rank[1], t0, schedules + 1
@@ -356,14 +430,17 @@ def solve_sa(
                 stats["improved"] += 1
         hist_cur.append(w)
         hist_best.append(best_rank[1])
-        temp *= params.alpha
         it += 1
+        if it % steps == 0:
+            temp *= params.alpha
     stats["schedules"] = schedules
+    stats["steps"] = steps
     if params.polish and time.perf_counter() < deadline:
         polished, w_pol = polish(best_plan, best_rank[1], score, inst.arrays.pickup, deadline)
-        if w_pol < best_rank[1] and (fast(polished).feasible or best_rank[0]):
+        gain = best_rank[1] - w_pol if w_pol < best_rank[1] else 0.0
+        if gain > 0 and (fast(polished).feasible or best_rank[0]):
             best_plan, best_rank = polished, (not fast(polished).feasible, w_pol)
-        stats["polish_gain"] = best_rank[1] - w_pol if w_pol < best_rank[1] else 0.0
+        stats["polish_gain"] = gain
     stats.update(
         iterations=it, t0=t0, t_end=t_end, temperature_final=temp, best_objective=best_rank[1]
     )

@@ -67,3 +67,17 @@ def test_sa_assigner_with_nothing_to_plan() -> None:
     assert not req.tasks
     plan = SAAssigner(SAParams()).assign(INST, req, np.random.default_rng(0))
     assert plan.sequences == tuple(() for _ in range(INST.n_agents))
+
+
+def test_sa_assigner_keeps_the_paper_schedule_online() -> None:
+    """Small re-plans are not given the offline small-instance effort or plan space."""
+    inst = generate(config_for("small", agents=2, lines=4, seed=1))  # 8 tasks
+    req = _request(inst, 5)
+    assert req.tasks
+    assigner = SAAssigner(SAParams(t0=10.0, t_end=1.0, alpha=0.9))
+    p = assigner.params
+    assert (p.steps, p.restarts, p.station_orders, p.early_resupply) == (1, 1, False, False)
+    plan = assigner.assign(inst, req, np.random.default_rng(0))
+    assert plan.station_orders is None and plan.resupply is None
+    custom = SAAssigner(SAParams(steps=3, restarts=2)).params
+    assert (custom.steps, custom.restarts) == (3, 2)

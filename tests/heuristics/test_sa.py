@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,14 @@ from hypothesis import strategies as st
 
 from heuristics.acceptance import IterationStop, Metropolis, Progress, TemperatureStop
 from heuristics.plots import plot_convergence
-from heuristics.sa import SAParams, initial_state, objective, solve_sa
+from heuristics.sa import (
+    SMALL_TASKS,
+    SAParams,
+    default_effort,
+    initial_state,
+    objective,
+    solve_sa,
+)
 from instances.errors import InputError
 from instances.evaluate import EvalState, estimated_makespan, evaluate
 from instances.generate import config_for, generate
@@ -49,13 +57,14 @@ def _brute_force(inst: Instance) -> int:
 
 
 FAST = SAParams(time_limit=20.0)
+FCFS = SAParams(time_limit=20.0, station_orders=False, early_resupply=False)
 
 
 @pytest.mark.parametrize(("agents", "lines", "seed"), [(2, 2, 0), (2, 3, 1), (3, 2, 2), (2, 3, 4)])
 def test_tiny_instances_reach_the_brute_force_optimum(agents: int, lines: int, seed: int) -> None:
     inst = _small(agents, lines, seed)
-    opt = _brute_force(inst)
-    res = solve_sa(inst, FAST, np.random.default_rng(seed))
+    opt = _brute_force(inst)  # over the FCFS space, so SA searches that one here
+    res = solve_sa(inst, FCFS, np.random.default_rng(seed))
     assert res.makespan is not None and res.makespan >= opt  # nothing beats the optimum
     assert res.makespan == opt
 
@@ -122,8 +131,30 @@ def test_stats_and_history() -> None:
 def test_full_cooling_schedule_length() -> None:
     """Without an iteration cap the temperature stops it: ceil(ln(t0/t_end)/-ln(alpha))."""
     inst = _small(2, 3, 0)
-    res = solve_sa(inst, SAParams(t0=10.0, t_end=1.0, alpha=0.9), np.random.default_rng(0))
+    one = SAParams(t0=10.0, t_end=1.0, alpha=0.9, steps=1, restarts=1)
+    res = solve_sa(inst, one, np.random.default_rng(0))
     assert res.stats["iterations"] == 22  # 0.9^22 = 0.098 <= 0.1 < 0.9^21
+    three = solve_sa(inst, replace(one, steps=3), np.random.default_rng(0))
+    assert three.stats["iterations"] == 66 and three.stats["steps"] == 3
+
+
+def test_default_effort_and_plan_space_scale_with_the_instance() -> None:
+    """At most SMALL_TASKS tasks offline: 2 moves per level, 2 schedules, the exact space;
+    larger or online: the paper's single schedule in the FCFS space."""
+    assert default_effort(SMALL_TASKS) == (2, 2) and default_effort(SMALL_TASKS + 1) == (1, 1)
+    cool = SAParams(t0=10.0, t_end=1.0, alpha=0.9)
+    small = _small(2, 3, 0)  # 6 tasks
+    res = solve_sa(small, cool, np.random.default_rng(0))
+    assert res.stats["iterations"] == 2 * 2 * 22 and res.stats["schedules"] == 2
+    assert res.stats["station_orders"] and res.stats["early_resupply"]
+    big = _small(2, 9, 0)  # 18 tasks
+    res = solve_sa(big, cool, np.random.default_rng(0))
+    assert res.stats["iterations"] == 22 and res.stats["schedules"] == 1
+    assert not res.stats["station_orders"] and not res.stats["early_resupply"]
+    assert res.plan is not None and res.plan.station_orders is None and res.plan.resupply is None
+    sub = {m for m in range(small.n_tasks) if small.arrays.upstream[m] < 0}
+    res = solve_sa(small, cool, np.random.default_rng(0), tasks=sub)  # a re-plan: FCFS
+    assert not res.stats["station_orders"] and res.stats["iterations"] == 2 * 2 * 22
 
 
 def test_zero_iterations_returns_greedy() -> None:
@@ -177,6 +208,10 @@ def test_metropolis_and_temperature_stop() -> None:
         ({"removal_bias": -0.5}, "removal_bias"),
         ({"critical_share": 1.5}, "critical_share"),
         ({"penalty": -1.0}, "penalty"),
+        ({"steps": 0}, "steps"),
+        ({"restarts": 0}, "restarts"),
+        ({"small_share": 1.5}, "small_share"),
+        ({"small_moves": ("swap", "teleport")}, "small_moves"),
     ],
 )
 def test_bad_params_raise_input_error(kw: dict[str, float], field: str) -> None:
@@ -288,6 +323,7 @@ def test_plot_convergence_writes_png(tmp_path: Path) -> None:
 )
 def test_extended_plan_spaces_are_valid_and_no_worse_than_greedy(kw: dict[str, object]) -> None:
     inst = _small(3, 5, 11)
+    kw = {"station_orders": False, "early_resupply": False, **kw}
     res = solve_sa(inst, SAParams(iterations=150, **kw), np.random.default_rng(1))  # type: ignore[arg-type]
     assert res.plan is not None and res.schedule is not None and res.makespan is not None
     assert res.makespan <= evaluate(inst, greedy_plan(inst)).makespan
@@ -314,9 +350,11 @@ def test_extended_space_online() -> None:
 
 def test_restarts_run_whole_cooling_schedules_from_the_best() -> None:
     inst = _small(2, 3, 0)
-    one = solve_sa(inst, SAParams(t0=10.0, t_end=1.0, alpha=0.9), np.random.default_rng(0))
+    one = solve_sa(
+        inst, SAParams(t0=10.0, t_end=1.0, alpha=0.9, steps=1, restarts=1), np.random.default_rng(0)
+    )
     three = solve_sa(
-        inst, SAParams(t0=10.0, t_end=1.0, alpha=0.9, restarts=3), np.random.default_rng(0)
+        inst, SAParams(t0=10.0, t_end=1.0, alpha=0.9, steps=1, restarts=3), np.random.default_rng(0)
     )
     assert three.stats["schedules"] == 3 and three.stats["iterations"] == 66
     assert three.stats["history_current"][:22] == one.stats["history_current"]
@@ -333,3 +371,25 @@ def test_polish_never_worsens_and_stays_valid() -> None:
     assert pol.makespan is not None and base.makespan is not None
     assert pol.makespan <= base.makespan and pol.stats["polish_gain"] >= 0
     assert pol.schedule is not None and _validate(inst, pol.schedule) == []
+
+
+@pytest.mark.parametrize("moves", [("swap",), ("relocate", "line"), ("station", "relocate_best")])
+@pytest.mark.parametrize("space", [False, True])
+def test_small_moves_are_valid_deterministic_and_no_worse(
+    moves: tuple[str, ...], space: bool
+) -> None:
+    inst = _small(2, 5, 3)
+    params = SAParams(
+        iterations=120,
+        small_share=0.7,
+        small_moves=moves,
+        station_orders=space,
+        early_resupply=space,
+    )
+    res = solve_sa(inst, params, np.random.default_rng(4))
+    again = solve_sa(inst, params, np.random.default_rng(4))
+    assert res.plan == again.plan and res.plan is not None and res.schedule is not None
+    assert res.makespan is not None
+    assert res.makespan <= evaluate(inst, greedy_plan(inst)).makespan
+    assert sorted(t for s in res.plan.sequences for t in s) == list(range(inst.n_tasks))
+    assert res.stats["search_agrees"] and _validate(inst, res.schedule) == []
