@@ -21,7 +21,13 @@ from instances.greedy import greedy_plan
 from instances.model import Instance
 
 NO_LIMIT = SAParams(time_limit=60.0)
-EXACT_SPACE = SAParams(time_limit=60.0, station_orders=True, early_resupply=True)
+# the paper's single schedule (one move per temperature) in each plan space, for the ratio
+PAPER_FCFS = SAParams(
+    time_limit=60.0, steps=1, restarts=1, station_orders=False, early_resupply=False
+)
+PAPER_EXACT = SAParams(
+    time_limit=60.0, steps=1, restarts=1, station_orders=True, early_resupply=True
+)
 
 
 def _run(
@@ -53,13 +59,20 @@ def test_sa_full_schedule_paper_k20(
 def test_sa_full_schedule_small(
     benchmark: Any, small_instance: Instance, make_rng: Callable[[int], np.random.Generator]
 ) -> None:
+    """The defaults on 12 tasks: exact space, 2 moves per level, 2 schedules (goal <= 1 s)."""
     _run(benchmark, small_instance, NO_LIMIT, make_rng)
 
 
-def test_sa_full_schedule_small_exact_space(
+def test_sa_paper_schedule_small_fcfs(
     benchmark: Any, small_instance: Instance, make_rng: Callable[[int], np.random.Generator]
 ) -> None:
-    _run(benchmark, small_instance, EXACT_SPACE, make_rng)
+    _run(benchmark, small_instance, PAPER_FCFS, make_rng)
+
+
+def test_sa_paper_schedule_small_exact(
+    benchmark: Any, small_instance: Instance, make_rng: Callable[[int], np.random.Generator]
+) -> None:
+    _run(benchmark, small_instance, PAPER_EXACT, make_rng)
 
 
 def test_destroy_repair_move_paper_k60(
