@@ -5,11 +5,14 @@
 
 Small part: every 12-task instance with K in {2, 3} of the shipped small set (``--set-dir``),
 plus instances generated with ``config_for("small", agents=K, lines=6, seed=s)`` for the
-``--extra-seeds``. CP-SAT proves the optimum; SA runs once per seed (``--sa-seeds``) in two
-plan spaces: ``fcfs`` (the defaults: first-come-first-served stations, resupply only when
-needed, what the simulator executes online) and ``exact`` (``station_orders`` and
-``early_resupply`` on: the exact models' plan space), the latter also with four cooling
-schedules (``exact x4``, ``restarts=4``). Gap = (median SA - optimum) / optimum.
+``--extra-seeds``. CP-SAT proves the optimum; SA runs once per seed (``--sa-seeds``) with:
+``default`` (``SAParams()``, what ``agvbench solve --method sa`` does: on these 12-task
+instances the
+exact models' plan space, explicit station orders and resupply visits, with 2 moves per
+temperature and 2 cooling schedules), ``fcfs`` (the same effort in the heuristic space:
+first-come-first-served stations, resupply only when needed, what the simulator executes
+online) and ``paper x1`` (exact space, the paper's single schedule of 919 moves).
+Gap = (median SA - optimum) / optimum.
 Paper part: one full cooling schedule on the paper preset (240 tasks) per seed against greedy.
 """
 
@@ -33,10 +36,11 @@ from models.cpsat import solve_cpsat
 from models.params import ExactParams
 
 SMALL = Path(__file__).resolve().parent.parent / "instances" / "sets" / "small"
+FCFS: dict[str, bool | int] = {"station_orders": False, "early_resupply": False}
 SPACES: dict[str, dict[str, bool | int]] = {
-    "fcfs": {},
-    "exact": {"station_orders": True, "early_resupply": True},
-    "exact x4": {"station_orders": True, "early_resupply": True, "restarts": 4},
+    "default": {},
+    "fcfs": FCFS,
+    "paper x1": {"station_orders": True, "early_resupply": True, "steps": 1, "restarts": 1},
 }
 
 
