@@ -7,9 +7,8 @@ Small part: every 12-task instance with K in {2, 3} of the shipped small set (``
 plus instances generated with ``config_for("small", agents=K, lines=6, seed=s)`` for the
 ``--extra-seeds``. CP-SAT proves the optimum; SA runs once per seed (``--sa-seeds``) with:
 ``default`` (``SAParams()``, what ``agvbench solve --method sa`` does: on these 12-task
-instances the
-exact models' plan space, explicit station orders and resupply visits, with 2 moves per
-temperature and 2 cooling schedules), ``fcfs`` (the same effort in the heuristic space:
+instances the exact models' plan space, explicit station orders and resupply visits, with
+2 moves per temperature and 2 cooling schedules), ``fcfs`` (the same effort in the heuristic space:
 first-come-first-served stations, resupply only when needed, what the simulator executes
 online) and ``paper x1`` (exact space, the paper's single schedule of 919 moves).
 Gap = (median SA - optimum) / optimum.
