@@ -206,9 +206,11 @@ def _pool(jobs: list[Job], n: int) -> Iterator[Outcome]:
             initargs=(started,),
         )
         futures = {pool.submit(_pool_job, *j): j for j in queue}
+        began: set[str] = set()
         broken: list[Job] = []
         try:
             for fut in as_completed(futures):
+                _drain(started, began)  # keep the pipe empty: a full one would block workers
                 try:
                     yield fut.result()
                 except BrokenProcessPool:
@@ -217,12 +219,15 @@ def _pool(jobs: list[Job], n: int) -> Iterator[Outcome]:
                     yield _lost(futures[fut], exc)
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
-        began = set()
-        while broken and not started.empty():
-            began.add(started.get())
+        _drain(started, began)
         for job in (j for j in broken if j[0] in began):
             yield _isolated(job, ctx)
         queue = [j for j in broken if j[0] not in began]
+
+
+def _drain(started: Any, began: set[str]) -> None:
+    while not started.empty():
+        began.add(started.get())
 
 
 def _isolated(job: Job, ctx: Any) -> Outcome:

@@ -142,3 +142,48 @@ def test_a_worker_that_dies_fails_only_its_run(tmp_path: Path) -> None:
     assert summary.to_json() == {"planned": 9, "done": 8, "new": 8, "failed": 1}
     assert rows[99].status == "failed" and "died" in (rows[99].error or "")
     assert all(rows[i].metrics == {"value": 3 * i} for i in range(8))
+
+
+MANY = """
+import json, sys
+from bench.runner import run_specs
+from bench.store import Store
+from bench.sweeps import RunSpec
+
+if __name__ == "__main__":
+    specs = [RunSpec("probe", {"offset": i}, i, {"i": i}) for i in range(1200)]
+    with Store(sys.argv[1]) as st:
+        print(json.dumps(run_specs(specs, st, workers=2, progress=False).to_json()))
+"""
+
+
+def test_many_fast_runs_do_not_stall_the_pool(tmp_path: Path) -> None:
+    """More runs than the start-announcement pipe holds (~800 keys) must still finish."""
+    import json
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    script = tmp_path / "many.py"
+    script.write_text(MANY)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
+    proc = subprocess.Popen(
+        [sys.executable, str(script), str(tmp_path / "m.sqlite")],
+        env=env,
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        out, _ = proc.communicate(timeout=90)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        pytest.fail("the pool stalled")
+    assert json.loads(out.strip().splitlines()[-1]) == {
+        "planned": 1200,
+        "done": 1200,
+        "new": 1200,
+        "failed": 0,
+    }
