@@ -158,6 +158,7 @@ class LNSState:
         )
         new._fixed_input = self._fixed_input
         new.score, new.timed, new.confirm_top = self.score, self.timed, self.confirm_top
+        new.optimistic_share = self.optimistic_share
         return new
 
     def plan(self) -> Plan:
@@ -179,6 +180,9 @@ class LNSState:
     #: objective of a partial plan given extra input times (set by the search, see insert_best)
     timed: Callable[[Plan, dict[int, int]], float] | None = field(default=None, repr=False)
     confirm_top: int = 0
+    #: with station orders: probability that a repair estimates ready times optimistically
+    optimistic_share: float = 0.0
+    optimistic: bool = False
 
 
 def _fixed_inputs(inst: Instance, planned: list[bool], state: EvalState | None) -> dict[int, int]:
@@ -273,6 +277,8 @@ def best_insertion(state: LNSState, rng: np.random.Generator) -> None:
     that AGV plus m's delivery time; only deadlock-safe positions are considered.
     """
     mu = state.inst.arrays.mu
+    if state.orders is not None and state.optimistic_share > 0:
+        state.optimistic = bool(rng.random() < state.optimistic_share)
     order = [state.removed[int(i)] for i in rng.permutation(len(state.removed))]
     order.sort(key=lambda m: mu[m])
     state.removed = []
@@ -304,7 +310,7 @@ def _estimated_position(state: LNSState, m: int) -> tuple[int, int]:
     k_u = key[u] if u >= 0 and state.agent[u] >= 0 else NEG
     k_d = _descendant_key(state, m)
     inp = state.input_of(m)
-    ready_m = fcfs_ready(state.jobs[a.pickup[m]], inp, m, a.t_p[m])
+    ready_m = _ready_estimate(state, m, inp)
     top, first, second = _two_latest([deliv[s[-1]] if s else 0 for s in seqs])
     pen = state.penalty
     est = Estimates(ready, deliv, qafter, up, state.forced)
@@ -364,7 +370,7 @@ def _confirmed_position(state: LNSState, m: int, pending: list[int]) -> tuple[in
     """The best of the ``confirm_top`` best-estimated positions by the true objective."""
     a = state.inst.arrays
     inp = state.input_of(m)
-    ready_m = fcfs_ready(state.jobs[a.pickup[m]], inp, m, a.t_p[m])
+    ready_m = _ready_estimate(state, m, inp)
     top, first, second = _two_latest([state.deliv[s[-1]] if s else 0 for s in state.seqs])
     est = Estimates(state.ready, state.deliv, state.qafter, a.upstream, state.forced)
     ranked = []
@@ -415,7 +421,7 @@ def _place(state: LNSState, m: int, k: int, i: int) -> None:
     k_u = key[u] if u >= 0 and state.agent[u] >= 0 else NEG
     k_d = _descendant_key(state, m)
     inp = state.input_of(m)
-    ready_m = fcfs_ready(state.jobs[a.pickup[m]], inp, m, a.t_p[m])
+    ready_m = _ready_estimate(state, m, inp)
     seq = seqs[k]
     lo = max(key[seq[i - 1]] if i > 0 else NEG, k_u)
     hi = min(key[seq[i]] if i < len(seq) else POS, k_d)
@@ -611,6 +617,16 @@ def _relocate_best(state: LNSState, m: int, rng: np.random.Generator) -> None:
     state.agent[m] = best[1]
     if order is not None:
         order.insert(best[3], m)
+
+
+def _ready_estimate(state: LNSState, m: int, inp: int) -> int:
+    """m's ready time as the repair estimates it: first-come-first-served at its station,
+    or, in an optimistic repair (``state.optimistic``), ``input + t_p`` as if the station
+    could serve m as soon as its input is there (the order is then chosen just in time)."""
+    t_p = state.inst.arrays.t_p[m]
+    if state.optimistic:
+        return inp + t_p
+    return fcfs_ready(state.jobs[state.inst.arrays.pickup[m]], inp, m, t_p)
 
 
 def _two_latest(ends: list[int]) -> tuple[int, int, int]:

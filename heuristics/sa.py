@@ -76,6 +76,12 @@ class SAParams:
       DESIGN section 3).
     - ``order_share``: with ``station_orders``, the probability that a move reorders a
       station instead of destroying and repairing sequences.
+    - ``optimistic_share``: with ``station_orders``, the probability that a repair ranks
+      positions with an inserted task's ready time estimated as ``input + t_p`` (as if its
+      station served it as soon as its input is there; its place in the station's order is
+      then chosen just in time) instead of first-come-first-served. The FCFS estimate keeps
+      a task's place in the station queue, so it never moves a product the station could
+      make first to an early pickup; mixing both finds such plans (docs/results/sa.md).
     - ``early_resupply``: also search resupply visits made before they are needed; the plan
       then carries explicit ``resupply``. With ``station_orders`` this is the exact models'
       plan space. ``None``: as ``station_orders`` (DESIGN section 4: heuristics resupply only
@@ -111,7 +117,8 @@ class SAParams:
     penalty: float = 10.0
     probes: int = 20
     station_orders: bool | None = None
-    order_share: float = 0.3
+    order_share: float = 0.15
+    optimistic_share: float = 0.75
     early_resupply: bool | None = None
     resupply_share: float = 0.1
     confirm_top: int = 1
@@ -161,6 +168,11 @@ class SAParams:
         for name in self.small_moves:
             _need(name in SMALL, "small_moves", f"unknown move {name!r} (one of {sorted(SMALL)})")
 
+        _need(
+            0.0 <= self.optimistic_share <= 1.0,
+            "optimistic_share",
+            f"must be in [0, 1], got {self.optimistic_share}",
+        )
         _need(
             0.0 <= self.order_share < 1.0,
             "order_share",
@@ -378,6 +390,7 @@ def solve_sa(
     )
     moves = _Moves(params, destroy, repair, fast)
     score = cur.score = lambda plan: penalised(inst, todo, fast(plan), params.penalty)
+    cur.optimistic_share = params.optimistic_share
     if params.confirm_top > 1:
         partial = FastEvaluator(inst, state if state is not None else initial_state(inst))
         cur.confirm_top = params.confirm_top
