@@ -71,7 +71,11 @@ def _gap(value: float, opt: float) -> float:
 
 
 def small_table(
-    instances: list[Instance], sa_seeds: int, limit: float, alpha: float = 0.995
+    instances: list[Instance],
+    sa_seeds: int,
+    limit: float,
+    alpha: float = 0.995,
+    first_seed: int = 0,
 ) -> list[str]:
     head = "| instance | K | optimum (CP-SAT) | greedy |"
     rule = "|---|---|---|---|"
@@ -89,7 +93,8 @@ def small_table(
         row = f"| {inst.name} | {inst.n_agents} | {label} | {greedy} |"
         for name, kw in SPACES.items():
             params = SAParams(alpha=alpha, time_limit=60.0, **kw)  # type: ignore[arg-type]
-            runs = [solve_sa(inst, params, np.random.default_rng(s)) for s in range(sa_seeds)]
+            seeds = range(first_seed, first_seed + sa_seeds)
+            runs = [solve_sa(inst, params, np.random.default_rng(s)) for s in seeds]
             med = statistics.median(r.cost() for r in runs)
             slowest = max(r.runtime_s for r in runs)
             times[name].append(slowest)
@@ -136,7 +141,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--extra-seeds", default="2-5", help="generated small instances, seeds lo-hi ('' for none)"
     )
-    ap.add_argument("--sa-seeds", type=int, default=5, help="SA runs (seeds 0..n-1) per space")
+    ap.add_argument("--sa-seeds", type=int, default=5, help="SA runs per space and instance")
+    ap.add_argument(
+        "--first-seed", type=int, default=0, help="SA seeds are first..first+n-1 (default 0)"
+    )
     ap.add_argument(
         "--alpha",
         type=float,
@@ -154,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
         f"command: python -m bench.sa_table {' '.join(argv or sys.argv[1:])}".rstrip(),
         "",
     ]
-    lines += small_table(small, args.sa_seeds, args.cpsat_limit, args.alpha)
+    lines += small_table(small, args.sa_seeds, args.cpsat_limit, args.alpha, args.first_seed)
     if _seeds(args.paper_seeds):
         lines += ["", *paper_table(_seeds(args.paper_seeds), args.paper_agents)]
     text = "\n".join(lines) + "\n"
