@@ -209,6 +209,7 @@ def test_metropolis_and_temperature_stop() -> None:
         ({"critical_share": 1.5}, "critical_share"),
         ({"penalty": -1.0}, "penalty"),
         ({"steps": 0}, "steps"),
+        ({"optimistic_share": -0.1}, "optimistic_share"),
         ({"restarts": 0}, "restarts"),
         ({"small_share": 1.5}, "small_share"),
         ({"small_moves": ("swap", "teleport")}, "small_moves"),
@@ -393,3 +394,26 @@ def test_small_moves_are_valid_deterministic_and_no_worse(
     assert res.makespan <= evaluate(inst, greedy_plan(inst)).makespan
     assert sorted(t for s in res.plan.sequences for t in s) == list(range(inst.n_tasks))
     assert res.stats["search_agrees"] and _validate(inst, res.schedule) == []
+
+
+@pytest.mark.parametrize("share", [0.0, 1.0])
+def test_optimistic_repairs_are_valid_and_deterministic(share: float) -> None:
+    inst = _small(2, 6, 3)  # 12 tasks: exact space by default
+    params = SAParams(iterations=200, optimistic_share=share)
+    res = solve_sa(inst, params, np.random.default_rng(2))
+    again = solve_sa(inst, params, np.random.default_rng(2))
+    assert res.plan == again.plan and res.plan is not None and res.schedule is not None
+    assert res.stats["station_orders"] and res.makespan is not None
+    assert res.makespan <= evaluate(inst, greedy_plan(inst)).makespan
+    assert res.stats["search_agrees"] and _validate(inst, res.schedule) == []
+
+
+def test_optimistic_share_leaves_the_fcfs_space_alone() -> None:
+    """Only repairs with explicit station orders draw for it: FCFS runs are unchanged."""
+    inst = _small(3, 5, 6)
+    runs = [
+        solve_sa(inst, replace(FCFS, iterations=150, optimistic_share=s), np.random.default_rng(0))
+        for s in (0.0, 1.0)
+    ]
+    assert runs[0].plan == runs[1].plan
+    assert runs[0].stats["history_current"] == runs[1].stats["history_current"]
