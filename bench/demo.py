@@ -1,7 +1,9 @@
-"""``agvbench demo``: generate a paper instance, solve it, print a summary table.
+"""``agvbench demo``: the main job on a small default, in about a minute on 2 cores.
 
-For now: greedy, and SA when ``heuristics.sa`` exists. :func:`run_demo` returns its rows so
-later demos (simulation, wireless channel) can extend it with more steps.
+Step 1 (:func:`solve_summary`): a paper instance solved by greedy and SA/LNS, each plan checked
+by the independent validator. Step 2 (:func:`bench.demo_real.run_demo`): the quick ``gap``
+sweep (CP-SAT and MILP optima against the heuristics and the simulated schemes) and the quick
+``fig5`` sweep, printed as tables, with the PNG figures written and their paths printed.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from rich.table import Table
 from bench.cli_common import console as default_console
 from bench.cli_common import emit_json
 from bench.cli_instances import one_line_errors
+from heuristics.sa import SAParams, solve_sa
 from instances.generate import config_for, generate
 from instances.greedy import solve_greedy
 from instances.model import Instance
@@ -38,20 +41,7 @@ def _row(res: Result, inst: Instance) -> dict[str, Any]:
     }
 
 
-def _try_sa(inst: Instance, seed: int, time_limit: float) -> Result | str:
-    """SA's result, or why it could not run (module not there yet, bad parameters)."""
-    try:
-        from heuristics.sa import SAParams, solve_sa
-    except ImportError as e:
-        return f"not available ({e})"
-    try:
-        params = SAParams(time_limit=time_limit)
-    except (TypeError, ValueError) as e:
-        return f"bad parameters ({e})"
-    return solve_sa(inst, params, np.random.default_rng(seed))
-
-
-def run_demo(
+def solve_summary(
     agents: int = 10,
     seed: int = 0,
     time_limit: float = 5.0,
@@ -66,12 +56,8 @@ def run_demo(
             f"instance {inst.name}: {inst.n_agents} AGVs, {inst.n_tasks} tasks in "
             f"{len(inst.batches)} batches on a {inst.width}x{inst.height} floor"
         )
-    rows = [_row(solve_greedy(inst), inst)]
-    sa = _try_sa(inst, seed, time_limit)
-    if isinstance(sa, Result):
-        rows.append(_row(sa, inst))
-    elif not quiet:
-        out.print(f"sa: {sa}", markup=False, highlight=False)
+    sa = solve_sa(inst, SAParams(time_limit=time_limit), np.random.default_rng(seed))
+    rows = [_row(solve_greedy(inst), inst), _row(sa, inst)]
     if not quiet:
         out.print(summary_table(rows, f"estimated makespan, {inst.name}"))
     return rows
@@ -95,9 +81,17 @@ def demo_cmd(
     agents: Annotated[int, typer.Option(help="Fleet size K of the paper instance.")] = 10,
     seed: Annotated[int, typer.Option(help="Generator and solver seed.")] = 0,
     time_limit: Annotated[float, typer.Option(help="Seconds for SA.")] = 5.0,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the rows as JSON.")] = False,
+    sweeps: Annotated[
+        bool, typer.Option("--sweeps/--no-sweeps", help="Also run the quick gap and fig5 sweeps.")
+    ] = True,
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="Sweep worker processes (default: all cores).")
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print step 1's rows as JSON (skips the sweeps).")
+    ] = False,
 ) -> None:
-    """Generate a paper instance, solve it (greedy, SA if available), print a summary."""
+    """Solve a paper instance (greedy, SA), then run the quick gap and fig5 sweeps."""
     from bench.cli_instances import build_config
 
     build_config("paper", {"agents": agents, "seed": seed})  # flag errors name the flag
@@ -105,9 +99,13 @@ def demo_cmd(
         from bench.cli_common import fail
 
         fail(f"--time-limit: must be > 0, got {time_limit}")
-    rows = run_demo(agents=agents, seed=seed, time_limit=time_limit, quiet=as_json)
+    rows = solve_summary(agents=agents, seed=seed, time_limit=time_limit, quiet=as_json)
     if as_json:
         emit_json(rows)
+    elif sweeps:
+        from bench.demo_real import run_demo
+
+        run_demo(workers=workers)
 
 
 def register(app: typer.Typer) -> None:

@@ -2,21 +2,17 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 
-from bench.demo import run_demo
+from bench.demo import solve_summary
 from instances.evaluate import evaluate
 from instances.io import load_instance, read_plan_file
 from instances.validate import validate_schedule
 from tests.bench.conftest import Runner, assert_one_line_error
 
-HAVE_SA = importlib.util.find_spec("heuristics.sa") is not None
-HAVE_CPSAT = importlib.util.find_spec("models.cpsat") is not None
-HAVE_MILP = importlib.util.find_spec("models.milp") is not None
 KEYS = {"method", "status", "makespan", "bound", "gap", "runtime_s"}
 
 
@@ -74,13 +70,9 @@ def test_warm_start_from_another_fleet_is_rejected(
     plan = tmp_path / "p.json"
     assert cli("solve", other, "-o", plan).code == 0
     r = cli("solve", small_file, "--method", "cpsat", "--warm-start", plan)
-    if not HAVE_CPSAT:
-        assert_one_line_error(r, "cpsat")
-    else:
-        assert_one_line_error(r, str(plan), "3 sequences for 2 AGVs")
+    assert_one_line_error(r, str(plan), "3 sequences for 2 AGVs")
 
 
-@pytest.mark.skipif(not HAVE_SA, reason="heuristics.sa not there yet")
 def test_sa_json(cli: Runner, small_file: Path, tmp_path: Path) -> None:
     out = tmp_path / "sa.json"
     r = cli(
@@ -108,7 +100,6 @@ def test_sa_json(cli: Runner, small_file: Path, tmp_path: Path) -> None:
     assert sched is not None and validate_schedule(inst, sched) == []
 
 
-@pytest.mark.skipif(not HAVE_SA, reason="heuristics.sa not there yet")
 def test_sa_bad_parameter_names_the_flag(cli: Runner, small_file: Path) -> None:
     assert_one_line_error(cli("solve", small_file, "--method", "sa", "--alpha", "1.5"), "--alpha")
 
@@ -116,8 +107,8 @@ def test_sa_bad_parameter_names_the_flag(cli: Runner, small_file: Path) -> None:
 @pytest.mark.parametrize(
     "method",
     [
-        pytest.param("cpsat", marks=pytest.mark.skipif(not HAVE_CPSAT, reason="no models.cpsat")),
-        pytest.param("milp", marks=pytest.mark.skipif(not HAVE_MILP, reason="no models.milp")),
+        "cpsat",
+        "milp",
     ],
 )
 def test_exact_methods_prove_the_small_optimum(
@@ -147,12 +138,12 @@ def test_unavailable_method_is_one_line(
 
 
 def test_demo_rows() -> None:
-    rows = run_demo(agents=5, seed=1, time_limit=1.0, quiet=True)
+    rows = solve_summary(agents=5, seed=1, time_limit=1.0, quiet=True)
     assert rows[0]["method"] == "greedy" and rows[0]["validator"] == "ok"
     assert all(r["makespan"] is not None and r["makespan"] > 0 for r in rows)
-    if HAVE_SA:
-        assert [r["method"] for r in rows] == ["greedy", "sa"]
-        assert rows[1]["makespan"] <= rows[0]["makespan"]  # SA starts from greedy
+    assert [r["method"] for r in rows] == ["greedy", "sa"]
+    assert rows[1]["makespan"] <= rows[0]["makespan"]  # SA starts from greedy
+    assert rows[1]["validator"] == "ok"
 
 
 def test_demo_command(cli: Runner) -> None:
