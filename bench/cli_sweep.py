@@ -137,7 +137,8 @@ def register(app: typer.Typer) -> None:
             Path | None,
             typer.Option(
                 "--reproduction",
-                help="Also write the reproduction section here (docs/results/reproduction.md).",
+                help="Also write the reproduction section into this file, between its reproduction "
+                "markers if it has them (docs/benchmarks.md does).",
             ),
         ] = None,
         as_json: Annotated[

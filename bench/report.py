@@ -247,10 +247,27 @@ def write_report(
     target = out / "reproduction.md"
     target.write_text(text)
     if reproduction is not None:
-        reproduction.parent.mkdir(parents=True, exist_ok=True)
-        reproduction.write_text(text)
+        splice_section(reproduction, text)
     files.reproduction = target
     return files
+
+
+SECTION_BEGIN = "<!-- reproduction:begin (written by agvbench report; do not edit) -->"
+SECTION_END = "<!-- reproduction:end -->"
+
+
+def splice_section(path: Path, text: str) -> None:
+    """Write ``text`` between the reproduction markers of ``path`` (the rest of the file is
+    kept, e.g. docs/benchmarks.md's protocol), or as the whole file if it has no markers."""
+    old = path.read_text() if path.exists() else ""
+    if SECTION_BEGIN in old and SECTION_END in old:
+        head, rest = old.split(SECTION_BEGIN, 1)
+        tail = rest.split(SECTION_END, 1)[1]
+        text = f"{head}{SECTION_BEGIN}\n{text.rstrip()}\n{SECTION_END}{tail}"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
 
 
 # ====================================================================== figures
@@ -749,7 +766,7 @@ def reproduction_markdown(datas: dict[str, SweepData]) -> str:
         f"{variants}). 'Paper' is the number in the paper's text (its figures are blank "
         "in our copy); 'ours' is computed from our runs, never copied. Regenerate with "
         "`for s in gap fig4 fig5 fig6 fig7 fig8; do agvbench sweep $s --db F --no-report; "
-        "done; agvbench report --db F --out DIR --reproduction docs/results/reproduction.md` "
+        "done; agvbench report --db F --out DIR --reproduction docs/benchmarks.md` "
         "(figures: `DIR/<sweep>.png`; sweep definitions and timings: docs/results/sweeps.md).",
         "",
         "| figure | claim | paper | ours | reproduced | how ours is computed |",
