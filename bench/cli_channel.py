@@ -3,24 +3,19 @@
 from __future__ import annotations
 
 import csv
-import functools
 import re
-from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, ParamSpec, TypeVar
+from typing import Annotated
 
 import numpy as np
 import typer
 from rich.table import Table
 
 from bench.channel_repro import Row, analytic_rows, montecarlo_row, plot_fig4
-from bench.cli_common import console, emit_json, fail
+from bench.cli_common import console, emit_json, one_line_errors
 from instances.errors import InputError
 from sim.channel import ChannelConfig, generate_trace, p_success
 from sim.trace_io import load_trace_with_meta, save_trace
-
-P = ParamSpec("P")
-R = TypeVar("R")
 
 channel_app = typer.Typer(
     name="channel",
@@ -47,20 +42,6 @@ AccessOpt = Annotated[
     ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print the rows as one JSON list.")]
-
-
-def _guard(fn: Callable[P, R]) -> Callable[P, R]:
-    """Bad input -> one line on stderr, exit 2 (independent of the top-level guard)."""
-
-    @functools.wraps(fn)
-    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
-        try:
-            return fn(*args, **kwargs)
-        except InputError as e:
-            fail(e.one_line())
-        raise AssertionError("unreachable")
-
-    return wrapper
 
 
 def parse_int_list(text: str, flag: str, lo: int = 1) -> list[int]:
@@ -117,7 +98,7 @@ def _write_csv(rows: list[Row], path: Path) -> None:
 
 
 @channel_app.command()
-@_guard
+@one_line_errors
 def analytic(
     channels: ChannelsOpt = 60,
     select: SelectOpt = "1",
@@ -157,7 +138,7 @@ def analytic(
 
 
 @channel_app.command()
-@_guard
+@one_line_errors
 def montecarlo(
     channels: ChannelsOpt = 60,
     select: SelectOpt = "1",
@@ -189,7 +170,7 @@ def montecarlo(
 
 
 @channel_app.command()
-@_guard
+@one_line_errors
 def trace(
     output: Annotated[
         Path, typer.Option("--output", "-o", help="Trace file to write: .npz or .csv.")
@@ -237,7 +218,7 @@ def trace(
 
 
 @channel_app.command()
-@_guard
+@one_line_errors
 def inspect(
     path: Annotated[Path, typer.Argument(help="Trace file (.npz or .csv slot,agv,uplink_ok).")],
     agents: Annotated[

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import sys
 from collections.abc import Callable
-from typing import Any
+from typing import Any, ParamSpec, TypeVar
 
 import typer
 from pydantic import ValidationError
@@ -17,6 +18,9 @@ except ImportError:  # pragma: no cover
     from click import exceptions as click_exc  # type: ignore[no-redef]
 
 from instances.errors import InfeasiblePlanError, InputError
+
+P = ParamSpec("P")
+R = TypeVar("R")
 
 console = Console(stderr=False)
 err_console = Console(stderr=True)
@@ -30,6 +34,25 @@ def pydantic_one_line(exc: ValidationError, source: str | None = None) -> str:
     )
     msg = e["msg"].replace("\n", " ")
     return ": ".join(x for x in (source, loc or None, msg) if x)
+
+
+def one_line_errors(fn: Callable[P, R]) -> Callable[P, R]:
+    """Turn bad input into one stderr line + exit 2 inside the command itself, so a command
+    behaves the same when invoked without :func:`run_guarded` (e.g. by typer's test runner)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
+        try:
+            return fn(*args, **kwargs)
+        except InputError as e:
+            fail(e.one_line())
+        except InfeasiblePlanError as e:
+            fail(str(e))
+        except ValidationError as e:
+            fail(pydantic_one_line(e))
+        raise AssertionError("unreachable")
+
+    return wrapper
 
 
 def fail(message: str, code: int = 2) -> None:

@@ -2,50 +2,22 @@
 
 from __future__ import annotations
 
-import functools
 import re
-from collections.abc import Callable
 from dataclasses import asdict, replace
 from pathlib import Path
-from typing import Annotated, Any, ParamSpec, TypeVar
+from typing import Annotated, Any
 
 import typer
 from pydantic import ValidationError
 from rich.table import Table
 
-from bench.cli_common import console, emit_json, fail, pydantic_one_line
-from instances.errors import InfeasiblePlanError, InputError
+from bench.cli_common import console, emit_json, fail, one_line_errors
+from instances.errors import InputError
 from instances.generate import GeneratorConfig, config_for, generate
 from instances.io import instance_to_json, load_instance, read_plan_file, write_atomic
 from instances.model import Instance
 
 RANGE_FIELDS = ("t_p", "d_plus", "d_minus", "tau", "initial_stock")
-
-
-P = ParamSpec("P")
-R = TypeVar("R")
-
-
-def one_line_errors(fn: Callable[P, R]) -> Callable[P, R]:
-    """Turn bad input into one stderr line + exit 2 inside the command itself.
-
-    ``bench.cli_common.run_guarded`` does this too, but a command must not depend on the
-    guard's ``except`` chain being importable against every typer version.
-    """
-
-    @functools.wraps(fn)
-    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
-        try:
-            return fn(*args, **kwargs)
-        except InputError as e:
-            fail(e.one_line())
-        except InfeasiblePlanError as e:
-            fail(str(e))
-        except ValidationError as e:
-            fail(pydantic_one_line(e))
-        raise AssertionError("unreachable")
-
-    return wrapper
 
 
 def say(text: str) -> None:

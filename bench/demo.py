@@ -16,8 +16,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.cli_common import console as default_console
-from bench.cli_common import emit_json
-from bench.cli_instances import one_line_errors
+from bench.cli_common import emit_json, one_line_errors
 from heuristics.sa import SAParams, solve_sa
 from instances.generate import config_for, generate
 from instances.greedy import solve_greedy
