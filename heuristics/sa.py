@@ -471,14 +471,4 @@ def _result(
     best = stats.get("best_objective")
     # the search's own figure must agree; a mismatch would mean the fast pass drifted
     stats["search_agrees"] = best is None or objective(final, inst, stats["penalty"]) == best
-    return Result(
-        method="sa",
-        status="feasible" if final.feasible else "infeasible",
-        makespan=final.makespan,
-        bound=None,
-        runtime_s=time.perf_counter() - t_start,
-        plan=plan,
-        schedule=final,
-        stats=stats,
-        message="" if final.feasible else "; ".join((*final.deadlock, *final.violations)[:3]),
-    )
+    return Result.of_schedule("sa", final, time.perf_counter() - t_start, stats)

@@ -66,15 +66,5 @@ def greedy_plan(
 
 def solve_greedy(inst: Instance) -> Result:
     t0 = time.perf_counter()
-    plan = greedy_plan(inst)
-    sched = evaluate(inst, plan)
-    return Result(
-        method="greedy",
-        status="feasible" if sched.feasible else "infeasible",
-        makespan=sched.makespan,
-        bound=None,
-        runtime_s=time.perf_counter() - t0,
-        plan=plan,
-        schedule=sched,
-        message="" if sched.feasible else "; ".join(sched.violations[:3]),
-    )
+    sched = evaluate(inst, greedy_plan(inst))
+    return Result.of_schedule("greedy", sched, time.perf_counter() - t0)

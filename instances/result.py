@@ -37,6 +37,25 @@ class Result:
         if self.status in ("optimal", "feasible") and self.plan is None:
             raise ValueError(f"status {self.status!r} needs a plan")
 
+    @classmethod
+    def of_schedule(
+        cls, method: str, schedule: Schedule, runtime_s: float, stats: dict[str, Any] | None = None
+    ) -> Result:
+        """A heuristic's result: its plan as evaluated, no bound. An infeasible schedule
+        (deadlock, stock or tardiness violation) gives status ``infeasible`` with the reasons."""
+        reasons = (*schedule.deadlock, *schedule.violations)[:3]
+        return cls(
+            method=method,
+            status="feasible" if schedule.feasible else "infeasible",
+            makespan=schedule.makespan,
+            bound=None,
+            runtime_s=runtime_s,
+            plan=schedule.plan,
+            schedule=schedule,
+            stats=stats or {},
+            message="" if schedule.feasible else "; ".join(reasons),
+        )
+
     def cost(self) -> float:
         return float("inf") if self.makespan is None else float(self.makespan)
 

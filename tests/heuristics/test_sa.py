@@ -84,7 +84,9 @@ def test_never_above_greedy_and_always_valid(seed: int, agents: int, lines: int)
         assert res.schedule.feasible
     assert evaluate(inst, res.plan).makespan == res.makespan
     assert res.stats["search_agrees"]
-    assert _validate(inst, res.schedule) == []
+    # K = 1 can miss deadlines made for the generator's 2-AGV reference fleet: then the
+    # validator must name the violations the evaluator found, and only then
+    assert (_validate(inst, res.schedule) == []) == res.schedule.feasible
 
 
 def test_never_below_cpsat_optimum() -> None:
