@@ -22,6 +22,7 @@ from models.common import (
     Deadline,
     Prep,
     build_result,
+    build_timeout_result,
     empty_result,
     infeasible_result,
     plan_from_decisions,
@@ -245,17 +246,7 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
     try:
         v = _build(model, p, dl)
     except BuildTimeout:
-        return build_result(
-            METHOD,
-            p,
-            dl,
-            None,
-            False,
-            None,
-            None,
-            {"build": "timeout"},
-            "time limit reached while building the model",
-        )
+        return build_timeout_result(METHOD, p, dl)
     _hint(model, p, v)
     model.minimize(v.C)
     solver = cp_model.CpSolver()

@@ -25,6 +25,7 @@ from models.common import (
     Deadline,
     Prep,
     build_result,
+    build_timeout_result,
     empty_result,
     infeasible_result,
     plan_from_decisions,
@@ -338,17 +339,7 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
     try:
         m = build(p, dl)
     except BuildTimeout:
-        return build_result(
-            METHOD,
-            p,
-            dl,
-            None,
-            False,
-            None,
-            None,
-            {"build": "timeout"},
-            "time limit reached while building the model",
-        )
+        return build_timeout_result(METHOD, p, dl)
     warm = _warm(m, p)
     build_s = dl.elapsed()
     if dl.remaining() < TRANSFER_FACTOR * build_s:  # handing the model to HiGHS would overrun
