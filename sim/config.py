@@ -7,7 +7,7 @@ our choices, documented in ``docs/simulator.md``.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -103,6 +103,22 @@ class SimConfig(BaseModel):
     record_events: bool = Field(
         default=False, description="Keep the event log and the per-slot positions in the result."
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _downlink_from_channel(cls, data: Any) -> Any:
+        """A ``downlink=`` inside the channel spec sets ``downlink`` (one source of truth)."""
+        spec = data.get("channel") if isinstance(data, dict) else None
+        if not isinstance(spec, str) or "downlink=" not in spec.replace(" ", ""):
+            return data
+        from sim.channel import parse_channel_spec
+
+        dl = parse_channel_spec(spec).downlink
+        if data.get("downlink", dl) != dl:
+            raise ValueError(
+                f"downlink: the channel spec says {dl}, downlink says {data['downlink']}"
+            )
+        return {**data, "downlink": dl}
 
     @model_validator(mode="after")
     def _consistent(self) -> SimConfig:
