@@ -354,22 +354,18 @@ def fig6(quick: bool, mrta: str = "greedy") -> Sweep:
     )
 
 
-def fig7(quick: bool, mrta: str = "greedy") -> Sweep:
-    ss = (1, 2, 10) if quick else (1, 2, 5, 10, 20, 30)
+def _channel_by_k(name: str, title: str, axis: Axis, base: dict[str, Any], quick: bool) -> Sweep:
+    """Fig. 7 and Fig. 8: comm over a contention channel, one channel parameter x K."""
     ks = (10, 30, 60) if quick else PAPER_K
-    base = _comm_channel(quick, mrta, 60, 1, 2)
     return Sweep(
-        name="fig7",
-        title="Fig. 7: makespan vs selected channels S and K (C=60, D=2)",
-        figure="fig7",
+        name=name,
+        title=title,
+        figure=name,
         blocks=(
             Block(
                 "episode",
                 base,
-                (
-                    Axis("S", ss, paths=("sim.channel.S",)),
-                    Axis("K", ks, paths=("instance.agents",)),
-                ),
+                (axis, Axis("K", ks, paths=("instance.agents",))),
                 seeds=QUICK_SEEDS if quick else SEEDS,
                 point={"scheme": "comm"},
             ),
@@ -378,27 +374,25 @@ def fig7(quick: bool, mrta: str = "greedy") -> Sweep:
     )
 
 
+def fig7(quick: bool, mrta: str = "greedy") -> Sweep:
+    ss = (1, 2, 10) if quick else (1, 2, 5, 10, 20, 30)
+    return _channel_by_k(
+        "fig7",
+        "Fig. 7: makespan vs selected channels S and K (C=60, D=2)",
+        Axis("S", ss, paths=("sim.channel.S",)),
+        _comm_channel(quick, mrta, 60, 1, 2),
+        quick,
+    )
+
+
 def fig8(quick: bool, mrta: str = "greedy") -> Sweep:
     cs = (1, 10, 60) if quick else (1, 2, 4, 6, 8, 10, 20, 40, 60)
-    ks = (10, 30, 60) if quick else PAPER_K
-    base = _comm_channel(quick, mrta, 1, 1, 2)
-    return Sweep(
-        name="fig8",
-        title="Fig. 8: makespan vs available channels C and K (S=1, D=2)",
-        figure="fig8",
-        blocks=(
-            Block(
-                "episode",
-                base,
-                (
-                    Axis("C", cs, paths=("sim.channel.C",)),
-                    Axis("K", ks, paths=("instance.agents",)),
-                ),
-                seeds=QUICK_SEEDS if quick else SEEDS,
-                point={"scheme": "comm"},
-            ),
-        ),
-        metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age"),
+    return _channel_by_k(
+        "fig8",
+        "Fig. 8: makespan vs available channels C and K (S=1, D=2)",
+        Axis("C", cs, paths=("sim.channel.C",)),
+        _comm_channel(quick, mrta, 1, 1, 2),
+        quick,
     )
 
 
