@@ -453,18 +453,16 @@ def infeasible_result(method: str, message: str, dl: Deadline, stats: dict[str, 
     )
 
 
-def build_timeout_result(method: str, prep: Prep, dl: Deadline) -> Result:
-    """The time limit ran out while building the model: return the start plan and bound."""
+def build_timeout_result(
+    method: str,
+    prep: Prep,
+    dl: Deadline,
+    message: str = "time limit reached while building the model",
+    **stats: Any,
+) -> Result:
+    """The time limit ran out before the solver could search: the start plan and bound."""
     return build_result(
-        method,
-        prep,
-        dl,
-        None,
-        False,
-        None,
-        None,
-        {"build": "timeout"},
-        "time limit reached while building the model",
+        method, prep, dl, None, False, None, None, {"build": "timeout", **stats}, message
     )
 
 

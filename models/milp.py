@@ -343,31 +343,23 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
     warm = _warm(m, p)
     build_s = dl.elapsed()
     if dl.remaining() < TRANSFER_FACTOR * build_s:  # handing the model to HiGHS would overrun
-        return build_result(
+        return build_timeout_result(
             METHOD,
             p,
             dl,
-            None,
-            False,
-            None,
-            None,
-            {"build": "timeout", "build_s": round(build_s, 4)},
             "time limit too short to pass the model to HiGHS",
+            build_s=round(build_s, 4),
         )
     _use_threads(params.threads)
     opt = _solver(params, warm)
     opt.set_instance(m)  # Pyomo -> HiGHS now, so that HiGHS gets only the time that is left
     if dl.remaining() <= 0.05:
-        return build_result(
+        return build_timeout_result(
             METHOD,
             p,
             dl,
-            None,
-            False,
-            None,
-            None,
-            {"build": "timeout", "build_s": round(build_s, 4)},
             "time limit reached while passing the model to HiGHS",
+            build_s=round(build_s, 4),
         )
     opt.config.time_limit = dl.remaining()
     res = opt.solve(m)
