@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import pytest
 
+from instances.evaluate import EvalState
 from instances.model import Agent, Batch, Cell, Instance, Line, Station, Task
 
 CORRIDOR_STATIONS: tuple[Cell, ...] = ((1, 1), (4, 1), (7, 1))
@@ -130,3 +131,16 @@ def resupply_inst() -> Instance:
 def two_lines() -> Instance:
     """Two lines S0 -> S1 -> S2 (tasks 0, 1 and 2, 3); AGVs at (0,0) and (0,2)."""
     return build([[T(0, 1, 1), T(1, 2, 1)], [T(0, 1, 1), T(1, 2, 1)]], [((0, 0), 10), ((0, 2), 10)])
+
+
+@pytest.fixture
+def chain_state() -> EvalState:
+    """Mid-episode on ``chain``: task 0 done; the AGV is at (2,1) at t=10 with stock 5;
+    task 1's input arrived at 8; station 1 is busy until 9."""
+    return EvalState(
+        agent_time=(10,),
+        agent_cell=((2, 1),),
+        agent_stock=(5,),
+        input_time={1: 8},
+        station_free=(0, 9, 0),
+    )

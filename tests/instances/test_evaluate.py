@@ -160,15 +160,8 @@ def test_batch_release_delays_processing(make_instance: Callable[..., Instance])
     assert_valid(inst, s)
 
 
-def test_from_state(chain: Instance) -> None:
-    # task 0 done; AGV at (2,1) at 10 with stock 5; task 1's input arrived at 8; S1 busy to 9.
-    state = EvalState(
-        agent_time=(10,),
-        agent_cell=((2, 1),),
-        agent_stock=(5,),
-        input_time={1: 8},
-        station_free=(0, 9, 0),
-    )
+def test_from_state(chain: Instance, chain_state: EvalState) -> None:
+    state = chain_state
     s = evaluate(chain, Plan.of([[1]]), state)
     # start max(9, 8) = 9, ready 11; (2,1) -> (3,1) is 1 step: arrive 11; deliver 12.
     assert times_of(s, 1) == (11, 9, 11, 11, 12)

@@ -161,14 +161,8 @@ def test_coverage(two_lines: Instance) -> None:
     assert has(validate_schedule(two_lines, dropped, tasks={0, 1, 2, 3, 4}), "task 4", "not served")
 
 
-def test_state_start_honoured(chain: Instance) -> None:
-    state = EvalState(
-        agent_time=(10,),
-        agent_cell=((2, 1),),
-        agent_stock=(5,),
-        input_time={1: 8},
-        station_free=(0, 9, 0),
-    )
+def test_state_start_honoured(chain: Instance, chain_state: EvalState) -> None:
+    state = chain_state
     s = evaluate(chain, Plan.of([[1]]), state)
     assert validate_schedule(chain, s, state=state) == []
     # pretending the AGV was free at 0: arrival 11 is fine then, but the station was busy.
