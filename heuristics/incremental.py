@@ -23,30 +23,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from instances.evaluate import EvalState, origin_rows
-from instances.evaluate import _run as _evaluator_pass
+from instances.evaluate import EvalState, EvalTimes, evaluate_times, origin_rows
 from instances.model import Instance
 from instances.plan import Plan
 
 NEG = float("-inf")
 POS = float("inf")
-
-
-@dataclass(frozen=True, slots=True)
-class TrueTimes:
-    """The evaluator's own times of a plan (per-task lists, -1 for tasks not in the plan)."""
-
-    makespan: int
-    start: list[int]
-    ready: list[int]
-    delivered: list[int]
-    stock_after: list[int]
-    violations: list[str]
-    deadlock: list[str]
-
-    @property
-    def feasible(self) -> bool:
-        return not self.violations and not self.deadlock
 
 
 class FastEvaluator:
@@ -61,31 +43,13 @@ class FastEvaluator:
     def __init__(self, inst: Instance, state: EvalState | None) -> None:
         self.inst, self.state = inst, state
 
-    def __call__(self, plan: Plan, inputs: dict[int, int] | None = None) -> TrueTimes:
+    def __call__(self, plan: Plan, inputs: dict[int, int] | None = None) -> EvalTimes:
         state = self.state
         if inputs:
             if state is None:
                 raise ValueError("timing a partial plan needs a state")
             state = replace(state, input_time={**state.input_time, **inputs})
-        return true_times(self.inst, plan, state)
-
-
-def true_times(inst: Instance, plan: Plan, state: EvalState | None) -> TrueTimes:
-    """Run the one evaluator (``instances.evaluate``) without building a ``Schedule``.
-
-    Building the Schedule's 240 ``TaskTimes`` objects costs twice the event pass itself, and
-    the search needs only these lists; ``test_incremental`` checks they equal ``evaluate``'s.
-    """
-    raw = _evaluator_pass(inst, plan, state)
-    return TrueTimes(
-        makespan=raw.makespan,
-        start=raw.start,
-        ready=raw.ready,
-        delivered=raw.delivered,
-        stock_after=raw.stock_after,
-        violations=raw.violations,
-        deadlock=raw.deadlock,
-    )
+        return evaluate_times(self.inst, plan, state)
 
 
 class SeqTimer:

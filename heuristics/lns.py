@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from heuristics.incremental import NEG, POS, Estimates, SeqTimer, TrueTimes, fcfs_ready
-from instances.evaluate import EvalState
+from heuristics.incremental import NEG, POS, Estimates, SeqTimer, fcfs_ready
+from instances.evaluate import EvalState, EvalTimes
 from instances.model import Instance
 from instances.plan import Plan
 
@@ -62,7 +62,7 @@ class LNSState:
         cls,
         inst: Instance,
         sequences: tuple[tuple[int, ...], ...],
-        times: TrueTimes,
+        times: EvalTimes,
         tasks: list[int],
         state: EvalState | None,
         *,
@@ -110,7 +110,7 @@ class LNSState:
                 st.orders[pickup[m]].append(m)
         return st
 
-    def refresh(self, sequences: tuple[tuple[int, ...], ...], times: TrueTimes) -> None:
+    def refresh(self, sequences: tuple[tuple[int, ...], ...], times: EvalTimes) -> None:
         """Reset every estimate to the true ``times`` of the plan ``sequences``."""
         pickup = self.inst.arrays.pickup
         n1 = self.inst.n_tasks + 1

@@ -33,10 +33,10 @@ from heuristics.acceptance import (
     TemperatureStop,
     TimeStop,
 )
-from heuristics.incremental import FastEvaluator, TrueTimes
+from heuristics.incremental import FastEvaluator
 from heuristics.lns import DESTROY, REORDER, REPAIR, SMALL, LNSState, Operator, polish
 from instances.errors import InputError
-from instances.evaluate import EvalState, evaluate
+from instances.evaluate import EvalState, EvalTimes, evaluate
 from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan, Schedule
@@ -195,7 +195,7 @@ def objective(schedule: Schedule, inst: Instance, penalty: float) -> float:
     return schedule.makespan + penalty * excess + 100.0 * penalty * n_stock
 
 
-def penalised(inst: Instance, tasks: list[int], times: TrueTimes, penalty: float) -> float:
+def penalised(inst: Instance, tasks: list[int], times: EvalTimes, penalty: float) -> float:
     """W from the evaluator's raw times; the same formula as :func:`objective`."""
     if times.deadlock:
         return math.inf

@@ -43,7 +43,10 @@ class EvalState:
 
 
 @dataclass(slots=True)
-class _Raw:
+class EvalTimes:
+    """The evaluator's per-task times as plain lists (-1 for tasks not in the plan): what
+    search loops read, without the cost of building a :class:`Schedule`."""
+
     arrive: list[int]
     start: list[int]
     ready: list[int]
@@ -55,6 +58,10 @@ class _Raw:
     violations: list[str]
     deadlock: list[str]
     makespan: int
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violations and not self.deadlock
 
 
 def check_plan(inst: Instance, plan: Plan, tasks: set[int] | None = None) -> None:
@@ -99,7 +106,7 @@ def evaluate(
     tasks = {t for seq in plan.sequences for t in seq}
     if check:
         check_plan(inst, plan, tasks if state is not None else None)
-    raw = _run(inst, plan, state)
+    raw = evaluate_times(inst, plan, state)
     a = inst.arrays
     times = tuple(
         TaskTimes(
@@ -134,13 +141,55 @@ def estimated_makespan(
     inst: Instance, plan: Plan, state: EvalState | None = None
 ) -> tuple[int, bool]:
     """``(makespan, feasible)`` without building a :class:`Schedule` (for search loops)."""
-    raw = _run(inst, plan, state)
+    raw = evaluate_times(inst, plan, state)
     return raw.makespan, not raw.violations and not raw.deadlock
 
 
 Rows = list[list[int]]
 _ORIGIN_MEMO: list[tuple[Instance, EvalState, tuple[Rows, Rows, Rows]]] = []
 _ORIGIN_MEMO_SIZE = 8
+
+
+def cut_schedule(inst: Instance, schedule: Schedule, cut: int) -> tuple[EvalState, list[int]]:
+    """The state at time ``cut`` of a (deadlock-free) schedule, and the tasks left to plan.
+
+    Tasks picked up by ``cut`` (``depart_pickup <= cut``) are done; each AGV is then free at
+    the later of ``cut`` and its last done delivery, at the first access cell of that
+    delivery station (its start cell if it did nothing). Stations are busy until the last
+    done task's ready time; left tasks whose upstream is done get its delivery as input.
+    """
+    times = {t.task: t for t in schedule.times}
+    done = {m for m, t in times.items() if t.depart_pickup <= cut}
+    cells, when, stock = [], [], []
+    for k, seq in enumerate(schedule.plan.sequences):
+        mine = [m for m in seq if m in done]
+        if mine:
+            last = times[mine[-1]]
+            cells.append(inst.access_cells[inst.tasks[last.task].delivery][0])
+            when.append(max(cut, last.delivered))
+            stock.append(last.stock_after)
+        else:
+            cells.append(inst.agents[k].start)
+            when.append(cut)
+            stock.append(inst.agents[k].stock)
+    free = [0] * inst.n_stations
+    for m in done:
+        s = inst.tasks[m].pickup
+        free[s] = max(free[s], times[m].ready)
+    left = sorted(set(times) - done)
+    inputs = {
+        m: times[up].delivered
+        for m in left
+        if (up := inst.tasks[m].upstream) is not None and up in done
+    }
+    state = EvalState(
+        agent_time=tuple(when),
+        agent_cell=tuple(cells),
+        agent_stock=tuple(stock),
+        input_time=inputs,
+        station_free=tuple(free),
+    )
+    return state, left
 
 
 def origin_rows(inst: Instance, state: EvalState | None) -> tuple[Rows, Rows, Rows]:
@@ -183,7 +232,8 @@ def _state_rows(inst: Instance, state: EvalState) -> tuple[Rows, Rows, Rows]:
     return d.tolist(), via.tolist(), point.tolist()
 
 
-def _run(inst: Instance, plan: Plan, state: EvalState | None) -> _Raw:
+def evaluate_times(inst: Instance, plan: Plan, state: EvalState | None = None) -> EvalTimes:
+    """The event pass behind :func:`evaluate`; the plan is not checked."""
     a = inst.arrays
     n = inst.n_tasks
     pickup, delivery, t_p = a.pickup, a.delivery, a.t_p
@@ -326,7 +376,7 @@ def _run(inst: Instance, plan: Plan, state: EvalState | None) -> _Raw:
                 violations.append(
                     f"task {m}: tardiness {delivered[m] - a.deadline[m]} > tau {a.tau[m]}"
                 )
-    return _Raw(
+    return EvalTimes(
         arrive,
         start,
         ready,

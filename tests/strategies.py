@@ -1,4 +1,4 @@
-"""Hypothesis strategies shared by every package's tests: small instances, plans, states.
+"""Hypothesis strategies shared by every package's tests: small instances and plans.
 
 Import as ``from tests.strategies import small_instances, plans, ...`` (run pytest as
 ``python -m pytest`` from the repository root, as the Makefile does).
@@ -9,17 +9,15 @@ Import as ``from tests.strategies import small_instances, plans, ...`` (run pyte
   such plans never deadlock under FCFS stations.
 - :func:`random_plans`: random assignment and random order (may deadlock).
 - :func:`plans`: either of the two.
-- :func:`cut_state`: a mid-episode :class:`EvalState` cut from a schedule at a time.
 """
 
 from __future__ import annotations
 
 from hypothesis import strategies as st
 
-from instances.evaluate import EvalState
 from instances.generate import GeneratorConfig, config_for, generate
 from instances.model import Instance
-from instances.plan import Plan, Schedule
+from instances.plan import Plan
 
 
 @st.composite
@@ -79,48 +77,6 @@ def random_plans(draw: st.DrawFn, inst: Instance, tasks: list[int] | None = None
 def plans(inst: Instance, tasks: list[int] | None = None) -> st.SearchStrategy[Plan]:
     """Either a consistent or a fully random plan."""
     return st.one_of(consistent_plans(inst, tasks), random_plans(inst, tasks))
-
-
-def cut_state(inst: Instance, schedule: Schedule, cut: int) -> tuple[EvalState, list[int]]:
-    """The state at time ``cut`` of a (deadlock-free) schedule, and the tasks left to plan.
-
-    Tasks picked up by ``cut`` (``depart_pickup <= cut``) are done; each AGV is then free at
-    the later of ``cut`` and its last done delivery, at the first access cell of that
-    delivery station (its start cell if it did nothing). Stations are busy until the last
-    done task's ready time; left tasks whose upstream is done get its delivery as input.
-    """
-    times = {t.task: t for t in schedule.times}
-    done = {m for m, t in times.items() if t.depart_pickup <= cut}
-    cells, when, stock = [], [], []
-    for k, seq in enumerate(schedule.plan.sequences):
-        mine = [m for m in seq if m in done]
-        if mine:
-            last = times[mine[-1]]
-            cells.append(inst.access_cells[inst.tasks[last.task].delivery][0])
-            when.append(max(cut, last.delivered))
-            stock.append(last.stock_after)
-        else:
-            cells.append(inst.agents[k].start)
-            when.append(cut)
-            stock.append(inst.agents[k].stock)
-    free = [0] * inst.n_stations
-    for m in done:
-        s = inst.tasks[m].pickup
-        free[s] = max(free[s], times[m].ready)
-    left = sorted(set(times) - done)
-    inputs = {
-        m: times[up].delivered
-        for m in left
-        if (up := inst.tasks[m].upstream) is not None and up in done
-    }
-    state = EvalState(
-        agent_time=tuple(when),
-        agent_cell=tuple(cells),
-        agent_stock=tuple(stock),
-        input_time=inputs,
-        station_free=tuple(free),
-    )
-    return state, left
 
 
 @st.composite

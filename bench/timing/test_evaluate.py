@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from instances.evaluate import EvalState, estimated_makespan, evaluate
+from instances.evaluate import EvalState, cut_schedule, estimated_makespan, evaluate
 from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan
@@ -38,31 +38,7 @@ def random60(paper_k60: Instance) -> Plan:
 @pytest.fixture(scope="module")
 def state60(paper_k60: Instance, greedy60: Plan) -> tuple[EvalState, Plan]:
     """The greedy schedule cut at t = 100 (about the second batch), re-planned greedily."""
-    sched = evaluate(paper_k60, greedy60)
-    times = {t.task: t for t in sched.times}
-    done = {m for m, t in times.items() if t.depart_pickup <= 100}
-    cells, when, stock = [], [], []
-    for k, seq in enumerate(greedy60.sequences):
-        mine = [m for m in seq if m in done]
-        last = times[mine[-1]] if mine else None
-        cells.append(
-            paper_k60.access_cells[paper_k60.tasks[mine[-1]].delivery][0]
-            if last
-            else paper_k60.agents[k].start
-        )
-        when.append(max(100, last.delivered) if last else 100)
-        stock.append(last.stock_after if last else paper_k60.agents[k].stock)
-    free = [0] * paper_k60.n_stations
-    for m in done:
-        s = paper_k60.tasks[m].pickup
-        free[s] = max(free[s], times[m].ready)
-    left = sorted(set(times) - done)
-    inputs = {
-        m: times[up].delivered
-        for m in left
-        if (up := paper_k60.tasks[m].upstream) is not None and up in done
-    }
-    state = EvalState(tuple(when), tuple(cells), tuple(stock), inputs, tuple(free))
+    state, left = cut_schedule(paper_k60, evaluate(paper_k60, greedy60), 100)
     return state, greedy_plan(paper_k60, tasks=left, state=state)
 
 

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from heuristics.incremental import Estimates, FastEvaluator, SeqTimer, fcfs_ready, true_times
+from heuristics.incremental import Estimates, FastEvaluator, SeqTimer, fcfs_ready
 from heuristics.lns import (
     LNSState,
     _remove,
@@ -19,7 +19,7 @@ from heuristics.lns import (
     remove_critical,
 )
 from heuristics.sa import initial_state, objective, penalised
-from instances.evaluate import EvalState, evaluate
+from instances.evaluate import EvalState, evaluate, evaluate_times
 from instances.generate import config_for, generate
 from instances.greedy import greedy_plan
 from instances.model import Instance
@@ -35,7 +35,7 @@ def _inst(seed: int, agents: int, lines: int, preset: str = "small") -> Instance
 def _state(inst: Instance, destroy_size: int = 4, bias: float = 1.0) -> LNSState:
     plan = greedy_plan(inst)
     todo = list(range(inst.n_tasks))
-    times = true_times(inst, plan, None)
+    times = evaluate_times(inst, plan, None)
     return LNSState.start(
         inst,
         plan.sequences,
@@ -58,10 +58,10 @@ def _assert_keys_topological(st_: LNSState) -> None:
             assert st_.key[up[m]] < st_.key[m]
 
 
-def test_true_times_equal_evaluate() -> None:
+def test_evaluate_times_equal_evaluate() -> None:
     inst = _inst(3, 5, 12, "paper")
     plan = greedy_plan(inst)
-    sched, raw = evaluate(inst, plan), true_times(inst, plan, None)
+    sched, raw = evaluate(inst, plan), evaluate_times(inst, plan, None)
     assert raw.makespan == sched.makespan and raw.feasible == sched.feasible
     for t in sched.times:
         assert raw.delivered[t.task] == t.delivered
@@ -92,7 +92,7 @@ def test_destroy_repair_never_deadlocks_and_keeps_tasks(
         _assert_keys_topological(cand)
         sched = evaluate(inst, cand.plan())
         assert not sched.deadlock
-        cand.refresh(cand.plan().sequences, true_times(inst, cand.plan(), None))
+        cand.refresh(cand.plan().sequences, evaluate_times(inst, cand.plan(), None))
         _assert_keys_topological(cand)
         cur = cand
 
@@ -134,7 +134,7 @@ def test_retime_is_exact_given_true_ready_times() -> None:
     """The per-AGV recursion equals the evaluator when fed the evaluator's ready times."""
     inst = _inst(5, 8, 20, "paper")
     plan = greedy_plan(inst)
-    raw = true_times(inst, plan, None)
+    raw = evaluate_times(inst, plan, None)
     timer = SeqTimer(inst, None)
     deliv, qafter = [0] * inst.n_tasks, [0] * inst.n_tasks
     for k, seq in enumerate(plan.sequences):
@@ -157,7 +157,7 @@ def test_insertion_estimate_matches_evaluator_when_nothing_else_moves() -> None:
         rest = [[t for t in s if t != m] for s in plan.sequences]
         tasks = [t for s in rest for t in s]
         part = Plan.of(rest)
-        raw = true_times(inst, part, state0)
+        raw = evaluate_times(inst, part, state0)
         st_ = LNSState.start(
             inst, part.sequences, raw, tasks, state0, penalty=0.0, destroy_size=1, removal_bias=1.0
         )
@@ -171,7 +171,7 @@ def test_insertion_estimate_matches_evaluator_when_nothing_else_moves() -> None:
                 assert res is not None
                 new = [list(s) for s in rest]
                 new[k].insert(i, m)
-                true = true_times(inst, Plan.of(new), state0)
+                true = evaluate_times(inst, Plan.of(new), state0)
                 others_same = all(
                     true.delivered[t] == raw.delivered[t]
                     for j, s in enumerate(rest)
@@ -212,7 +212,7 @@ def test_penalised_equals_objective(slack: float) -> None:
     )
     plan = greedy_plan(inst)
     sched = evaluate(inst, plan)
-    w = penalised(inst, list(range(inst.n_tasks)), true_times(inst, plan, None), 10.0)
+    w = penalised(inst, list(range(inst.n_tasks)), evaluate_times(inst, plan, None), 10.0)
     assert w == objective(sched, inst, 10.0)
     if not sched.feasible:
         assert w > sched.makespan

@@ -13,7 +13,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from instances.errors import InputError
-from instances.evaluate import EvalState, estimated_makespan, evaluate, origin_rows
+from instances.evaluate import EvalState, cut_schedule, estimated_makespan, evaluate, origin_rows
 from instances.generate import config_for, generate
 from instances.greedy import greedy_plan
 from instances.model import Instance
@@ -22,7 +22,6 @@ from instances.validate import validate_schedule
 from tests.instances.conftest import T
 from tests.strategies import (
     consistent_plans,
-    cut_state,
     plans,
     random_plans,
     small_instances,
@@ -301,7 +300,7 @@ def test_state_input_and_planned_upstream_conflict(chain: Instance) -> None:
 def test_origin_rows_from_state_brute_force(data: st.DataObject) -> None:
     inst = data.draw(small_instances())
     full = evaluate(inst, greedy_plan(inst))
-    state, _ = cut_state(inst, full, data.draw(st.integers(0, max(1, full.makespan))))
+    state, _ = cut_schedule(inst, full, data.draw(st.integers(0, max(1, full.makespan))))
     rows, vias, points = origin_rows(inst, state)
     cd = inst.cell_distances
     r0 = inst.n_stations

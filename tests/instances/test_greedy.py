@@ -5,12 +5,12 @@ from __future__ import annotations
 from hypothesis import given
 from hypothesis import strategies as st
 
-from instances.evaluate import evaluate
+from instances.evaluate import cut_schedule, evaluate
 from instances.generate import config_for, generate
 from instances.greedy import greedy_plan, solve_greedy
 from instances.model import Instance
 from instances.validate import validate_schedule
-from tests.strategies import cut_state, small_configs, small_instances
+from tests.strategies import small_configs, small_instances
 
 
 def test_greedy_on_chain(chain: Instance) -> None:
@@ -62,7 +62,7 @@ def test_greedy_meets_deadlines_on_reference_fleet(data: st.DataObject) -> None:
 def test_greedy_from_state(data: st.DataObject) -> None:
     inst = data.draw(small_instances())
     full = evaluate(inst, greedy_plan(inst))
-    state, left = cut_state(inst, full, data.draw(st.integers(0, max(1, full.makespan))))
+    state, left = cut_schedule(inst, full, data.draw(st.integers(0, max(1, full.makespan))))
     plan = greedy_plan(inst, tasks=left, state=state)
     assert sorted(m for seq in plan.sequences for m in seq) == left
     s = evaluate(inst, plan, state)

@@ -8,12 +8,12 @@ from dataclasses import replace
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from instances.evaluate import EvalState, evaluate
+from instances.evaluate import EvalState, cut_schedule, evaluate
 from instances.greedy import greedy_plan
 from instances.model import Agent, Instance
 from instances.plan import Plan, Schedule, TaskTimes
 from instances.validate import validate_schedule
-from tests.strategies import consistent_plans, cut_state, plans, small_instances
+from tests.strategies import consistent_plans, plans, small_instances
 
 
 def edit(s: Schedule, m: int, **changes: int) -> Schedule:
@@ -242,7 +242,7 @@ def test_from_state_agrees(data: st.DataObject) -> None:
     """Random plans over the tasks left at a cut of the greedy schedule."""
     inst = data.draw(small_instances())
     full = evaluate(inst, greedy_plan(inst))
-    state, left = cut_state(inst, full, data.draw(st.integers(0, max(1, full.makespan))))
+    state, left = cut_schedule(inst, full, data.draw(st.integers(0, max(1, full.makespan))))
     plan = data.draw(plans(inst, left))
     s = evaluate(inst, plan, state)
     errs = validate_schedule(inst, s, tasks=set(left), state=state)
