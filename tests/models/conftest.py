@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import replace
 
 import pytest
+from hypothesis import strategies as st
 
 from instances.evaluate import evaluate
 from instances.generate import config_for, generate
+from instances.greedy import solve_greedy
 from instances.model import Instance
 from instances.result import Result
+from instances.validate import validate_schedule
+from tests.strategies import plans
 
 
 def small(agents: int, lines: int, seed: int) -> Instance:
@@ -31,11 +34,19 @@ def check_result(inst: Instance, res: Result) -> None:
     assert "bug" not in res.message
     if res.status == "optimal":
         assert res.bound == res.makespan
-    try:
-        validate = importlib.import_module("instances.validate").validate_schedule
-    except (ImportError, AttributeError):  # the validator is being written by another engineer
-        return
-    assert validate(inst, sched) == []
+    assert validate_schedule(inst, sched) == []
+
+
+def check_below_heuristics(inst: Instance, res: Result, data: st.DataObject) -> None:
+    """A proven optimum is at most greedy's makespan and that of random feasible plans."""
+    assert res.makespan is not None
+    greedy = solve_greedy(inst)
+    if greedy.is_feasible():
+        assert greedy.makespan is not None and res.makespan <= greedy.makespan
+    for _ in range(5):
+        sched = evaluate(inst, data.draw(plans(inst)))
+        if sched.feasible:
+            assert res.makespan <= sched.makespan
 
 
 def squeeze_last_stage(inst: Instance, latest: int) -> Instance:

@@ -16,8 +16,14 @@ from instances.greedy import solve_greedy
 from instances.model import Agent, Instance
 from models.cpsat import solve_cpsat
 from models.params import ExactParams
-from tests.models.conftest import check_result, shipped_small, small, squeeze_last_stage
-from tests.strategies import plans, small_instances
+from tests.models.conftest import (
+    check_below_heuristics,
+    check_result,
+    shipped_small,
+    small,
+    squeeze_last_stage,
+)
+from tests.strategies import small_instances
 
 P = ExactParams(time_limit=20)
 
@@ -43,12 +49,7 @@ def test_optimum_below_greedy_and_random_plans(data: st.DataObject) -> None:
         return
     assert res.status == "optimal", res.summary()
     check_result(inst, res)
-    if greedy.is_feasible():
-        assert res.makespan <= greedy.makespan
-    for _ in range(5):
-        sched = evaluate(inst, data.draw(plans(inst)))
-        if sched.feasible:
-            assert res.makespan <= sched.makespan
+    check_below_heuristics(inst, res, data)
 
 
 def test_infeasible_deadlines_are_reported() -> None:
