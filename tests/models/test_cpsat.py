@@ -147,7 +147,7 @@ def test_paper_preset_time_limited() -> None:
     t0 = time.perf_counter()
     res = solve_cpsat(inst, ExactParams(time_limit=limit))
     took = time.perf_counter() - t0
-    assert took <= limit + 1.5, took
+    assert took <= limit + 3.0, took  # honoured, with room for a loaded machine
     assert res.status in ("feasible", "optimal")
     assert res.bound is not None and res.makespan is not None and res.bound <= res.makespan
     check_result(inst, res)

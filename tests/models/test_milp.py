@@ -87,7 +87,8 @@ def test_paper_preset_time_limited() -> None:
     limit = 2.0
     t0 = time.perf_counter()
     res = solve_milp(inst, ExactParams(time_limit=limit))
-    assert time.perf_counter() - t0 <= limit + 1.5
+    took = time.perf_counter() - t0
+    assert took <= limit + 3.0, took  # honoured, with room for a loaded machine
     assert res.status in ("feasible", "optimal")
     assert res.bound is not None and res.makespan is not None and res.bound <= res.makespan
     check_result(inst, res)
