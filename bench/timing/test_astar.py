@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 
 from heuristics.astar import SpaceTimeAStar
+from heuristics.policies import shortest_path
 from sim.congestion import Route, extend, occupancy, penalised
 from sim.floor import Grid
 
@@ -38,15 +39,6 @@ def aisle_grid(side: int = SIDE) -> Grid:
     return Grid(side, side, free)
 
 
-def bfs_path(grid: Grid, a: int, b: int) -> list[int]:
-    field = grid.distance_field(frozenset({b}))
-    path, v = [a], a
-    while v != b:
-        v = min(grid.nbrs[v], key=lambda w: field[w])
-        path.append(v)
-    return path
-
-
 def setup(seed: int = 0, threshold: int = 2) -> tuple[Grid, frozenset[int], list[tuple[int, int]]]:
     grid = aisle_grid()
     rng = np.random.default_rng(seed)
@@ -55,7 +47,9 @@ def setup(seed: int = 0, threshold: int = 2) -> tuple[Grid, frozenset[int], list
     for _ in range(N_ROUTES):
         a, b = (int(x) for x in rng.choice(cells, 2, replace=False))
         t0 = int(rng.integers(0, 11))
-        routes.append((-t0, extend(bfs_path(grid, a, b), 4)))  # started t0 slots ago
+        routes.append(
+            (-t0, extend(list(shortest_path(grid, a, frozenset({b}))), 4))
+        )  # started t0 slots ago
     counts = occupancy(routes, 0, HORIZON, grid.n)
     pen = penalised(counts, 0, threshold)
     queries = [tuple(int(x) for x in rng.choice(cells, 2, replace=False)) for _ in range(N_QUERIES)]

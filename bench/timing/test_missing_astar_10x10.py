@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from heuristics.astar import SpaceTimeAStar
+from heuristics.policies import shortest_path
 from instances.model import Instance
 from sim.congestion import Route, extend, occupancy, penalised
 from sim.floor import Grid
@@ -24,15 +25,6 @@ from sim.floor import Grid
 N_ROUTES = 60
 N_QUERIES = 200
 HORIZON = 48
-
-
-def _path(grid: Grid, a: int, b: int) -> list[int]:
-    field = grid.distance_field(frozenset({b}))
-    path, v = [a], a
-    while v != b:
-        v = min(grid.nbrs[v], key=lambda w: field[w])
-        path.append(v)
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +35,9 @@ def world(paper_k60: Instance) -> tuple[Grid, frozenset[int], list[tuple[int, in
     routes: list[Route | None] = []
     for _ in range(N_ROUTES):
         a, b = (int(x) for x in rng.choice(cells, 2, replace=False))
-        routes.append((-int(rng.integers(0, 11)), extend(_path(grid, a, b), 4)))
+        routes.append(
+            (-int(rng.integers(0, 11)), extend(list(shortest_path(grid, a, frozenset({b}))), 4))
+        )
     pen = penalised(occupancy(routes, 0, HORIZON, grid.n), 0, 2)
     queries = [tuple(int(x) for x in rng.choice(cells, 2, replace=False)) for _ in range(N_QUERIES)]
     for _, b in queries:  # warm the distance-field caches, as in an episode
