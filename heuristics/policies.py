@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from heuristics.astar import SpaceTimeAStar
-from heuristics.right_of_way import RightOfWay
+from heuristics.right_of_way import RightOfWay, strict_waits
 from instances.model import Instance
 from sim.config import SimConfig
 from sim.congestion import EdgeServer, Snapshot
@@ -100,6 +100,25 @@ class _Planned:
                 keys.extend(s * n + c for s in range(t + 1, seen + span + 1))
         return frozenset(keys)
 
+    def _must_yield(self, k: int, p: int, nxt: int, others: dict[int, tuple[int, int]]) -> bool:
+        """Does AGV k (moving p -> nxt) wait, given the others' believed (cell, next cell)?
+
+        Paper physics: a predicted shared target or swap with an AGV that has the right of
+        way. Strict physics: :func:`~heuristics.right_of_way.strict_waits` over k and the
+        others (entering a cell someone stays in is a conflict there too).
+        """
+        if self.cfg.physics == "strict":
+            cells = {j: c for j, (c, _) in others.items()}
+            nexts = {j: q for j, (_, q) in others.items()}
+            cells[k], nexts[k] = p, nxt
+            return k in strict_waits(cells, nexts, self.rule.rank)
+        for j, (pj, qj) in others.items():
+            if qj == pj or not (qj == nxt or (qj == p and nxt == pj)):
+                continue
+            if self.rule.yields(k, p, nxt, j, pj, qj):
+                return True
+        return False
+
     def base_stats(self) -> dict[str, float | int | None]:
         return {
             "yields": self.yields,
@@ -174,7 +193,7 @@ class LocalPolicy(_Planned):
 
     def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]:
         pos, last = floor.pos, floor.last_action
-        grid, rule = self.grid, self.rule
+        grid = self.grid
         near = NeighbourIndex(grid, pos, self.cfg.radius)
         pred = [grid.apply(p, a) for p, a in zip(pos, last, strict=True)]
         desired = list(pos)
@@ -207,15 +226,10 @@ class LocalPolicy(_Planned):
             nxt = self._next(k, t)
             if nxt == p:
                 continue
-            for j in near[k]:
-                pj, qj = pos[j], pred[j]
-                if qj == pj or not (qj == nxt or (qj == p and nxt == pj)):
-                    continue
-                if rule.yields(k, p, nxt, j, pj, qj):
-                    self.yields += 1
-                    self.stay_left[k] = self.cfg.safety_stay
-                    nxt = p
-                    break
+            if self._must_yield(k, p, nxt, {j: (pos[j], pred[j]) for j in near[k]}):
+                self.yields += 1
+                self.stay_left[k] = self.cfg.safety_stay
+                nxt = p
             desired[k] = nxt
         return desired
 
@@ -350,26 +364,42 @@ class CommPolicy(_Planned):
     def _resolve(
         self, t: int, pos: list[int], intent: list[int], near: NeighbourIndex, pred: list[int]
     ) -> list[int]:
-        rule = self.rule
         desired = list(intent)
         for k, p in enumerate(pos):
             nxt = intent[k]
             if nxt == p:
                 continue
             snap = self.snap[k]
+            others: dict[int, tuple[int, int]] = {}
             for j in near[k]:
                 pj = pos[j]
                 qj = pred[j]
                 if snap is not None and snap.position(j, t) == pj:
                     q = snap.position(j, t + 1)
                     qj = pj if q < 0 else q
-                if qj == pj or not (qj == nxt or (qj == p and nxt == pj)):
-                    continue
-                if rule.yields(k, p, nxt, j, pj, qj):
-                    self.yields += 1
-                    desired[k] = p
-                    break
+                others[j] = (pj, qj)
+            if self._must_yield(k, p, nxt, others):
+                self.yields += 1
+                desired[k] = p
+                if self.cfg.physics == "strict" and self._outranks(k, p, nxt, others):
+                    self._delay(k, t)
         return desired
+
+    def _outranks(self, k: int, p: int, nxt: int, others: dict[int, tuple[int, int]]) -> bool:
+        """Strict physics: k has the right of way over every AGV it conflicts with directly
+        (same target, or a swap). It then keeps its route, one slot later, and only the
+        others replan: two AGVs that both replanned dodged to the same side forever."""
+        rank = self.rule.rank
+        mine = rank(k, p, nxt)
+        direct = [
+            j for j, (c, q) in others.items() if q != c and (q == nxt or (c == nxt and q == p))
+        ]
+        return bool(direct) and all(mine < rank(j, *others[j]) for j in direct)
+
+    def _delay(self, k: int, t: int) -> None:
+        """Insert one wait at slot t into AGV k's route (it stays on plan)."""
+        r, i = self.route[k], t - self.route_t0[k]
+        self.route[k] = r[: i + 1] + r[i:]
 
     def stats(self) -> dict[str, float | int | None]:
         rates = self.uplink_ok / max(1, self.slots)

@@ -15,6 +15,7 @@ Scheme = Literal["uncontrolled", "local", "comm"]
 Mrta = Literal["sa", "greedy"]
 Downlink = Literal["uplink_ok", "all"]
 Heuristic = Literal["manhattan", "exact"]
+Physics = Literal["paper", "strict"]
 
 
 class SimConfig(BaseModel):
@@ -37,6 +38,11 @@ class SimConfig(BaseModel):
         default=None,
         ge=1,
         description="SA/LNS iterations per release (None: one full cooling schedule).",
+    )
+    physics: Physics = Field(
+        default="paper",
+        description="Floor physics: paper (shared cells, congestion) or strict (MAPF: one AGV"
+        " per cell, no swaps; a conflict is a counted planner fault).",
     )
     collision_delay: int = Field(
         default=3,
@@ -128,5 +134,8 @@ class SimConfig(BaseModel):
 
     @property
     def congestion_threshold(self) -> int:
-        """Load of *other* AGVs at which a state is penalised (kappa_star - 1 with count_self)."""
+        """Load of *other* AGVs at which a state is penalised (kappa_star - 1 with count_self;
+        1 under strict physics, where a cell holds one AGV)."""
+        if self.physics == "strict":
+            return 1
         return self.kappa_star - 1 if self.count_self else self.kappa_star

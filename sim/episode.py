@@ -26,6 +26,7 @@ METRIC_NAMES: tuple[str, ...] = (
     "tasks_done",
     "collisions",
     "congestion_events",
+    "conflicts",
     "total_tardiness",
     "late_tasks",
     "waits",
@@ -91,12 +92,13 @@ def run_episode(
         cfg.kappa_star,
         floor_rng,
         cfg.collision_jitter,
+        cfg.physics,
     )
     prod = Production(inst, grid, assigner, rng, station_orders, cfg.record_events)
     record = cfg.record_events
     positions: list[list[int]] = [list(floor.pos)] if record else []
     events = prod.stats.events
-    collisions = congestion = waits = frozen_slots = 0
+    collisions = congestion = conflicts = waits = frozen_slots = 0
     t = 0
     failed = False
     while True:
@@ -117,16 +119,22 @@ def run_episode(
         out = floor.step(desired)
         collisions += out.collisions
         congestion += out.congestion_events
+        conflicts += out.conflicts
         if record:
             positions.append(list(floor.pos))
+            kind = "conflict" if cfg.physics == "strict" else "collision"
             for c in out.contested_cells:
-                events.append({"t": t + 1, "event": "collision", "cell": c})
+                events.append({"t": t + 1, "event": kind, "cell": c})
             for c in out.congested_cells:
                 events.append({"t": t + 1, "event": "congestion", "cell": c})
         t += 1
     metrics = _metrics(inst, prod, t, failed)
     metrics.update(
-        collisions=collisions, congestion_events=congestion, waits=waits, frozen_slots=frozen_slots
+        collisions=collisions,
+        congestion_events=congestion,
+        conflicts=conflicts,
+        waits=waits,
+        frozen_slots=frozen_slots,
     )
     pstats = policy.stats()
     metrics.update(pstats)

@@ -12,6 +12,16 @@ In each slot every AGV moves to a 4-neighbour free cell or stays. Cells hold sev
   every AGV in that cell is stuck for ``congestion_delay`` slots (one event per cell and
   slot). Triggering on entry, not on occupancy, lets a stuck crowd disperse afterwards.
 
+**Strict physics** (``physics="strict"``, the MAPF literature's rules): a cell holds at most
+one AGV, two AGVs never swap along an edge, moves are unit 4-grid moves. Following (entering
+a cell its occupant leaves in the same slot) and rotations of three or more AGVs are legal,
+as in the standard vertex + swap conflict definition. The floor does not arbitrate: a joint
+move with a conflict is a *planner fault*. It is counted (``StepOutcome.conflicts``: one per
+cell claimed by two or more AGVs, a staying one included, and one per swapped edge), the
+faulty moves are cancelled together with every move that then runs into a cancelled AGV,
+and the cancelled AGVs are frozen as after a collision. Congestion cannot arise (one AGV
+per cell).
+
 Actions are coded ``STAY, N, S, E, W = 0..4``; row 0 is north, so N is ``-width``.
 """
 
@@ -23,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from instances.model import CellKind, Instance
+from sim.config import Physics
 
 STAY, NORTH, SOUTH, EAST, WEST = 0, 1, 2, 3, 4
 UNREACH = 1 << 30
@@ -147,6 +158,7 @@ class StepOutcome:
     congested: list[int] = field(default_factory=list)
     contested_cells: list[int] = field(default_factory=list)
     congested_cells: list[int] = field(default_factory=list)
+    conflicts: int = 0  # strict physics: planner faults (vertex and swap conflicts)
 
 
 class Floor:
@@ -161,10 +173,13 @@ class Floor:
         kappa_star: int,
         rng: np.random.Generator,
         collision_jitter: int = 0,
+        physics: Physics = "paper",
     ) -> None:
         for s in starts:
             if not grid.free[s]:
                 raise ValueError(f"start cell {s} is not free")
+        if physics == "strict" and len(set(starts)) < len(starts):
+            raise ValueError("strict physics: two AGVs start in one cell")
         self.grid = grid
         self.pos = list(starts)
         self.last_action = [STAY] * len(starts)
@@ -177,6 +192,7 @@ class Floor:
         self.kappa_star = kappa_star
         self.rng = rng
         self.collision_jitter = collision_jitter
+        self.strict = physics == "strict"
 
     @property
     def n_agents(self) -> int:
@@ -200,7 +216,7 @@ class Floor:
                 if d not in nbrs[p]:
                     raise ValueError(f"AGV {k}: illegal move {p} -> {d}")
                 movers[k] = d
-        failed = self._conflicts(movers, out)
+        failed = self._strict_faults(movers, out) if self.strict else self._conflicts(movers, out)
         count, actions = self.count, self.last_action
         entered: set[int] = set()
         for k in range(len(pos)):
@@ -220,7 +236,7 @@ class Floor:
             for i, k in enumerate(sorted(failed)):
                 frozen[k] = max(frozen[k], self.collision_delay + (extra[i] if extra else 0))
         out.collided = sorted(failed)
-        for c in sorted(entered):
+        for c in () if self.strict else sorted(entered):
             if count[c] >= self.kappa_star:
                 out.congestion_events += 1
                 out.congested_cells.append(c)
@@ -252,3 +268,44 @@ class Floor:
                 failed.add(k)
                 failed.add(j)
         return failed
+
+    def _strict_faults(self, movers: dict[int, int], out: StepOutcome) -> set[int]:
+        """Strict physics: count the joint move's conflicts, then cancel until none is left.
+
+        Only the requested joint move is counted (``out.conflicts``, ``out.contested_cells``);
+        the rounds after it cancel the moves blocked by an AGV that had to stay.
+        """
+        failed: set[int] = set()
+        first = True
+        while True:
+            bad = self._strict_round(movers, failed, out if first else None)
+            first = False
+            if not bad:
+                return failed
+            failed |= bad
+
+    def _strict_round(
+        self, movers: dict[int, int], failed: set[int], out: StepOutcome | None
+    ) -> set[int]:
+        """Movers (not yet failed) in a vertex or swap conflict of the current joint move."""
+        pos = self.pos
+        live = {k: d for k, d in movers.items() if k not in failed}
+        claims: dict[int, list[int]] = {}
+        for k, p in enumerate(pos):
+            claims.setdefault(live.get(k, p), []).append(k)
+        bad: set[int] = set()
+        for cell, ks in claims.items():
+            if len(ks) > 1:
+                bad.update(k for k in ks if k in live)
+                if out is not None:
+                    out.conflicts += 1
+                    out.contested_cells.append(cell)
+        at = {p: k for k, p in enumerate(pos)}
+        for k, d in live.items():
+            j = at.get(d)
+            if j is not None and k < j and live.get(j) == pos[k]:
+                bad.update((k, j))
+                if out is not None:
+                    out.conflicts += 1
+                    out.contested_cells.append(d)
+        return bad
