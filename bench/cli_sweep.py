@@ -11,7 +11,7 @@ import typer
 from rich.table import Table
 
 from bench.cli_common import console, emit_json, fail
-from bench.store import DEFAULT_DB
+from bench.store import DEFAULT_DB, DEFAULT_LEASE_S
 
 DEFAULT_OUT = Path("results") / "report"
 
@@ -87,6 +87,14 @@ def register(app: typer.Typer) -> None:
                 "(deterministic, fast) or sa (SA/LNS at each batch release; see docs).",
             ),
         ] = "greedy",
+        lease: Annotated[
+            float,
+            typer.Option(
+                "--lease",
+                help="Seconds a claimed run stays reserved without renewal: sweeps sharing the "
+                "store take over the runs of a sweep that died this long after.",
+            ),
+        ] = DEFAULT_LEASE_S,
         no_report: Annotated[bool, typer.Option("--no-report", help="Skip the report.")] = False,
         as_json: Annotated[
             bool,
@@ -102,6 +110,8 @@ def register(app: typer.Typer) -> None:
             return
         if workers < 0:
             fail("--workers: must be >= 0")
+        if not 0 < lease < float("inf"):
+            fail(f"--lease: must be a positive finite number of seconds, got {lease}")
         from bench.report import write_report
         from bench.runner import run_sweep
         from bench.store import Store
@@ -115,6 +125,7 @@ def register(app: typer.Typer) -> None:
                 workers=workers or os.cpu_count() or 1,
                 scheduler=scheduler,
                 progress=True,
+                lease_s=lease,
             )
             if not no_report:
                 files = write_report(store, out)

@@ -270,15 +270,22 @@ def channel_run(config: dict[str, Any], seed: int) -> Metrics:
 def probe_run(config: dict[str, Any], seed: int) -> Metrics:
     """Exercise the runner: sleep ``config["sleep"]`` s, then raise if ``config["raise"]``, or
     end the worker process abruptly if ``config["crash"]`` (``os._exit``; pool workers only:
-    with ``--workers 1`` it would end the sweep itself)."""
+    with ``--workers 1`` it would end the sweep itself). When the environment names a file in
+    ``AGVBENCH_PROBE_LOG``, each finished run appends ``offset:seed pid`` to it (how the
+    concurrency tests count executions; not part of the run's key)."""
+    import os
+
     time.sleep(float(config.get("sleep", 0.0)))
     if config.get("raise"):
         raise ValueError(f"probe asked to raise (seed {seed})")
     if config.get("crash"):
-        import os
-
         os._exit(17)
-    return {"value": seed * 2 + int(config.get("offset", 0))}
+    offset = int(config.get("offset", 0))
+    log = os.environ.get("AGVBENCH_PROBE_LOG")
+    if log:
+        with open(log, "a") as f:  # one short append: atomic between processes
+            f.write(f"{offset}:{seed} {os.getpid()}\n")
+    return {"value": seed * 2 + offset}
 
 
 RUN_KINDS: dict[str, RunFn] = {

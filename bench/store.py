@@ -2,15 +2,21 @@
 
 A run is identified by ``run_key(kind, config, seed)``: the SHA-256 of the canonical JSON of
 its kind, full config and seed, so the same run planned by two sweeps (or twice by one) is one
-row. Rows are written only by the parent process (one writer), each committed as its run
-finishes; the file is in WAL mode so a reader (``agvbench report``) never blocks the sweep.
-A ``kill -9`` loses at most the runs in flight: finished rows are already durable, and the
-primary key makes a rerun replace, never duplicate.
+row. Rows are written only by the sweep's parent process (its workers send results back), each
+committed as its run finishes; the file is in WAL mode so a reader (``agvbench report``) never
+blocks a sweep. A ``kill -9`` loses at most the runs in flight: finished rows are already
+durable, and the primary key makes a rerun replace, never duplicate.
+
+Several sweeps may share one file (N processes, or a local pool beside a Dask cluster): a run is
+*claimed* before it starts, in one ``BEGIN IMMEDIATE`` transaction that checks it is neither
+done nor claimed by a live owner. A claim is a lease: its owner renews it while the run is in
+flight, and a claim whose owner died (``kill -9``, lost node) expires and is taken over.
 
 Tables:
 
 - ``runs(key PK, kind, config, seed, status, metrics, error, version, host, started,
   finished, duration_s)``: ``status`` is ``done`` or ``failed``; ``metrics`` a flat JSON dict.
+- ``claims(key PK, owner, expires)``: runs in flight, each held until ``expires`` (Unix time).
 - ``members(sweep, variant, key, point)``: which runs belong to which sweep variant
   (``quick`` or ``full``), with the grid point (JSON labels) each stands for;
   ``sweeps(sweep, variant, planned_at, n_runs)``: when it was last planned.
@@ -20,15 +26,20 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import socket
 import sqlite3
 import subprocess
+import threading
 import time
+import uuid
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 DEFAULT_DB = Path("results") / "agvbench.sqlite"
+DEFAULT_LEASE_S = 30.0  # a dead sweep's runs are taken over this long after it stopped renewing
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -44,6 +55,11 @@ CREATE TABLE IF NOT EXISTS runs (
     started REAL,
     finished REAL,
     duration_s REAL
+);
+CREATE TABLE IF NOT EXISTS claims (
+    key TEXT PRIMARY KEY,
+    owner TEXT NOT NULL,
+    expires REAL NOT NULL
 );
 CREATE TABLE IF NOT EXISTS members (
     sweep TEXT NOT NULL,
@@ -116,6 +132,16 @@ class RunRow:
 
 
 @dataclass(frozen=True)
+class Claims:
+    """What :meth:`Store.claim` did with each key: claimed for us, held by a live claim of
+    another owner, or settled (finished: nothing to run)."""
+
+    mine: list[str]
+    held: list[str]
+    settled: list[str]
+
+
+@dataclass(frozen=True)
 class Outcome:
     """What a worker sends back for one run (the store adds the version)."""
 
@@ -132,25 +158,57 @@ class Outcome:
         return self.finished - self.started
 
 
+_OUR_TABLES = ("runs", "members", "sweeps")
+
+
+def _not_ours(path: Path, why: str) -> Exception:
+    from instances.errors import InputError
+
+    return InputError(f"{path}: not an agvbench results file ({why})", field="--db")
+
+
 class Store:
-    """The SQLite results file. Open it in the parent process only (the single writer)."""
+    """The SQLite results file. A sweep opens it read-write in its parent process (the one
+    writer of that process's runs); ``readonly=True`` (the report) never writes to it, not even
+    the schema, and refuses a file that lacks the store's tables."""
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, readonly: bool = False):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.conn = sqlite3.connect(self.path, timeout=30.0)
+        self.readonly = readonly
+        if self.path.is_dir():
+            raise _not_ours(self.path, "it is a directory")
+        if readonly and not self.path.is_file():
+            raise _not_ours(self.path, "no such file")
         try:
-            self.conn.execute("PRAGMA journal_mode=WAL")
-            self.conn.execute("PRAGMA synchronous=NORMAL")  # durable across kills in WAL mode
-            self.conn.executescript(_SCHEMA)
-            self.conn.commit()
-        except sqlite3.DatabaseError as exc:
+            self.conn = self._connect()
+        except sqlite3.Error as exc:
+            raise _not_ours(self.path, str(exc)) from None
+        try:
+            self._check_or_create()
+        except BaseException:
             self.conn.close()
-            from instances.errors import InputError
+            raise
 
-            raise InputError(
-                f"{self.path}: not an agvbench results file ({exc})", field="--db"
-            ) from None
+    def _connect(self) -> sqlite3.Connection:
+        if self.readonly:
+            uri = f"{self.path.resolve().as_uri()}?mode=ro"
+            return sqlite3.connect(uri, uri=True, timeout=30.0)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        return sqlite3.connect(self.path, timeout=30.0)
+
+    def _check_or_create(self) -> None:
+        try:
+            tables = {r[0] for r in self.conn.execute("SELECT name FROM sqlite_master")}
+            missing = [t for t in _OUR_TABLES if t not in tables]
+            if missing and (self.readonly or tables):  # a foreign database: leave it alone
+                raise _not_ours(self.path, f"no {', '.join(missing)} table")
+            if not self.readonly:
+                self.conn.execute("PRAGMA journal_mode=WAL")
+                self.conn.execute("PRAGMA synchronous=NORMAL")  # durable across kills in WAL
+                self.conn.executescript(_SCHEMA)
+                self.conn.commit()
+        except sqlite3.DatabaseError as exc:
+            raise _not_ours(self.path, str(exc)) from None
 
     def close(self) -> None:
         self.conn.close()
@@ -160,6 +218,36 @@ class Store:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+    # ------------------------------------------------------------------ claims
+    def claim(self, keys: Iterable[str], owner: str, lease_s: float, since: float) -> Claims:
+        """Claim each of ``keys`` for ``owner`` until ``now + lease_s``, atomically (one
+        ``BEGIN IMMEDIATE`` transaction). A key is *settled* (not claimed) when it is done, or
+        failed at or after ``since`` (this invocation's start: a failure is retried by the next
+        invocation, not by a concurrent one); *held* when a live claim of another owner has it."""
+        now = time.time()
+        out = Claims([], [], [])
+        self.conn.execute("BEGIN IMMEDIATE")
+        try:
+            for key in keys:
+                row = self.conn.execute(
+                    "SELECT status, finished FROM runs WHERE key=?", (key,)
+                ).fetchone()
+                if row is not None and (row[0] == "done" or (row[1] or 0.0) >= since):
+                    out.settled.append(key)
+                    continue
+                cur = self.conn.execute(
+                    "INSERT INTO claims VALUES (?, ?, ?) ON CONFLICT(key) DO UPDATE SET "
+                    "owner=excluded.owner, expires=excluded.expires "
+                    "WHERE claims.expires < ? OR claims.owner = excluded.owner",
+                    (key, owner, now + lease_s, now),
+                )
+                (out.mine if cur.rowcount == 1 else out.held).append(key)
+            self.conn.commit()
+        except BaseException:
+            self.conn.rollback()
+            raise
+        return out
 
     # ------------------------------------------------------------------ planning
     def register(
@@ -192,8 +280,10 @@ class Store:
     def record(
         self, kind: str, config: dict[str, Any], seed: int, outcome: Outcome, version: str
     ) -> None:
-        """Write one finished run and commit at once (replaces a previous failed attempt)."""
+        """Write one finished run and drop its claim, committed at once (replaces a previous
+        failed attempt)."""
         with self.conn:
+            self.conn.execute("DELETE FROM claims WHERE key=?", (outcome.key,))
             self.conn.execute(
                 "INSERT OR REPLACE INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (
@@ -271,3 +361,52 @@ def _jsonable(o: Any) -> Any:
     if hasattr(o, "tolist"):
         return o.tolist()
     return str(o)
+
+
+class Lease:
+    """This process's claim owner: a unique id, and a daemon thread that renews all of its
+    claims every ``lease_s / 3`` s through its own connection. A process that dies stops
+    renewing, so its claims expire ``lease_s`` s later and other sweeps take its runs over;
+    leaving the ``with`` block releases the claims still held (runs not finished)."""
+
+    def __init__(self, path: str | Path, lease_s: float):
+        if not lease_s > 0 or lease_s == float("inf"):
+            from instances.errors import InputError
+
+            raise InputError(
+                f"lease must be a positive number of seconds, got {lease_s}", "--lease"
+            )
+        self.path = Path(path)
+        self.lease_s = float(lease_s)
+        self.owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._renew, name="agvbench-lease", daemon=True)
+
+    def _renew(self) -> None:
+        conn = sqlite3.connect(self.path, timeout=30.0)
+        try:
+            while not self._stop.wait(self.lease_s / 3):
+                try:
+                    with conn:
+                        conn.execute(
+                            "UPDATE claims SET expires=? WHERE owner=?",
+                            (time.time() + self.lease_s, self.owner),
+                        )
+                except sqlite3.Error:  # busy or locked for 30 s: the next tick tries again
+                    pass
+        finally:
+            conn.close()
+
+    def __enter__(self) -> Lease:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+        conn = sqlite3.connect(self.path, timeout=30.0)
+        try:
+            with conn:
+                conn.execute("DELETE FROM claims WHERE owner=?", (self.owner,))
+        finally:
+            conn.close()

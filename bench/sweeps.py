@@ -415,6 +415,25 @@ def smoke(quick: bool, mrta: str = "greedy") -> Sweep:
     )
 
 
+def load(quick: bool, mrta: str = "greedy") -> Sweep:
+    """Probe runs (no model): the runner and store under many runs and concurrent sweeps."""
+    groups, seeds = (24, 10) if quick else (100, 100)
+    return Sweep(
+        name="load",
+        title="Load: probe runs through the runner and store (value = 2 seed + group)",
+        figure="table",
+        blocks=(
+            Block(
+                "probe",
+                {"sleep": 0.03 if quick else 0.0},
+                (Axis("group", tuple(range(groups)), paths=("offset",)),),
+                seeds=tuple(range(seeds)),
+            ),
+        ),
+        metrics=("value",),
+    )
+
+
 SWEEPS: dict[str, tuple[str, Callable[[bool, str], Sweep]]] = {
     "gap": ("CP-SAT/MILP optimum, greedy/SA gaps and simulated makespans on the small set", gap),
     "fig4": ("closed-form and Monte Carlo channel curves (Fig. 4 a-c)", fig4),
@@ -423,6 +442,7 @@ SWEEPS: dict[str, tuple[str, Callable[[bool, str], Sweep]]] = {
     "fig7": ("makespan for S x K, C=60, D=2 (Fig. 7)", fig7),
     "fig8": ("makespan for C x K, 72 points (Fig. 8)", fig8),
     "smoke": ("greedy on paper instances: a seconds-long check of the machinery", smoke),
+    "load": ("probe runs: the runner and store at 10,000 runs and under concurrent sweeps", load),
 }
 REPRODUCTION = ("gap", "fig4", "fig5", "fig6", "fig7", "fig8")
 

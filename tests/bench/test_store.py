@@ -142,3 +142,64 @@ def test_a_file_that_is_not_sqlite_is_an_input_error(tmp_path: Path) -> None:
     bad.write_text("not a database, just text\n" * 10)
     with pytest.raises(InputError, match="not an agvbench results file"):
         Store(bad)
+
+
+def test_claims_are_exclusive_until_the_lease_expires(tmp_path: Path) -> None:
+    with Store(tmp_path / "c.sqlite") as a, Store(tmp_path / "c.sqlite") as b:
+        first = a.claim(["k1", "k2"], "A", lease_s=60, since=0.0)
+        assert (first.mine, first.held, first.settled) == (["k1", "k2"], [], [])
+        second = b.claim(["k1", "k3"], "B", lease_s=60, since=0.0)
+        assert (second.mine, second.held) == (["k3"], ["k1"])
+        a.record("greedy", {}, 0, _outcome("k1"), "v")  # done: its claim goes
+        assert b.claim(["k1"], "B", 60, 0.0).settled == ["k1"]
+        b.conn.execute("UPDATE claims SET expires=0 WHERE owner='A'")  # A died: lease ran out
+        b.conn.commit()
+        assert b.claim(["k2"], "B", 60, 0.0).mine == ["k2"]
+        assert a.claim(["k2"], "A", 60, 0.0).held == ["k2"]
+
+
+def test_a_failure_is_not_retried_by_a_concurrent_sweep(tmp_path: Path) -> None:
+    with Store(tmp_path / "f.sqlite") as st:
+        st.record("greedy", {}, 0, _outcome("k", "failed"), "v")  # finished at t = 12.5
+        assert st.claim(["k"], "B", 60, since=12.0).settled == ["k"]  # failed during B's run
+        assert st.claim(["k"], "B", 60, since=13.0).mine == ["k"]  # an older failure: retried
+
+
+def test_lease_renews_and_releases(tmp_path: Path) -> None:
+    from bench.store import Lease
+
+    with Store(tmp_path / "l.sqlite") as st, Lease(st.path, lease_s=0.3) as lease:
+        st.claim(["k"], lease.owner, lease.lease_s, 0.0)
+        time.sleep(0.6)  # two renewals later the claim is still live
+        assert st.claim(["k"], "other", 60, 0.0).held == ["k"]
+    with Store(tmp_path / "l.sqlite") as st:
+        assert st.claim(["k"], "other", 60, 0.0).mine == ["k"]  # released on exit
+
+
+def test_readonly_store_never_writes_and_refuses_foreign_files(tmp_path: Path) -> None:
+    import pytest
+
+    from instances.errors import InputError
+
+    foreign = tmp_path / "foreign.sqlite"
+    conn = sqlite3.connect(foreign)
+    conn.execute("CREATE TABLE t (x)")
+    conn.commit()
+    conn.close()
+    empty = tmp_path / "empty.sqlite"
+    empty.write_bytes(b"")
+    text = tmp_path / "notes.sqlite"
+    text.write_text("not a database\n")
+    for path in (foreign, empty, text, tmp_path):
+        before = path.read_bytes() if path.is_file() else None
+        with pytest.raises(InputError, match="not an agvbench results file"):
+            Store(path, readonly=True)
+        assert (path.read_bytes() if path.is_file() else None) == before
+    with pytest.raises(InputError, match="no runs, members, sweeps table"):
+        Store(foreign)  # a sweep does not take over a foreign database either
+    with Store(tmp_path / "ours.sqlite") as st:
+        st.record("greedy", {}, 0, _outcome("k"), "v")
+    with Store(tmp_path / "ours.sqlite", readonly=True) as ro:
+        assert ro.count() == 1
+        with pytest.raises(sqlite3.OperationalError, match="readonly"):
+            ro.record("greedy", {}, 0, _outcome("k2"), "v")
