@@ -38,7 +38,7 @@ SigmaOpt = Annotated[float, typer.Option("--sigma", help="Per-copy error probabi
 AccessOpt = Annotated[
     str,
     typer.Option(
-        "--access", help="bernoulli (transmit w.p. 1/D per slot) or periodic (every D slots)."
+        "--access", help="random/bernoulli (w.p. 1/D per slot) or fixed/periodic (every D slots)."
     ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print the rows as one JSON list.")]
@@ -71,9 +71,10 @@ def _configs(
     for d in intervals:
         for s in selects:
             try:
-                cfgs.append(ChannelConfig(channels, s, d, sigma, access))  # type: ignore[arg-type]
+                cfgs.append(ChannelConfig(channels, s, d, sigma, access))
             except InputError as e:
                 flag = {"select": "--select", "channels": "--channels", "interval": "--interval"}
+                flag["schedule"] = "--access"
                 raise InputError(str(e), field=flag.get(e.field or "", f"--{e.field}")) from None
     return cfgs
 

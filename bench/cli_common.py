@@ -32,7 +32,7 @@ def pydantic_one_line(exc: ValidationError, source: str | None = None) -> str:
     loc = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in e["loc"]).replace(
         ".[", "["
     )
-    msg = e["msg"].replace("\n", " ")
+    msg = e["msg"].replace("\n", " ").removeprefix("Value error, ")
     return ": ".join(x for x in (source, loc or None, msg) if x)
 
 

@@ -1,6 +1,7 @@
 """``simulate(inst, config, seed, plan=None, trace=None)``: one seeded episode, the contract
-every sweep and the CLI use. The seed is split into independent streams for the task
-assigner and the reception trace, so the same seed gives identical metrics.
+every sweep and the CLI use. The seed feeds three named streams (:mod:`instances.streams`:
+task assigner, reception trace, collision jitter), never shared with an instance's streams,
+so the same seed gives identical metrics and the channel depends only on (seed, channel, K).
 """
 
 from __future__ import annotations
@@ -13,12 +14,14 @@ from instances.errors import InputError
 from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan
+from instances.streams import Domain, stream
+from sim.channel import parse_channel_spec
 from sim.config import SimConfig
 from sim.episode import EpisodeResult, build_trace, run_episode
 from sim.floor import Grid
 from sim.production import FixedPlanAssigner
 from sim.protocols import AssignmentRequest, TaskAssigner
-from sim.trace import ReceptionTrace
+from sim.trace import ReceptionTrace, UplinkGate
 
 
 class GreedyPlanAssigner:
@@ -61,10 +64,9 @@ def simulate(
     wall0 = time.perf_counter()
     if seed < 0:
         raise InputError("seed must be >= 0", field="seed")
-    assign_ss, trace_ss, floor_ss = np.random.SeedSequence(seed).spawn(3)
     grid = Grid.of(inst)
     if config.scheme == "comm" and trace is None:
-        trace = build_trace(inst, config, np.random.default_rng(trace_ss))
+        trace = build_trace(inst, config, stream(seed, Domain.CHANNEL))
     if trace is not None and trace.n_agents != inst.n_agents:
         raise InputError(
             f"trace has {trace.n_agents} AGVs, the instance {inst.n_agents}", field="trace"
@@ -72,6 +74,10 @@ def simulate(
     assigner: TaskAssigner = (
         FixedPlanAssigner(inst, plan) if plan is not None else make_assigner(config)
     )
+    gate = None
+    if trace is not None:
+        busy = config.channel is not None and parse_channel_spec(config.channel).senders == "busy"
+        trace = gate = UplinkGate(trace, busy_only=busy)
     policy = make_policy(inst, grid, config, trace)
     orders = plan.station_orders if plan is not None and config.keep_station_orders else None
     res = run_episode(
@@ -80,9 +86,10 @@ def simulate(
         grid,
         assigner,
         policy,
-        np.random.default_rng(assign_ss),
-        np.random.default_rng(floor_ss),
+        stream(seed, Domain.ASSIGNER),
+        stream(seed, Domain.JITTER),
         station_orders=orders,
+        gate=gate,
     )
     res.metrics["runtime_s"] = round(time.perf_counter() - wall0, 6)
     res.metrics["scheme"] = config.scheme

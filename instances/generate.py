@@ -1,10 +1,11 @@
 """Instance generator: the ``paper`` preset (DESIGN section 9) and a ``small`` one for exact
 solving.
 
-Randomness comes from one seed split by :class:`numpy.random.SeedSequence` into independent
-streams for the tasks and the fleet, so the same seed with another ``agents`` gives the same
-floor and the same tasks: a sweep over K changes only the fleet. AGV start cells are a prefix
-of one seeded permutation, so the fleet of K is nested in the fleet of K+1.
+Randomness comes from one seed split into the named streams of :mod:`instances.streams`
+(layout, tasks, fleet; never shared with an episode's streams), so the same seed with another
+``agents`` gives the same floor and the same tasks: a sweep over K changes only the fleet.
+AGV start cells are a prefix of one seeded permutation, so the fleet of K is nested in the
+fleet of K+1.
 
 Deadlines: the greedy plan is run on a *reference fleet* of ``deadline_ref_agents`` AGVs
 (the first ones of the permutation); each task's deadline is
@@ -21,6 +22,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from instances.model import Agent, Batch, Instance, Line, Station, Task
+from instances.streams import Domain, stream
 
 Preset = Literal["paper", "small"]
 
@@ -249,9 +251,8 @@ def generate(cfg: GeneratorConfig) -> Instance:
     from instances.evaluate import evaluate
     from instances.greedy import greedy_plan
 
-    layout_ss, task_ss, fleet_ss = np.random.SeedSequence(cfg.seed).spawn(3)
-    stations, resupply, blocked = _layout(cfg, np.random.default_rng(layout_ss))
-    batches, lines, tasks = _tasks(cfg, np.random.default_rng(task_ss), stations)
+    stations, resupply, blocked = _layout(cfg, stream(cfg.seed, Domain.LAYOUT))
+    batches, lines, tasks = _tasks(cfg, stream(cfg.seed, Domain.TASKS), stations)
     occupied = {s.cell for s in stations} | blocked
     free = [
         (x, y)
@@ -277,7 +278,7 @@ def generate(cfg: GeneratorConfig) -> Instance:
             meta={"generator": cfg.model_dump(mode="json")},
         )
 
-    ref_fleet = _fleet(cfg, np.random.default_rng(fleet_ss), cfg.deadline_ref_agents, free)
+    ref_fleet = _fleet(cfg, stream(cfg.seed, Domain.FLEET), cfg.deadline_ref_agents, free)
     ref = build(ref_fleet, tuple(replace(t, deadline=10**9) for t in tasks))
     sched = evaluate(ref, greedy_plan(ref))
     rel = ref.release
@@ -288,4 +289,4 @@ def generate(cfg: GeneratorConfig) -> Instance:
         )
         for t in tasks
     )
-    return build(_fleet(cfg, np.random.default_rng(fleet_ss), cfg.agents, free), dated).checked()
+    return build(_fleet(cfg, stream(cfg.seed, Domain.FLEET), cfg.agents, free), dated).checked()

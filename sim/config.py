@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 Scheme = Literal["uncontrolled", "local", "comm"]
 Mrta = Literal["sa", "greedy"]
@@ -79,7 +79,8 @@ class SimConfig(BaseModel):
     select: int = Field(default=1, ge=1, description="Copies (channels) per uplink packet, S.")
     channel: str | None = Field(
         default=None,
-        description="Contention channel spec, e.g. 'C=60,S=2,D=2,sigma=0.1' (sim.channel).",
+        description="Channel spec, e.g. 'C=60,S=2,D=2,sigma=0.1[,schedule=fixed][,senders=busy]"
+        "[,mode=tdma|silent]' (sim.channel, docs/channel.md).",
     )
     downlink: Downlink = Field(
         default="uplink_ok",
@@ -110,6 +111,21 @@ class SimConfig(BaseModel):
         default=False, description="Keep the event log and the per-slot positions in the result."
     )
 
+    @field_validator("channel")
+    @classmethod
+    def _channel_spec(cls, spec: str | None) -> str | None:
+        """A bad spec fails here, before any work (the message names the key)."""
+        if spec is not None:
+            from sim.channel import parse_channel_spec
+
+            parse_channel_spec(spec)
+        return spec
+
+    @field_validator("downlink", mode="before")
+    @classmethod
+    def _downlink_spelling(cls, value: Any) -> Any:
+        return "uplink_ok" if value == "uplink-ok" else value
+
     @model_validator(mode="before")
     @classmethod
     def _downlink_from_channel(cls, data: Any) -> Any:
@@ -120,7 +136,7 @@ class SimConfig(BaseModel):
         from sim.channel import parse_channel_spec
 
         dl = parse_channel_spec(spec).downlink
-        if data.get("downlink", dl) != dl:
+        if str(data.get("downlink", dl)).replace("-", "_") != dl:
             raise ValueError(
                 f"downlink: the channel spec says {dl}, downlink says {data['downlink']}"
             )

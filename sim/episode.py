@@ -19,7 +19,7 @@ from sim.config import SimConfig
 from sim.floor import Floor, Grid
 from sim.production import Production, TaskRecord
 from sim.protocols import FleetPolicy, TaskAssigner
-from sim.trace import IdealTrace, ReceptionTrace, independent_error_trace
+from sim.trace import IdealTrace, ReceptionTrace, UplinkGate, independent_error_trace
 
 METRIC_NAMES: tuple[str, ...] = (
     "makespan",
@@ -77,10 +77,13 @@ def run_episode(
     rng: np.random.Generator,
     floor_rng: np.random.Generator,
     station_orders: dict[int, tuple[int, ...]] | None = None,
+    gate: UplinkGate | None = None,
 ) -> EpisodeResult:
     """Run the episode to completion or ``slot_cap``; see the module docstring.
 
-    ``rng`` feeds the task assigner, ``floor_rng`` the collision-recovery jitter.
+    ``rng`` feeds the task assigner, ``floor_rng`` the collision-recovery jitter. ``gate``:
+    the comm scheme's trace wrapper; each slot it learns which AGVs hold a task (its
+    ``senders=busy`` reading), and with ``record_events`` it logs every uplink attempt.
     """
     wall0 = time.perf_counter()
     starts = [inst.flat(a.start) for a in inst.agents]
@@ -98,6 +101,8 @@ def run_episode(
     record = cfg.record_events
     positions: list[list[int]] = [list(floor.pos)] if record else []
     events = prod.stats.events
+    if gate is not None and record:
+        gate.log = events
     collisions = congestion = conflicts = waits = frozen_slots = 0
     t = 0
     failed = False
@@ -109,6 +114,8 @@ def run_episode(
             failed = True
             break
         goals = prod.goals(t)
+        if gate is not None and gate.busy_only:
+            gate.set_senders(np.fromiter((bool(g.cells) for g in goals), bool, len(goals)))
         desired = policy.decide(t, floor, goals)
         pos, frz = floor.pos, floor.frozen
         for k, g in enumerate(goals):

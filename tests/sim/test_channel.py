@@ -160,7 +160,7 @@ def test_pick_channels_distinct_and_uniform(c: int, s: int) -> None:
 
 def test_pick_channels_samplers_identical() -> None:
     """The comparison and membership-mask duplicate checks give the same channels."""
-    import sim.channel as ch
+    import sim.trace as ch
 
     for s in (2, 5, 17, 30):
         a = ch.pick_channels(500, 40, s, np.random.default_rng(s))
