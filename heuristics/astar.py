@@ -20,6 +20,13 @@ states later than ``latest`` are pruned, which returns exactly Algorithm 2's ans
 cheapest path among those arriving in time, and one always exists: the shortest path). If it
 cannot, the search runs without that bound and returns the cheapest path, flagged ``late``.
 
+**Reservations (strict physics).** :meth:`SpaceTimeAStar.plan_reserved` searches the same
+states under hard constraints from a :class:`~heuristics.reservations.Reservations` table:
+a state ``(v', t+1)`` held by another agent (a path or a park) is pruned (vertex conflict),
+so is a move ``v -> v'`` when the agent at ``v'`` at t holds ``v`` at t+1 (swap). With
+``park=True`` a goal state counts only when no other reservation of the cell follows it,
+so the agent can stay there for good (token passing's parking at endpoints). Cost is time.
+
 **Horizon.** Slots beyond ``t0 + d + slack`` are never expanded (d = exact distance), so the
 search is finite; an unreachable goal, or ``slack`` too small for the deadline, gives a clean
 ``found=False`` result.
@@ -32,6 +39,7 @@ from collections.abc import Set
 from dataclasses import dataclass
 from typing import Literal
 
+from heuristics.reservations import Reservations
 from sim.floor import UNREACH, Grid
 
 _EMPTY: frozenset[int] = frozenset()
@@ -147,6 +155,71 @@ class SpaceTimeAStar:
                 hw = h[w]
                 heappush(open_, (g1 + hw + c2, hw, k2, c2))
         return PathResult(False, (start,), t0, 0, late, len(closed))
+
+    def plan_reserved(
+        self,
+        start: int,
+        t0: int,
+        goals: frozenset[int],
+        table: Reservations,
+        agent: int,
+        park: bool,
+    ) -> PathResult:
+        """Earliest conflict-free path from ``(start, t0)`` to a goal cell (exact h)."""
+        self.calls += 1
+        h = self.grid.distance_field(goals)
+        d0 = h[start]
+        if d0 >= UNREACH:
+            return PathResult(False, (start,), t0, 0, False, 0)
+        rel_max = min(d0 + self.slack, table.window - 2 - (t0 - table.now))
+        res = self._search_reserved(start, t0, goals, (table, agent, park), h, rel_max)
+        self.expanded += res.expanded
+        return res
+
+    def _search_reserved(
+        self,
+        start: int,
+        t0: int,
+        goals: frozenset[int],
+        who: tuple[Reservations, int, bool],
+        h: list[int],
+        rel_max: int,
+    ) -> PathResult:
+        table, agent, park = who
+        n, w = self.grid.n, table.window
+        succ, occ = self.grid.succ, table.view
+        park_from, last = table.park_from, table.last
+        me = agent + 1
+        heappop, heappush = heapq.heappop, heapq.heappush
+        open_: list[tuple[int, int, int]] = [(h[start], h[start], start)]
+        parent = {start: -1}
+        closed: set[int] = set()
+        while open_:
+            _, _, key = heappop(open_)
+            if key in closed:
+                continue
+            closed.add(key)
+            g, v = divmod(key, n)
+            t = t0 + g
+            if v in goals and (not park or (last[v] <= t and park_from[v] > t)):
+                return self._path(key, parent, n, t0, g, False, len(closed))
+            if g >= rel_max:
+                continue
+            row_now, row_next = (t % w) * n, ((t + 1) % w) * n
+            back = occ[row_next + v]
+            kb = (g + 1) * n
+            for u in succ[v]:
+                k2 = kb + u
+                if k2 in parent:
+                    continue
+                holder = occ[row_next + u]
+                if (holder and holder != me) or park_from[u] <= t + 1:
+                    continue
+                if u != v and back and back != me and occ[row_now + u] == back:
+                    continue  # the agent at u now moves to v: a swap
+                parent[k2] = key
+                heappush(open_, (g + 1 + h[u], h[u], k2))
+        return PathResult(False, (start,), t0, 0, False, len(closed))
 
     @staticmethod
     def _path(
