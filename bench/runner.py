@@ -25,6 +25,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import socket
+import sys
 import time
 import traceback
 from collections import deque
@@ -136,7 +137,16 @@ def run_sweep(
 ) -> Summary:
     """Plan ``sweep``, register it in the store, run what is not done yet."""
     planned = expand(sweep)
-    store.register(sweep.name, sweep.variant, [(s.key, s.point) for s in planned])
+    stale = store.register(sweep.name, sweep.variant, [(s.key, s.point) for s in planned])
+    if stale:
+        from bench.store import SEMANTICS_VERSION
+
+        print(
+            f"note: {sweep.name}/{sweep.variant}: {stale} stored runs were made by an earlier "
+            f"definition of the sweep or an earlier code semantics (now version "
+            f"{SEMANTICS_VERSION}); they stay in the store but are not reused: rerunning",
+            file=sys.stderr,
+        )
     return run_specs(planned, store, workers, scheduler, progress, sweep.name, lease_s)
 
 

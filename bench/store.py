@@ -83,9 +83,18 @@ def canonical(obj: Any) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
+# The code's result semantics, folded into every run key: bump it in any change that alters
+# a result for the same config and seed (a seed domain, a channel reading's default, a
+# physics rule). A resumed sweep then plans new keys and reruns, and says how many stored
+# runs it no longer reuses, instead of mixing rows made by two versions of the code.
+# 1: before the key carried it; 2: named seed domains (instances.streams), issue 12.
+SEMANTICS_VERSION = 2
+
+
 def run_key(kind: str, config: dict[str, Any], seed: int) -> str:
-    """``sha256(canonical({"kind", "config", "seed"}))`` as hex."""
-    text = canonical({"kind": kind, "config": config, "seed": int(seed)})
+    """``sha256(canonical({"kind", "config", "seed", "semantics"}))`` as hex."""
+    body = {"kind": kind, "config": config, "seed": int(seed), "semantics": SEMANTICS_VERSION}
+    text = canonical(body)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -252,9 +261,12 @@ class Store:
     # ------------------------------------------------------------------ planning
     def register(
         self, sweep: str, variant: str, members: Iterable[tuple[str, dict[str, Any]]]
-    ) -> None:
-        """Record the ``(key, point)`` pairs of ``sweep``/``variant`` (replacing an older plan)."""
+    ) -> int:
+        """Record the ``(key, point)`` pairs of ``sweep``/``variant`` (replacing an older plan).
+        Returns how many finished runs of the older plan the new one no longer contains (made
+        by an earlier definition of the sweep or an earlier SEMANTICS_VERSION)."""
         rows = [(sweep, variant, k, canonical(p)) for k, p in members]
+        stale = self.done_keys(self._members(sweep, variant)) - {r[2] for r in rows}
         with self.conn:
             self.conn.execute("DELETE FROM members WHERE sweep=? AND variant=?", (sweep, variant))
             self.conn.executemany("INSERT OR IGNORE INTO members VALUES (?, ?, ?, ?)", rows)
@@ -262,6 +274,13 @@ class Store:
                 "INSERT OR REPLACE INTO sweeps VALUES (?, ?, ?, ?)",
                 (sweep, variant, time.time(), len({r[2] for r in rows})),
             )
+        return len(stale)
+
+    def _members(self, sweep: str, variant: str) -> set[str]:
+        cur = self.conn.execute(
+            "SELECT DISTINCT key FROM members WHERE sweep=? AND variant=?", (sweep, variant)
+        )
+        return {r[0] for r in cur}
 
     def done_keys(self, keys: Iterable[str] | None = None) -> set[str]:
         """Keys with status ``done`` (among ``keys`` if given)."""

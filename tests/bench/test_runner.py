@@ -187,3 +187,23 @@ def test_many_fast_runs_do_not_stall_the_pool(tmp_path: Path) -> None:
         "new": 1200,
         "failed": 0,
     }
+
+
+def test_semantics_version_change_reruns_and_says_so(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A result knows its code: after SEMANTICS_VERSION changes, a resumed sweep plans new
+    keys, reruns every run and says how many stored runs it does not reuse."""
+    import bench.store
+
+    with Store(tmp_path / "v.sqlite") as st:
+        first = run_sweep(_sweep(), st, workers=1, progress=False)
+        assert first.new == 13
+        again = run_sweep(_sweep(), st, workers=1, progress=False)
+        assert again.new == 0 and "not reused" not in capsys.readouterr().err
+        monkeypatch.setattr(bench.store, "SEMANTICS_VERSION", bench.store.SEMANTICS_VERSION + 1)
+        bumped = run_sweep(_sweep(), st, workers=1, progress=False)
+        assert bumped.new == 13
+        assert "13 stored runs" in capsys.readouterr().err
+        assert st.count() == 26  # the old rows are kept, never mixed into the new plan
+        assert len(st.sweep_rows("t", "full")) == 13
