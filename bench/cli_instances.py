@@ -259,59 +259,62 @@ def evaluate_cmd(
     instance: Annotated[Path, typer.Argument(help="Instance file.")],
     plan: Annotated[Path, typer.Argument(help="Plan file.")],
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
-) -> None:
-    """Estimated times of a plan (shortest paths, no interference): makespan, feasibility."""
+) -> int:
+    """Estimated times of a plan (shortest paths, no interference): makespan, feasibility.
+    Exits 1 when the plan is infeasible; a deadlocked plan has no makespan, and the cycle of
+    waits is named."""
     from instances.evaluate import evaluate
 
     inst = load_instance(instance)
     p = read_plan_file(plan, inst).plan
     sched = evaluate(inst, p)
+    makespan = None if sched.deadlock else sched.makespan
     if as_json:
         emit_json(
             {
-                "makespan": sched.makespan,
+                "makespan": makespan,
                 "feasible": sched.feasible,
                 "violations": list(sched.violations),
                 "deadlock": list(sched.deadlock),
-                "total_tardiness": sched.total_tardiness,
-                "total_wait": sched.total_wait,
+                "undelivered": sched.undelivered,
+                "total_tardiness": None if sched.deadlock else sched.total_tardiness,
+                "total_wait": None if sched.deadlock else sched.total_wait,
                 "tasks": [asdict(t) for t in sched.times],
             }
         )
-        return
+        return 0 if sched.feasible else 1
     table = Table(title=f"{plan} on {inst.name}")
     cols = ("task", "agv", "arr", "start", "ready", "dep", "AT", "ddl", "tardy", "res")
     for col in cols:
         table.add_column(col, justify="right")
     dl = inst.arrays.deadline
     for t in sched.times[:40]:
+        times = (t.arrive_pickup, t.start_processing, t.ready, t.depart_pickup, t.delivered)
         table.add_row(
-            *map(
-                str,
-                (
-                    t.task,
-                    t.agent,
-                    t.arrive_pickup,
-                    t.start_processing,
-                    t.ready,
-                    t.depart_pickup,
-                    t.delivered,
-                    dl[t.task],
-                    t.tardiness,
-                    t.resupply if t.resupply >= 0 else "",
-                ),
-            )
+            str(t.task),
+            str(t.agent),
+            *(str(v) if v >= 0 else "-" for v in times),  # "-": never reached (deadlock)
+            str(dl[t.task]),
+            str(t.tardiness) if t.tardiness >= 0 else "-",
+            str(t.resupply) if t.resupply >= 0 else "",
         )
     console.print(table)
     if len(sched.times) > 40:
         console.print(f"... {len(sched.times) - 40} more tasks (use --json for all)")
-    verdict = "feasible" if sched.feasible else "INFEASIBLE"
-    say(
-        f"makespan {sched.makespan}, {verdict}, total tardiness "
-        f"{sched.total_tardiness}, total wait {sched.total_wait}"
-    )
-    for v in (*sched.violations, *sched.deadlock):
+    if sched.deadlock:
+        say(
+            f"INFEASIBLE: the plan deadlocks, no makespan ({sched.undelivered} of "
+            f"{len(sched.times)} tasks never delivered)"
+        )
+    else:
+        verdict = "feasible" if sched.feasible else "INFEASIBLE"
+        say(
+            f"makespan {sched.makespan}, {verdict}, total tardiness "
+            f"{sched.total_tardiness}, total wait {sched.total_wait}"
+        )
+    for v in (*sched.deadlock, *sched.violations):
         say(f"  {v}")
+    return 0 if sched.feasible else 1
 
 
 def register(app: typer.Typer) -> None:

@@ -72,11 +72,18 @@ class Schedule:
 
     @property
     def total_tardiness(self) -> int:
-        return sum(t.tardiness for t in self.times)
+        """Over the delivered tasks (a deadlocked plan's undelivered ones have no times)."""
+        return sum(t.tardiness for t in self.times if t.delivered >= 0)
 
     @property
     def total_wait(self) -> int:
-        return sum(t.wait for t in self.times)
+        """Over the delivered tasks."""
+        return sum(t.wait for t in self.times if t.delivered >= 0)
+
+    @property
+    def undelivered(self) -> int:
+        """Tasks of the plan never delivered (non-zero only when the plan deadlocks)."""
+        return sum(t.delivered < 0 for t in self.times)
 
     def station_orders(self, n_stations: int, pickup: list[int]) -> dict[int, tuple[int, ...]]:
         """Processing order at each station, as executed (by processing start, then id)."""

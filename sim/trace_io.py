@@ -12,6 +12,10 @@ leading comment lines declare them (``# n_agents=K``, ``# n_slots=N``): declare 
 the last slots or AGVs have no rows. :func:`save_trace` writes every row and both comments,
 so a round trip is exact.
 
+A trace is held as a dense (slots x agents) bool array, so its size is capped at
+``MAX_TRACE_CELLS`` (10^8 cells, 100 MB): a larger declared or stored size is refused before
+anything is allocated.
+
 Past its last slot a trace follows ``past_end`` (see :class:`sim.trace.ArrayTrace`):
 ``wrap`` (default) replays from slot 0, ``lost`` loses every uplink, ``error`` raises.
 """
@@ -41,6 +45,7 @@ PAST_END_RULES = ("wrap", "lost", "error")
 
 _TRUE = {"1", "true", "t", "yes"}
 _FALSE = {"0", "false", "f", "no"}
+MAX_TRACE_CELLS = 100_000_000
 _DECL = re.compile(r"#.*?\b(n_agents|n_slots)\s*=\s*(\d+)")
 
 
@@ -150,6 +155,7 @@ def load_trace_with_meta(
 def _read_npz(p: Path) -> tuple[np.ndarray, TraceMeta]:
     src = str(p)
     try:
+        _check_npz_size(p)
         with np.load(p, allow_pickle=False) as data:
             if "ok" not in data.files:
                 raise InputError("npz trace lacks the array 'ok'", source=src)
@@ -168,6 +174,35 @@ def _read_npz(p: Path) -> tuple[np.ndarray, TraceMeta]:
         raise InputError(f"trace is empty: shape {ok.shape}", source=src)
     meta = _parse_meta(raw_meta, ok, src)
     return ok, meta
+
+
+def _check_size(n_slots: int, n_agents: int, src: str) -> None:
+    if n_slots * n_agents > MAX_TRACE_CELLS:
+        raise InputError(
+            f"trace of {n_slots} slots x {n_agents} AGVs exceeds the limit of "
+            f"{MAX_TRACE_CELLS:,} slot-AGV cells",
+            source=src,
+        )
+
+
+def _check_npz_size(p: Path) -> None:
+    """Refuse an oversized 'ok' array from its .npy header, before numpy allocates it."""
+    with zipfile.ZipFile(p) as z:
+        if "ok.npy" not in z.namelist():
+            return  # np.load reports the missing array
+        with z.open("ok.npy") as f:
+            version = np.lib.format.read_magic(f)
+            read = (
+                np.lib.format.read_array_header_1_0
+                if version == (1, 0)
+                else np.lib.format.read_array_header_2_0
+            )
+            shape = read(f)[0]
+    if int(np.prod(shape, dtype=object)) > MAX_TRACE_CELLS:
+        raise InputError(
+            f"array 'ok' of shape {shape} exceeds the limit of {MAX_TRACE_CELLS:,} cells",
+            source=str(p),
+        )
 
 
 def _parse_meta(raw: str | None, ok: np.ndarray, src: str) -> TraceMeta:
@@ -244,11 +279,12 @@ def _declarations(text: str) -> dict[str, int]:
 
 def _int_column(df: pd.DataFrame, name: str, src: str) -> np.ndarray:
     col = df[name].str.strip()
-    bad = ~col.str.fullmatch(r"\d+").fillna(False).astype(bool)
+    # at most 18 digits: fits in int64 (larger values are out of range anyway)
+    bad = ~col.str.fullmatch(r"\d{1,18}").fillna(False).astype(bool)
     if bad.any():
         row = int(np.flatnonzero(bad.to_numpy())[0])
         raise InputError(
-            f"row {row + 1}: {name}={df[name].iloc[row]!r} is not a non-negative integer",
+            f"row {row + 1}: {name}={df[name].iloc[row]!r} is not a non-negative integer below 10^18",
             source=src,
         )
     return col.astype(np.int64).to_numpy()
@@ -274,6 +310,7 @@ def _assemble(
     n_agents = declared.get("n_agents", int(agv.max()) + 1)
     if n_slots < 1 or n_agents < 1:
         raise InputError("declared n_slots and n_agents must be >= 1", source=src)
+    _check_size(n_slots, n_agents, src)
     if agv.max() >= n_agents:
         raise InputError(f"agv {int(agv.max())} out of range (n_agents={n_agents})", source=src)
     if slot.max() >= n_slots:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -249,8 +250,27 @@ def test_evaluate_reports_a_deadlock(cli: Runner, small_file: Path, tmp_path: Pa
             {"format": "agvbench-plan", "version": 1, "sequences": [[line[1], line[0]], others]}
         )
     )
-    d = cli("evaluate", small_file, p, "--json").json()
-    assert d["feasible"] is False and d["deadlock"]
+    r = cli("evaluate", small_file, p, "--json")
+    d = r.json()
+    assert r.code == 1 and d["feasible"] is False and d["deadlock"]
+    assert d["makespan"] is None and d["total_tardiness"] is None  # no summed -1 sentinels
+
+
+def test_evaluate_of_reversed_sequences_names_the_cycle(
+    cli: Runner, small_file: Path, tmp_path: Path
+) -> None:
+    """The issue's reproduction: a greedy plan with both AGVs' sequences reversed, no times."""
+    inst = load_instance(small_file)
+    res = solve_greedy(inst)
+    assert res.plan is not None
+    p = tmp_path / "dead.json"
+    seqs = [list(reversed(s)) for s in res.plan.sequences]
+    p.write_text(json.dumps({"format": "agvbench-plan", "version": 1, "sequences": seqs}))
+    r = cli("evaluate", small_file, p)
+    assert r.code == 1
+    assert re.search(r"makespan -?\d", r.out) is None and "tardiness -" not in r.out
+    assert "INFEASIBLE: the plan deadlocks, no makespan" in r.out
+    assert re.search(r"deadlock: AGV \d waits: task \d+ needs task \d+ delivered", r.out)
 
 
 def test_cli_is_a_console_script_without_tracebacks(tmp_path: Path) -> None:

@@ -182,3 +182,30 @@ def test_unknown_suffix(tmp_path: Path, trace: ArrayTrace) -> None:
         load_trace(p)
     with pytest.raises(InputError, match=r"\.npz or \.csv"):
         save_trace(trace, tmp_path / "t.json")
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("# n_slots=999999999999\nslot,agv,uplink_ok\n0,0,1\n", "exceeds the limit of 100,000,000"),
+        ("# n_agents=2000000\n# n_slots=100\nslot,agv,uplink_ok\n0,0,1\n", "exceeds the limit"),
+        ("slot,agv,uplink_ok\n99999999999,0,1\n", "exceeds the limit"),
+        ("slot,agv,uplink_ok\n99999999999999999999,0,1\n", r"below 10\^18"),
+    ],
+)
+def test_oversized_csv_is_refused_before_allocating(tmp_path: Path, text: str, needle: str) -> None:
+    p = tmp_path / "big.csv"
+    p.write_text(text)
+    with pytest.raises(InputError, match=needle):
+        load_trace(p)
+
+
+def test_oversized_npz_is_refused_from_its_header(tmp_path: Path) -> None:
+    import zipfile
+
+    p = tmp_path / "big.npz"
+    with zipfile.ZipFile(p, "w") as z, z.open("ok.npy", "w") as f:  # header only: 60 GB declared
+        header = {"descr": "|b1", "fortran_order": False, "shape": (10**9, 60)}
+        np.lib.format.write_array_header_1_0(f, header)
+    with pytest.raises(InputError, match=r"shape \(1000000000, 60\) exceeds the limit"):
+        load_trace(p)
