@@ -284,7 +284,7 @@ def _int_column(df: pd.DataFrame, name: str, src: str) -> np.ndarray:
     if bad.any():
         row = int(np.flatnonzero(bad.to_numpy())[0])
         raise InputError(
-            f"row {row + 1}: {name}={df[name].iloc[row]!r} is not a non-negative integer below 10^18",
+            f"row {row + 1}: {name}={df[name].iloc[row]!r} is not an integer in [0, 10^18)",
             source=src,
         )
     return col.astype(np.int64).to_numpy()

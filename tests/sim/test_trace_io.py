@@ -190,7 +190,7 @@ def test_unknown_suffix(tmp_path: Path, trace: ArrayTrace) -> None:
         ("# n_slots=999999999999\nslot,agv,uplink_ok\n0,0,1\n", "exceeds the limit of 100,000,000"),
         ("# n_agents=2000000\n# n_slots=100\nslot,agv,uplink_ok\n0,0,1\n", "exceeds the limit"),
         ("slot,agv,uplink_ok\n99999999999,0,1\n", "exceeds the limit"),
-        ("slot,agv,uplink_ok\n99999999999999999999,0,1\n", r"below 10\^18"),
+        ("slot,agv,uplink_ok\n99999999999999999999,0,1\n", r"in \[0, 10\^18\)"),
     ],
 )
 def test_oversized_csv_is_refused_before_allocating(tmp_path: Path, text: str, needle: str) -> None:
