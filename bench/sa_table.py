@@ -92,7 +92,7 @@ def small_table(
         label = f"{opt.makespan}" if proven else f"{opt.makespan} ({opt.status})"
         row = f"| {inst.name} | {inst.n_agents} | {label} | {greedy} |"
         for name, kw in SPACES.items():
-            params = SAParams(alpha=alpha, time_limit=60.0, **kw)  # type: ignore[arg-type]
+            params = SAParams(alpha=alpha, time_limit=60.0, **kw)
             seeds = range(first_seed, first_seed + sa_seeds)
             runs = [solve_sa(inst, params, np.random.default_rng(s)) for s in seeds]
             med = statistics.median(r.cost() for r in runs)

@@ -7,8 +7,6 @@ the state (their AGV becomes free after delivering them), so they are not in the
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
 from heuristics.sa import SAParams, solve_sa
@@ -37,8 +35,7 @@ class SAAssigner:
     """
 
     def __init__(self, params: SAParams) -> None:
-        self.params = replace(
-            params,
+        self.params = params.with_(
             steps=1 if params.steps is None else params.steps,
             restarts=1 if params.restarts is None else params.restarts,
             station_orders=bool(params.station_orders),

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -53,9 +53,18 @@ class LNSState:
     inp: list[int]
     key: list[float]
     jobs: list[list[tuple[int, int, int]]]
+    fixed_input: dict[int, int]
     removed: list[int] = field(default_factory=list)
     orders: list[list[int]] | None = None
     forced: list[bool] | None = None
+    #: objective of a plan of this state (used by the best-reposition and relocate moves)
+    score: Callable[[Plan], float] | None = field(default=None, repr=False)
+    #: objective of a partial plan given extra input times (see insert_best)
+    timed: Callable[[Plan, dict[int, int]], float] | None = field(default=None, repr=False)
+    confirm_top: int = 1
+    #: with station orders: probability that a repair estimates ready times optimistically
+    optimistic_share: float = 0.0
+    optimistic: bool = False
 
     @classmethod
     def start(
@@ -71,13 +80,18 @@ class LNSState:
         removal_bias: float,
         station_orders: bool = False,
         early_resupply: bool = False,
+        score: Callable[[Plan], float] | None = None,
+        timed: Callable[[Plan, dict[int, int]], float] | None = None,
+        confirm_top: int = 1,
+        optimistic_share: float = 0.0,
     ) -> LNSState:
         """The state of a complete plan and its true ``times``.
 
         With ``station_orders`` the plan carries an explicit processing order per station
         (starting from the executed one), which the operators keep and change. With
         ``early_resupply`` it carries explicit resupply visits: by need, plus the ``forced``
-        ones the search adds.
+        ones the search adds. ``score``, ``timed``, ``confirm_top`` and ``optimistic_share``
+        are the knobs of the moves that use them (see the fields).
         """
         n = inst.n_tasks
         planned = [False] * n
@@ -98,8 +112,12 @@ class LNSState:
             inp=[0] * n,
             key=[NEG] * n,
             jobs=[],
+            fixed_input=fixed_inputs(inst, planned, state),
+            score=score,
+            timed=timed,
+            confirm_top=confirm_top,
+            optimistic_share=optimistic_share,
         )
-        st._fixed_input = _fixed_inputs(inst, planned, state)
         st.refresh(sequences, times)
         if early_resupply:
             st.forced = [False] * n
@@ -132,9 +150,9 @@ class LNSState:
     def input_of(self, m: int) -> int:
         """m's input arrival: its placed upstream's (estimated) delivery, else fixed."""
         u = self.inst.arrays.upstream[m]
-        if u >= 0 and self.planned[u] and m not in self._fixed_input:
+        if u >= 0 and self.planned[u] and m not in self.fixed_input:
             return self.deliv[u]
-        return self._fixed_input[m]
+        return self.fixed_input[m]
 
     def copy(self) -> LNSState:
         new = LNSState(
@@ -152,13 +170,15 @@ class LNSState:
             inp=self.inp.copy(),
             key=self.key.copy(),
             jobs=[list(j) for j in self.jobs],
+            fixed_input=self.fixed_input,
             removed=list(self.removed),
             orders=None if self.orders is None else [list(o) for o in self.orders],
             forced=None if self.forced is None else self.forced.copy(),
+            score=self.score,
+            timed=self.timed,
+            confirm_top=self.confirm_top,
+            optimistic_share=self.optimistic_share,
         )
-        new._fixed_input = self._fixed_input
-        new.score, new.timed, new.confirm_top = self.score, self.timed, self.confirm_top
-        new.optimistic_share = self.optimistic_share
         return new
 
     def plan(self) -> Plan:
@@ -174,18 +194,10 @@ class LNSState:
     def tasks(self) -> list[int]:
         return [m for seq in self.seqs for m in seq]
 
-    _fixed_input: dict[int, int] = field(default_factory=dict, repr=False)
-    #: objective of a plan of this state (set by the search; used by the best-reposition move)
-    score: Callable[[Plan], float] | None = field(default=None, repr=False)
-    #: objective of a partial plan given extra input times (set by the search, see insert_best)
-    timed: Callable[[Plan, dict[int, int]], float] | None = field(default=None, repr=False)
-    confirm_top: int = 0
-    #: with station orders: probability that a repair estimates ready times optimistically
-    optimistic_share: float = 0.0
-    optimistic: bool = False
 
-
-def _fixed_inputs(inst: Instance, planned: list[bool], state: EvalState | None) -> dict[int, int]:
+def fixed_inputs(
+    inst: Instance, planned: Sequence[bool] | np.ndarray, state: EvalState | None
+) -> dict[int, int]:
     """Input times that do not depend on the plan: releases and the state's known inputs."""
     a = inst.arrays
     out: dict[int, int] = {}
@@ -681,55 +693,3 @@ SMALL: dict[str, Operator] = {
     "line_best": relocate_line_best,
 }
 REPAIR: dict[str, Operator] = {"best": best_insertion}
-
-
-def polish(
-    plan: Plan, w: float, score: Callable[[Plan], float], pickup: list[int], deadline: float
-) -> tuple[Plan, float]:
-    """Best-improvement descent on a complete plan, every candidate timed by the evaluator.
-
-    A move takes one task to any position of any AGV and, when the plan has explicit station
-    orders, to any place in its station's order too (``(len + 1) * places`` plans per task, so
-    this is meant for small instances). Candidates resupply by need (``resupply=None``).
-    Deadlocked candidates score ``inf`` and are skipped.
-    Stops at a local optimum or at ``deadline`` (``time.perf_counter()`` seconds).
-    """
-    import time
-
-    while time.perf_counter() < deadline:
-        best: tuple[float, Plan] | None = None
-        for cand in _relocations(plan, pickup):
-            if time.perf_counter() >= deadline:
-                break
-            wc = score(cand)
-            if wc < w and (best is None or wc < best[0]):
-                best = (wc, cand)
-        if best is None:
-            break
-        w, plan = best
-    return plan, w
-
-
-def _relocations(plan: Plan, pickup: list[int]) -> list[Plan]:
-    seqs = [list(s) for s in plan.sequences]
-    out: list[Plan] = []
-    orders = plan.station_orders
-    for k, seq in enumerate(seqs):
-        for pos, m in enumerate(seq):
-            rest = [list(s) for s in seqs]
-            del rest[k][pos]
-            order_opts: list[dict[int, tuple[int, ...]] | None] = [orders]
-            if orders is not None:
-                o = [j for j in orders[pickup[m]] if j != m]
-                order_opts = [{**orders, pickup[m]: (*o[:p], m, *o[p:])} for p in range(len(o) + 1)]
-            for k2, seq2 in enumerate(rest):
-                for i in range(len(seq2) + 1):
-                    same_seq = k2 == k and i == pos
-                    new = [list(s) for s in rest]
-                    new[k2].insert(i, m)
-                    seqs_t = tuple(tuple(s) for s in new)
-                    for oo in order_opts:
-                        if same_seq and oo == orders:
-                            continue
-                        out.append(Plan(seqs_t, station_orders=oo))
-    return out

@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import dataclass, field, fields
+from typing import Any, Literal, Protocol
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from heuristics import kernels as kn
 from heuristics.acceptance import (
     Acceptance,
     AnyStop,
@@ -33,8 +35,9 @@ from heuristics.acceptance import (
     TemperatureStop,
     TimeStop,
 )
+from heuristics.arraystate import ArrayEngine, Scored
 from heuristics.incremental import FastEvaluator
-from heuristics.lns import DESTROY, REORDER, REPAIR, SMALL, LNSState, Operator, polish
+from heuristics.lns import DESTROY, REORDER, REPAIR, SMALL, LNSState, Operator
 from instances.errors import InputError
 from instances.evaluate import EvalState, EvalTimes, evaluate
 from instances.greedy import greedy_plan
@@ -45,139 +48,138 @@ from instances.result import Result
 END_RATIO = 100.0
 
 
-@dataclass(frozen=True)
-class SAParams:
-    """Parameters of :func:`solve_sa`; checked on construction (bad values raise InputError).
+Engine = Literal["array", "reference"]
 
-    - ``alpha``: cooling factor, ``T <- alpha * T`` each iteration (paper: 0.995).
-    - ``t0``: initial temperature. ``None`` fits it to the instance: a random walk of
-      ``probes`` moves (each one taken) starts at the greedy plan, and ``T0 = median(the
-      walk's worsening steps) / ln 2``, so a typical worsening move is accepted with
-      probability 0.5 at the start (``T0 = 1 / ln 2``, a worsening of one slot, when no step
-      worsens).
-    - ``t_end``: termination temperature; ``None`` means ``T0 / 100``, so one full cooling
-      schedule has ``ceil(ln 100 / -ln alpha)`` = 919 temperature levels at alpha = 0.995.
-    - ``steps``: moves per temperature level (``T <- alpha * T`` after every ``steps``
-      moves); ``None``: :func:`default_effort` (1 from 17 tasks on, the paper's rule; 2 for
-      at most 16 tasks).
-    - ``iterations``: iteration cap (``None``: only the temperature and time stop the search).
-    - ``time_limit``: wall-clock seconds, honoured (checked every iteration; ``None``: no
-      limit, the cooling schedule still ends).
-    - ``destroy_size``: at most this many tasks are removed per iteration (uniform on 1..this).
-    - ``removal_bias``: a task is removed with probability proportional to ``mu ** bias``.
-    - ``critical_share``: probability that an iteration destroys tasks of the AGV that
-      finishes last (otherwise tasks anywhere in the plan); 0 is the paper's pure rule.
-    - ``penalty``: weight of tardiness beyond tau in W (per slot).
-    - ``probes``: moves tried to fit T0 (not counted as iterations).
-    - ``station_orders``: also search the processing order of each station; the plan then
-      carries explicit ``station_orders`` (the exact models' space). ``None``: see
-      :func:`exact_space` (on for an offline solve of at most 16 tasks; off online and on
-      larger instances, where the heuristics and the simulator use first-come-first-served,
-      DESIGN section 3).
-    - ``order_share``: with ``station_orders``, the probability that a move reorders a
-      station instead of destroying and repairing sequences.
-    - ``optimistic_share``: with ``station_orders``, the probability that a repair ranks
-      positions with an inserted task's ready time estimated as ``input + t_p`` (as if its
-      station served it as soon as its input is there; its place in the station's order is
-      then chosen just in time) instead of first-come-first-served. The FCFS estimate keeps
-      a task's place in the station queue, so it never moves a product the station could
-      make first to an early pickup; mixing both finds such plans (docs/results/sa.md).
-    - ``early_resupply``: also search resupply visits made before they are needed; the plan
-      then carries explicit ``resupply``. With ``station_orders`` this is the exact models'
-      plan space. ``None``: as ``station_orders`` (DESIGN section 4: heuristics resupply only
-      when needed).
-    - ``resupply_share``: with ``early_resupply``, the probability that a move toggles a
-      forced resupply before a random task.
-    - ``restarts``: number of cooling schedules; each one after the first restarts at T0 from
-      the best plan so far (1 = the paper's single schedule; ``None``: :func:`default_effort`,
-      1 from 17 tasks on, 2 for at most 16 tasks).
-    - ``small_share``: probability that a move is one of the whole-plan ``small_moves``
-      (:data:`heuristics.lns.SMALL`: swap two tasks, relocate one task or a line's two
-      steps at random, reorder a station at random, relocate one task to its best place by
-      the evaluator) instead of a destroy/repair. 0 by default: on the small set they did
-      not beat the LNS moves at equal time (docs/results/sa.md).
-    - ``polish``: after the annealing, a best-improvement descent that moves one task at a
-      time to any position (and any place in its station's order), each candidate timed by
-      the evaluator, until a local optimum or the time limit; O(N^2) plans per round, for
-      small instances.
-    - ``confirm_top``: the repair ranks positions by the relaxed per-AGV estimate
-      (:mod:`heuristics.incremental`); with c > 1 it times the c best of them with the true
-      evaluator pass on the partial plan and takes the best (c more passes per inserted task:
-      worth it on small instances, too slow at 240 tasks).
-    """
 
-    alpha: float = 0.995
-    t0: float | None = None
-    t_end: float | None = None
-    iterations: int | None = None
-    time_limit: float | None = 10.0
-    destroy_size: int = 4
-    removal_bias: float = 1.0
-    critical_share: float = 0.5
-    penalty: float = 10.0
-    probes: int = 20
-    station_orders: bool | None = None
-    order_share: float = 0.15
-    optimistic_share: float = 0.75
-    early_resupply: bool | None = None
-    resupply_share: float = 0.1
-    confirm_top: int = 1
-    small_share: float = 0.0
-    steps: int | None = None
-    small_moves: tuple[str, ...] = ("swap", "relocate")
-    restarts: int | None = None
-    polish: bool = False
+class SAParams(BaseModel):
+    """Parameters of :func:`solve_sa`, checked on construction (bad values raise InputError
+    naming the field). ``None`` in the effort and plan-space fields means "by the instance":
+    :func:`default_effort` and :func:`exact_space`."""
 
-    def __post_init__(self) -> None:
-        _need(0.0 < self.alpha < 1.0, "alpha", f"must be in (0, 1), got {self.alpha}")
-        _need(self.t0 is None or self.t0 > 0, "t0", f"must be > 0, got {self.t0}")
-        _need(self.t_end is None or self.t_end > 0, "t_end", f"must be > 0, got {self.t_end}")
-        if self.t0 is not None and self.t_end is not None:
-            _need(self.t_end < self.t0, "t_end", f"must be below t0 ({self.t_end} >= {self.t0})")
-        _need(
-            self.iterations is None or self.iterations >= 0,
-            "iterations",
-            f"must be >= 0, got {self.iterations}",
-        )
-        _need(
-            self.time_limit is None or self.time_limit > 0,
-            "time_limit",
-            f"must be > 0, got {self.time_limit}",
-        )
-        _need(self.destroy_size >= 1, "destroy_size", f"must be >= 1, got {self.destroy_size}")
-        _need(self.removal_bias >= 0, "removal_bias", f"must be >= 0, got {self.removal_bias}")
-        _need(
-            0.0 <= self.critical_share <= 1.0,
-            "critical_share",
-            f"must be in [0, 1], got {self.critical_share}",
-        )
-        _need(self.penalty >= 0, "penalty", f"must be >= 0, got {self.penalty}")
-        _need(self.probes >= 1, "probes", f"must be >= 1, got {self.probes}")
-        _need(self.confirm_top >= 1, "confirm_top", f"must be >= 1, got {self.confirm_top}")
-        _need(
-            self.restarts is None or self.restarts >= 1,
-            "restarts",
-            f"must be >= 1, got {self.restarts}",
-        )
-        _need(self.steps is None or self.steps >= 1, "steps", f"must be >= 1, got {self.steps}")
-        _need(
-            0.0 <= self.small_share <= 1.0,
-            "small_share",
-            f"must be in [0, 1], got {self.small_share}",
-        )
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    alpha: float = Field(0.995, gt=0, lt=1, description="Cooling factor: T <- alpha * T per level.")
+    t0: float | None = Field(
+        None,
+        gt=0,
+        description="Initial temperature; None fits it: a random walk of `probes` moves from the "
+        "greedy plan, T0 = median(worsening steps) / ln 2 (1 / ln 2 when none worsens).",
+    )
+    t_end: float | None = Field(
+        None,
+        gt=0,
+        description="Final temperature; None: T0 / 100 (919 levels at alpha = 0.995).",
+    )
+    iterations: int | None = Field(None, ge=0, description="Iteration cap (None: no cap).")
+    time_limit: float | None = Field(
+        10.0, gt=0, description="Wall-clock seconds, checked every iteration (None: no limit)."
+    )
+    destroy_size: int = Field(4, ge=1, description="At most this many tasks removed per move.")
+    removal_bias: float = Field(
+        1.0, ge=0, description="A task is removed with probability proportional to mu ** bias."
+    )
+    critical_share: float = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="Probability that a move destroys tasks of the AGV that finishes last.",
+    )
+    penalty: float = Field(
+        10.0, ge=0, description="Weight of tardiness beyond tau in W (per slot)."
+    )
+    probes: int = Field(20, ge=1, description="Moves of the random walk that fits T0.")
+    station_orders: bool | None = Field(
+        None,
+        description="Also search each station's processing order (the exact models' space); "
+        "None: exact_space().",
+    )
+    order_share: float = Field(
+        0.15, ge=0, lt=1, description="With station_orders: probability of a reorder move."
+    )
+    optimistic_share: float = Field(
+        0.75,
+        ge=0,
+        le=1,
+        description="With station_orders: probability that a repair estimates an inserted "
+        "task's ready time as input + t_p instead of FCFS.",
+    )
+    early_resupply: bool | None = Field(
+        None,
+        description="Also search resupply visits made before they are needed; None: as "
+        "station_orders.",
+    )
+    resupply_share: float = Field(
+        0.1, ge=0, le=1, description="With early_resupply: probability of a resupply toggle."
+    )
+    confirm_top: int = Field(
+        1,
+        ge=1,
+        description="Time the c best-estimated insertion positions with the true evaluator "
+        "(c > 1: slower, for small instances).",
+    )
+    small_share: float = Field(
+        0.0, ge=0, le=1, description="Probability of one of the whole-plan `small_moves`."
+    )
+    steps: int | None = Field(
+        None, ge=1, description="Moves per temperature level; None: default_effort()."
+    )
+    small_moves: tuple[str, ...] = Field(
+        ("swap", "relocate"), description="Names of the small moves (heuristics.lns.SMALL)."
+    )
+    restarts: int | None = Field(
+        None,
+        ge=1,
+        description="Cooling schedules, each after the first reheated from the best plan; "
+        "None: default_effort().",
+    )
+    engine: Engine = Field(
+        "array",
+        description="array: numpy state and compiled kernels (heuristic space, default "
+        "operators); reference: the Python lists of heuristics.lns (any space). Same plans.",
+    )
+
+    def __init__(self, **data: Any) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            name = ".".join(str(p) for p in err["loc"]) or None
+            raise InputError(f"{name} {err['msg']}", field=name) from None
+        if self.t0 is not None and self.t_end is not None and self.t_end >= self.t0:
+            raise InputError(f"t_end must be below t0 ({self.t_end} >= {self.t0})", field="t_end")
         for name in self.small_moves:
             _need(name in SMALL, "small_moves", f"unknown move {name!r} (one of {sorted(SMALL)})")
 
-        _need(
-            0.0 <= self.optimistic_share <= 1.0,
-            "optimistic_share",
-            f"must be in [0, 1], got {self.optimistic_share}",
-        )
-        _need(
-            0.0 <= self.order_share < 1.0,
-            "order_share",
-            f"must be in [0, 1), got {self.order_share}",
-        )
+    def with_(self, **changes: Any) -> SAParams:
+        """A checked copy with ``changes``."""
+        return SAParams(**{**self.model_dump(), **changes})
+
+
+@dataclass
+class SAStatistics:
+    """What one search did (as the ALNS library's ``Statistics``): ``Result.stats`` holds
+    :meth:`as_dict` of it."""
+
+    penalty: float
+    greedy_makespan: int
+    station_orders: bool
+    early_resupply: bool
+    engine: str
+    iterations: int = 0
+    accepted: int = 0
+    improved: int = 0
+    history_current: list[float] = field(default_factory=list)
+    history_best: list[float] = field(default_factory=list)
+    schedules: int = 0
+    steps: int = 0
+    t0: float | None = None
+    t_end: float | None = None
+    temperature_final: float | None = None
+    best_objective: float | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        """The fields by name (the histories are not copied)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 def _need(cond: bool, name: str, msg: str) -> None:
@@ -195,30 +197,22 @@ def objective(schedule: Schedule, inst: Instance, penalty: float) -> float:
     return schedule.makespan + penalty * excess + 100.0 * penalty * n_stock
 
 
-def penalised(inst: Instance, tasks: list[int], times: EvalTimes, penalty: float) -> float:
-    """W from the evaluator's raw times; the same formula as :func:`objective`."""
+def penalised(limit: list[int], tasks: list[int], times: EvalTimes, penalty: float) -> float:
+    """W from the evaluator's raw times (``limit[m] = deadline + tau``); as :func:`objective`."""
     if times.deadlock:
         return math.inf
     if not times.violations:  # the evaluator flags every tardiness beyond tau
         return float(times.makespan)
-    deliv, limit = times.delivered, _limits(inst)
+    deliv = times.delivered
     excess = sum(max(0, deliv[m] - limit[m]) for m in tasks)
     n_stock = sum(1 for v in times.violations if "stock" in v)
     return times.makespan + penalty * excess + 100.0 * penalty * n_stock
 
 
-_LIMITS: dict[int, tuple[Instance, list[int]]] = {}
-
-
-def _limits(inst: Instance) -> list[int]:
-    """``deadline + tau`` per task, cached per instance object (hashing one is slow)."""
-    hit = _LIMITS.get(id(inst))
-    if hit is None or hit[0] is not inst:
-        a = inst.arrays
-        if len(_LIMITS) > 16:
-            _LIMITS.clear()
-        hit = _LIMITS[id(inst)] = (inst, [d + t for d, t in zip(a.deadline, a.tau, strict=True)])
-    return hit[1]
+def task_limits(inst: Instance) -> list[int]:
+    """``deadline + tau`` per task: the latest delivery W does not penalise."""
+    a = inst.arrays
+    return [d + t for d, t in zip(a.deadline, a.tau, strict=True)]
 
 
 SMALL_TASKS = 16
@@ -299,33 +293,97 @@ class _Moves:
         return cand
 
 
+class SearchEngine(Protocol):
+    """The annealing loop's view of a search state: one move at a time, best plan kept."""
+
+    def propose(self, rng: np.random.Generator) -> Scored:
+        """Build a candidate from the current plan with one move and score it."""
+        ...
+
+    def accept(self) -> None:
+        """The last candidate becomes the current plan."""
+        ...
+
+    def keep_best(self) -> None:
+        """Remember the current plan as the best."""
+        ...
+
+    def restart_from_best(self) -> None: ...
+
+    def best_plan(self) -> Plan: ...
+
+
+class ReferenceEngine:
+    """The reference path: :class:`LNSState` on Python lists, every candidate timed by
+    :func:`instances.evaluate.evaluate_times`; any plan space and any operators."""
+
+    def __init__(
+        self,
+        cur: LNSState,
+        plan0: Plan,
+        moves: _Moves,
+        limit: list[int],
+        todo: list[int],
+        penalty: float,
+    ) -> None:
+        self.cur, self.best_state, self._best = cur, cur, plan0
+        self.moves, self.limit, self.todo, self.penalty = moves, limit, todo, penalty
+        self.cand, self.plan = cur, plan0
+        self.times: EvalTimes | None = None
+
+    def propose(self, rng: np.random.Generator) -> Scored:
+        self.cand = self.moves(self.cur, rng)
+        self.plan = self.cand.plan()
+        times = self.times = self.moves.evaluate(self.plan)
+        w = penalised(self.limit, self.todo, times, self.penalty)
+        return Scored(w, times.feasible, times.makespan)
+
+    def accept(self) -> None:
+        assert self.times is not None
+        self.cand.refresh(self.plan.sequences, self.times)
+        self.cur = self.cand
+
+    def keep_best(self) -> None:
+        self.best_state, self._best = self.cur, self.plan
+
+    def restart_from_best(self) -> None:
+        self.cur = self.best_state
+
+    def best_plan(self) -> Plan:
+        return self._best
+
+
 def fit_t0(
-    inst: Instance,
-    todo: list[int],
-    cur: LNSState,
-    w0: float,
-    moves: _Moves,
-    params: SAParams,
-    rng: np.random.Generator,
-    deadline: float,
+    engine: SearchEngine, w0: float, probes: int, rng: np.random.Generator, deadline: float
 ) -> float:
-    """T0 from a random walk of ``params.probes`` moves (rule in :class:`SAParams`)."""
+    """T0 from a random walk of ``probes`` moves (rule in :class:`SAParams`)."""
     worse: list[float] = []
-    walk, w = cur, w0
-    for _ in range(params.probes):
+    w = w0
+    for _ in range(probes):
         if time.perf_counter() >= deadline:
             break
-        cand = moves(walk, rng)
-        times = moves.evaluate(cand.plan())
-        w_new = penalised(inst, todo, times, params.penalty)
+        w_new = engine.propose(rng).w
         if math.isinf(w_new):
             continue
         if w_new > w:
             worse.append(w_new - w)
-        cand.refresh(cand.plan().sequences, times)
-        walk, w = cand, w_new
+        engine.accept()
+        w = w_new
     delta = float(np.median(worse)) if worse else 1.0
     return delta / math.log(2.0)
+
+
+def uses_array_engine(params: SAParams, custom: bool) -> bool:
+    """The array engine runs the default moves in the heuristic plan space (FCFS stations,
+    resupply by need); anything else runs on the reference path."""
+    return (
+        params.engine == "array"
+        and not custom
+        and not params.station_orders
+        and not params.early_resupply
+        and params.small_share == 0
+        and params.confirm_top == 1
+    )
 
 
 def solve_sa(
@@ -345,14 +403,13 @@ def solve_sa(
     With a ``state`` (online re-planning) only ``tasks`` are planned: tasks already picked up
     are not in the plan and their AGV's availability is in the state. ``acceptance`` and
     ``stop`` replace the Metropolis rule and the temperature/iteration/time stop; ``destroy``
-    (a pair: anywhere, critical AGV) and ``repair`` replace the LNS operators. Deterministic
-    for a given ``rng`` unless the time limit cuts the search.
+    (a pair: anywhere, critical AGV) and ``repair`` replace the LNS operators (reference
+    path). Deterministic for a given ``rng`` unless the time limit cuts the search.
     """
     t_start = time.perf_counter()
     deadline = t_start + (params.time_limit if params.time_limit is not None else math.inf)
     exact = exact_space(inst.n_tasks if tasks is None else len(tasks), state, tasks)
-    params = replace(
-        params,
+    params = params.with_(
         station_orders=exact if params.station_orders is None else params.station_orders,
         early_resupply=exact if params.early_resupply is None else params.early_resupply,
     )
@@ -362,20 +419,173 @@ def solve_sa(
     plan0 = greedy_plan(inst, tasks=todo, state=state)
     fast = FastEvaluator(inst, state)
     times0 = fast(plan0)
-    w0 = penalised(inst, todo, times0, params.penalty)
-    stats: dict[str, Any] = {
-        "penalty": params.penalty,
-        "greedy_makespan": times0.makespan,
-        "iterations": 0,
-        "accepted": 0,
-        "improved": 0,
-        "history_current": [],
-        "history_best": [],
-        "station_orders": bool(params.station_orders),
-        "early_resupply": bool(params.early_resupply),
-    }
+    limit = task_limits(inst)
+    w0 = penalised(limit, todo, times0, params.penalty)
+    array = uses_array_engine(params, destroy is not None or repair is not None)
+    stats = SAStatistics(
+        penalty=params.penalty,
+        greedy_makespan=times0.makespan,
+        station_orders=bool(params.station_orders),
+        early_resupply=bool(params.early_resupply),
+        engine="array" if array else "reference",
+    )
     if not todo or math.isinf(w0):
         return _result(inst, plan0, stats, t_start, state)
+    engine: SearchEngine
+    if array:
+        engine = ArrayEngine(
+            inst,
+            state,
+            todo,
+            plan0.sequences,
+            penalty=params.penalty,
+            destroy_size=params.destroy_size,
+            removal_bias=params.removal_bias,
+            critical_share=params.critical_share,
+        )
+    else:
+        engine = _reference_engine(
+            inst, params, state, todo, plan0, times0, fast, limit, destroy, repair
+        )
+    if params.t0 is not None:
+        t0 = params.t0
+    else:
+        t0 = fit_t0(engine, w0, params.probes, rng, deadline)
+        engine.restart_from_best()  # the walk only measures; the search starts at greedy
+    t_end = params.t_end if params.t_end is not None else t0 / END_RATIO
+    if t_end >= t0:
+        raise InputError(f"t_end {t_end} must be below the fitted t0 {t0:.4g}", field="t_end")
+    auto_steps, auto_schedules = default_effort(len(todo))
+    steps = params.steps if params.steps is not None else auto_steps
+    n_schedules = params.restarts if params.restarts is not None else auto_schedules
+    run = _Run(t0, t_end, steps, n_schedules, (not times0.feasible, w0), t_start, deadline)
+    if isinstance(engine, ArrayEngine) and acceptance is None and stop is None:
+        _anneal_compiled(engine, run, params, rng, stats)
+    else:
+        _anneal(engine, run, params, rng, stats, acceptance or Metropolis(), stop)
+    stats.schedules, stats.steps, stats.iterations = run.schedules, steps, run.it
+    stats.t0, stats.t_end, stats.temperature_final = t0, t_end, run.temp
+    stats.best_objective = run.best_rank[1]
+    return _result(inst, engine.best_plan(), stats, t_start, state)
+
+
+@dataclass
+class _Run:
+    """The annealing loop's settings and where it is."""
+
+    t0: float
+    t_end: float
+    steps: int
+    n_schedules: int
+    best_rank: tuple[bool, float]
+    t_start: float
+    deadline: float
+    it: int = 0
+    schedules: int = 1
+    temp: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.temp = self.t0
+
+
+def _anneal(
+    engine: SearchEngine,
+    run: _Run,
+    params: SAParams,
+    rng: np.random.Generator,
+    stats: SAStatistics,
+    accept: Acceptance,
+    stop: StopRule | None,
+) -> None:
+    """The annealing loop in Python (any engine, acceptance and stop rule)."""
+    cooled = TemperatureStop(run.t_end)
+    rules: list[StopRule] = [TimeStop(run.deadline - run.t_start)]
+    if params.iterations is not None:
+        rules.append(IterationStop(params.iterations))
+    limits = stop or AnyStop(tuple(rules))
+    w = run.best_rank[1]
+    hist_cur, hist_best = stats.history_current, stats.history_best
+    while True:
+        progress = Progress(run.it, run.temp, time.perf_counter() - run.t_start)
+        if limits.should_stop(progress):
+            break
+        if stop is None and cooled.should_stop(progress):
+            if run.schedules >= run.n_schedules:
+                break
+            # reheat: the next cooling schedule starts from the best plan so far
+            engine.restart_from_best()
+            w, run.temp, run.schedules = run.best_rank[1], run.t0, run.schedules + 1
+        cand = engine.propose(rng)
+        if accept.accept(cand.w - w, run.temp, rng):
+            engine.accept()
+            w = cand.w
+            stats.accepted += 1
+            rank = (not cand.feasible, cand.w)
+            if rank < run.best_rank:
+                run.best_rank = rank
+                engine.keep_best()
+                stats.improved += 1
+        hist_cur.append(w)
+        hist_best.append(run.best_rank[1])
+        run.it += 1
+        if run.it % run.steps == 0:
+            run.temp *= params.alpha
+
+
+CHUNK = 32  # iterations per compiled call; the time limit is checked between calls
+
+
+def _anneal_compiled(
+    engine: ArrayEngine, run: _Run, params: SAParams, rng: np.random.Generator, stats: SAStatistics
+) -> None:
+    """The same loop as :func:`_anneal` with Metropolis and the default stops, compiled
+    (:func:`heuristics.kernels.anneal`); the time limit is checked every ``CHUNK`` iterations."""
+    loop = np.zeros(kn.N_L)
+    loop[kn.L_W], loop[kn.L_TEMP], loop[kn.L_IT], loop[kn.L_SCHED] = (
+        run.best_rank[1], run.temp, run.it, run.schedules,
+    )  # fmt: skip
+    loop[kn.L_BEST_BAD], loop[kn.L_BEST_W] = float(run.best_rank[0]), run.best_rank[1]
+    cfg = np.zeros(kn.N_S)
+    cfg[kn.S_ALPHA], cfg[kn.S_T0], cfg[kn.S_TEND] = params.alpha, run.t0, run.t_end
+    cfg[kn.S_STEPS], cfg[kn.S_SCHEDULES] = run.steps, run.n_schedules
+    cfg[kn.S_MAXIT] = -1 if params.iterations is None else params.iterations
+    cfg[kn.S_SHARE], cfg[kn.S_DSIZE] = params.critical_share, params.destroy_size
+    cfg[kn.S_PENALTY] = params.penalty
+    while time.perf_counter() - run.t_start < run.deadline - run.t_start:
+        hist_cur, hist_best, finished = engine.anneal(rng, loop, cfg, CHUNK)
+        stats.history_current.extend(hist_cur)
+        stats.history_best.extend(hist_best)
+        if finished:
+            break
+    run.it, run.temp, run.schedules = (
+        int(loop[kn.L_IT]),
+        float(loop[kn.L_TEMP]),
+        int(loop[kn.L_SCHED]),
+    )
+    run.best_rank = (bool(loop[kn.L_BEST_BAD]), float(loop[kn.L_BEST_W]))
+    stats.accepted, stats.improved = int(loop[kn.L_ACC]), int(loop[kn.L_IMP])
+
+
+def _reference_engine(
+    inst: Instance,
+    params: SAParams,
+    state: EvalState | None,
+    todo: list[int],
+    plan0: Plan,
+    times0: EvalTimes,
+    fast: FastEvaluator,
+    limit: list[int],
+    destroy: tuple[Operator, Operator] | None,
+    repair: Operator | None,
+) -> ReferenceEngine:
+    timed = None
+    if params.confirm_top > 1:
+        partial = FastEvaluator(inst, state if state is not None else initial_state(inst))
+
+        def timed(plan: Plan, inputs: dict[int, int]) -> float:
+            tasks = [m for q in plan.sequences for m in q]
+            return penalised(limit, tasks, partial(plan, inputs), params.penalty)
+
     cur = LNSState.start(
         inst,
         plan0.sequences,
@@ -387,88 +597,21 @@ def solve_sa(
         removal_bias=params.removal_bias,
         station_orders=bool(params.station_orders),
         early_resupply=bool(params.early_resupply),
+        score=lambda plan: penalised(limit, todo, fast(plan), params.penalty),
+        timed=timed,
+        confirm_top=params.confirm_top,
+        optimistic_share=params.optimistic_share,
     )
     moves = _Moves(params, destroy, repair, fast)
-    score = cur.score = lambda plan: penalised(inst, todo, fast(plan), params.penalty)
-    cur.optimistic_share = params.optimistic_share
-    if params.confirm_top > 1:
-        partial = FastEvaluator(inst, state if state is not None else initial_state(inst))
-        cur.confirm_top = params.confirm_top
-        cur.timed = lambda plan, inputs: penalised(
-            inst, [m for q in plan.sequences for m in q], partial(plan, inputs), params.penalty
-        )
-    if params.t0 is not None:
-        t0 = params.t0
-    else:
-        t0 = fit_t0(inst, todo, cur, w0, moves, params, rng, deadline)
-    t_end = params.t_end if params.t_end is not None else t0 / END_RATIO
-    if t_end >= t0:
-        raise InputError(f"t_end {t_end} must be below the fitted t0 {t0:.4g}", field="t_end")
-    auto_steps, auto_schedules = default_effort(len(todo))
-    steps = params.steps if params.steps is not None else auto_steps
-    n_schedules = params.restarts if params.restarts is not None else auto_schedules
-    cooled = TemperatureStop(t_end)
-    rules: list[StopRule] = [TimeStop(deadline - t_start)]
-    if params.iterations is not None:
-        rules.append(IterationStop(params.iterations))
-    limits = AnyStop(tuple(rules))
-    accept = acceptance or Metropolis()
-    best_plan, best_rank, best_state = plan0, (not times0.feasible, w0), cur
-    w, temp, it, schedules = w0, t0, 0, 1
-    hist_cur: list[float] = stats["history_current"]
-    hist_best: list[float] = stats["history_best"]
-    while True:
-        progress = Progress(it, temp, time.perf_counter() - t_start)
-        if stop is not None:
-            if stop.should_stop(progress):
-                break
-        elif limits.should_stop(progress):
-            break
-        elif cooled.should_stop(progress):
-            if schedules >= n_schedules:
-                break
-            # reheat: the next cooling schedule starts from the best plan so far
-            cur, w, temp, schedules = best_state, best_rank[1], t0, schedules + 1
-        cand = moves(cur, rng)
-        plan = cand.plan()
-        times = fast(plan)
-        w_new = penalised(inst, todo, times, params.penalty)
-        if accept.accept(w_new - w, temp, rng):
-            cand.refresh(plan.sequences, times)
-            cur, w = cand, w_new
-            stats["accepted"] += 1
-            rank = (not times.feasible, w_new)
-            if rank < best_rank:
-                best_rank, best_plan, best_state = rank, plan, cand
-                stats["improved"] += 1
-        hist_cur.append(w)
-        hist_best.append(best_rank[1])
-        it += 1
-        if it % steps == 0:
-            temp *= params.alpha
-    stats["schedules"] = schedules
-    stats["steps"] = steps
-    if params.polish and time.perf_counter() < deadline:
-        polished, w_pol = polish(best_plan, best_rank[1], score, inst.arrays.pickup, deadline)
-        gain = best_rank[1] - w_pol if w_pol < best_rank[1] else 0.0
-        if gain > 0 and (fast(polished).feasible or best_rank[0]):
-            best_plan, best_rank = polished, (not fast(polished).feasible, w_pol)
-        stats["polish_gain"] = gain
-    stats.update(
-        iterations=it, t0=t0, t_end=t_end, temperature_final=temp, best_objective=best_rank[1]
-    )
-    return _result(inst, best_plan, stats, t_start, state)
+    return ReferenceEngine(cur, plan0, moves, limit, todo, params.penalty)
 
 
 def _result(
-    inst: Instance,
-    plan: Plan,
-    stats: dict[str, Any],
-    t_start: float,
-    state: EvalState | None,
+    inst: Instance, plan: Plan, stats: SAStatistics, t_start: float, state: EvalState | None
 ) -> Result:
     final = evaluate(inst, plan, state)  # the reported makespan is always the evaluator's
-    best = stats.get("best_objective")
+    out = stats.as_dict()
+    best = stats.best_objective
     # the search's own figure must agree; a mismatch would mean the fast pass drifted
-    stats["search_agrees"] = best is None or objective(final, inst, stats["penalty"]) == best
-    return Result.of_schedule("sa", final, time.perf_counter() - t_start, stats)
+    out["search_agrees"] = best is None or objective(final, inst, stats.penalty) == best
+    return Result.of_schedule("sa", final, time.perf_counter() - t_start, out)

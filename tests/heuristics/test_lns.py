@@ -18,7 +18,7 @@ from heuristics.lns import (
     remove_by_mu,
     remove_critical,
 )
-from heuristics.sa import initial_state, objective, penalised
+from heuristics.sa import initial_state, objective, penalised, task_limits
 from instances.evaluate import EvalState, evaluate, evaluate_times
 from instances.generate import config_for, generate
 from instances.greedy import greedy_plan
@@ -212,7 +212,9 @@ def test_penalised_equals_objective(slack: float) -> None:
     )
     plan = greedy_plan(inst)
     sched = evaluate(inst, plan)
-    w = penalised(inst, list(range(inst.n_tasks)), evaluate_times(inst, plan, None), 10.0)
+    w = penalised(
+        task_limits(inst), list(range(inst.n_tasks)), evaluate_times(inst, plan, None), 10.0
+    )
     assert w == objective(sched, inst, 10.0)
     if not sched.feasible:
         assert w > sched.makespan

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -136,7 +135,7 @@ def test_full_cooling_schedule_length() -> None:
     one = SAParams(t0=10.0, t_end=1.0, alpha=0.9, steps=1, restarts=1)
     res = solve_sa(inst, one, np.random.default_rng(0))
     assert res.stats["iterations"] == 22  # 0.9^22 = 0.098 <= 0.1 < 0.9^21
-    three = solve_sa(inst, replace(one, steps=3), np.random.default_rng(0))
+    three = solve_sa(inst, one.with_(steps=3), np.random.default_rng(0))
     assert three.stats["iterations"] == 66 and three.stats["steps"] == 3
 
 
@@ -365,17 +364,6 @@ def test_restarts_run_whole_cooling_schedules_from_the_best() -> None:
     assert three.makespan <= one.makespan
 
 
-def test_polish_never_worsens_and_stays_valid() -> None:
-    inst = _small(2, 4, 7)
-    base = solve_sa(inst, SAParams(iterations=30, station_orders=True), np.random.default_rng(2))
-    pol = solve_sa(
-        inst, SAParams(iterations=30, station_orders=True, polish=True), np.random.default_rng(2)
-    )
-    assert pol.makespan is not None and base.makespan is not None
-    assert pol.makespan <= base.makespan and pol.stats["polish_gain"] >= 0
-    assert pol.schedule is not None and _validate(inst, pol.schedule) == []
-
-
 @pytest.mark.parametrize("moves", [("swap",), ("relocate", "line"), ("station", "relocate_best")])
 @pytest.mark.parametrize("space", [False, True])
 def test_small_moves_are_valid_deterministic_and_no_worse(
@@ -414,7 +402,7 @@ def test_optimistic_share_leaves_the_fcfs_space_alone() -> None:
     """Only repairs with explicit station orders draw for it: FCFS runs are unchanged."""
     inst = _small(3, 5, 6)
     runs = [
-        solve_sa(inst, replace(FCFS, iterations=150, optimistic_share=s), np.random.default_rng(0))
+        solve_sa(inst, FCFS.with_(iterations=150, optimistic_share=s), np.random.default_rng(0))
         for s in (0.0, 1.0)
     ]
     assert runs[0].plan == runs[1].plan
