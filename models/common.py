@@ -23,13 +23,17 @@ import itertools
 import math
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
+
+import numpy as np
 
 from instances.evaluate import evaluate
 from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan, Schedule
 from instances.result import Result, Status
+from models import bounds
 
 EPS = 1e-6
 
@@ -69,7 +73,14 @@ class Incumbent:
 
 @dataclass
 class Prep:
-    """Instance data and derived windows, bounds and allowed arcs for the exact models."""
+    """Instance data and derived windows, bounds and allowed arcs for the exact models.
+
+    ``cost``/``via`` (task x task legs) are built on first use only: the models need them, the
+    bounds do not, so an instance too large to model never pays for an ``n x n`` matrix.
+    ``arcs_listed`` is false (and ``arcs`` empty) when the limit ran out, or the model would
+    not fit in it, before every allowed arc was listed; ``n_arcs`` is then the count so far
+    (or the full count).
+    """
 
     inst: Instance
     n: int
@@ -78,8 +89,6 @@ class Prep:
     caps: list[int]
     stock: list[int]
     dd: list[int]
-    cost: list[list[int]]
-    via: list[list[int]]
     s_cost: list[list[int]]
     s_via: list[list[int]]
     est_s: list[int]
@@ -91,6 +100,8 @@ class Prep:
     lb_parts: dict[str, int]
     stations: dict[int, list[int]]
     arcs: list[tuple[int, int]]
+    arcs_listed: bool
+    n_arcs: int
     start_arcs: list[tuple[int, int]]
     groups: list[list[int]]
     can_resupply: bool
@@ -103,18 +114,34 @@ class Prep:
     def uniform_cap(self) -> bool:
         return len(set(self.caps)) == 1
 
+    @cached_property
+    def cost(self) -> list[list[int]]:
+        a = self.inst.arrays
+        out: list[list[int]] = self.inst.dist[np.ix_(a.delivery, a.pickup)].tolist()
+        return out
 
-def _ancestors(inst: Instance) -> list[set[int]]:
-    up = inst.arrays.upstream
-    out: list[set[int]] = []
+    @cached_property
+    def via(self) -> list[list[int]]:
+        a = self.inst.arrays
+        vc = self.inst.via_resupply[0]
+        out: list[list[int]] = vc[np.ix_(a.delivery, a.pickup)].tolist()
+        return out
+
+
+def _lineage(inst: Instance) -> tuple[list[set[int]], list[set[int]]]:
+    """Upstream (ancestors) and downstream (descendants) tasks of every task's line."""
+    a = inst.arrays
+    anc: list[set[int]] = []
+    desc: list[set[int]] = [set() for _ in range(inst.n_tasks)]
     for m in range(inst.n_tasks):
-        anc: set[int] = set()
-        u = up[m]
+        up: set[int] = set()
+        u = a.upstream[m]
         while u >= 0:
-            anc.add(u)
-            u = up[u]
-        out.append(anc)
-    return out
+            up.add(u)
+            desc[u].add(m)
+            u = a.upstream[u]
+        anc.append(up)
+    return anc, desc
 
 
 def _incumbent(inst: Instance, warm: Plan | None) -> tuple[Incumbent | None, list[str]]:
@@ -146,7 +173,8 @@ def polish(inst: Instance, inc: Incumbent, budget_s: float) -> Incumbent:
     """First-improvement relocation of single tasks (evaluator-timed) on the incumbent.
 
     A cheap primal step only: a better incumbent gives a smaller horizon ``H``, hence tighter
-    windows, fewer arcs and smaller big-Ms. Key: (makespan, sum of delivery times).
+    windows, fewer arcs and smaller big-Ms. Key: (makespan, sum of delivery times). The clock
+    is read before every evaluation, so the budget holds at any size.
     """
     stop = time.perf_counter() + budget_s
     seqs = [list(s) for s in inc.plan.sequences]
@@ -161,9 +189,9 @@ def polish(inst: Instance, inc: Incumbent, budget_s: float) -> Incumbent:
         improved = False
         moves = [(k, i, m) for k, seq in enumerate(seqs) for i, m in enumerate(seq)]
         for k, i, m in moves:
-            if time.perf_counter() >= stop:
+            found = _best_insertion(inst, seqs, k, i, m, best, stop)
+            if found is None and time.perf_counter() >= stop:
                 break
-            found = _best_insertion(inst, seqs, k, i, m, best)
             if found is not None:  # restart from the new plan
                 seqs, sched = found
                 best, improved = key(sched), True
@@ -174,7 +202,13 @@ def polish(inst: Instance, inc: Incumbent, budget_s: float) -> Incumbent:
 
 
 def _best_insertion(
-    inst: Instance, seqs: list[list[int]], k: int, i: int, m: int, best: tuple[int, int]
+    inst: Instance,
+    seqs: list[list[int]],
+    k: int,
+    i: int,
+    m: int,
+    best: tuple[int, int],
+    stop: float,
 ) -> tuple[list[list[int]], Schedule] | None:
     """The first relocation of task ``m`` (position i of AGV k) that beats ``best``."""
     base = [list(s) for s in seqs]
@@ -183,6 +217,8 @@ def _best_insertion(
         for pos in range(len(base[k2]) + 1):
             if k2 == k and pos == i:
                 continue
+            if time.perf_counter() >= stop:
+                return None
             trial = [list(s) for s in base]
             trial[k2].insert(pos, m)
             sc = evaluate(inst, Plan.of(trial), check=False)
@@ -191,43 +227,27 @@ def _best_insertion(
     return None
 
 
-def prepare(inst: Instance, warm: Plan | None, polish_s: float = 0.0) -> Prep:
-    """Windows, bounds, allowed arcs and the incumbent of ``inst`` (see the module docstring)."""
-    a = inst.arrays
-    n, k_n = inst.n_tasks, inst.n_agents
-    caps = [ag.capacity for ag in inst.agents]
-    cap = max(caps)
-    incumbent, notes = _incumbent(inst, warm)
-    if incumbent is not None and polish_s > 0:
-        incumbent = polish(inst, incumbent, polish_s)
-    dist, vc = a.dist, a.via_cost
-    dd = [dist[a.pickup[m]][a.delivery[m]] for m in range(n)]
-    cost = [[dist[a.delivery[i]][a.pickup[j]] for j in range(n)] for i in range(n)]
-    via = [[vc[a.delivery[i]][a.pickup[j]] for j in range(n)] for i in range(n)]
-    starts = [inst.start_node(k) for k in range(k_n)]
-    s_cost = [[dist[s][a.pickup[j]] for j in range(n)] for s in starts]
-    s_via = [[vc[s][a.pickup[j]] for j in range(n)] for s in starts]
-    anc = _ancestors(inst)
-    by_mu = sorted(range(n), key=lambda m: (a.mu[m], m))
+@dataclass(frozen=True)
+class _Windows:
+    est_s: list[int]
+    est_t: list[int]
+    lst_s: list[int]
+    lst_t: list[int]
+    horizon: int
+    infeasible: str | None
 
-    # chain bounds (release and upstream only), then the arrival bound over all predecessors
-    chain = [0] * n
-    for m in by_mu:
-        u = a.upstream[m]
-        chain[m] = max(a.release[m], chain[u] if u >= 0 else 0) + a.t_p[m] + dd[m]
-    arr = []
-    for j in range(n):
-        best = min(s_cost[k][j] for k in range(k_n))
-        for i in range(n):
-            if i != j and j not in anc[i]:
-                best = min(best, chain[i] + cost[i][j])
-        arr.append(best)
+
+def _windows(
+    inst: Instance, incumbent: Incumbent | None, arr: list[int], dd: list[int]
+) -> _Windows:
+    a = inst.arrays
+    n = inst.n_tasks
+    by_mu = sorted(range(n), key=lambda m: (a.mu[m], m))
     est_s, est_t = [0] * n, [0] * n
     for m in by_mu:
         u = a.upstream[m]
         est_s[m] = max(a.release[m], est_t[u] if u >= 0 else 0)
         est_t[m] = max(est_s[m] + a.t_p[m], arr[m]) + dd[m]
-
     dead = max((a.deadline[m] + a.tau[m] for m in range(n)), default=0)
     horizon = dead if incumbent is None else min(dead, incumbent.schedule.makespan)
     lst_t = [min(a.deadline[m] + a.tau[m], horizon) for m in range(n)]
@@ -248,37 +268,125 @@ def prepare(inst: Instance, warm: Plan | None, polish_s: float = 0.0) -> Prep:
             )
             infeasible = f"task {m} cannot be on time: earliest delivery {est_t[m]}, but {why}"
             break
+    return _Windows(est_s, est_t, lst_s, lst_t, horizon, infeasible)
 
+
+ARC_BLOCK = 256  # rows of the task x task arc test per numpy step (and per deadline check)
+
+
+def _task_arcs(
+    inst: Instance,
+    w: _Windows,
+    dd: list[int],
+    anc: list[set[int]],
+    dl: Deadline | None,
+    seconds_per_arc: float,
+) -> tuple[list[tuple[int, int]] | None, int]:
+    """Allowed arcs ``i -> j``: j not upstream of i and ``est_t_i + c_ij + dd_j <= lst_t_j``.
+
+    Tested in row blocks with numpy. Listing stops (``None``) when the limit runs out or the
+    arcs so far would take longer than the time left to turn into a model (``seconds_per_arc``
+    each); the count is still returned."""
+    a = inst.arrays
+    n = inst.n_tasks
+    pick = np.asarray(a.pickup)
+    deliv = np.asarray(a.delivery)
+    need = np.asarray(w.lst_t, dtype=np.int64) - np.asarray(dd, dtype=np.int64)
+    est_t = np.asarray(w.est_t, dtype=np.int64)
+    dist = inst.dist
+    rows_i: list[np.ndarray] = []
+    rows_j: list[np.ndarray] = []
+    count, listing = 0, True
+    for lo in range(0, n, ARC_BLOCK):
+        if dl is not None and dl.remaining() <= 0:
+            return None, count
+        hi = min(n, lo + ARC_BLOCK)
+        ok = est_t[lo:hi, None] + dist[np.ix_(deliv[lo:hi], pick)] <= need[None, :]
+        for r, i in enumerate(range(lo, hi)):
+            ok[r, i] = False
+            for u in anc[i]:
+                ok[r, u] = False
+        ii, jj = np.nonzero(ok)
+        count += len(ii)
+        if dl is not None and count * seconds_per_arc > dl.remaining():
+            listing = False
+        if listing:
+            rows_i.append(ii + lo)
+            rows_j.append(jj)
+    if not listing:
+        return None, count
+    if not rows_i:
+        return [], 0
+    ai, aj = np.concatenate(rows_i).tolist(), np.concatenate(rows_j).tolist()
+    return list(zip(ai, aj, strict=True)), count
+
+
+def _start_arcs(
+    inst: Instance, w: _Windows, dd: list[int], s_cost: list[list[int]], s_via: list[list[int]]
+) -> list[tuple[int, int]]:
+    """``start_k -> j`` if the first leg fits j's window and the initial stock can serve j
+    (otherwise only with a resupply point to go to)."""
+    a = inst.arrays
+    out = []
+    for k, ag in enumerate(inst.agents):
+        for j in range(inst.n_tasks):
+            ok_stock = a.d_minus[j] <= ag.stock <= ag.capacity - a.d_plus[j]
+            c = s_cost[k][j] if ok_stock else (s_via[k][j] if inst.n_resupply > 0 else None)
+            if c is not None and c + dd[j] <= w.lst_t[j]:
+                out.append((k, j))
+    return out
+
+
+def prepare(
+    inst: Instance,
+    warm: Plan | None,
+    polish_s: float = 0.0,
+    dl: Deadline | None = None,
+    seconds_per_arc: float = 0.0,
+) -> Prep:
+    """Windows, bounds, allowed arcs and the incumbent of ``inst`` (see the module docstring).
+
+    Nothing here builds an ``n x n`` Python structure unless the arcs are listed, and the
+    listing reads the clock ``dl`` every :data:`ARC_BLOCK` rows, so preparation stays within
+    the limit at any size (about 1 s at 4000 tasks on the 2-core machine)."""
+    a = inst.arrays
+    n, k_n = inst.n_tasks, inst.n_agents
+    caps = [ag.capacity for ag in inst.agents]
+    incumbent, notes = _incumbent(inst, warm)
+    if incumbent is not None and polish_s > 0:
+        budget = polish_s if dl is None else max(0.0, min(polish_s, dl.remaining()))
+        incumbent = polish(inst, incumbent, budget)
+    dist = inst.dist
+    vc = inst.via_resupply[0]
+    pick, deliv = np.asarray(a.pickup), np.asarray(a.delivery)
+    starts = [inst.start_node(k) for k in range(k_n)]
+    dd = dist[pick, deliv].tolist()
+    s_cost_np = dist[np.ix_(np.asarray(starts), pick)]
+    s_via_np = vc[np.ix_(np.asarray(starts), pick)]
+    anc, desc = _lineage(inst)
+    by_mu = sorted(range(n), key=lambda m: (a.mu[m], m))
+    chain = [0] * n  # release and upstream only
+    for m in by_mu:
+        u = a.upstream[m]
+        chain[m] = max(a.release[m], chain[u] if u >= 0 else 0) + a.t_p[m] + dd[m]
+    arr = bounds.least_arrival(chain, anc, desc, deliv, pick, dist, s_cost_np)
+    w = _windows(inst, incumbent, arr, dd)
     stations: dict[int, list[int]] = {}
     for m in range(n):
         stations.setdefault(a.pickup[m], []).append(m)
-
-    can_resupply = inst.n_resupply > 0
-    stock = [ag.stock for ag in inst.agents]
-    arcs = [
-        (i, j)
-        for i in range(n)
-        for j in range(n)
-        if i != j and j not in anc[i] and est_t[i] + cost[i][j] + dd[j] <= lst_t[j]
-    ]
-    start_arcs = []
-    for k in range(k_n):
-        for j in range(n):
-            ok_stock = a.d_minus[j] <= stock[k] <= caps[k] - a.d_plus[j]
-            c = s_cost[k][j] if ok_stock else (s_via[k][j] if can_resupply else None)
-            if c is not None and c + dd[j] <= lst_t[j]:
-                start_arcs.append((k, j))
-    has_pred = {j for _, j in arcs} | {j for _, j in start_arcs}
-    if infeasible is None and len(has_pred) < n:
+    s_cost, s_via = s_cost_np.tolist(), s_via_np.tolist()
+    start_arcs = _start_arcs(inst, w, dd, s_cost, s_via)
+    arcs, n_arcs = _task_arcs(inst, w, dd, anc, dl, seconds_per_arc)
+    infeasible = w.infeasible
+    has_pred = {j for _, j in start_arcs} | ({j for _, j in arcs} if arcs is not None else set())
+    if infeasible is None and arcs is not None and len(has_pred) < n:
         j = min(set(range(n)) - has_pred)
         infeasible = f"task {j} cannot be reached by any AGV before its deadline + tau"
-    min_extra = []
-    for j in range(n):
-        ext = [s_via[k][j] - s_cost[k][j] for k in range(k_n)]
-        ext += [via[i][j] - cost[i][j] for i in range(n) if i != j]
-        min_extra.append(max(0, min(ext)))
-
-    lb, parts = _lower_bound(inst, est_s, est_t, dd, cost, s_cost, stations, arr)
+    extra = (vc - dist) if inst.n_resupply > 0 else np.zeros_like(dist)
+    min_extra = np.maximum(0, bounds.least_in_leg(extra, deliv, pick, s_via_np - s_cost_np))
+    in_leg = bounds.least_in_leg(dist, deliv, pick, s_cost_np)
+    lb, parts = _lower_bound(inst, w, dd, stations, in_leg)
+    horizon = w.horizon
     if lb > horizon:
         if incumbent is None:
             infeasible = infeasible or (
@@ -288,32 +396,31 @@ def prepare(inst: Instance, warm: Plan | None, polish_s: float = 0.0) -> Prep:
         else:  # cannot happen with valid bounds; never hide it
             notes.append(f"model bug: lower bound {lb} above a feasible makespan {horizon}")
         lb = horizon
-    groups = _identical_groups(inst)
     return Prep(
         inst=inst,
         n=n,
         k=k_n,
-        cap=cap,
+        cap=max(caps),
         caps=caps,
-        stock=stock,
+        stock=[ag.stock for ag in inst.agents],
         dd=dd,
-        cost=cost,
-        via=via,
         s_cost=s_cost,
         s_via=s_via,
-        est_s=est_s,
-        lst_s=lst_s,
-        est_t=est_t,
-        lst_t=lst_t,
+        est_s=w.est_s,
+        lst_s=w.lst_s,
+        est_t=w.est_t,
+        lst_t=w.lst_t,
         horizon=horizon,
         lb=lb,
         lb_parts=parts,
         stations=stations,
-        arcs=arcs,
+        arcs=arcs or [],
+        arcs_listed=arcs is not None,
+        n_arcs=n_arcs,
         start_arcs=start_arcs,
-        groups=groups,
-        can_resupply=can_resupply,
-        min_extra=min_extra,
+        groups=_identical_groups(inst),
+        can_resupply=inst.n_resupply > 0,
+        min_extra=[int(v) for v in min_extra],
         incumbent=incumbent,
         infeasible=infeasible,
         notes=notes,
@@ -322,53 +429,22 @@ def prepare(inst: Instance, warm: Plan | None, polish_s: float = 0.0) -> Prep:
 
 def _lower_bound(
     inst: Instance,
-    est_s: list[int],
-    est_t: list[int],
+    w: _Windows,
     dd: list[int],
-    cost: list[list[int]],
-    s_cost: list[list[int]],
     stations: dict[int, list[int]],
-    arr: list[int],
+    in_leg: np.ndarray,
 ) -> tuple[int, dict[str, int]]:
-    """Makespan lower bounds.
-
-    * chain:   ``max_m est_t[m]`` (release, upstream chain, first leg);
-    * station: for every subset ``J`` of a station's tasks with ``est_s >= r`` and
-      ``tail >= q``: ``r + sum_{m in J} t_p[m] + q``, with
-      ``tail[m] = dd[m] + sum_{u downstream of m} (t_p[u] + dd[u])``: the last job of J
-      ends no earlier than ``r + load``, and its product still has to go down its line;
-    * work:    ``ceil(sum_m (dd[m] + in[m]) / K)`` with ``in[m]`` the shortest leg into
-      ``pickup_m`` from any start or delivery: the AGVs' routes together are that long.
-    """
+    """``max(chain, station, work)`` of :mod:`models.bounds`."""
     a = inst.arrays
-    n, k_n = inst.n_tasks, inst.n_agents
-    if n == 0:
+    if inst.n_tasks == 0:
         return 0, {"chain": 0, "station": 0, "work": 0}
-    tail = [0] * n
-    for m in sorted(range(n), key=lambda m: -a.mu[m]):
-        d = a.downstream[m]
-        tail[m] = dd[m] + (a.t_p[d] + tail[d] if d >= 0 else 0)
-    chain = max(est_t)
-    station = max(_one_machine(ms, est_s, a.t_p, tail) for ms in stations.values())
-    work_sum = 0
-    for j in range(n):
-        legs = [s_cost[k][j] for k in range(k_n)] + [cost[i][j] for i in range(n) if i != j]
-        work_sum += dd[j] + min(legs)
-    work = math.ceil(work_sum / k_n)
-    parts = {"chain": chain, "station": station, "work": work}
+    tail = bounds.tails(a.mu, a.downstream, a.t_p, dd)
+    parts = {
+        "chain": max(w.est_t),
+        "station": bounds.station_bound(stations, w.est_s, a.t_p, tail),
+        "work": bounds.work_bound(dd, in_leg, inst.n_agents),
+    }
     return max(parts.values()), parts
-
-
-def _one_machine(ms: list[int], head: list[int], t_p: list[int], tail: list[int]) -> int:
-    """One-machine bound with heads and tails over every threshold pair:
-    ``max_{r, q} r + sum_{j: head_j >= r, tail_j >= q} t_p[j] + q``."""
-    best = 0
-    for r in {head[j] for j in ms}:
-        for q in {tail[j] for j in ms}:
-            load = sum(t_p[j] for j in ms if head[j] >= r and tail[j] >= q)
-            if load:
-                best = max(best, r + load + q)
-    return best
 
 
 def _identical_groups(inst: Instance) -> list[list[int]]:
@@ -463,6 +539,25 @@ def build_timeout_result(
     """The time limit ran out before the solver could search: the start plan and bound."""
     return build_result(
         method, prep, dl, None, False, None, None, {"build": "timeout", **stats}, message
+    )
+
+
+def too_large_result(
+    method: str, p: Prep, dl: Deadline, seconds_per_arc: float, what: str = "to build"
+) -> Result:
+    """The model would not fit in the time left: the start plan and the a-priori bound."""
+    predicted = (p.n_arcs + len(p.start_arcs)) * seconds_per_arc
+    return build_result(
+        method,
+        p,
+        dl,
+        None,
+        False,
+        None,
+        None,
+        {"build": "skipped", "n_arcs": p.n_arcs, "predicted_build_s": round(predicted, 2)},
+        f"model too large for the time limit ({p.n_arcs} arcs"
+        + (f", about {predicted:.0f} s {what})" if p.arcs_listed else " and counting)"),
     )
 
 

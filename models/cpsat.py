@@ -29,11 +29,16 @@ from models.common import (
     polish_budget,
     prepare,
     schedule_values,
+    too_large_result,
 )
 from models.params import ExactParams
+from models.strengthen import solved, strengthen
 
 METHOD = "cpsat"
 USE_OCCUPANCY = False  # AGV-occupancy cumulative (see _occupancy): slower on the small set, off
+# building cost per arc on the 2-core machine (measured about 2e-5 s), padded: a model whose
+# arcs would take longer than the time left is not built (the call returns start plan + bound)
+SECONDS_PER_ARC = 4e-5
 
 
 @dataclass
@@ -239,9 +244,16 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
     dl = Deadline.start(params.time_limit)
     if inst.n_tasks == 0:
         return empty_result(METHOD, inst, dl)
-    p = prepare(inst, params.warm_start, polish_budget(params.time_limit))
+    p = prepare(inst, params.warm_start, polish_budget(params.time_limit), dl, SECONDS_PER_ARC)
     if p.infeasible is not None:
         return infeasible_result(METHOD, p.infeasible, dl, {"proof": "time windows"})
+    p, extra = strengthen(p, params, dl, SECONDS_PER_ARC)
+    if solved(p):
+        return build_result(
+            METHOD, p, dl, None, False, None, None, {"build": "not needed", **extra}
+        )
+    if not p.arcs_listed:
+        return too_large_result(METHOD, p, dl, SECONDS_PER_ARC)
     model = cp_model.CpModel()
     try:
         v = _build(model, p, dl)
@@ -263,6 +275,7 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
         "solver_wall_s": solver.wall_time,
         "n_arcs": len(v.x) + len(v.x_start),
         "threads": params.threads,
+        **extra,
     }
     if p.incumbent is None and status == cp_model.INFEASIBLE:
         return infeasible_result(

@@ -32,6 +32,7 @@ from models.common import (
     polish_budget,
     prepare,
     schedule_values,
+    too_large_result,
 )
 from models.params import ExactParams
 
@@ -319,23 +320,12 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
     dl = Deadline.start(params.time_limit)
     if inst.n_tasks == 0:
         return empty_result(METHOD, inst, dl)
-    p = prepare(inst, params.warm_start, polish_budget(params.time_limit))
+    per_arc = SECONDS_PER_ARC * (1 + TRANSFER_FACTOR)
+    p = prepare(inst, params.warm_start, polish_budget(params.time_limit), dl, per_arc)
     if p.infeasible is not None:
         return infeasible_result(METHOD, p.infeasible, dl, {"proof": "time windows"})
-    predicted = (len(p.arcs) + len(p.start_arcs)) * SECONDS_PER_ARC * (1 + TRANSFER_FACTOR)
-    if predicted > dl.remaining():
-        return build_result(
-            METHOD,
-            p,
-            dl,
-            None,
-            False,
-            None,
-            None,
-            {"build": "skipped", "predicted_build_s": round(predicted, 2)},
-            f"model too large for the time limit (about {predicted:.0f} s to "
-            "build and pass to HiGHS)",
-        )
+    if not p.arcs_listed or (p.n_arcs + len(p.start_arcs)) * per_arc > dl.remaining():
+        return too_large_result(METHOD, p, dl, per_arc, "to build and pass to HiGHS")
     try:
         m = build(p, dl)
     except BuildTimeout:

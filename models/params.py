@@ -1,41 +1,45 @@
-"""Parameters shared by the exact models (CP-SAT and MILP)."""
+"""Parameters shared by the exact models (CP-SAT and MILP): a validated, frozen config."""
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from instances.errors import InputError
 from instances.plan import Plan
 
 
-@dataclass(frozen=True)
-class ExactParams:
-    """How to run an exact model.
+class ExactParams(BaseModel):
+    """How to run an exact model. Bad values raise :class:`InputError` naming the field."""
 
-    ``time_limit`` bounds the whole call (preparation, model building and search) in seconds;
-    ``threads`` is the solver's parallelism; ``log`` streams the solver's progress to stdout;
-    ``warm_start`` is a plan whose evaluated schedule seeds the search (CP-SAT hints, HiGHS
-    MIP start) and whose makespan caps the horizon when it is feasible.
-    """
+    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
 
-    time_limit: float = 10.0
-    threads: int = 1
-    log: bool = False
-    warm_start: Plan | None = None
+    time_limit: float = Field(
+        10.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Seconds for the whole call: preparation, bounds, model building, search.",
+    )
+    threads: int = Field(1, ge=1, strict=True, description="Solver threads (CP-SAT workers).")
+    log: bool = Field(False, strict=True, description="Stream the solver's log to stdout.")
+    warm_start: Plan | None = Field(
+        None,
+        description="A plan whose evaluated schedule seeds the search (CP-SAT hints, HiGHS "
+        "MIP start) and whose makespan caps the horizon when it is feasible.",
+    )
+    relax_share: float = Field(
+        0.25,
+        ge=0,
+        lt=1,
+        description="Share of the time left after preparation that CP-SAT may spend on the "
+        "relaxation bound and its cover plan (models.relax, models.cover); 0 skips them.",
+    )
 
-    def __post_init__(self) -> None:
-        if (
-            not isinstance(self.time_limit, int | float)
-            or not math.isfinite(self.time_limit)
-            or self.time_limit <= 0
-        ):
-            raise InputError(
-                f"must be a positive number of seconds, got {self.time_limit!r}", field="time_limit"
-            )
-        if not isinstance(self.threads, int) or isinstance(self.threads, bool) or self.threads < 1:
-            raise InputError(f"must be an integer >= 1, got {self.threads!r}", field="threads")
-        if not isinstance(self.log, bool):
-            raise InputError(f"must be a bool, got {self.log!r}", field="log")
-        if self.warm_start is not None and not isinstance(self.warm_start, Plan):
-            raise InputError("must be a Plan or None", field="warm_start")
+    def __init__(self, **data: Any) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as e:
+            err = e.errors()[0]
+            field = ".".join(str(x) for x in err["loc"]) or None
+            raise InputError(f"{err['msg']}, got {err.get('input')!r}", field=field) from None
