@@ -364,24 +364,66 @@ class CommPolicy(_Planned):
     def _resolve(
         self, t: int, pos: list[int], intent: list[int], near: NeighbourIndex, pred: list[int]
     ) -> list[int]:
+        if self.cfg.physics == "strict":
+            return self._resolve_strict(t, pos, intent, near, pred)
         desired = list(intent)
+        for k, p in enumerate(pos):
+            nxt = intent[k]
+            if nxt != p and self._must_yield(k, p, nxt, self._sensed(k, t, pos, near, pred)):
+                self.yields += 1
+                desired[k] = p
+        return desired
+
+    def _sensed(
+        self, k: int, t: int, pos: list[int], near: NeighbourIndex, pred: list[int]
+    ) -> dict[int, tuple[int, int]]:
+        """Sensed neighbours' (cell, next cell): by their received route while it agrees with
+        where they are, else by their last action."""
+        snap = self.snap[k]
+        out: dict[int, tuple[int, int]] = {}
+        for j in near[k]:
+            pj, qj = pos[j], pred[j]
+            if snap is not None and snap.position(j, t) == pj:
+                q = snap.position(j, t + 1)
+                qj = pj if q < 0 else q
+            out[j] = (pj, qj)
+        return out
+
+    def _resolve_strict(
+        self, t: int, pos: list[int], intent: list[int], near: NeighbourIndex, pred: list[int]
+    ) -> list[int]:
+        """Strict physics: a wait can block the AGV behind, and so on beyond the sensing
+        radius, so each mover runs :func:`strict_waits` over the whole fleet as it knows it:
+        every route in its last broadcast, overridden by its own sensing and its own move.
+        AGVs holding the same broadcast and seeing the same agree (computed once)."""
+        desired = list(intent)
+        base: dict[int, dict[int, tuple[int, int]]] = {}
+        cache: dict[tuple[int, frozenset[tuple[int, tuple[int, int]]]], set[int]] = {}
         for k, p in enumerate(pos):
             nxt = intent[k]
             if nxt == p:
                 continue
             snap = self.snap[k]
-            others: dict[int, tuple[int, int]] = {}
-            for j in near[k]:
-                pj = pos[j]
-                qj = pred[j]
-                if snap is not None and snap.position(j, t) == pj:
-                    q = snap.position(j, t + 1)
-                    qj = pj if q < 0 else q
-                others[j] = (pj, qj)
-            if self._must_yield(k, p, nxt, others):
+            known = base.get(id(snap))
+            if known is None:
+                known = base[id(snap)] = _route_beliefs(snap, t, len(pos))
+            over = {
+                j: b for j, b in self._sensed(k, t, pos, near, pred).items() if known.get(j) != b
+            }
+            if known.get(k) != (p, nxt):
+                over[k] = (p, nxt)
+            key = (id(snap), frozenset(over.items()))
+            merged = {**known, **over}
+            waits = cache.get(key)
+            if waits is None:
+                cells = {j: c for j, (c, _) in merged.items()}
+                nexts = {j: q for j, (_, q) in merged.items()}
+                waits = cache[key] = strict_waits(cells, nexts, self.rule.rank)
+            if k in waits:
                 self.yields += 1
                 desired[k] = p
-                if self.cfg.physics == "strict" and self._outranks(k, p, nxt, others):
+                merged.pop(k)
+                if self._outranks(k, p, nxt, merged):
                     self._delay(k, t)
         return desired
 
@@ -412,6 +454,19 @@ class CommPolicy(_Planned):
 
     def per_agent(self) -> dict[str, list[float]]:
         return {"uplink_success_rate": (self.uplink_ok / max(1, self.slots)).round(6).tolist()}
+
+
+def _route_beliefs(snap: Snapshot | None, t: int, n_agents: int) -> dict[int, tuple[int, int]]:
+    """(cell at t, cell at t + 1) of every AGV whose received route covers slot t."""
+    out: dict[int, tuple[int, int]] = {}
+    if snap is None:
+        return out
+    for j in range(n_agents):
+        c = snap.position(j, t)
+        if c >= 0:
+            q = snap.position(j, t + 1)
+            out[j] = (c, c if q < 0 else q)
+    return out
 
 
 def make_policy(

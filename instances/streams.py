@@ -24,6 +24,9 @@ class Domain(IntEnum):
     ASSIGNER = 3  # the episode's task assigner (SA/LNS)
     CHANNEL = 4  # the episode's reception trace (contention draws, per-copy errors)
     JITTER = 5  # the floor's collision-recovery jitter
+    MAPD_TASKS = 6  # sim.mapd: the pickup-and-delivery task stream
+    MAPD_STARTS = 7  # sim.mapd: the agents' start endpoints
+    MAPD_PEER = 8  # a MAPD peer's own tie-breaking (heuristics.mapd_pibt)
 
 
 def stream(seed: int, domain: Domain) -> np.random.Generator:

@@ -69,3 +69,15 @@ def test_token_passing_delivers_everything_conflict_free_and_reproducibly(method
     assert m["conflicts"] == 0 and m["deviations"] == 0
     assert isinstance(m["service_time"], float) and m["service_time"] > 0
     assert once(4) == m and once(5) != m
+
+
+def test_pymapf_peer_runs_the_same_stream_conflict_free() -> None:
+    pytest.importorskip("pymapf")
+    from heuristics.mapd_pibt import PymapfPibt
+
+    prob = warehouse()
+    rng = np.random.default_rng(2)
+    tasks = task_stream(prob, 60, 1.0, rng)
+    starts = start_cells(prob, 20, rng)
+    res = run_mapd(prob, tasks, starts, PymapfPibt(prob, 20, rng), rng)
+    assert res.metrics["tasks_done"] == 60 and res.metrics["conflicts"] == 0

@@ -1,0 +1,101 @@
+"""The MAPD benchmark (``agvbench mapd``): a map and its ``.pd`` marks, methods run on the
+same task streams seed by seed, and their summary (mean and 95% CI over seeds).
+
+Each seed draws its task stream and start cells from their own named streams
+(``instances.streams``), so every method of one call sees exactly the same tasks, and runs
+interleave method by method inside a seed: runtime ratios come from one process on one
+machine state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from instances.errors import InputError
+from instances.maps import load_map
+from instances.pd import load_pd
+from instances.streams import Domain, stream
+from sim.mapd import MapdController, MapdProblem, run_mapd, start_cells, task_stream
+
+METHODS: tuple[str, ...] = ("greedy", "tp", "pymapf-pibt")
+SUMMARY_METRICS: tuple[str, ...] = ("service_time", "makespan", "runtime_s", "conflicts")
+
+
+def resolve(arg: str, field: str) -> Path:
+    """A file path, else the name of a file shipped in ``instances/maps/``."""
+    p = Path(arg)
+    if p.is_file():
+        return p
+    shipped = resources.files("instances").joinpath("maps", arg)
+    if shipped.is_file():
+        return Path(str(shipped))
+    raise InputError(f"no such file (nor a shipped map) {arg!r}", field=field)
+
+
+def load_problem(map_arg: str, pd_arg: str) -> MapdProblem:
+    gm = load_map(resolve(map_arg, "MAP"))
+    return MapdProblem.of(gm, load_pd(resolve(pd_arg, "--pd"), gm))
+
+
+def make_controller(
+    method: str, problem: MapdProblem, starts: list[int], seed: int
+) -> MapdController:
+    if method in ("greedy", "tp"):
+        from heuristics.mapd import TokenPassing
+
+        return TokenPassing(problem, starts, method)  # type: ignore[arg-type]
+    if method == "pymapf-pibt":
+        from heuristics.mapd_pibt import PACKAGE, PymapfPibt
+
+        try:
+            return PymapfPibt(problem, len(starts), stream(seed, Domain.MAPD_PEER))
+        except ImportError:
+            msg = f"needs the optional peer package: pip install {PACKAGE}"
+            raise InputError(msg, field="--method") from None
+    raise InputError(f"unknown method {method!r} ({', '.join(METHODS)})", field="--method")
+
+
+def run_one(
+    problem: MapdProblem,
+    method: str,
+    agents: int,
+    n_tasks: int,
+    frequency: float,
+    seed: int,
+    max_timesteps: int = 3000,
+    on_slot: Callable[[int, int], None] | None = None,
+) -> dict[str, Any]:
+    """One method on seed ``seed``'s task stream; flat metrics."""
+    tasks = task_stream(problem, n_tasks, frequency, stream(seed, Domain.MAPD_TASKS))
+    starts = start_cells(problem, agents, stream(seed, Domain.MAPD_STARTS))
+    controller = make_controller(method, problem, starts, seed)
+    floor_rng = stream(seed, Domain.JITTER)
+    res = run_mapd(problem, tasks, starts, controller, floor_rng, max_timesteps, on_slot)
+    return {"method": method, "seed": seed, "agents": agents, **res.metrics}
+
+
+def summarize(rows: list[dict[str, Any]], ci95: Callable[[np.ndarray], float]) -> dict[str, Any]:
+    """Per method: mean and CI half-width of each summary metric over its seeds; and the
+    ratios of the means of service time and runtime to those of the first method."""
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    out: dict[str, Any] = {}
+    for m in methods:
+        mine = [r for r in rows if r["method"] == m]
+        entry: dict[str, Any] = {"runs": len(mine), "failed": sum(bool(r["failed"]) for r in mine)}
+        for key in SUMMARY_METRICS:
+            v = np.array([np.nan if r[key] is None else r[key] for r in mine], dtype=float)
+            entry[key] = {"mean": round(float(np.nanmean(v)), 4), "ci95": round(ci95(v), 4)}
+        out[m] = entry
+    first = methods[0]
+    for m in methods[1:]:
+        out[m]["ratio_to_" + first] = {
+            key: round(out[m][key]["mean"] / out[first][key]["mean"], 4)
+            for key in ("service_time", "runtime_s")
+            if out[first][key]["mean"]
+        }
+    return out
