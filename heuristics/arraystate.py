@@ -191,6 +191,16 @@ class ArrayEngine:
         kn.refresh(c.x, c.key, c.offs, self.p.ti, self.e)
         self.cur, self.cand = c, self.cur
 
+    def complete(self, order: list[int]) -> tuple[tuple[int, ...], ...]:
+        """Insert the unplaced tasks ``order`` into the current (partial) plan, in that order,
+        each at its best position by the repair's estimate; the completed sequences."""
+        p, c = self.p, self.cur
+        kn.repair(
+            np.asarray(order, dtype=np.int64), self.penalty, c.x, c.key, c.offs, p.ti, p.ag,
+            p.dist, p.via, p.rows0, p.vrows0, p.st_offs, p.st_list,
+        )  # fmt: skip
+        return c.sequences()
+
     def keep_best(self) -> None:
         self.best.copy_from(self.cur)
 

@@ -346,7 +346,8 @@ class CommPolicy(_Planned):
         self.slots += 1
         self.uplink_ok += ok
         pos = floor.pos
-        for k in np.flatnonzero(ok).tolist():
+        senders, routes = np.flatnonzero(ok).tolist(), []
+        for k in senders:
             p = pos[k]
             if floor.frozen[k] == 0 and _active(goals[k], p):  # planned in _intend
                 i = t - self.route_t0[k]
@@ -355,7 +356,8 @@ class CommPolicy(_Planned):
                 cells = [p] * (floor.frozen[k] + 1)
             else:  # idle, waiting for a product or refilling: it stays, as far as it knows
                 cells = [p] * self.cfg.map_horizon
-            self.server.receive(k, t, t, cells)
+            routes.append(cells)
+        self.server.receive_all(t, senders, routes)
         snap = self.server.snapshot(t)
         receivers = range(len(pos)) if self.cfg.downlink == "all" else np.flatnonzero(ok).tolist()
         for k in receivers:

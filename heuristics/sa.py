@@ -37,7 +37,7 @@ from heuristics.acceptance import (
 )
 from heuristics.arraystate import ArrayEngine, Scored
 from heuristics.incremental import FastEvaluator
-from heuristics.lns import DESTROY, REORDER, REPAIR, SMALL, LNSState, Operator
+from heuristics.lns import DESTROY, REORDER, REPAIR, SMALL, LNSState, Operator, insert_best
 from instances.errors import InputError
 from instances.evaluate import EvalState, EvalTimes, evaluate
 from instances.greedy import greedy_plan
@@ -397,6 +397,7 @@ def solve_sa(
     stop: StopRule | None = None,
     destroy: tuple[Operator, Operator] | None = None,
     repair: Operator | None = None,
+    keep: tuple[tuple[int, ...], ...] | None = None,
 ) -> Result:
     """Run Algorithm 1 on ``tasks`` (all by default) from ``state`` (the start by default).
 
@@ -405,6 +406,10 @@ def solve_sa(
     ``stop`` replace the Metropolis rule and the temperature/iteration/time stop; ``destroy``
     (a pair: anywhere, critical AGV) and ``repair`` replace the LNS operators (reference
     path). Deterministic for a given ``rng`` unless the time limit cuts the search.
+
+    ``keep`` (online re-planning) is a partial plan to start from: its sequences restricted
+    to ``tasks``, the other tasks inserted by the repair (:func:`warm_plan`). The search
+    starts from it when its W is below the greedy plan's, else from the greedy plan.
     """
     t_start = time.perf_counter()
     deadline = t_start + (params.time_limit if params.time_limit is not None else math.inf)
@@ -422,9 +427,16 @@ def solve_sa(
     limit = task_limits(inst)
     w0 = penalised(limit, todo, times0, params.penalty)
     array = uses_array_engine(params, destroy is not None or repair is not None)
+    greedy_makespan = times0.makespan
+    if keep is not None and todo and not math.isinf(w0):
+        warm = warm_plan(inst, state, todo, keep, params, array)
+        times_w = fast(warm)
+        w_w = penalised(limit, todo, times_w, params.penalty)
+        if (not times_w.feasible, w_w) < (not times0.feasible, w0):
+            plan0, times0, w0 = warm, times_w, w_w
     stats = SAStatistics(
         penalty=params.penalty,
-        greedy_makespan=times0.makespan,
+        greedy_makespan=greedy_makespan,
         station_orders=bool(params.station_orders),
         early_resupply=bool(params.early_resupply),
         engine="array" if array else "reference",
@@ -564,6 +576,44 @@ def _anneal_compiled(
     )
     run.best_rank = (bool(loop[kn.L_BEST_BAD]), float(loop[kn.L_BEST_W]))
     stats.accepted, stats.improved = int(loop[kn.L_ACC]), int(loop[kn.L_IMP])
+
+
+def warm_plan(
+    inst: Instance,
+    state: EvalState | None,
+    todo: list[int],
+    keep: tuple[tuple[int, ...], ...],
+    params: SAParams,
+    array: bool,
+) -> Plan:
+    """``keep`` restricted to ``todo``, then each other task of ``todo`` (by mu, then id)
+    at its best deadlock-safe position by the repair's estimate (FCFS stations)."""
+    if state is None:
+        state = initial_state(inst)  # a partial plan is timed from an explicit state
+    wanted = set(todo)
+    kept = tuple(tuple(m for m in seq if m in wanted) for seq in keep)
+    placed = {m for seq in kept for m in seq}
+    mu = inst.arrays.mu
+    new = sorted(wanted - placed, key=lambda m: (mu[m], m))
+    if array:
+        eng = ArrayEngine(
+            inst, state, todo, kept, penalty=params.penalty, destroy_size=params.destroy_size,
+            removal_bias=params.removal_bias, critical_share=params.critical_share,
+        )  # fmt: skip
+        return Plan(eng.complete(new))
+    lns = LNSState.start(
+        inst,
+        kept,
+        FastEvaluator(inst, state)(Plan(kept)),
+        todo,
+        state,
+        penalty=params.penalty,
+        destroy_size=params.destroy_size,
+        removal_bias=params.removal_bias,
+    )
+    for m in new:
+        insert_best(lns, m)
+    return Plan(tuple(tuple(q) for q in lns.seqs))
 
 
 def _reference_engine(

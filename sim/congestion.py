@@ -130,6 +130,26 @@ class EdgeServer:
         self.routes[k] = (t0, ext)
         self.received_at[k] = t
 
+    def receive_all(self, t: int, agents: list[int], routes: list[list[int]]) -> None:
+        """:meth:`receive` of ``routes[i]`` from ``agents[i]``, all sent at slot t, in one
+        matrix write (the per-AGV, per-slot bookkeeping was most of a greedy comm episode)."""
+        if not agents:
+            return
+        keep, hold, width = self.width - self.hold, self.hold, self.width
+        rows, lengths = [], []
+        for k, cells in zip(agents, routes, strict=True):
+            m = min(len(cells), keep)
+            ext = cells[:m] + [cells[m - 1]] * hold
+            self.routes[k] = (t, ext)
+            self.received_at[k] = t
+            lengths.append(len(ext))
+            # cells past the length are never read (counts() masks them): pad with the last
+            rows.append(ext + [ext[-1]] * (width - len(ext)))
+        idx = np.asarray(agents, dtype=np.int64)
+        self.cells[idx] = rows
+        self.length[idx] = lengths
+        self.t0[idx] = t
+
     def age(self, k: int, t: int) -> int:
         """Slots since AGV k's route was last received (-1 if never)."""
         return -1 if self.received_at[k] < 0 else t - self.received_at[k]

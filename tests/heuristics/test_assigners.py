@@ -53,7 +53,7 @@ def test_sa_assigner_is_no_worse_than_greedy_and_deterministic() -> None:
     req = _request(INST, 30)
     assigner: TaskAssigner = SAAssigner(SAParams(iterations=150))
     plan = assigner.assign(INST, req, np.random.default_rng(5))
-    again = assigner.assign(INST, req, np.random.default_rng(5))
+    again = SAAssigner(SAParams(iterations=150)).assign(INST, req, np.random.default_rng(5))
     assert plan == again
     assert {t for s in plan.sequences for t in s} == set(req.tasks)
     assert not set(req.locked) & {t for s in plan.sequences for t in s}
@@ -81,3 +81,38 @@ def test_sa_assigner_keeps_the_paper_schedule_online() -> None:
     assert plan.station_orders is None and plan.resupply is None
     custom = SAAssigner(SAParams(steps=3, restarts=2)).params
     assert (custom.steps, custom.restarts) == (3, 2)
+
+
+def test_effort_rule_and_warm_start() -> None:
+    """A release re-plans from the previous plan with a schedule shortened to the new share."""
+    inst = generate(config_for("paper", agents=6, lines=16, batches=2, seed=3))
+    assigner = SAAssigner(SAParams())
+    first = _request(inst, 0)
+    assert assigner.effort(first.tasks) == 1.0
+    lines1 = frozenset(m for m in first.tasks if inst.arrays.release[m] == 0)
+    req1 = AssignmentRequest(time=0, state=first.state, tasks=lines1, locked={})
+    plan1 = assigner.assign(inst, req1, np.random.default_rng(0))
+    assert {t for s in plan1.sequences for t in s} == lines1
+    later = _request(inst, 25)
+    share = assigner.effort(later.tasks)
+    new = later.tasks - lines1
+    assert share == max(0.25, len(new) / len(later.tasks))
+    plan2 = assigner.assign(inst, later, np.random.default_rng(1))
+    assert {t for s in plan2.sequences for t in s} == set(later.tasks)
+    sa = evaluate(inst, plan2, later.state)
+    greedy = evaluate(inst, greedy_plan(inst, sorted(later.tasks), later.state), later.state)
+    assert not sa.deadlock and sa.makespan <= greedy.makespan
+
+
+def test_warm_plan_is_the_same_on_both_engines() -> None:
+    from heuristics.sa import warm_plan
+
+    inst = generate(config_for("paper", agents=6, lines=16, batches=2, seed=4))
+    req = _request(inst, 20)
+    todo = sorted(req.tasks)
+    old = greedy_plan(inst, [m for m in todo if inst.arrays.release[m] == 0], req.state)
+    params = SAParams(station_orders=False, early_resupply=False)
+    plans = [warm_plan(inst, req.state, todo, old.sequences, params, a) for a in (True, False)]
+    assert plans[0] == plans[1]
+    assert sorted(t for s in plans[0].sequences for t in s) == todo
+    assert not evaluate(inst, plans[0], req.state).deadlock

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sim.congestion import EdgeServer, extend, occupancy, penalised
@@ -56,3 +56,29 @@ def test_server_snapshot_and_own_removal() -> None:
     assert 6 * N + 2 in mine
     assert 7 * N + 3 in snap.pen and 7 * N + 3 not in mine
     assert srv.age(2, 9) == 5 and srv.age(0, 5) == 0
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    sends=st.lists(
+        st.tuples(
+            st.integers(0, 3),
+            st.lists(st.integers(0, N - 1), min_size=1, max_size=15),
+        ),
+        min_size=1,
+        max_size=12,
+    )
+)
+def test_receive_all_equals_one_receive_per_agent(sends: list[tuple[int, list[int]]]) -> None:
+    """Slot by slot (distinct AGVs per slot), the batched write gives the same server."""
+    one = EdgeServer(n_agents=4, n_cells=N, horizon=5, hold=2, threshold=2)
+    batch = EdgeServer(n_agents=4, n_cells=N, horizon=5, hold=2, threshold=2)
+    for t in range(3):
+        slot = {k: cells for k, cells in sends[t::3]}  # a slot's senders, each once
+        for k, cells in slot.items():
+            one.receive(k, t, t, cells)
+        batch.receive_all(t, list(slot), list(slot.values()))
+        for s in (t, t + 2):
+            assert np.array_equal(one.counts(s), batch.counts(s))
+        assert one.routes == batch.routes and one.received_at == batch.received_at
+        assert one.snapshot(t).pen == batch.snapshot(t).pen
