@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from bench.simulate import simulate
+from bench.compose import simulate
 from instances.generate import config_for, generate
 from instances.model import Instance
 from sim.config import Scheme, SimConfig

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from bench import cli_instances
+from bench.cli import instances as cli_instances
 from instances.generate import GeneratorConfig
 from instances.greedy import solve_greedy
 from instances.io import load_instance, save_plan

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from bench.demo import solve_summary
+from bench.cli.demo import solve_summary
 from instances.evaluate import evaluate
 from instances.io import load_instance, read_plan_file
 from instances.validate import validate_schedule

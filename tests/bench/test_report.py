@@ -10,15 +10,26 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-from bench.report import ci95, claim_fig5, claim_fig8, sweep_data, write_report
-from bench.store import Outcome, Store
-from bench.sweeps import expand, get_sweep
+from bench.experiments.store import Outcome, Store
+from bench.experiments.sweeps import expand, get_sweep
+from bench.report import write_report
+from bench.report.aggregate import ci95, sweep_data
+from bench.report.claims import claim_fig5, claim_fig8
 
 
 def test_ci95_is_student_t_half_width() -> None:
     assert ci95(np.array([1.0, 2.0, 3.0])) == pytest.approx(4.303 / math.sqrt(3), rel=1e-4)
     assert ci95(np.array([5.0])) == 0.0
     assert ci95(np.array([2.0, 2.0, 2.0, np.nan])) == 0.0
+
+
+def md_rows(md: str) -> list[list[str]]:
+    """The cells of every markdown table row in ``md`` (rule rows left out), stripped."""
+    rows = []
+    for line in md.splitlines():
+        if line.startswith("|") and not set(line) <= set("|:- "):
+            rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+    return rows
 
 
 def _fill(store: Store, name: str, makespan: dict[str, float], quick: bool = True) -> None:
@@ -56,7 +67,9 @@ def test_report_writes_csv_markdown_png_with_ci(tmp_path: Path) -> None:
     )
     assert row["makespan_n"] == 5
     md = (tmp_path / "out" / "fig5.md").read_text()
-    assert "262 ± 2" in md and "| scheme | K |" in md
+    rows = md_rows(md)
+    assert rows[0][:2] == ["scheme", "K"]
+    assert rows[[r[:2] for r in rows].index(["local", "60"])][:3] == ["local", "60", "262 ± 2"]
     for p in files.png:
         with Image.open(p) as im:
             assert im.format == "PNG" and im.size[0] > 300
@@ -113,7 +126,7 @@ def test_failed_runs_are_excluded_from_means(tmp_path: Path) -> None:
 
 
 def test_gap_table_shows_optimum_and_gaps(tmp_path: Path) -> None:
-    from bench.report import gap_markdown
+    from bench.report.tables import gap_markdown
 
     sweep = get_sweep("gap", quick=True)
     specs = expand(sweep)
@@ -128,14 +141,14 @@ def test_gap_table_shows_optimum_and_gaps(tmp_path: Path) -> None:
         data = sweep_data(st, "gap")
     assert data is not None
     md = gap_markdown(data)
-    rows = [line for line in md.splitlines() if line.startswith("| ") and "instance" not in line]
+    rows = [r for r in md_rows(md) if r[0] != "instance"]
     assert len(rows) == len({s.point["instance"] for s in specs}) == 4
-    assert all("| 40 |" in r and "10.0%" in r and "0.0%" in r for r in rows)
+    assert all("40" in r and "10.0%" in r and "0.0%" in r for r in rows)
     assert "greedy gap median 10.0%" in md and "simulated comm / W* mean 1.50" in md
 
 
 def test_turning_point_claim(tmp_path: Path) -> None:
-    from bench.report import claim_trend
+    from bench.report.claims import claim_trend
 
     with Store(tmp_path / "t.sqlite") as st:
         _fill(st, "fig7", {})  # makespan = 100 + seed + K: rises with K from the start

@@ -7,9 +7,9 @@ from typing import Any
 
 import pytest
 
-from bench.runner import execute_one, run_specs, run_sweep
-from bench.store import Store
-from bench.sweeps import Axis, Block, RunSpec, Sweep, expand
+from bench.experiments.runner import execute_one, run_specs, run_sweep
+from bench.experiments.store import Store
+from bench.experiments.sweeps import Axis, Block, RunSpec, Sweep, expand
 
 
 def _sweep(bad: bool = False) -> Sweep:
@@ -146,9 +146,9 @@ def test_a_worker_that_dies_fails_only_its_run(tmp_path: Path) -> None:
 
 MANY = """
 import json, sys
-from bench.runner import run_specs
-from bench.store import Store
-from bench.sweeps import RunSpec
+from bench.experiments.runner import run_specs
+from bench.experiments.store import Store
+from bench.experiments.sweeps import RunSpec
 
 if __name__ == "__main__":
     specs = [RunSpec("probe", {"offset": i}, i, {"i": i}) for i in range(1200)]

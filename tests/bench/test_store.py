@@ -12,7 +12,7 @@ import textwrap
 import time
 from pathlib import Path
 
-from bench.store import Outcome, Store, run_key
+from bench.experiments.store import Outcome, Store, run_key
 
 
 def _outcome(key: str, status: str = "done", value: int = 1) -> Outcome:
@@ -74,9 +74,9 @@ def test_members_carry_points(tmp_path: Path) -> None:
 SCRIPT = textwrap.dedent("""
     import json
     import sys
-    from bench.runner import run_sweep
-    from bench.store import Store
-    from bench.sweeps import Axis, Block, Sweep
+    from bench.experiments.runner import run_sweep
+    from bench.experiments.store import Store
+    from bench.experiments.sweeps import Axis, Block, Sweep
 
     SWEEP = Sweep(name="crash", title="crash test", figure="table", metrics=("makespan",),
                   blocks=(Block("greedy", {"instance": {"preset": "paper"}},

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from bench.runner import unique
-from bench.store import canonical
-from bench.sweeps import SWEEPS, Axis, Block, Sweep, expand, get_sweep, set_path
+from bench.experiments.runner import unique
+from bench.experiments.store import canonical
+from bench.experiments.sweeps import SWEEPS, Axis, Block, Sweep, expand, get_sweep, set_path
 from instances.errors import InputError
 
 

@@ -1,6 +1,6 @@
 """The channel end to end: the ``agvbench channel`` CLI, and traces replayed by the simulator.
 
-The simulator tests need ``bench.simulate.simulate`` (the simulator engineer's); they are
+The simulator tests need ``bench.compose.simulate`` (the simulator engineer's); they are
 skipped while it does not exist.
 """
 
@@ -159,9 +159,9 @@ class RecordingTrace:
 
 
 def _simulate() -> Any:
-    mod = pytest.importorskip("bench.simulate")
+    mod = pytest.importorskip("bench.compose")
     if not hasattr(mod, "simulate"):
-        pytest.skip("bench.simulate.simulate not there yet")
+        pytest.skip("bench.compose.simulate not there yet")
     return mod.simulate
 
 

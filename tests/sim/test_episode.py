@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bench.simulate import simulate
+from bench.compose import simulate
 from instances.evaluate import evaluate
 from instances.generate import config_for, generate
 from instances.greedy import greedy_plan

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from bench.simulate import GreedyPlanAssigner
+from heuristics.assigners import GreedyAssigner
 from heuristics.policies import make_policy
 from instances.errors import InputError
 from instances.evaluate import evaluate
@@ -30,7 +30,7 @@ class Recording:
         self.calls: list[tuple[AssignmentRequest, Plan]] = []
 
     def assign(self, inst: Instance, req: AssignmentRequest, rng: np.random.Generator) -> Plan:
-        plan = GreedyPlanAssigner().assign(inst, req, rng)
+        plan = GreedyAssigner().assign(inst, req, rng)
         self.calls.append((req, plan))
         return plan
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import json
+import re
 import sys
 from collections.abc import Callable
 from typing import Any, ParamSpec, TypeVar
@@ -111,3 +112,21 @@ def _default(o: Any) -> Any:
     if isinstance(o, set | frozenset | tuple):
         return list(o)
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def parse_int_list(text: str, flag: str, lo: int = 1) -> list[int]:
+    """``"5"``, ``"1:10"``, ``"10:100:10"``, ``"2,5,10"`` (mixable: ``"1:4,8"``) -> ints."""
+    out: list[int] = []
+    for part in (p.strip() for p in text.split(",")):
+        m = re.fullmatch(r"(\d+)(?::(\d+)(?::(\d+))?)?", part)
+        if not m:
+            raise InputError(f"expected K, A:B, A:B:STEP or K1,K2; got {text!r}", field=flag)
+        a = int(m.group(1))
+        b = int(m.group(2)) if m.group(2) else a
+        step = int(m.group(3)) if m.group(3) else 1
+        if step < 1 or b < a:
+            raise InputError(f"empty or backwards range {part!r}", field=flag)
+        out.extend(range(a, b + 1, step))
+    if min(out) < lo:
+        raise InputError(f"values must be >= {lo}, got {min(out)}", field=flag)
+    return list(dict.fromkeys(out))

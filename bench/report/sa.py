@@ -1,7 +1,7 @@
 """SA/LNS quality and speed: gap to the CP-SAT optimum on small instances, and the paper preset.
 
-    python -m bench.sa_table                          # small set K in {2,3}, 12 tasks, + paper K=60
-    python -m bench.sa_table --extra-seeds 2-7 --sa-seeds 5 -o table.md
+    agvbench table sa                          # small set K in {2,3}, 12 tasks, + paper K=60
+    agvbench table sa --extra-seeds 2:7 --sa-seeds 5 -o table.md
 
 Small part: every 12-task instance with K in {2, 3} of the shipped small set (``--set-dir``),
 plus instances generated with ``config_for("small", agents=K, lines=6, seed=s)`` for the
@@ -17,15 +17,15 @@ Paper part: one full cooling schedule on the paper preset (240 tasks) per seed a
 
 from __future__ import annotations
 
-import argparse
 import json
 import platform
 import statistics
-import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from bench.experiments.runs import ROOT
 from heuristics.sa import SAParams, solve_sa
 from instances.generate import config_for, generate
 from instances.greedy import solve_greedy
@@ -34,20 +34,13 @@ from instances.model import Instance
 from models.cpsat import solve_cpsat
 from models.params import ExactParams
 
-SMALL = Path(__file__).resolve().parent.parent / "instances" / "sets" / "small"
+SMALL = ROOT / "instances" / "sets" / "small"
 FCFS: dict[str, bool | int] = {"station_orders": False, "early_resupply": False}
 SPACES: dict[str, dict[str, bool | int]] = {
     "default": {},
     "fcfs": FCFS,
     "paper x1": {"station_orders": True, "early_resupply": True, "steps": 1, "restarts": 1},
 }
-
-
-def _seeds(spec: str) -> list[int]:
-    if not spec:
-        return []
-    lo, _, hi = spec.partition("-")
-    return list(range(int(lo), int(hi or lo) + 1))
 
 
 def _small_instances(set_dir: Path, extra: list[int]) -> list[Instance]:
@@ -135,42 +128,21 @@ def paper_table(seeds: list[int], agents: int) -> list[str]:
     return rows
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--set-dir", type=Path, default=SMALL, help="folder of the small set")
-    ap.add_argument(
-        "--extra-seeds", default="2-5", help="generated small instances, seeds lo-hi ('' for none)"
-    )
-    ap.add_argument("--sa-seeds", type=int, default=5, help="SA runs per space and instance")
-    ap.add_argument(
-        "--first-seed", type=int, default=0, help="SA seeds are first..first+n-1 (default 0)"
-    )
-    ap.add_argument(
-        "--alpha",
-        type=float,
-        default=0.995,
-        help="cooling factor of the small-instance runs (longer schedules: closer to 1)",
-    )
-    ap.add_argument("--cpsat-limit", type=float, default=30.0, help="CP-SAT time limit (s)")
-    ap.add_argument("--paper-seeds", default="0-2", help="paper preset seeds lo-hi ('' none)")
-    ap.add_argument("--paper-agents", type=int, default=60, help="K of the paper rows")
-    ap.add_argument("-o", "--output", type=Path, help="also write the tables to this file")
-    args = ap.parse_args(argv)
-    small = _small_instances(args.set_dir, _seeds(args.extra_seeds))
-    lines = [
-        f"Machine: {platform.machine()}, Python {platform.python_version()}; "
-        f"command: python -m bench.sa_table {' '.join(argv or sys.argv[1:])}".rstrip(),
-        "",
-    ]
-    lines += small_table(small, args.sa_seeds, args.cpsat_limit, args.alpha, args.first_seed)
-    if _seeds(args.paper_seeds):
-        lines += ["", *paper_table(_seeds(args.paper_seeds), args.paper_agents)]
-    text = "\n".join(lines) + "\n"
-    sys.stdout.write(text)
-    if args.output:
-        args.output.write_text(text)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+def sa_tables(
+    set_dir: Path = SMALL,
+    extra_seeds: Sequence[int] = range(2, 6),
+    sa_seeds: int = 5,
+    first_seed: int = 0,
+    alpha: float = 0.995,
+    cpsat_limit: float = 30.0,
+    paper_seeds: Sequence[int] = range(3),
+    paper_agents: int = 60,
+) -> str:
+    """The small-instance table (gaps to the CP-SAT optimum) and, if ``paper_seeds``, the
+    paper-preset table, as markdown."""
+    lines = [f"Machine: {platform.machine()}, Python {platform.python_version()}.", ""]
+    small = _small_instances(set_dir, list(extra_seeds))
+    lines += small_table(small, sa_seeds, cpsat_limit, alpha, first_seed)
+    if paper_seeds:
+        lines += ["", *paper_table(list(paper_seeds), paper_agents)]
+    return "\n".join(lines) + "\n"

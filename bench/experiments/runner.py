@@ -1,12 +1,12 @@
 """Execute planned runs on a local process pool or a Dask cluster, recording each in the store.
 
 The parent process is the only writer: workers compute and send back an
-:class:`~bench.store.Outcome`; the parent commits it at once. Runs already ``done`` in the
+:class:`~bench.experiments.store.Outcome`; the parent commits it at once. Runs already ``done`` in the
 store are skipped, so a sweep interrupted at any point (even ``kill -9``) resumes where it
 stopped; a failed run is retried on the next invocation. A run that raises is caught in the
 worker and recorded ``failed`` with its traceback; the sweep goes on.
 
-Each run is claimed in the store (a lease, see :class:`~bench.store.Lease`) just before it is
+Each run is claimed in the store (a lease, see :class:`~bench.experiments.store.Lease`) just before it is
 submitted, and only a bounded window of runs is in flight, so several sweeps on one store (or
 a local pool beside a Dask cluster) share the work, each key runs once, and memory does not
 grow with the number of runs.
@@ -49,8 +49,8 @@ from rich.progress import (
 )
 from rich.text import Text
 
-from bench.store import DEFAULT_LEASE_S, Lease, Outcome, Store, code_version
-from bench.sweeps import RunSpec, Sweep, expand
+from bench.experiments.store import DEFAULT_LEASE_S, Lease, Outcome, Store, code_version
+from bench.experiments.sweeps import RunSpec, Sweep, expand
 
 Job = tuple[str, str, dict[str, Any], int]  # key, kind, config, seed
 _POLL_S = 0.5  # how often a sweep waiting on another's claims looks again
@@ -58,7 +58,7 @@ _POLL_S = 0.5  # how often a sweep waiting on another's claims looks again
 
 def execute_one(key: str, kind: str, config: dict[str, Any], seed: int) -> Outcome:
     """Run one job in a worker; never raises (a failure becomes a ``failed`` outcome)."""
-    from bench.runs import run
+    from bench.experiments.runs import run
 
     started = time.time()
     host = f"{socket.gethostname()}:{os.getpid()}"
@@ -294,7 +294,7 @@ class _PoolBackend:
         self.n = n
         self.slots = 2 * n
         self.ctx = multiprocessing.get_context("forkserver")
-        self.ctx.set_forkserver_preload(["bench.runs", "bench.runner"])
+        self.ctx.set_forkserver_preload(["bench.experiments.runs", "bench.experiments.runner"])
         self.futures: dict[Future[Outcome], Job] = {}
         self._start()
 

@@ -11,7 +11,7 @@ import typer
 from pydantic import ValidationError
 from rich.table import Table
 
-from bench.cli_common import console, emit_json, fail, one_line_errors
+from bench.cli.common import console, emit_json, fail, one_line_errors
 from instances.errors import InputError
 from instances.generate import GeneratorConfig, config_for, generate
 from instances.io import instance_to_json, load_instance, read_plan_file, write_atomic

@@ -1,4 +1,4 @@
-"""The ``agvbench`` command line. Each command group lives in its own ``cli_*`` module."""
+"""The ``agvbench`` command line. Each command group lives in its own ``bench.cli`` module."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import sys
 
 import typer
 
-from bench.cli_common import run_guarded
+from bench.cli.common import run_guarded
 
 app = typer.Typer(
     name="agvbench",
@@ -19,12 +19,13 @@ app = typer.Typer(
 )
 
 COMMAND_MODULES = (
-    "bench.cli_instances",  # generate, validate, inspect, evaluate
-    "bench.cli_solve",  # solve
-    "bench.cli_simulate",  # simulate
-    "bench.cli_channel",  # channel analytic|montecarlo|trace
-    "bench.cli_sweep",  # sweep, report
-    "bench.demo",  # demo
+    "bench.cli.instances",  # generate, validate, inspect, evaluate
+    "bench.cli.solve",  # solve
+    "bench.cli.simulate",  # simulate
+    "bench.cli.channel",  # channel analytic|montecarlo|trace
+    "bench.cli.sweep",  # sweep, report
+    "bench.cli.table",  # table exact|sa|schemes|sim-gap
+    "bench.cli.demo",  # demo
 )
 
 

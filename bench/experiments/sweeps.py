@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bench.runs import ROOT, file_sha256
-from bench.store import run_key
+from bench.experiments.runs import ROOT, file_sha256
+from bench.experiments.store import run_key
 from instances.errors import InputError
 
 Value = Any

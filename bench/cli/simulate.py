@@ -15,7 +15,7 @@ import typer
 from pydantic import ValidationError
 from rich.table import Table
 
-from bench.cli_common import console, emit_json, fail, pydantic_one_line
+from bench.cli.common import console, emit_json, fail, pydantic_one_line
 from instances.errors import InputError
 from instances.model import Instance
 from sim.config import SimConfig
@@ -177,7 +177,7 @@ def _run(
         from sim.channel import parse_channel_spec
 
         parse_channel_spec(channel)  # a bad spec fails here with its own one-line message
-    from bench.simulate import simulate
+    from bench.compose import simulate
 
     res = simulate(inst, cfg, seed, plan=the_plan, trace=the_trace)
     if events is not None:

@@ -1,10 +1,10 @@
 """Run kinds: one function per kind, ``fn(config, seed) -> flat metrics dict``.
 
 A config is a plain JSON-able dict (it is hashed into the run's key, see
-:func:`bench.store.run_key`); the result is a flat dict of JSON scalars. Every run is a pure
-function of its config and seed: all randomness comes from ``seed`` (instance generation when
-the instance spec has no seed of its own, SA's ``numpy.random.Generator``, the simulator's
-seed, Monte Carlo draws), so the worker count or the machine does not change a result.
+:func:`bench.experiments.store.run_key`); the result is a flat dict of JSON scalars. Every run
+is a pure function of its config and seed: all randomness comes from ``seed`` (instance
+generation when the instance spec has no seed of its own, SA's ``numpy.random.Generator``, the
+simulator's seed, Monte Carlo draws), so the worker count or the machine does not change a result.
 Metrics whose name ends in ``_s`` are wall/CPU timings and are the only ones that may differ
 between two executions of the same run.
 
@@ -34,7 +34,7 @@ from instances.model import Instance
 
 Metrics = dict[str, Any]
 RunFn = Callable[[dict[str, Any], int], Metrics]
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 # ---------------------------------------------------------------------- instances
@@ -215,7 +215,7 @@ def channel_spec(channel: dict[str, Any]) -> str:
 
 
 def _episode(inst: Instance, sim: dict[str, Any], seed: int, plan: Any = None) -> Metrics:
-    from bench.simulate import simulate
+    from bench.compose import simulate
     from sim.config import SimConfig
 
     sim = dict(sim)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import re
 from pathlib import Path
 from typing import Annotated
 
@@ -11,8 +10,15 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from bench.channel_repro import Row, analytic_rows, montecarlo_row, plot_fig4
-from bench.cli_common import console, emit_json, one_line_errors
+from bench.cli.common import console, emit_json, one_line_errors, parse_int_list
+from bench.report.channel import (
+    Row,
+    analytic_rows,
+    montecarlo_row,
+    paper_fig4,
+    plot_fig4,
+    repro_markdown,
+)
 from instances.errors import InputError
 from sim.channel import ChannelConfig, generate_trace, p_success
 from sim.trace_io import load_trace_with_meta, save_trace
@@ -42,24 +48,6 @@ AccessOpt = Annotated[
     ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print the rows as one JSON list.")]
-
-
-def parse_int_list(text: str, flag: str, lo: int = 1) -> list[int]:
-    """``"5"``, ``"1:10"``, ``"10:100:10"``, ``"2,5,10"`` (mixable: ``"1:4,8"``) -> ints."""
-    out: list[int] = []
-    for part in (p.strip() for p in text.split(",")):
-        m = re.fullmatch(r"(\d+)(?::(\d+)(?::(\d+))?)?", part)
-        if not m:
-            raise InputError(f"expected K, A:B, A:B:STEP or K1,K2; got {text!r}", field=flag)
-        a = int(m.group(1))
-        b = int(m.group(2)) if m.group(2) else a
-        step = int(m.group(3)) if m.group(3) else 1
-        if step < 1 or b < a:
-            raise InputError(f"empty or backwards range {part!r}", field=flag)
-        out.extend(range(a, b + 1, step))
-    if min(out) < lo:
-        raise InputError(f"values must be >= {lo}, got {min(out)}", field=flag)
-    return list(dict.fromkeys(out))
 
 
 def _configs(
@@ -251,6 +239,25 @@ def inspect(
     for k, v in summary.items():
         t.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
     console.print(t)
+
+
+@channel_app.command()
+@one_line_errors
+def repro(
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Also draw the paper's Fig. 4 to this PNG.")
+    ] = None,
+    mc_slots: Annotated[
+        int, typer.Option("--mc-slots", help="Monte Carlo slots per point (>= 2).")
+    ] = 200_000,
+) -> None:
+    """The closed-form reproduction of the paper's channel claims (docs/results/channel.md)."""
+    if mc_slots < 2:
+        raise InputError(f"must be >= 2, got {mc_slots}", field="--mc-slots")
+    print(repro_markdown(mc_slots), end="")
+    if plot is not None:
+        paper_fig4(plot)
+        print(f"\nFig. 4 written to {plot}")
 
 
 def register(app: typer.Typer) -> None:

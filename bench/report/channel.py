@@ -1,10 +1,11 @@
 """Reproduction of the paper's Section 4 channel claims from the closed form (Fig. 4).
 
-``python -m bench.channel_repro [--plot docs/results/channel_fig4.png] [--mc-slots N]``
-prints the markdown tables of ``docs/results/channel.md``:
+``agvbench channel repro [--plot docs/results/channel_fig4.png] [--mc-slots N]`` prints the
+markdown tables of ``docs/results/channel.md``:
 
-1. for C = 60, D = 2, the first K at which single-link (S = 1) throughput exceeds S > 1
-   (the paper: K = 72), with the large-C approximation explaining the number;
+1. for C = 60, D = 2, the crossover (:func:`crossover_k`): the K from which single-link
+   (S = 1) throughput exceeds S > 1 (the paper: K = 72), with the large-C approximation
+   explaining the number;
 2. the throughput-optimal interval D for C = S = 1 as K varies (the paper: larger D helps at
    high load);
 3. a Monte Carlo check of the closed form around the crossover.
@@ -14,7 +15,6 @@ Also the helpers the ``agvbench channel`` CLI uses: grid rows and the Fig. 4 plo
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -66,17 +66,16 @@ def montecarlo_row(cfg: ChannelConfig, k: int, n_slots: int, seed: int) -> Row:
 # ---------------------------------------------------------------- crossover
 
 
-def crossover(cfg_single: ChannelConfig, cfg_multi: ChannelConfig, k_max: int = 2000) -> int | None:
-    """First K >= 2 at which ``cfg_single`` throughput strictly exceeds ``cfg_multi``'s."""
-    for k in range(2, k_max + 1):
-        if throughput(cfg_single, k) > throughput(cfg_multi, k):
-            return k
-    return None
-
-
-def stays_ahead(cfg_single: ChannelConfig, cfg_multi: ChannelConfig, k0: int, k1: int) -> bool:
-    """True iff single-link stays ahead from k0 to k1 (one crossing, not an oscillation)."""
-    return all(throughput(cfg_single, k) >= throughput(cfg_multi, k) for k in range(k0, k1 + 1))
+def crossover_k(single: ChannelConfig, multi: ChannelConfig, k_max: int = 1000) -> int | None:
+    """The crossover: smallest K >= 2 from which ``single``'s throughput strictly exceeds
+    ``multi``'s for every K up to ``k_max`` (None if it is not ahead at ``k_max``). A first
+    crossing followed by a fall back does not count: the one definition the channel tables
+    and the reproduction claim both use."""
+    ahead = [throughput(single, k) > throughput(multi, k) for k in range(2, k_max + 1)]
+    if not ahead[-1]:
+        return None
+    last_behind = max((i for i, a in enumerate(ahead) if not a), default=-1)
+    return last_behind + 3  # index i is K = i + 2; the first K after the last one behind
 
 
 def approx_p(select: int, load: float, sigma: float = 0.0) -> float:
@@ -105,14 +104,14 @@ def crossover_table(
 ) -> str:
     single = ChannelConfig(channels, 1, interval)
     lines = [
-        "| S | first K with eta(S=1) > eta(S) | approx 1 + C D G* | G* "
+        "| S | K from which eta(S=1) > eta(S) | approx 1 + C D G* | G* "
         "| eta(S=1) at K* | eta(S) at K* | paper |",
         "|---|---|---|---|---|---|---|",
     ]
     for s in selects:
         multi = ChannelConfig(channels, s, interval)
-        k = crossover(single, multi)
-        assert k is not None and stays_ahead(single, multi, k, 1000)
+        k = crossover_k(single, multi)
+        assert k is not None
         g = approx_crossover_load(s)
         lines.append(
             f"| {s} | {k} | {1 + channels * interval * g:.1f} | {g:.4f} | "
@@ -126,12 +125,12 @@ def crossover_sensitivity() -> str:
     """What it would take to see the S = 1 vs S = 2 crossover at K = 72."""
     lines = ["| setting | crossover K (S=1 vs S=2) |", "|---|---|"]
     for sigma in (0.0, 0.1, 0.2, 0.3, 0.35):
-        k = crossover(ChannelConfig(60, 1, 2, sigma), ChannelConfig(60, 2, 2, sigma))
+        k = crossover_k(ChannelConfig(60, 1, 2, sigma), ChannelConfig(60, 2, 2, sigma))
         lines.append(f"| C=60, D=2, sigma={sigma:g} | {k} |")
     for c in (72, 74):
-        k = crossover(ChannelConfig(c, 1, 2), ChannelConfig(c, 2, 2))
+        k = crossover_k(ChannelConfig(c, 1, 2), ChannelConfig(c, 2, 2))
         lines.append(f"| C={c}, D=2, sigma=0 | {k} |")
-    k = crossover(ChannelConfig(60, 1, 3), ChannelConfig(60, 2, 3))
+    k = crossover_k(ChannelConfig(60, 1, 3), ChannelConfig(60, 2, 3))
     lines.append(f"| C=60, D=3, sigma=0 | {k} |")
     return "\n".join(lines)
 
@@ -261,27 +260,17 @@ def paper_fig4(path: str | Path) -> None:
     plot_fig4(a, bc, path)
 
 
-def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--plot", help="also draw the paper's Fig. 4 to this PNG")
-    ap.add_argument("--mc-slots", type=int, default=200_000, help="Monte Carlo slots per point")
-    args = ap.parse_args(argv)
-    print("### Crossover: C = 60, D = 2, sigma = 0\n")
-    print(crossover_table())
-    print("\n### Throughput peaks, C = 60, D = 2\n")
-    print(peak_table())
-    print("\n### What would move the S=1 vs S=2 crossover to K = 72\n")
-    print(crossover_sensitivity())
-    print("\n### Throughput-optimal D for C = S = 1\n")
-    print(optimal_interval_table())
-    print("\n### Throughput vs D at K = 60, C = S = 1\n")
-    print(interval_sweep_table())
-    print(f"\n### Monte Carlo check (C = 60, D = 2, {args.mc_slots} slots, seed 0)\n")
-    print(montecarlo_table(args.mc_slots))
-    if args.plot:
-        paper_fig4(args.plot)
-        print(f"\nFig. 4 written to {args.plot}")
-
-
-if __name__ == "__main__":
-    main()
+def repro_markdown(mc_slots: int) -> str:
+    """All the tables of ``docs/results/channel.md`` (``agvbench channel repro``)."""
+    parts = [
+        ("Crossover: C = 60, D = 2, sigma = 0", crossover_table()),
+        ("Throughput peaks, C = 60, D = 2", peak_table()),
+        ("What would move the S=1 vs S=2 crossover to K = 72", crossover_sensitivity()),
+        ("Throughput-optimal D for C = S = 1", optimal_interval_table()),
+        ("Throughput vs D at K = 60, C = S = 1", interval_sweep_table()),
+        (
+            f"Monte Carlo check (C = 60, D = 2, {mc_slots} slots, seed 0)",
+            montecarlo_table(mc_slots),
+        ),
+    ]
+    return "\n\n".join(f"### {title}\n\n{table}" for title, table in parts) + "\n"

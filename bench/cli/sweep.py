@@ -10,15 +10,15 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from bench.cli_common import console, emit_json, fail
-from bench.store import DEFAULT_DB, DEFAULT_LEASE_S
+from bench.cli.common import console, emit_json, fail
+from bench.experiments.store import DEFAULT_DB, DEFAULT_LEASE_S
 
 DEFAULT_OUT = Path("results") / "report"
 
 
 def _list_sweeps(as_json: bool) -> None:
-    from bench.runner import unique
-    from bench.sweeps import SWEEPS, expand, get_sweep
+    from bench.experiments.runner import unique
+    from bench.experiments.sweeps import SWEEPS, expand, get_sweep
 
     rows = []
     for name, (desc, _) in SWEEPS.items():
@@ -113,9 +113,9 @@ def register(app: typer.Typer) -> None:
         if not 0 < lease < float("inf"):
             fail(f"--lease: must be a positive finite number of seconds, got {lease}")
         from bench.report import write_report
-        from bench.runner import run_sweep
-        from bench.store import Store
-        from bench.sweeps import get_sweep
+        from bench.experiments.runner import run_sweep
+        from bench.experiments.store import Store
+        from bench.experiments.sweeps import get_sweep
 
         spec = get_sweep(name, quick=quick, mrta=mrta)  # bad input: InputError -> one line
         with Store(db) as store:
@@ -161,7 +161,7 @@ def register(app: typer.Typer) -> None:
         if not db.is_file():
             fail(f"--db: {db}: no such results file")
         from bench.report import write_report
-        from bench.store import Store
+        from bench.experiments.store import Store
 
         with Store(db) as store:
             files = write_report(store, out, reproduction=reproduction)

@@ -1,13 +1,15 @@
 """``agvbench demo``: the main job on a small default, in about a minute on 2 cores.
 
 Step 1 (:func:`solve_summary`): a paper instance solved by greedy and SA/LNS, each plan checked
-by the independent validator. Step 2 (:func:`bench.demo_real.run_demo`): the quick ``gap``
+by the independent validator. Step 2 (:func:`run_demo`): the quick ``gap``
 sweep (CP-SAT and MILP optima against the heuristics and the simulated schemes) and the quick
 ``fig5`` sweep, printed as tables, with the PNG figures written and their paths printed.
 """
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
@@ -15,13 +17,16 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from bench.cli_common import console as default_console
-from bench.cli_common import emit_json, one_line_errors
+from bench.cli.common import console as default_console
+from bench.cli.common import emit_json, one_line_errors
 from heuristics.sa import SAParams, solve_sa
 from instances.generate import config_for, generate
 from instances.greedy import solve_greedy
 from instances.model import Instance
 from instances.result import Result
+
+DEMO_DB = Path("results") / "demo.sqlite"
+DEMO_OUT = Path("results") / "demo"
 
 
 def _row(res: Result, inst: Instance) -> dict[str, Any]:
@@ -76,6 +81,38 @@ def summary_table(rows: list[dict[str, Any]], title: str) -> Table:
     return table
 
 
+def run_demo(db: Path = DEMO_DB, out: Path = DEMO_OUT, workers: int | None = None) -> None:
+    """Run the quick ``gap`` and ``fig5`` sweeps, print their tables and the PNG paths."""
+    from bench.experiments.runner import run_sweep
+    from bench.experiments.store import Store
+    from bench.experiments.sweeps import get_sweep
+    from bench.report import write_report
+    from bench.report.aggregate import sweep_data
+    from bench.report.console import fig5_table, gap_tables
+
+    console = Console()
+    n = workers or os.cpu_count() or 1
+    with Store(db) as store:
+        summaries: dict[str, Any] = {}
+        for name in ("gap", "fig5"):
+            console.print(f"[bold]{name}[/] (quick) on {n} worker(s) ...")
+            summaries[name] = run_sweep(get_sweep(name, quick=True), store, workers=n)
+        files = write_report(store, out, sweeps=["gap", "fig5"])
+        for name, make in (("gap", gap_tables), ("fig5", lambda t: [fig5_table(t)])):
+            data = sweep_data(store, name)
+            if data is not None and len(data.table):
+                for table in make(data.table):
+                    console.print(table)
+            s = summaries[name]
+            console.print(
+                f"{name}: {s.done}/{s.planned} runs done ({s.new} new, {s.failed} "
+                f"failed) in {s.elapsed_s:.1f} s"
+            )
+    for p in files.png:
+        console.print(f"figure: {p}")
+    console.print(f"tables: {', '.join(str(p) for p in files.markdown)}; results store: {db}")
+
+
 def demo_cmd(
     agents: Annotated[int, typer.Option(help="Fleet size K of the paper instance.")] = 10,
     seed: Annotated[int, typer.Option(help="Generator and solver seed.")] = 0,
@@ -91,19 +128,17 @@ def demo_cmd(
     ] = False,
 ) -> None:
     """Solve a paper instance (greedy, SA), then run the quick gap and fig5 sweeps."""
-    from bench.cli_instances import build_config
+    from bench.cli.instances import build_config
 
     build_config("paper", {"agents": agents, "seed": seed})  # flag errors name the flag
     if not time_limit > 0:
-        from bench.cli_common import fail
+        from bench.cli.common import fail
 
         fail(f"--time-limit: must be > 0, got {time_limit}")
     rows = solve_summary(agents=agents, seed=seed, time_limit=time_limit, quiet=as_json)
     if as_json:
         emit_json(rows)
     elif sweeps:
-        from bench.demo_real import run_demo
-
         run_demo(workers=workers)
 
 

@@ -10,8 +10,8 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from bench.cli_common import console, emit_json, fail, one_line_errors
-from bench.cli_instances import say
+from bench.cli.common import console, emit_json, fail, one_line_errors
+from bench.cli.instances import say
 from instances.errors import InputError
 from instances.evaluate import evaluate
 from instances.io import load_instance, load_plan, save_plan

@@ -1,0 +1,145 @@
+"""``agvbench table exact | sa | schemes | sim-gap``: stand-alone markdown tables (the
+documents in docs/results/ quote them), computed directly rather than through the store."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from bench.cli.common import one_line_errors, parse_int_list
+from instances.errors import InputError
+
+table_app = typer.Typer(
+    name="table",
+    help="Markdown tables: exact models, SA/LNS quality, schemes side by side.",
+    no_args_is_help=True,
+)
+
+OutputOpt = Annotated[
+    Path | None, typer.Option("-o", "--output", help="Also write the table to this file.")
+]
+
+
+def _write(text: str, output: Path | None) -> None:
+    sys.stdout.write(text if text.endswith("\n") else text + "\n")
+    if output is not None:
+        output.write_text(text if text.endswith("\n") else text + "\n")
+
+
+def _ints(text: str, flag: str, lo: int = 1) -> list[int]:
+    return parse_int_list(text, flag, lo) if text else []
+
+
+@table_app.command()
+@one_line_errors
+def exact(
+    set_dir: Annotated[Path | None, typer.Option(help="Folder of instance files.")] = None,
+    threads: Annotated[int, typer.Option(min=1, help="Solver threads.")] = 1,
+    cpsat_limit: Annotated[float, typer.Option(help="CP-SAT time limit (s).")] = 10.0,
+    milp_limit: Annotated[float, typer.Option(help="MILP time limit (s).")] = 60.0,
+    lines: Annotated[
+        str, typer.Option(help="Generate the small preset with these line counts, e.g. 8,10.")
+    ] = "",
+    agents: Annotated[str, typer.Option(help="K values of generated instances.")] = "2,3,4",
+    seeds: Annotated[str, typer.Option(help="Seeds of generated instances.")] = "0,1",
+    output: OutputOpt = None,
+) -> None:
+    """CP-SAT and MILP side by side: status, makespan, bound and time per instance."""
+    from bench.report.exact import SMALL, exact_table, instances_of
+
+    folder = set_dir or SMALL
+    if not lines and not folder.is_dir():
+        raise InputError(f"{folder}: no such folder", field="--set-dir")
+    insts = instances_of(
+        folder,
+        _ints(lines, "--lines"),
+        _ints(agents, "--agents"),
+        _ints(seeds, "--seeds", lo=0),
+    )
+    echo = lambda row: print(row, file=sys.stderr, flush=True)  # noqa: E731
+    _write(exact_table(insts, threads, cpsat_limit, milp_limit, echo=echo), output)
+
+
+@table_app.command()
+@one_line_errors
+def sa(
+    set_dir: Annotated[Path | None, typer.Option(help="Folder of the small set.")] = None,
+    extra_seeds: Annotated[
+        str, typer.Option(help="Generated small instances, seeds (e.g. 2:5; '' for none).")
+    ] = "2:5",
+    sa_seeds: Annotated[int, typer.Option(min=1, help="SA runs per space and instance.")] = 5,
+    first_seed: Annotated[int, typer.Option(min=0, help="SA seeds are first..first+n-1.")] = 0,
+    alpha: Annotated[
+        float, typer.Option(help="Cooling factor of the small-instance runs.")
+    ] = 0.995,
+    cpsat_limit: Annotated[float, typer.Option(help="CP-SAT time limit (s).")] = 30.0,
+    paper_seeds: Annotated[str, typer.Option(help="Paper preset seeds ('' for none).")] = "0:2",
+    paper_agents: Annotated[int, typer.Option(min=1, help="K of the paper rows.")] = 60,
+    output: OutputOpt = None,
+) -> None:
+    """SA/LNS gap to the CP-SAT optimum on small instances, and SA vs greedy on the paper
+    preset."""
+    from bench.report.sa import SMALL, sa_tables
+
+    text = sa_tables(
+        set_dir or SMALL,
+        _ints(extra_seeds, "--extra-seeds", lo=0),
+        sa_seeds,
+        first_seed,
+        alpha,
+        cpsat_limit,
+        _ints(paper_seeds, "--paper-seeds", lo=0),
+        paper_agents,
+    )
+    _write(text, output)
+
+
+@table_app.command()
+@one_line_errors
+def schemes(
+    agents: Annotated[str, typer.Option(help="Fleet sizes K.")] = "10,20,30,40",
+    seeds: Annotated[str, typer.Option(help="Seeds.")] = "0,1,2",
+    variants: Annotated[
+        str, typer.Option(help="Scheme variants: uncontrolled, local, comm, comm-s0.1, comm-s0.3.")
+    ] = "uncontrolled,local,comm",
+    mrta: Annotated[str, typer.Option(help="Task assignment: greedy or sa.")] = "greedy",
+    output: OutputOpt = None,
+) -> None:
+    """Paper-preset episodes: one JSON line per episode on stderr, then mean makespan per K
+    and variant."""
+    from bench.report.schemes import SCHEME_VARIANTS, compare, schemes_markdown
+
+    names = [v.strip() for v in variants.split(",") if v.strip()]
+    for v in names:
+        if v not in SCHEME_VARIANTS:
+            known = ", ".join(SCHEME_VARIANTS)
+            raise InputError(f"unknown variant {v!r} (known: {known})", field="--variants")
+    if mrta not in ("greedy", "sa"):
+        raise InputError(f"unknown MRTA {mrta!r} (greedy or sa)", field="--mrta")
+    ks = _ints(agents, "--agents")
+    rows = compare(ks, _ints(seeds, "--seeds", lo=0), names, mrta)
+    for r in rows:
+        print(json.dumps(r), file=sys.stderr, flush=True)
+    _write(schemes_markdown(rows, ks, names), output)
+
+
+@table_app.command("sim-gap")
+@one_line_errors
+def sim_gap(
+    seeds: Annotated[str, typer.Option(help="Small-preset seeds.")] = "0,1,2",
+    output: OutputOpt = None,
+) -> None:
+    """Small preset (K=2): CP-SAT optimum, greedy estimate and simulated makespans (online
+    greedy, and the optimal plan replayed) under each scheme."""
+    from bench.report.schemes import gap_rows, rows_markdown
+
+    _write(rows_markdown(gap_rows(_ints(seeds, "--seeds", lo=0))), output)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``agvbench table ...``."""
+    app.add_typer(table_app, name="table")

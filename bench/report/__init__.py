@@ -1,0 +1,82 @@
+"""Reports from the results store: per sweep a CSV, a markdown table and a PNG figure, plus the
+reproduction section (the paper's claims beside our numbers).
+
+Parts: :mod:`~bench.report.aggregate` (mean and 95% CI per grid point),
+:mod:`~bench.report.tables` (markdown), :mod:`~bench.report.figures` (PNG),
+:mod:`~bench.report.claims` with the paper's numbers in :mod:`~bench.report.paper`; and the
+stand-alone tables of ``agvbench table`` (:mod:`~bench.report.exact`, :mod:`~bench.report.sa`,
+:mod:`~bench.report.schemes`) and ``agvbench channel repro`` (:mod:`~bench.report.channel`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from bench.experiments.store import Store
+from bench.experiments.sweeps import SWEEPS
+from bench.report.aggregate import SweepData, sweep_data
+from bench.report.claims import reproduction_markdown
+from bench.report.figures import draw
+from bench.report.tables import markdown
+
+
+@dataclass
+class ReportFiles:
+    """Paths written by :func:`write_report`."""
+
+    csv: list[Path]
+    markdown: list[Path]
+    png: list[Path]
+    reproduction: Path | None
+
+
+def write_report(
+    store: Store, out: Path, reproduction: Path | None = None, sweeps: list[str] | None = None
+) -> ReportFiles:
+    """Write every stored sweep's CSV, markdown and PNG into ``out``, and the reproduction
+    section into ``out/reproduction.md`` (and ``reproduction`` if given)."""
+    out.mkdir(parents=True, exist_ok=True)
+    files = ReportFiles([], [], [], None)
+    datas: dict[str, SweepData] = {}
+    names = sweeps or [n for n in SWEEPS if store.latest_variant(n) is not None]
+    for name in names:
+        data = sweep_data(store, name)
+        if data is None or not len(data.runs):
+            continue
+        datas[name] = data
+        csv = out / f"{name}.csv"
+        data.table.to_csv(csv, index=False)
+        data.runs.to_csv(out / f"{name}_runs.csv", index=False)
+        md = out / f"{name}.md"
+        md.write_text(markdown(data))
+        files.csv.append(csv)
+        files.markdown.append(md)
+        png = draw(data, out / f"{name}.png")
+        if png is not None:
+            files.png.append(png)
+    text = reproduction_markdown(datas)
+    target = out / "reproduction.md"
+    target.write_text(text)
+    if reproduction is not None:
+        splice_section(reproduction, text)
+    files.reproduction = target
+    return files
+
+
+SECTION_BEGIN = "<!-- reproduction:begin (written by agvbench report; do not edit) -->"
+SECTION_END = "<!-- reproduction:end -->"
+
+
+def splice_section(path: Path, text: str) -> None:
+    """Write ``text`` between the reproduction markers of ``path`` (the rest of the file is
+    kept, e.g. docs/benchmarks.md's protocol), or as the whole file if it has no markers."""
+    old = path.read_text() if path.exists() else ""
+    if SECTION_BEGIN in old and SECTION_END in old:
+        head, rest = old.split(SECTION_BEGIN, 1)
+        tail = rest.split(SECTION_END, 1)[1]
+        text = f"{head}{SECTION_BEGIN}\n{text.rstrip()}\n{SECTION_END}{tail}"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)

@@ -1,0 +1,183 @@
+"""Markdown tables of the report: the per-sweep table, the figure-shaped pivots and the gap
+table. Cells are ``mean ± 95% CI`` (see :mod:`bench.report.aggregate`)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import pandas as pd
+
+from bench.report.aggregate import SweepData, select, values
+
+
+def md_table(head: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """A GitHub markdown table (``DataFrame.to_markdown``); cells are written as given."""
+    frame = pd.DataFrame([[str(c) for c in r] for r in rows], columns=list(head))
+    return str(frame.to_markdown(index=False, disable_numparse=True))
+
+
+def cell(v: Any) -> str:
+    """A point label as text: floats in ``%g``, NaN as a dash."""
+    if isinstance(v, float):
+        return "-" if math.isnan(v) else f"{v:g}"
+    return str(v)
+
+
+def fmt(mean: float, ci: float, n: int) -> str:
+    """``mean ± ci`` with digits by magnitude; a dash without values."""
+    if n == 0 or (isinstance(mean, float) and math.isnan(mean)):
+        return "-"
+    if float(mean).is_integer() and ci == 0:
+        return f"{mean:.0f}"
+    digits = 0 if abs(mean) >= 100 else 2 if abs(mean) >= 1 else 4
+    text = f"{mean:.{digits}f}"
+    return f"{text} ± {ci:.{digits}f}" if n > 1 and ci > 0 else text
+
+
+def markdown(data: SweepData) -> str:
+    """The sweep's table: one row per point, ``mean ± ci95`` per metric, and n."""
+    t, keys = data.table, data.keys
+    metrics = [m for m in data.sweep.metrics if f"{m}_n" in t and t[f"{m}_n"].sum() > 0]
+    head = [*keys, *metrics, "n"]
+    rows = []
+    for _, r in t.iterrows():
+        n = max(int(r[f"{m}_n"]) for m in metrics) if metrics else 0
+        cells = [cell(r[k]) for k in keys] + [
+            fmt(r[f"{m}_mean"], r[f"{m}_ci95"], int(r[f"{m}_n"])) for m in metrics
+        ]
+        rows.append([*cells, str(n)])
+    lines = [
+        f"### {data.sweep.title} ({data.sweep.variant})",
+        "",
+        f"{status_line(data)}. Cells: mean ± 95% CI half-width over seeds.",
+        "",
+        md_table(head, rows),
+    ]
+    pivot = pivot_markdown(data) or gap_markdown(data)
+    return "\n".join(lines) + "\n" + (f"\n{pivot}" if pivot else "")
+
+
+def status_line(data: SweepData) -> str:
+    """How many runs are done/failed/planned, their run time and code versions."""
+    r = data.runs
+    done = int((r["status"] == "done").sum()) if len(r) else 0
+    failed = int((r["status"] == "failed").sum()) if len(r) else 0
+    total = float(r["duration_s"].sum()) if len(r) else 0.0
+    versions = sorted(set(r["version"].dropna())) if "version" in r else []
+    return (
+        f"{done} runs done, {failed} failed, of {data.planned} planned; "
+        f"{total:.0f} s of run time in all; code version {', '.join(versions) or '?'}"
+    )
+
+
+_PIVOTS: dict[str, tuple[str, str]] = {  # figure -> (row column, column column) of makespan
+    "fig5": ("K", "scheme"),
+    "fig6": ("D", "scheme"),
+    "fig7": ("S", "K"),
+    "fig8": ("C", "K"),
+}
+
+
+def pivot_markdown(data: SweepData, metric: str = "makespan") -> str:
+    """Mean ``metric`` (± 95% CI) laid out like the figure: rows x columns; '' if n/a."""
+    if data.sweep.figure not in _PIVOTS or not len(data.table):
+        return ""
+    rcol, ccol = _PIVOTS[data.sweep.figure]
+    t = data.table
+    if rcol not in t or ccol not in t or f"{metric}_mean" not in t:
+        return ""
+    t = t[t[rcol].notna()]  # fig6's references have no D: shown below the table
+    rows, cols = values(t, rcol), values(t, ccol)
+    if data.sweep.figure == "fig5":
+        from bench.experiments.sweeps import SCHEMES
+
+        cols = [c for c in SCHEMES if c in cols] + [c for c in cols if c not in SCHEMES]
+    body = []
+    for r in rows:
+        cells = []
+        for c in cols:
+            sel = select(t, **{rcol: r, ccol: c})
+            cells.append(_fmt_first(sel, metric) if len(sel) else "-")
+        body.append([cell(r), *cells])
+    lines = [
+        f"{metric} (mean ± 95% CI over seeds), {rcol} down, {ccol} across:",
+        "",
+        md_table([f"{rcol} \\ {ccol}", *map(cell, cols)], body),
+    ]
+    if data.sweep.figure == "fig6":  # the D-independent references
+        for ref in ("local", "comm ideal"):
+            sel = select(data.table, scheme=ref)
+            if len(sel):
+                v = _fmt_first(sel, metric)
+                lines.append(f"\nReference without a channel: {ref} = {v}.")
+    return "\n".join(lines) + "\n"
+
+
+def _fmt_first(sel: pd.DataFrame, metric: str) -> str:
+    """``fmt`` of the first selected row's ``metric``."""
+    r = sel.iloc[0]
+    return fmt(r[f"{metric}_mean"], r[f"{metric}_ci95"], int(r[f"{metric}_n"]))
+
+
+_GAP_COLS: tuple[tuple[str, str, str], ...] = (  # header, metric, kind (n: number, p: percent)
+    ("K", "n_agents", "n"),
+    ("tasks", "n_tasks", "n"),
+    ("W* CP-SAT", "cpsat_makespan", "n"),
+    ("CP-SAT s", "cpsat_time_s", "n"),
+    ("W* MILP", "milp_makespan", "n"),
+    ("MILP s", "milp_time_s", "n"),
+    ("greedy gap", "greedy_gap", "p"),
+    ("SA/LNS gap", "sa_gap", "p"),
+    ("sim uncontrolled", "sim_uncontrolled_makespan", "n"),
+    ("sim local", "sim_local_makespan", "n"),
+    ("sim comm", "sim_comm_makespan", "n"),
+    ("sim comm, exact plan", "sim_comm_exact_makespan", "n"),
+)
+
+
+_VALID = ("cpsat_valid", "milp_valid", "greedy_valid", "sa_valid")
+
+
+def gap_markdown(data: SweepData) -> str:
+    """The gap table: optimum and solve times, estimated gaps (W - W*) / W* in %, then the
+    simulated makespans; means ± 95% CI over the heuristic seeds. Summary line at the end."""
+    t = data.table
+    if data.sweep.figure != "gap" or not len(t):
+        return ""
+    rows = []
+    for _, r in t.iterrows():
+        cells = [str(r["instance"]).removeprefix("small-")]
+        for _, m, kind in _GAP_COLS:
+            mean, ci, n = r.get(f"{m}_mean"), r.get(f"{m}_ci95", 0.0), int(r.get(f"{m}_n", 0))
+            if kind == "p" and n:
+                cells.append(f"{100 * mean:.1f}%" + (f" ± {100 * ci:.1f}" if ci >= 5e-4 else ""))
+            else:
+                cells.append(fmt(mean, ci, n))
+        rows.append(cells)
+    lines = [md_table(["instance", *(h for h, _, _ in _GAP_COLS)], rows)]
+    summary = []
+    checked = [(m, t[f"{m}_mean"], t[f"{m}_n"]) for m in _VALID if f"{m}_mean" in t]
+    n_plans = sum(int((mean * n).sum()) for _, mean, n in checked if n.sum() > 0)
+    n_all = sum(int(n.sum()) for _, _, n in checked)
+    if n_all:
+        summary.append(
+            f"{n_plans} of {n_all} plans (CP-SAT, MILP, greedy, SA/LNS) pass the "
+            "independent validator"
+        )
+    for label, m in (("greedy", "greedy_gap"), ("SA/LNS", "sa_gap")):
+        if f"{m}_mean" in t and t[f"{m}_n"].sum() > 0:
+            v = t[f"{m}_mean"].dropna()
+            summary.append(f"{label} gap median {100 * v.median():.1f}%, max {100 * v.max():.1f}%")
+    opt = t.get("cpsat_makespan_mean")
+    for label, m in (
+        ("uncontrolled", "sim_uncontrolled_makespan"),
+        ("local", "sim_local_makespan"),
+        ("comm", "sim_comm_makespan"),
+        ("comm with the exact plan", "sim_comm_exact_makespan"),
+    ):
+        if opt is not None and f"{m}_mean" in t and t[f"{m}_n"].sum() > 0:
+            ratio = (t[f"{m}_mean"] / opt).dropna()
+            summary.append(f"simulated {label} / W* mean {ratio.mean():.2f}")
+    return "\n".join(lines) + "\n\n" + "; ".join(summary) + ".\n"

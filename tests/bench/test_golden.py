@@ -1,0 +1,49 @@
+"""Results are unchanged by refactoring: a subset of the quick sweeps' runs (every run kind
+but the time-limited MILP), recomputed and compared with metrics captured before bench/ was
+split by role (tests/bench/golden_quick_sweeps.json). Timings (``*_s``) are left out.
+
+A change that is meant to alter results regenerates the file and says so in its commit:
+``AGVBENCH_GOLDEN=write .venv/bin/python -m pytest tests/bench/test_golden.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from bench.experiments.runs import run
+from bench.experiments.sweeps import RunSpec, expand, get_sweep
+
+GOLDEN = Path(__file__).with_name("golden_quick_sweeps.json")
+
+
+def _planned(golden: list[dict[str, Any]]) -> dict[str, RunSpec]:
+    """The quick sweeps' runs the golden file holds, by key (planning must still yield them)."""
+    want = {g["key"] for g in golden}
+    specs: dict[str, RunSpec] = {}
+    for name in sorted({g["sweep"] for g in golden}):
+        specs.update({s.key: s for s in expand(get_sweep(name, quick=True)) if s.key in want})
+    return specs
+
+
+def _metrics(spec: RunSpec) -> dict[str, Any]:
+    m = run(spec.kind, spec.config, spec.seed)
+    return {k: v for k, v in sorted(m.items()) if not k.endswith("_s")}
+
+
+def test_quick_sweep_metrics_match_the_golden_values() -> None:
+    golden = json.loads(GOLDEN.read_text())
+    specs = _planned(golden)
+    assert set(specs) == {g["key"] for g in golden}, "a sweep now plans different runs"
+    if os.environ.get("AGVBENCH_GOLDEN") == "write":
+        for g in golden:
+            g["metrics"] = _metrics(specs[g["key"]])
+        GOLDEN.write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
+        pytest.skip("golden values rewritten")
+    for g in golden:
+        got = _metrics(specs[g["key"]])
+        assert got == g["metrics"], (g["sweep"], g["point"], g["seed"])
