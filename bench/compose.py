@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import time
 
-
 from instances.errors import InputError
 from instances.model import Instance
 from instances.plan import Plan

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib
-import sys
 
 import typer
 
@@ -44,7 +43,3 @@ for _name in COMMAND_MODULES:
 def main(argv: list[str] | None = None) -> int:
     """Entry point: bad input becomes one line on stderr and exit code 2, never a traceback."""
     return run_guarded(lambda: app(args=argv, standalone_mode=False))
-
-
-if __name__ == "__main__":
-    sys.exit(main())

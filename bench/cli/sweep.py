@@ -112,10 +112,10 @@ def register(app: typer.Typer) -> None:
             fail("--workers: must be >= 0")
         if not 0 < lease < float("inf"):
             fail(f"--lease: must be a positive finite number of seconds, got {lease}")
-        from bench.report import write_report
         from bench.experiments.runner import run_sweep
         from bench.experiments.store import Store
         from bench.experiments.sweeps import get_sweep
+        from bench.report import write_report
 
         spec = get_sweep(name, quick=quick, mrta=mrta)  # bad input: InputError -> one line
         with Store(db) as store:
@@ -160,8 +160,8 @@ def register(app: typer.Typer) -> None:
         reproduction section from the results store."""
         if not db.is_file():
             fail(f"--db: {db}: no such results file")
-        from bench.report import write_report
         from bench.experiments.store import Store
+        from bench.report import write_report
 
         with Store(db) as store:
             files = write_report(store, out, reproduction=reproduction)

@@ -166,7 +166,7 @@ def test_a_failure_is_not_retried_by_a_concurrent_sweep(tmp_path: Path) -> None:
 
 
 def test_lease_renews_and_releases(tmp_path: Path) -> None:
-    from bench.store import Lease
+    from bench.experiments.store import Lease
 
     with Store(tmp_path / "l.sqlite") as st, Lease(st.path, lease_s=0.3) as lease:
         st.claim(["k"], lease.owner, lease.lease_s, 0.0)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from bench.cli import main
-from bench.simulate import simulate
+from bench.compose import simulate
 from instances.errors import InputError
 from instances.generate import config_for, generate
 from instances.streams import Domain, stream
