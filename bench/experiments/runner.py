@@ -1,12 +1,12 @@
 """Execute planned runs on a local process pool or a Dask cluster, recording each in the store.
 
 The parent process is the only writer: workers compute and send back an
-:class:`~bench.experiments.store.Outcome`; the parent commits it at once. Runs already ``done`` in the
+:class:`Outcome`; the parent commits it at once. Runs already ``done`` in the
 store are skipped, so a sweep interrupted at any point (even ``kill -9``) resumes where it
 stopped; a failed run is retried on the next invocation. A run that raises is caught in the
 worker and recorded ``failed`` with its traceback; the sweep goes on.
 
-Each run is claimed in the store (a lease, see :class:`~bench.experiments.store.Lease`) just before it is
+Each run is claimed in the store (a lease, see :class:`Lease`) just before it is
 submitted, and only a bounded window of runs is in flight, so several sweeps on one store (or
 a local pool beside a Dask cluster) share the work, each key runs once, and memory does not
 grow with the number of runs.
