@@ -139,7 +139,7 @@ def run_sweep(
     planned = expand(sweep)
     stale = store.register(sweep.name, sweep.variant, [(s.key, s.point) for s in planned])
     if stale:
-        from bench.store import SEMANTICS_VERSION
+        from bench.experiments.store import SEMANTICS_VERSION
 
         print(
             f"note: {sweep.name}/{sweep.variant}: {stale} stored runs were made by an earlier "

@@ -21,12 +21,19 @@ from bench.experiments.sweeps import RunSpec, expand, get_sweep
 GOLDEN = Path(__file__).with_name("golden_quick_sweeps.json")
 
 
+def _ident(sweep: str, point: dict[str, Any], seed: int) -> str:
+    return json.dumps([sweep, point, seed], sort_keys=True)
+
+
 def _planned(golden: list[dict[str, Any]]) -> dict[str, RunSpec]:
-    """The quick sweeps' runs the golden file holds, by key (planning must still yield them)."""
-    want = {g["key"] for g in golden}
+    """The quick sweeps' runs the golden file holds, by (sweep, point, seed): planning must
+    still yield them (run keys are not compared: they carry the store's semantics version)."""
+    want = {_ident(g["sweep"], g["point"], g["seed"]) for g in golden}
     specs: dict[str, RunSpec] = {}
     for name in sorted({g["sweep"] for g in golden}):
-        specs.update({s.key: s for s in expand(get_sweep(name, quick=True)) if s.key in want})
+        for s in expand(get_sweep(name, quick=True)):
+            if _ident(name, s.point, s.seed) in want:
+                specs[_ident(name, s.point, s.seed)] = s
     return specs
 
 
@@ -38,12 +45,13 @@ def _metrics(spec: RunSpec) -> dict[str, Any]:
 def test_quick_sweep_metrics_match_the_golden_values() -> None:
     golden = json.loads(GOLDEN.read_text())
     specs = _planned(golden)
-    assert set(specs) == {g["key"] for g in golden}, "a sweep now plans different runs"
+    idents = [_ident(g["sweep"], g["point"], g["seed"]) for g in golden]
+    assert set(specs) == set(idents), "a sweep no longer plans these runs"
     if os.environ.get("AGVBENCH_GOLDEN") == "write":
-        for g in golden:
-            g["metrics"] = _metrics(specs[g["key"]])
+        for g, i in zip(golden, idents, strict=True):
+            g["metrics"] = _metrics(specs[i])
         GOLDEN.write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
         pytest.skip("golden values rewritten")
-    for g in golden:
-        got = _metrics(specs[g["key"]])
+    for g, i in zip(golden, idents, strict=True):
+        got = _metrics(specs[i])
         assert got == g["metrics"], (g["sweep"], g["point"], g["seed"])

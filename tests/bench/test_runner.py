@@ -194,14 +194,18 @@ def test_semantics_version_change_reruns_and_says_so(
 ) -> None:
     """A result knows its code: after SEMANTICS_VERSION changes, a resumed sweep plans new
     keys, reruns every run and says how many stored runs it does not reuse."""
-    import bench.store
+    import bench.experiments.store
 
     with Store(tmp_path / "v.sqlite") as st:
         first = run_sweep(_sweep(), st, workers=1, progress=False)
         assert first.new == 13
         again = run_sweep(_sweep(), st, workers=1, progress=False)
         assert again.new == 0 and "not reused" not in capsys.readouterr().err
-        monkeypatch.setattr(bench.store, "SEMANTICS_VERSION", bench.store.SEMANTICS_VERSION + 1)
+        monkeypatch.setattr(
+            bench.experiments.store,
+            "SEMANTICS_VERSION",
+            bench.experiments.store.SEMANTICS_VERSION + 1,
+        )
         bumped = run_sweep(_sweep(), st, workers=1, progress=False)
         assert bumped.new == 13
         assert "13 stored runs" in capsys.readouterr().err
