@@ -23,10 +23,15 @@ from instances.io import dumps, instance_to_json, read_json, write_atomic
 
 SETS_DIR = Path(__file__).parent / "sets"
 MANIFEST = "manifest.json"
+REFERENCES = "references.json"  # written by ``agvbench references`` (bench/references.py)
+PLAN_SUFFIX = ".plan.json"  # the reference plans beside it
 BUILD_COMMAND = "python -m instances.build_sets --set {name}"
 PAPER_AGENTS = (2, 5, 10, 20, 30, 40, 50, 60, 80, 100)
 SMALL_AGENTS = (2, 3, 4)
 SMALL_TASKS = (4, 8, 12)  # 2 tasks per line -> 2, 4, 6 lines
+MEDIUM_AGENTS = (2, 3, 4, 6)
+MEDIUM_TASKS = (16, 24, 32, 40, 60)  # small preset, 2 tasks per line -> 8..30 lines
+MEDIUM_SEEDS = (0, 1)
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,19 @@ def small_entries() -> list[Entry]:
     ]
 
 
+def medium_entries() -> list[Entry]:
+    return [
+        Entry(
+            f"medium-s{s}-k{k}-m{m}.json",
+            "small",
+            {"agents": k, "lines": m // 2, "tasks_per_line": 2, "seed": s},
+        )
+        for s in MEDIUM_SEEDS
+        for k in MEDIUM_AGENTS
+        for m in MEDIUM_TASKS
+    ]
+
+
 def paper_entries() -> list[Entry]:
     return [
         Entry(f"paper-s{s}-k{k}.json", "paper", {"agents": k, "seed": s})
@@ -64,13 +82,24 @@ def paper_entries() -> list[Entry]:
     ]
 
 
-SETS = {"small": small_entries, "paper": paper_entries}
+SETS = {"small": small_entries, "medium": medium_entries, "paper": paper_entries}
 DESCRIPTIONS = {
     "small": "For exact solving: small preset (7x5 floor, 2 tasks per line, 1 batch), "
     "seeds {0,1} x K {2,3,4} x tasks {4,8,12}.",
+    "medium": "The exact frontier: small preset floor (7x5, 2 tasks per line, 1 batch) with "
+    "more lines, seeds {0,1} x K {2,3,4,6} x tasks {16,24,32,40,60}.",
     "paper": "Paper preset (DESIGN section 9: 10x10, 60 lines x 4 tasks, 4 batches), "
     "K {2,5,10,20,30,40,50,60,80,100} x seeds 0..4.",
 }
+
+
+def instance_files(folder: Path) -> list[Path]:
+    """The instance files in a set folder (not its manifest, reference file or plans)."""
+    return sorted(
+        p
+        for p in folder.glob("*.json")
+        if p.name not in (MANIFEST, REFERENCES) and not p.name.endswith(PLAN_SUFFIX)
+    )
 
 
 def render(entry: Entry) -> str:

@@ -556,8 +556,8 @@ def too_large_result(
         None,
         None,
         {"build": "skipped", "n_arcs": p.n_arcs, "predicted_build_s": round(predicted, 2)},
-        f"model too large for the time limit ({p.n_arcs} arcs"
-        + (f", about {predicted:.0f} s {what})" if p.arcs_listed else " and counting)"),
+        f"model too large for the time limit ({p.n_arcs} arcs or more"
+        + (f", about {predicted:.0f} s {what})" if p.arcs_listed else ")"),
     )
 
 

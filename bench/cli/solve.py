@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import typer
@@ -34,6 +34,7 @@ class SolveOptions:
     t0: float | None = None
     t_end: float | None = None
     iterations: int | None = None
+    sa_start: bool = True
 
     def sa_fields(self) -> dict[str, Any]:
         vals = {
@@ -96,12 +97,8 @@ def _as_flag(e: InputError) -> InputError:
 
 def _run_exact(inst: Instance, method: str, opts: SolveOptions) -> Result:
     try:
+        from bench.hybrid import solve_exact
         from models.params import ExactParams
-
-        if method == "cpsat":
-            from models.cpsat import solve_cpsat as solve
-        else:
-            from models.milp import solve_milp as solve
     except ImportError as e:
         fail(f"method {method} is not available: {e}")
     warm = load_plan(opts.warm_start, inst) if opts.warm_start is not None else None
@@ -116,7 +113,8 @@ def _run_exact(inst: Instance, method: str, opts: SolveOptions) -> Result:
         raise _as_flag(e) from None
     except (TypeError, ValueError) as e:
         fail(f"{method} parameters: {e}")
-    return solve(inst, params)
+    exact: Literal["cpsat", "milp"] = "cpsat" if method == "cpsat" else "milp"
+    return solve_exact(inst, exact, params, start_with_sa=opts.sa_start, seed=opts.seed)
 
 
 def _run_sa(inst: Instance, opts: SolveOptions) -> Result:
@@ -179,6 +177,13 @@ def solve_cmd(
         Path | None, typer.Option(help="Plan file to start from (cpsat, milp).")
     ] = None,
     log: Annotated[bool, typer.Option(help="Show the solver's own log.")] = False,
+    sa_start: Annotated[
+        bool,
+        typer.Option(
+            help="cpsat/milp without --warm-start: start from an SA/LNS plan made within "
+            "the same --time-limit (bench/hybrid.py)."
+        ),
+    ] = True,
     seed: Annotated[int, typer.Option(help="Seed of the SA random stream.")] = 0,
     alpha: Annotated[float | None, typer.Option(help="SA cooling factor.")] = None,
     t0: Annotated[float | None, typer.Option(help="SA initial temperature.")] = None,
@@ -201,6 +206,7 @@ def solve_cmd(
         t0=t0,
         t_end=t_end,
         iterations=iterations,
+        sa_start=sa_start,
     )
     res = run_method(inst, method, opts)
     if output is not None and res.plan is not None:

@@ -288,6 +288,13 @@ def probe_run(config: dict[str, Any], seed: int) -> Metrics:
     return {"value": seed * 2 + offset}
 
 
+def reference_run(config: dict[str, Any], seed: int) -> Metrics:
+    """One instance of a set's reference file (:mod:`bench.references`)."""
+    from bench.references import reference_run as run_reference
+
+    return run_reference(config, seed)
+
+
 RUN_KINDS: dict[str, RunFn] = {
     "probe": probe_run,
     "greedy": greedy_run,
@@ -295,6 +302,7 @@ RUN_KINDS: dict[str, RunFn] = {
     "gap": gap_run,
     "episode": episode_run,
     "channel": channel_run,
+    "reference": reference_run,
 }
 
 

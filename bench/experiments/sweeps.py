@@ -23,6 +23,7 @@ from typing import Any
 
 from bench.experiments.runs import ROOT, file_sha256
 from bench.experiments.store import run_key
+from instances.build_sets import instance_files
 from instances.errors import InputError
 
 Value = Any
@@ -168,11 +169,7 @@ def _paper(quick: bool) -> dict[str, Any]:
 def small_set(quick: bool) -> list[dict[str, Any]]:
     """Instance specs of the shipped ``small`` set (or generated stand-ins if it is absent)."""
     folder = ROOT / "instances" / "sets" / "small"
-    files = (
-        sorted(p for p in folder.glob("*.json") if p.name != "manifest.json")
-        if folder.is_dir()
-        else []
-    )
+    files = instance_files(folder) if folder.is_dir() else []
     if files:
         chosen = files[:: max(1, len(files) // 4)][:4] if quick else files
         return [{"file": str(p.relative_to(ROOT)), "sha256": file_sha256(p)} for p in chosen]

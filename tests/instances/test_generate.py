@@ -79,19 +79,22 @@ def test_reference_fleet_meets_every_deadline() -> None:
 
 
 # ------------------------------------------------------------------ the shipped sets
-@pytest.mark.parametrize(("name", "count"), [("small", 18), ("paper", 50)])
-def test_manifest_lists_every_file_with_its_hash(name: str, count: int) -> None:
+@pytest.mark.parametrize(
+    ("name", "count", "preset"),
+    [("small", 18, "small"), ("medium", 40, "small"), ("paper", 50, "paper")],
+)
+def test_manifest_lists_every_file_with_its_hash(name: str, count: int, preset: str) -> None:
     man = _manifest(name)
     assert man["format"] == "agvbench-set-manifest" and man["set"] == name
     assert man["command"] == f"python -m instances.build_sets --set {name}"
     rows = man["files"]
-    on_disk = sorted(p.name for p in (SETS / name).glob("*.json") if p.name != "manifest.json")
+    on_disk = [p.name for p in build_sets.instance_files(SETS / name)]
     assert sorted(r["file"] for r in rows) == on_disk
     assert len(rows) == count
     for r in rows:
         data = (SETS / name / r["file"]).read_bytes()
         assert hashlib.sha256(data).hexdigest() == r["sha256"], r["file"]
-        assert r["command"].startswith(f"agvbench generate --preset {name} ")
+        assert r["command"].startswith(f"agvbench generate --preset {preset} ")
 
 
 def test_small_set_grid() -> None:

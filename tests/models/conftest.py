@@ -67,5 +67,7 @@ def shipped_small() -> list[str]:
     """Paths of the shipped ``small`` set (empty if the set is not there)."""
     from pathlib import Path
 
+    from instances.build_sets import instance_files
+
     root = Path(__file__).resolve().parents[2] / "instances" / "sets" / "small"
-    return sorted(str(p) for p in root.glob("small-*.json"))
+    return [str(p) for p in instance_files(root)] if root.is_dir() else []

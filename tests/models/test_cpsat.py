@@ -191,3 +191,27 @@ def test_shipped_small_set_proven(path: str) -> None:
     res = solve_cpsat(inst, ExactParams(time_limit=10))
     assert res.status == "optimal", res.summary()
     check_result(inst, res)
+
+
+@pytest.mark.slow
+def test_time_limit_holds_at_4000_tasks() -> None:
+    inst = generate(config_for("paper", agents=60, lines=1000, seed=0))
+    t0 = time.perf_counter()
+    res = solve_cpsat(inst, ExactParams(time_limit=5))
+    took = time.perf_counter() - t0
+    assert took <= 10.0, took
+    assert res.status in ("feasible", "optimal") and res.bound is not None
+    assert res.makespan is not None and res.bound <= res.makespan
+
+
+def test_paper_k60_proven_by_the_relaxation_cover() -> None:
+    from pathlib import Path
+
+    from instances.io import load_instance
+
+    sets = Path(__file__).resolve().parents[2] / "instances" / "sets"
+    inst = load_instance(sets / "paper" / "paper-s1-k60.json")
+    res = solve_cpsat(inst, ExactParams(time_limit=30))
+    assert res.status == "optimal", res.summary()
+    assert res.stats["lb_relax"] == res.makespan
+    check_result(inst, res)

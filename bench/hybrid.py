@@ -1,0 +1,61 @@
+"""Exact models started from an SA/LNS plan (docs/model.md, section 10, "Hybrid start").
+
+``models`` and ``heuristics`` do not import each other, so the composition lives here: SA/LNS
+runs first with its own defaults (seeded), within the same wall-clock limit ``T``; its plan is
+the exact model's warm start (CP-SAT hints, HiGHS MIP start, and the horizon). The exact
+model gets what is left of ``T``, at least :data:`MIN_EXACT_SHARE` of it (for its preparation
+and bound). Because the exact model never returns a plan worse than its warm start, the
+result is never worse than SA's plan whenever SA completes within ``(1 - MIN_EXACT_SHARE) T``.
+If SA needs longer it is cut there, and the result is no worse than that cut SA run (which
+may be worse than a full SA run).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import Literal
+
+import numpy as np
+
+from instances.model import Instance
+from instances.result import Result
+from models.params import ExactParams
+
+MIN_EXACT_SHARE = 0.1
+
+
+def sa_start(inst: Instance, time_limit: float, seed: int = 0) -> Result:
+    """SA/LNS with its defaults, cut at ``(1 - MIN_EXACT_SHARE) * time_limit`` at most."""
+    from heuristics.sa import SAParams, solve_sa
+
+    default = SAParams()
+    cap = (1 - MIN_EXACT_SHARE) * time_limit
+    limit = cap if default.time_limit is None else min(default.time_limit, cap)
+    return solve_sa(inst, SAParams(time_limit=limit), np.random.default_rng(seed))
+
+
+def solve_exact(
+    inst: Instance,
+    method: Literal["cpsat", "milp"],
+    params: ExactParams,
+    start_with_sa: bool = True,
+    seed: int = 0,
+) -> Result:
+    """``method`` within ``params.time_limit`` seconds, warm-started from SA/LNS unless
+    ``params.warm_start`` is given or ``start_with_sa`` is false."""
+    if method == "cpsat":
+        from models.cpsat import solve_cpsat as solve
+    else:
+        from models.milp import solve_milp as solve
+    if params.warm_start is not None or not start_with_sa or inst.n_tasks == 0:
+        return solve(inst, params)
+    t0 = time.perf_counter()
+    sa = sa_start(inst, params.time_limit, seed)
+    left = max(MIN_EXACT_SHARE * params.time_limit, params.time_limit - (time.perf_counter() - t0))
+    warm = sa.plan if sa.is_feasible() else None
+    res = solve(inst, params.model_copy(update={"time_limit": left, "warm_start": warm}))
+    stats = {**res.stats, "sa_makespan": sa.makespan, "sa_time_s": round(sa.runtime_s, 3)}
+    src = str(res.stats.get("incumbent_source", ""))
+    stats["incumbent_source"] = src.replace("warm_start", "sa")
+    return replace(res, runtime_s=time.perf_counter() - t0, stats=stats)

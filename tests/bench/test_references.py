@@ -1,0 +1,54 @@
+"""Reference files of the shipped sets: every stored plan is valid and has the stored makespan;
+a rebuild only ever improves an entry."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from bench.references import load_references, merge, plan_path
+from tests.bench.conftest import SETS, Runner
+
+WITH_REFS = [d.name for d in sorted(SETS.iterdir()) if (d / "references.json").is_file()]
+
+
+@pytest.mark.parametrize("set_name", WITH_REFS)
+def test_every_reference_plan_validates_to_its_makespan(cli: Runner, set_name: str) -> None:
+    set_dir = SETS / set_name
+    refs = load_references(set_dir)
+    assert refs, f"{set_dir}/references.json has no entries"
+    for name, e in refs.items():
+        assert e["status"] in ("optimal", "bounded")
+        assert e["lower_bound"] is not None and e["lower_bound"] <= e["best_makespan"], name
+        assert (e["status"] == "optimal") == (e["lower_bound"] == e["best_makespan"]), name
+        r = cli("validate", set_dir / f"{name}.json", "--plan", plan_path(set_dir, name))
+        assert r.code == 0, (name, r.out, r.err)
+        found = re.search(r"makespan (\d+)", r.out)
+        assert found is not None and int(found.group(1)) == e["best_makespan"], (name, r.out)
+
+
+def _run(makespan: int | None, bound: int | None) -> dict[str, object]:
+    return {
+        "instance": "x",
+        "makespan": makespan,
+        "bound": bound,
+        "plan": None if makespan is None else "{}",
+        "method": "m",
+        "bound_method": "b",
+        "runtime_s": 1.0,
+        "threads": 2,
+    }
+
+
+def test_merge_only_improves() -> None:
+    entry, changed = merge(None, _run(50, 40), "v1")
+    assert entry["best_makespan"] == 50 and entry["lower_bound"] == 40 and len(changed) == 2
+    assert entry["status"] == "bounded"
+    same, changed = merge(entry, _run(52, 39), "v2")  # worse both ways: nothing changes
+    assert same == entry and changed == []
+    better, changed = merge(entry, _run(48, 48), "v3")
+    assert better["best_makespan"] == 48 and better["lower_bound"] == 48
+    assert better["status"] == "optimal" and better["code_version"] == "v3"
+    kept, changed = merge(better, _run(None, 30), "v4")  # a run without a plan keeps the plan
+    assert kept["best_makespan"] == 48 and changed == []
