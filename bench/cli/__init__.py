@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "bench.cli.sweep",  # sweep, report
     "bench.cli.table",  # table exact|sa|schemes|sim-gap
     "bench.cli.demo",  # demo
+    "bench.cli.mapd",  # mapd (pickup and delivery on the strict floor)
 )
 
 

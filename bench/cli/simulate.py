@@ -85,6 +85,7 @@ def simulate_cmd(
         Path | None, typer.Option(help="Write an animated GIF of the floor to this file.")
     ] = None,
     animate_every: Annotated[int, typer.Option(help="Draw one frame every N slots.")] = 1,
+    physics: Annotated[str | None, typer.Option(help=_h("physics"))] = None,
     collision_delay: Annotated[int | None, typer.Option(help=_h("collision_delay"))] = None,
     collision_jitter: Annotated[int | None, typer.Option(help=_h("collision_jitter"))] = None,
     congestion_delay: Annotated[int | None, typer.Option(help=_h("congestion_delay"))] = None,

@@ -87,6 +87,14 @@ def register(app: typer.Typer) -> None:
                 "(deterministic, fast) or sa (SA/LNS at each batch release; see docs).",
             ),
         ] = "greedy",
+        physics: Annotated[
+            str,
+            typer.Option(
+                "--physics",
+                help="Floor physics of the episodes: paper, or strict (one AGV per cell, no "
+                "swaps; conflicts counted as planner faults).",
+            ),
+        ] = "paper",
         lease: Annotated[
             float,
             typer.Option(
@@ -117,7 +125,9 @@ def register(app: typer.Typer) -> None:
         from bench.experiments.sweeps import get_sweep
         from bench.report import write_report
 
-        spec = get_sweep(name, quick=quick, mrta=mrta)  # bad input: InputError -> one line
+        spec = get_sweep(
+            name, quick=quick, mrta=mrta, physics=physics
+        )  # bad input: InputError -> one line
         with Store(db) as store:
             summary = run_sweep(
                 spec,

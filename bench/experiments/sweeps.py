@@ -444,12 +444,25 @@ SWEEPS: dict[str, tuple[str, Callable[[bool, str], Sweep]]] = {
 REPRODUCTION = ("gap", "fig4", "fig5", "fig6", "fig7", "fig8")
 
 
-def get_sweep(name: str, quick: bool = False, mrta: str = "greedy") -> Sweep:
-    """The named sweep's quick or full version; ``mrta`` is the figure sweeps' assignment."""
+def get_sweep(
+    name: str, quick: bool = False, mrta: str = "greedy", physics: str = "paper"
+) -> Sweep:
+    """The named sweep's quick or full version; ``mrta`` is the figure sweeps' assignment,
+    ``physics="strict"`` puts every simulator episode on the strict floor (variant +strict)."""
     if name not in SWEEPS:
         raise InputError(f"unknown sweep {name!r}; known: {', '.join(SWEEPS)}", field="NAME")
+    if physics not in ("paper", "strict"):
+        raise InputError(f"paper or strict, got {physics!r}", field="--physics")
     from dataclasses import replace
 
     sweep = SWEEPS[name][1](quick, mrta)
     variant = ("quick" if quick else "full") + ("+sa" if mrta == "sa" and name != "gap" else "")
+    if physics == "strict":
+        blocks = tuple(
+            replace(b, base={**b.base, "sim": {**b.base["sim"], "physics": "strict"}})
+            if isinstance(b.base.get("sim"), dict)
+            else b
+            for b in sweep.blocks
+        )
+        sweep, variant = replace(sweep, blocks=blocks), variant + "+strict"
     return replace(sweep, variant=variant)

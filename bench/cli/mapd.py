@@ -1,0 +1,126 @@
+"""``agvbench mapd``: the MAPD benchmark of pibt2 on the strict floor.
+
+MAP is a MovingAI ``.map`` (a path, or the name of a map shipped in ``instances/maps/``);
+``--pd`` its pibt2 marks. Each seed draws one task stream and start cells; every
+``--method`` runs on exactly those (``greedy`` and ``tp``: token passing with the suite's
+reserved space-time A*; ``pymapf-pibt``: the optional pymapf PIBT peer).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from bench.cli.common import console, emit_json, err_console, one_line_errors
+from bench.mapd import METHODS, SUMMARY_METRICS, load_problem, run_one, summarize
+from bench.report.aggregate import ci95
+from instances.errors import InputError
+
+LONG_RUN_TASKS = 200  # a progress bar from this many task deliveries to wait for
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``mapd`` to the main app."""
+    app.command(name="mapd")(mapd_cmd)
+
+
+@one_line_errors
+def mapd_cmd(
+    map_file: Annotated[str, typer.Argument(metavar="MAP", help=".map file or shipped map name.")],
+    pd: Annotated[str, typer.Option("--pd", help="pibt2 .pd marks of MAP (file or shipped).")],
+    agents: Annotated[int, typer.Option(help="Number of agents.")] = 50,
+    tasks: Annotated[int, typer.Option(help="Number of tasks in the stream.")] = 500,
+    frequency: Annotated[float, typer.Option(help="Tasks appearing per timestep.")] = 1.0,
+    seed: Annotated[int, typer.Option(help="Seed of the (first) task stream.")] = 0,
+    runs: Annotated[int, typer.Option(help="Seeds seed..seed+runs-1, summarised.")] = 1,
+    method: Annotated[
+        list[str] | None,
+        typer.Option(help=f"Method (repeatable; ratios are to the first): {', '.join(METHODS)}."),
+    ] = None,
+    max_timesteps: Annotated[int, typer.Option(help="Timesteps before a run fails.")] = 3000,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the results as JSON.")] = False,
+    progress: Annotated[bool, typer.Option(help="Progress bar on long runs (stderr).")] = True,
+) -> None:
+    """Run the pickup-and-delivery task stream; report service time, makespan, runtime."""
+    methods = method or ["greedy"]
+    _check(agents, tasks, frequency, seed, runs, max_timesteps, methods)
+    problem = load_problem(map_file, pd)
+    total = tasks * runs * len(methods)
+    rows: list[dict[str, Any]] = []
+    bar = progress_bar(total, progress)
+    with bar:
+        job = bar.add_task("mapd", total=total)
+        for s in range(seed, seed + runs):
+            for m in methods:
+                base = len(rows) * tasks
+                bar.update(job, description=f"{m} seed {s}")
+
+                def on_slot(_t: int, done: int, base: int = base) -> None:
+                    bar.update(job, completed=base + done)
+
+                rows.append(
+                    run_one(problem, m, agents, tasks, frequency, s, max_timesteps, on_slot)
+                )
+    _report(rows, runs, methods, json_out)
+
+
+def progress_bar(total: int, enabled: bool) -> Progress:
+    """Deliveries over all runs, on stderr, for runs of at least ``LONG_RUN_TASKS``."""
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("tasks delivered"),
+        TimeElapsedColumn(),
+        console=err_console,
+        disable=not enabled or total < LONG_RUN_TASKS,
+        transient=True,
+    )
+
+
+def _check(
+    agents: int, tasks: int, frequency: float, seed: int, runs: int, cap: int, methods: list[str]
+) -> None:
+    for flag, val, lo in (
+        ("--agents", agents, 1),
+        ("--tasks", tasks, 1),
+        ("--runs", runs, 1),
+        ("--max-timesteps", cap, 1),
+        ("--seed", seed, 0),
+    ):
+        if val < lo:
+            raise InputError(f"must be >= {lo}, got {val}", field=flag)
+    if not frequency > 0:
+        raise InputError(f"must be > 0, got {frequency}", field="--frequency")
+    for m in methods:
+        if m not in METHODS:
+            raise InputError(f"unknown method {m!r} ({', '.join(METHODS)})", field="--method")
+
+
+def _report(rows: list[dict[str, Any]], runs: int, methods: list[str], json_out: bool) -> None:
+    if len(rows) == 1:
+        if json_out:
+            emit_json(rows[0])
+            return
+        table = Table("metric", "value", title=f"MAPD {rows[0]['method']} seed {rows[0]['seed']}")
+        for k, v in rows[0].items():
+            table.add_row(k, str(v))
+        console.print(table)
+        return
+    summary = summarize(rows, ci95)
+    if json_out:
+        emit_json({"runs": rows, "summary": summary})
+        return
+    heads = ("service time", "makespan", "runtime s", "conflicts")
+    table = Table("method", "runs", *heads, "failed", title="MAPD (mean ± 95% CI)")
+    for m in methods:
+        e = summary[m]
+        cells = [f"{e[k]['mean']:.2f} ± {e[k]['ci95']:.2f}" for k in SUMMARY_METRICS]
+        table.add_row(m, str(e["runs"]), *cells, str(e["failed"]))
+    console.print(table)
+    for m in methods[1:]:
+        r = summary[m].get(f"ratio_to_{methods[0]}", {})
+        console.print(f"{m} / {methods[0]}: " + ", ".join(f"{k} {v:.3f}" for k, v in r.items()))
