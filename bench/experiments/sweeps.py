@@ -154,7 +154,17 @@ SCHEMES: dict[str, dict[str, Value]] = {
     "comm ideal": {"sim.scheme": "comm"},
     "comm sigma=0.1": {"sim.scheme": "comm", "sim.sigma": 0.1},
     "comm sigma=0.3": {"sim.scheme": "comm", "sim.sigma": 0.3},
+    # The paper credits multi-link duplication for the robustness to sigma: the same errors
+    # with each packet sent on S = 2 channels (a packet is lost only if both copies are).
+    "comm sigma=0.1 S=2": {"sim.scheme": "comm", "sim.sigma": 0.1, "sim.select": 2},
+    "comm sigma=0.3 S=2": {"sim.scheme": "comm", "sim.sigma": 0.3, "sim.select": 2},
 }
+# Reference bands of Figs. 6 and 8 (docs/channel.md, mode=): silent = no uplink ever
+# succeeds (the comm scheme's fallback alone); tdma = contention-free delivery every D slots.
+SILENT: dict[str, Value] = {"sim.scheme": "comm", "sim.channel": {"mode": "silent"}}
+# A block whose point has EXTRA is a variant beside the figure's grid (another reading of
+# the paper); the report shows it as its own table or reference line.
+EXTRA = "extra"
 
 
 def _sim(quick: bool, mrta: str, **fields: Value) -> dict[str, Any]:
@@ -330,28 +340,27 @@ def fig6(quick: bool, mrta: str = "greedy") -> Sweep:
     seeds = QUICK_SEEDS if quick else SEEDS
     base = _comm_channel(quick, mrta, 1, 1, 1)
     base["instance"]["agents"] = 60
+    tdma = copy.deepcopy(base)
+    tdma["sim"]["channel"] = {"mode": "tdma", "D": 1}
     ref = {"instance": {**_paper(quick), "agents": 60}, "sim": _sim(quick, mrta)}
+    d_axis = Axis("D", ds, paths=("sim.channel.D",))
+    refs = {**{k: SCHEMES[k] for k in ("local", "comm ideal")}, "comm silent": SILENT}
     return Sweep(
         name="fig6",
         title="Fig. 6: makespan vs communication interval D (K=60, C=S=1)",
         figure="fig6",
         blocks=(
-            Block(
-                "episode",
-                base,
-                (Axis("D", ds, paths=("sim.channel.D",)),),
-                seeds,
-                point={"scheme": "comm"},
-            ),
-            Block(
-                "episode", ref, (Axis("scheme", ("local", "comm ideal"), variants=SCHEMES),), seeds
-            ),
+            Block("episode", base, (d_axis,), seeds, point={"scheme": "comm"}),
+            Block("episode", tdma, (d_axis,), seeds, point={"scheme": "comm tdma"}),
+            Block("episode", ref, (Axis("scheme", tuple(refs), variants=refs),), seeds),
         ),
         metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age", "collisions"),
     )
 
 
-def _channel_by_k(name: str, title: str, axis: Axis, base: dict[str, Any], quick: bool) -> Sweep:
+def _channel_by_k(
+    name: str, title: str, axis: Axis, base: dict[str, Any], quick: bool, *extras: Block
+) -> Sweep:
     """Fig. 7 and Fig. 8: comm over a contention channel, one channel parameter x K."""
     ks = (10, 30, 60) if quick else PAPER_K
     return Sweep(
@@ -366,6 +375,7 @@ def _channel_by_k(name: str, title: str, axis: Axis, base: dict[str, Any], quick
                 seeds=QUICK_SEEDS if quick else SEEDS,
                 point={"scheme": "comm"},
             ),
+            *extras,
         ),
         metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age"),
     )
@@ -373,21 +383,34 @@ def _channel_by_k(name: str, title: str, axis: Axis, base: dict[str, Any], quick
 
 def fig7(quick: bool, mrta: str = "greedy") -> Sweep:
     ss = (1, 2, 10) if quick else (1, 2, 5, 10, 20, 30)
-    return _channel_by_k(
-        "fig7",
-        "Fig. 7: makespan vs selected channels S and K (C=60, D=2)",
-        Axis("S", ss, paths=("sim.channel.S",)),
-        _comm_channel(quick, mrta, 60, 1, 2),
-        quick,
+    s_axis = Axis("S", ss, paths=("sim.channel.S",))
+    base = _comm_channel(quick, mrta, 60, 1, 2)
+    # The broadcast-to-all reading of the downlink ("AP broadcasts the current congestion
+    # map"), at the two K the garbled sentence can mean.
+    everyone = copy.deepcopy(base)
+    everyone["sim"]["channel"]["downlink"] = "all"
+    broadcast = Block(
+        "episode",
+        everyone,
+        (s_axis, Axis("K", (10, 60), paths=("instance.agents",))),
+        seeds=QUICK_SEEDS if quick else SEEDS,
+        point={"scheme": "comm", EXTRA: "downlink=all"},
     )
+    title = "Fig. 7: makespan vs selected channels S and K (C=60, D=2)"
+    return _channel_by_k("fig7", title, s_axis, base, quick, broadcast)
+
+
+# Fig. 8's no-contention row: C at the documented maximum, so that with K <= 60 AGVs
+# sending every other slot a copy collides with probability below 0.3%.
+NO_CONTENTION_C = 10_000
 
 
 def fig8(quick: bool, mrta: str = "greedy") -> Sweep:
-    cs = (1, 10, 60) if quick else (1, 2, 4, 6, 8, 10, 20, 40, 60)
+    cs = (1, 10, 60, 240) if quick else (1, 2, 4, 6, 8, 10, 20, 40, 60, 120, 240)
     return _channel_by_k(
         "fig8",
         "Fig. 8: makespan vs available channels C and K (S=1, D=2)",
-        Axis("C", cs, paths=("sim.channel.C",)),
+        Axis("C", (*cs, NO_CONTENTION_C), paths=("sim.channel.C",)),
         _comm_channel(quick, mrta, 1, 1, 2),
         quick,
     )
@@ -434,10 +457,10 @@ def load(quick: bool, mrta: str = "greedy") -> Sweep:
 SWEEPS: dict[str, tuple[str, Callable[[bool, str], Sweep]]] = {
     "gap": ("CP-SAT/MILP optimum, greedy/SA gaps and simulated makespans on the small set", gap),
     "fig4": ("closed-form and Monte Carlo channel curves (Fig. 4 a-c)", fig4),
-    "fig5": ("makespan vs K for 5 schemes (Fig. 5)", fig5),
-    "fig6": ("makespan vs interval D, K=60, C=S=1 (Fig. 6)", fig6),
-    "fig7": ("makespan for S x K, C=60, D=2 (Fig. 7)", fig7),
-    "fig8": ("makespan for C x K, 72 points (Fig. 8)", fig8),
+    "fig5": ("makespan vs K for 7 schemes (Fig. 5; sigma with S = 1 and S = 2)", fig5),
+    "fig6": ("makespan vs interval D, K=60, C=S=1, with tdma and silent bands (Fig. 6)", fig6),
+    "fig7": ("makespan for S x K, C=60, D=2, plus downlink=all (Fig. 7)", fig7),
+    "fig8": ("makespan for C x K, C up to 240 and a no-contention row (Fig. 8)", fig8),
     "smoke": ("greedy on paper instances: a seconds-long check of the machinery", smoke),
     "load": ("probe runs: the runner and store at 10,000 runs and under concurrent sweeps", load),
 }

@@ -1,5 +1,6 @@
 """The reproduction section: each of the paper's claims (:mod:`bench.report.paper`) judged
-from our runs. 'Ours' is always computed, never copied."""
+from our runs, with the command that made them. 'Ours' is always computed, never copied.
+The channel figures (6-8) are judged in :mod:`bench.report.claims_channel`."""
 
 from __future__ import annotations
 
@@ -12,8 +13,17 @@ import pandas as pd
 from bench.report.aggregate import SweepData, mean_at, select, values
 from bench.report.channel import crossover_k
 from bench.report.paper import PAPER
-from bench.report.tables import cell, gap_markdown, md_table, pivot_markdown, status_line
+from bench.report.tables import (
+    cell,
+    gap_markdown,
+    main_rows,
+    md_table,
+    pivot_markdown,
+    status_line,
+)
 from sim.channel import ChannelConfig
+
+MeanCI = tuple[float, float]
 
 
 @dataclass
@@ -22,46 +32,78 @@ class Claim:
     claim: str
     paper: str
     ours: str
-    verdict: str  # "yes" | "direction only" | "no" | "not run"
+    verdict: str  # "reproduced" | "refuted" | "unresolved" | "not run"
     how: str
+    command: str
 
     @classmethod
-    def of(cls, key: str, **fill: str) -> Claim:
+    def of(cls, key: str, d: SweepData | None = None, **fill: str) -> Claim:
         """The paper's claim ``key`` (:data:`PAPER`), not yet judged; ``fill`` completes its
-        text templates."""
+        text templates; ``d`` (or the claim's sweep) gives the command."""
         p = PAPER[key]
-        return cls(p.figure.format(**fill), p.claim.format(**fill), p.paper, "-", "not run", p.how)
+        return cls(
+            p.figure.format(**fill),
+            p.claim.format(**fill),
+            p.paper,
+            "-",
+            "not run",
+            p.how,
+            command(d, p.sweep),
+        )
 
 
-def _gain_verdict(ours: float, paper: float, tol_pp: float) -> str:
-    if abs(100 * ours - paper) <= tol_pp:
-        return "yes"
-    return "direction only" if ours > 0 else "no"
+def command(d: SweepData | None, sweep: str | None) -> str:
+    """The commands that produce a claim's runs and report (the variant actually stored)."""
+    if d is None and sweep is None:
+        return "agvbench report (closed form)"
+    name = d.sweep.name if d is not None else sweep
+    variant = d.sweep.variant if d is not None else "full"
+    flags = (" --quick" if variant.startswith("quick") else "") + (
+        " --mrta sa" if variant.endswith("+sa") else ""
+    )
+    return f"agvbench sweep {name}{flags}; agvbench report"
+
+
+def mean_ci(t: pd.DataFrame, metric: str = "makespan", **where: Any) -> MeanCI | None:
+    """(mean, 95% CI half-width) of ``metric`` at the point ``where`` selects."""
+    sel = select(t, **where)
+    if not len(sel) or f"{metric}_mean" not in sel:
+        return None
+    m, ci = float(sel[f"{metric}_mean"].iloc[0]), float(sel[f"{metric}_ci95"].iloc[0])
+    return None if np.isnan(m) else (m, 0.0 if np.isnan(ci) else ci)
+
+
+def pm(x: MeanCI) -> str:
+    return f"{x[0]:.0f} ± {x[1]:.0f}"
+
+
+def apart(a: MeanCI, b: MeanCI) -> bool:
+    """The two 95% intervals do not overlap."""
+    return abs(a[0] - b[0]) > a[1] + b[1]
+
+
+def _within(ours: float, paper: float, tol_pp: float) -> str:
+    return "reproduced" if abs(100 * ours - paper) <= tol_pp else "refuted"
 
 
 def claim_fig5(d: SweepData | None) -> Claim:
-    c = Claim.of("fig5")
+    c = Claim.of("fig5", d)
     if d is None:
         return c
-    n = PAPER["fig5"].numbers
-    gains = {}
-    for k in values(d.table, "K"):
+    n, t = PAPER["fig5"].numbers, main_rows(d.table)
+    gains, ratios = {}, {}
+    for k in values(t, "K"):
         if n["K_above"] < float(k) <= n["K_max"]:
-            lo, co = (
-                mean_at(d.table, scheme="local", K=k),
-                mean_at(d.table, scheme="comm ideal", K=k),
-            )
-            if lo and co is not None:
-                gains[k] = (lo - co) / lo
+            lo, co = mean_at(t, scheme="local", K=k), mean_at(t, scheme="comm ideal", K=k)
+            if lo and co:
+                gains[k], ratios[k] = (lo - co) / lo, lo / co - 1
     if not gains:
         return c
-    g = float(np.mean(list(gains.values())))
+    g, r = float(np.mean(list(gains.values()))), float(np.mean(list(ratios.values())))
     each = ", ".join(f"K={k}: {100 * v:.1f}%" for k, v in gains.items())
-    c.ours, c.verdict = (
-        f"{100 * g:.2f}% ({each})",
-        _gain_verdict(g, n["gain_pct"], n["tolerance_pp"]),
-    )
-    capped = [mean_at(d.table, "failed", scheme="local", K=k) or 0.0 for k in gains]
+    c.ours = f"{100 * g:.2f}% ({each}); W_local / W_comm - 1 = {100 * r:.1f}%"
+    c.verdict = _within(g, n["gain_pct"], n["tolerance_pp"])
+    capped = [mean_at(t, "failed", scheme="local", K=k) or 0.0 for k in gains]
     if any(capped):
         c.ours += (
             f"; local hit the slot cap in {100 * float(np.mean(capped)):.0f}% of these "
@@ -70,88 +112,75 @@ def claim_fig5(d: SweepData | None) -> Claim:
     return c
 
 
-def claim_fig6(d: SweepData | None) -> Claim:
-    c = Claim.of("fig6")
-    if d is None or "D" not in d.table:
+def claim_fig5_beyond10(d: SweepData | None) -> Claim:
+    c = Claim.of("fig5_beyond10", d)
+    if d is None:
         return c
-    comm = d.table[d.table["D"].notna()]
-    local = select(d.table, scheme="local")
-    local = local[local["D"].isna()] if "D" in local else local
-    if not len(comm) or not len(local):
-        return c
-    n = PAPER["fig6"].numbers
-    w_local = float(local["makespan_mean"].iloc[0])
-    ds = pd.to_numeric(comm["D"]).to_numpy(float)
-    near = comm.iloc[int(np.argmin(np.abs(ds - n["D"])))]
-    g = (w_local - float(near["makespan_mean"])) / w_local
-    best = comm.iloc[int(np.nanargmin(comm["makespan_mean"].to_numpy(float)))]
-    interior = float(best["D"]) not in (ds.min(), ds.max())
-    c.ours = (
-        f"{100 * g:.2f}% at D = {near['D']:g}; D* = {best['D']:g} "
-        f"({'interior' if interior else 'at the edge of the grid'})"
-    )
-    c.verdict = _gain_verdict(g, n["gain_pct"], n["tolerance_pp"])
-    capped = float(local["failed_mean"].iloc[0]) if "failed_mean" in local else 0.0
-    if capped > 0:
-        c.ours += (
-            f"; local hit the slot cap in {100 * capped:.0f}% of its runs (the gain is "
-            "then a lower bound)"
-        )
+    t, k0 = main_rows(d.table), PAPER["fig5_beyond10"].numbers["K"]
+    parts, rises, falls = [], [], []
+    for scheme in ("uncontrolled", "local"):
+        w0 = mean_ci(t, scheme=scheme, K=int(k0))
+        found = [(k, mean_ci(t, scheme=scheme, K=k)) for k in values(t, "K") if float(k) > k0]
+        later = [(k, x) for k, x in found if x is not None]
+        if w0 is None or not later:
+            return c
+        kb, best = min(later, key=lambda kx: kx[1][0])
+        parts.append(f"{scheme}: W(10) = {pm(w0)}, least beyond 10: W({kb}) = {pm(best)}")
+        rises.append(w0[0] <= best[0])
+        falls.append(best[0] < w0[0] and apart(w0, best))
+    c.ours = "; ".join(parts)
+    c.verdict = "reproduced" if all(rises) else "refuted" if all(falls) else "unresolved"
     return c
 
 
-def claim_fig7(d: SweepData | None) -> Claim:
-    c = Claim.of("fig7")
-    if d is None or "S" not in d.table:
+def _loss(t: pd.DataFrame, scheme: str, k_min: float) -> float | None:
+    """Mean over K >= k_min of (W_scheme - W_ideal) / W_ideal."""
+    out = []
+    for k in values(t, "K"):
+        w, ideal = mean_at(t, scheme=scheme, K=k), mean_at(t, scheme="comm ideal", K=k)
+        if float(k) >= k_min and w is not None and ideal:
+            out.append((w - ideal) / ideal)
+    return float(np.mean(out)) if out else None
+
+
+def claim_fig5_sigma(d: SweepData | None) -> Claim:
+    c = Claim.of("fig5_sigma", d)
+    if d is None:
         return c
-    n = PAPER["fig7"].numbers
-    ks = [k for k in values(d.table, "K") if float(k) <= n["K"]]
-    if not ks:
+    t, k_min = main_rows(d.table), PAPER["fig5_sigma"].numbers["K_min"]
+    names = ("local", "uncontrolled", "comm sigma=0.1", "comm sigma=0.3")
+    losses = {s: _loss(t, s, k_min) for s in (*names, "comm sigma=0.1 S=2", "comm sigma=0.3 S=2")}
+    local = losses["local"]
+    if local is None or losses["comm sigma=0.3"] is None:
         return c
-    k = ks[-1]
-    sub = select(d.table, K=k)
-    ss = pd.to_numeric(sub["S"]).to_numpy(float)
-    w = sub["makespan_mean"].to_numpy(float)
-    s_best = ss[int(np.nanargmin(w))]
-    curve = ", ".join(f"S={s:g}: {v:.0f}" for s, v in sorted(zip(ss, w, strict=True)))
-    c.ours = f"S* = {s_best:g} at K = {k} ({curve})"
-    c.verdict = (
-        "yes"
-        if s_best == n["S"]
-        else "direction only"
-        if s_best not in (ss.min(), ss.max())
-        else "no"
+    c.ours = "loss vs ideal: " + ", ".join(
+        f"{s}: {100 * v:.1f}%" for s, v in losses.items() if v is not None
     )
+    sig = [v for s, v in losses.items() if s in names[2:] and v is not None]
+    c.verdict = "reproduced" if all(v < 0.5 * local for v in sig) else "refuted"
     return c
 
 
-def claim_fig8(d: SweepData | None) -> Claim:
-    c = Claim.of("fig8")
-    if d is None or "C" not in d.table:
+def claim_fig5_duplication(d: SweepData | None) -> Claim:
+    c = Claim.of("fig5_duplication", d)
+    if d is None:
         return c
-    n = PAPER["fig8"].numbers
-    last = int(n["tail_values"])
-    totals, tails = [], []
-    for k in values(d.table, "K"):
-        if float(k) < n["K_min"]:
-            continue
-        sub = select(d.table, K=k).assign(_c=lambda x: pd.to_numeric(x["C"])).sort_values("_c")
-        w = sub["makespan_mean"].to_numpy(float)
-        if len(w) < last + 1:
-            continue
-        total = w[0] - np.nanmin(w)
-        tail = np.nanmin(w[:-last]) - np.nanmin(w)
-        totals.append(total / w[0])
-        tails.append(tail / total if total > 0 else 0.0)
-    if not totals:
-        return c
-    tot, tl = float(np.median(totals)), float(np.median(tails))
-    c.ours = (
-        f"C_min -> best: {100 * tot:.1f}% lower makespan; last three C values add "
-        f"{100 * tl:.0f}% of that (medians over K >= 20)"
-    )
-    helps = tot > n["total_min"]
-    c.verdict = "yes" if helps and tl < n["tail_max"] else "direction only" if helps else "no"
+    t, k_min = main_rows(d.table), PAPER["fig5_duplication"].numbers["K_min"]
+    shares, parts = [], []
+    for sigma in ("0.1", "0.3"):
+        pairs = [
+            (mean_at(t, scheme=f"comm sigma={sigma}", K=k),
+             mean_at(t, scheme=f"comm sigma={sigma} S=2", K=k))
+            for k in values(t, "K") if float(k) >= k_min
+        ]  # fmt: skip
+        wins = [two < one for one, two in pairs if one is not None and two is not None]
+        if not wins:
+            return c
+        shares.append(float(np.mean(wins)))
+        parts.append(f"sigma={sigma}: S=2 lower at {sum(wins)} of {len(wins)} K")
+    c.ours = "; ".join(parts)
+    good, bad = all(s >= 0.75 for s in shares), all(s <= 0.25 for s in shares)
+    c.verdict = "reproduced" if good else "refuted" if bad else "unresolved"
     return c
 
 
@@ -164,12 +193,15 @@ def claim_fig4() -> Claim:
     }
     c.ours = ", ".join(f"S={s}: K={k}" for s, k in xs.items())
     k2 = xs[2]
-    c.verdict = "yes" if k2 is not None and abs(k2 - n["K"]) <= n["tolerance_K"] else "no"
+    ok = k2 is not None and abs(k2 - n["K"]) <= n["tolerance_K"]
+    c.verdict = "reproduced" if ok else "refuted"
+    if not ok:
+        c.ours += " (the readings that would give 72: table below)"
     return c
 
 
 def claim_fig4a(d: SweepData | None) -> Claim:
-    c = Claim.of("fig4a")
+    c = Claim.of("fig4a", d)
     if d is None or "panel" not in d.table:
         return c
     a = select(d.table, panel="a")
@@ -182,7 +214,7 @@ def claim_fig4a(d: SweepData | None) -> Claim:
     rising = bool(np.all(np.diff(eta) > 0))
     curve = ", ".join(f"D={dd:g}: {e:.3g}" for dd, e in zip(ds, eta, strict=True))
     c.ours = f"at K = {k}: {curve}"
-    c.verdict = "yes" if rising else "no"
+    c.verdict = "reproduced" if rising else "refuted"
     return c
 
 
@@ -200,46 +232,64 @@ def _turning(t: pd.DataFrame, group: str) -> dict[Any, tuple[float, bool]]:
 
 def claim_trend(d: SweepData | None, figure: str, group: str) -> Claim:
     what = "scheme" if group == "scheme" else f"value of {group}"
-    c = Claim.of("trend", figure=figure, what=what)
+    c = Claim.of("trend", d, figure=figure, what=what)
     if d is None or group not in d.table or "K" not in d.table:
         return c
-    turns = _turning(d.table, group)
+    turns = _turning(main_rows(d.table), group)
     if not turns:
         return c
     label = "" if group == "scheme" else f"{group}="
     c.ours = ", ".join(f"{label}{cell(g)}: K*={k:g}" for g, (k, _) in turns.items())
     inner = [i for _, i in turns.values()]
-    c.verdict = "yes" if all(inner) else "direction only" if any(inner) else "no"
+    c.verdict = "reproduced" if all(inner) else "unresolved" if any(inner) else "refuted"
     return c
+
+
+def all_claims(datas: dict[str, SweepData]) -> list[Claim]:
+    from bench.report.claims_channel import claim_fig6, claim_fig7, claim_fig8
+
+    f5, f7 = datas.get("fig5"), datas.get("fig7")
+    return [
+        claim_fig4a(datas.get("fig4")),
+        claim_fig4(),
+        claim_fig5(f5),
+        claim_fig5_beyond10(f5),
+        claim_fig5_sigma(f5),
+        claim_fig5_duplication(f5),
+        claim_trend(f5, "Fig. 5", "scheme"),
+        claim_fig6(datas.get("fig6")),
+        *claim_fig7(f7),
+        claim_trend(f7, "Fig. 7", "S"),
+        claim_fig8(datas.get("fig8")),
+    ]
 
 
 def reproduction_markdown(datas: dict[str, SweepData]) -> str:
     """The reproduction section: every claim judged, then the figure-shaped tables."""
-    claims = [
-        claim_fig4a(datas.get("fig4")),
-        claim_fig4(),
-        claim_fig5(datas.get("fig5")),
-        claim_trend(datas.get("fig5"), "Fig. 5", "scheme"),
-        claim_fig6(datas.get("fig6")),
-        claim_fig7(datas.get("fig7")),
-        claim_trend(datas.get("fig7"), "Fig. 7", "S"),
-        claim_fig8(datas.get("fig8")),
-    ]
+    from bench.report.claims_channel import readings_72
+
+    claims = all_claims(datas)
     variants = ", ".join(f"{n}: {d.sweep.variant}" for n, d in datas.items()) or "none"
     lines = [
         "## Reproduction of the paper's Section 5 claims",
         "",
         "Generated by `agvbench report` from the results store (sweep variants: "
         f"{variants}). 'Paper' is the number in the paper's text (its figures are blank "
-        "in our copy); 'ours' is computed from our runs, never copied. Regenerate with "
+        "in our copy); 'ours' is computed from our runs, never copied, and no default was "
+        "tuned to meet the paper. Verdicts: reproduced; refuted (the evidence is in 'ours'); "
+        "unresolved (the 95% CIs overlap or the data cannot tell). Regenerate with "
         "`for s in gap fig4 fig5 fig6 fig7 fig8; do agvbench sweep $s --db F --no-report; "
         "done; agvbench report --db F --out DIR --reproduction docs/benchmarks.md` "
         "(figures: `DIR/<sweep>.png`; sweep definitions and timings: docs/results/sweeps.md).",
         "",
         md_table(
-            ["figure", "claim", "paper", "ours", "reproduced", "how ours is computed"],
-            [[c.figure, c.claim, c.paper, c.ours, c.verdict, c.how] for c in claims],
+            ["figure", "claim", "paper", "ours", "verdict", "how ours is computed", "command"],
+            [[c.figure, c.claim, c.paper, c.ours, c.verdict, c.how, c.command] for c in claims],
         ),
+        "",
+        "### Fig. 4(c): readings that would put the crossover at K = 72",
+        "",
+        readings_72(),
     ]
     for name in ("gap", "fig5", "fig6", "fig7", "fig8"):
         d = datas.get(name)

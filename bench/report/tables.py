@@ -9,6 +9,7 @@ from typing import Any
 
 import pandas as pd
 
+from bench.experiments.sweeps import EXTRA, SCHEMES
 from bench.report.aggregate import SweepData, select, values
 
 
@@ -81,18 +82,36 @@ _PIVOTS: dict[str, tuple[str, str]] = {  # figure -> (row column, column column)
 
 
 def pivot_markdown(data: SweepData, metric: str = "makespan") -> str:
-    """Mean ``metric`` (± 95% CI) laid out like the figure: rows x columns; '' if n/a."""
+    """Mean ``metric`` (± 95% CI) laid out like the figure: rows x columns; '' if n/a. Rows of
+    a variant beside the grid (point key ``extra``) follow as their own tables."""
     if data.sweep.figure not in _PIVOTS or not len(data.table):
         return ""
     rcol, ccol = _PIVOTS[data.sweep.figure]
     t = data.table
     if rcol not in t or ccol not in t or f"{metric}_mean" not in t:
         return ""
-    t = t[t[rcol].notna()]  # fig6's references have no D: shown below the table
-    rows, cols = values(t, rcol), values(t, ccol)
-    if data.sweep.figure == "fig5":
-        from bench.experiments.sweeps import SCHEMES
+    main = main_rows(t)
+    lines = [_pivot(main[main[rcol].notna()], rcol, ccol, metric, data.sweep.figure)]
+    if data.sweep.figure == "fig6":  # the D-independent references
+        for ref in ("local", "comm ideal", "comm silent"):
+            sel = select(main, scheme=ref)
+            if len(sel):
+                v = _fmt_first(sel, metric)
+                lines.append(f"\nReference without a channel: {ref} = {v}.")
+    for label in values(t[t[EXTRA].notna()], EXTRA) if EXTRA in t else []:
+        sub = select(t, **{EXTRA: label})
+        lines += [f"\nVariant {label}:", _pivot(sub, rcol, ccol, metric, data.sweep.figure)]
+    return "\n".join(lines) + "\n"
 
+
+def main_rows(t: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the figure's own grid (not a variant beside it)."""
+    return t[t[EXTRA].isna()] if EXTRA in t else t
+
+
+def _pivot(t: pd.DataFrame, rcol: str, ccol: str, metric: str, figure: str) -> str:
+    rows, cols = values(t, rcol), values(t, ccol)
+    if figure == "fig5":
         cols = [c for c in SCHEMES if c in cols] + [c for c in cols if c not in SCHEMES]
     body = []
     for r in rows:
@@ -101,18 +120,13 @@ def pivot_markdown(data: SweepData, metric: str = "makespan") -> str:
             sel = select(t, **{rcol: r, ccol: c})
             cells.append(_fmt_first(sel, metric) if len(sel) else "-")
         body.append([cell(r), *cells])
-    lines = [
-        f"{metric} (mean ± 95% CI over seeds), {rcol} down, {ccol} across:",
-        "",
-        md_table([f"{rcol} \\ {ccol}", *map(cell, cols)], body),
-    ]
-    if data.sweep.figure == "fig6":  # the D-independent references
-        for ref in ("local", "comm ideal"):
-            sel = select(data.table, scheme=ref)
-            if len(sel):
-                v = _fmt_first(sel, metric)
-                lines.append(f"\nReference without a channel: {ref} = {v}.")
-    return "\n".join(lines) + "\n"
+    return "\n".join(
+        [
+            f"{metric} (mean ± 95% CI over seeds), {rcol} down, {ccol} across:",
+            "",
+            md_table([f"{rcol} \\ {ccol}", *map(cell, cols)], body),
+        ]
+    )
 
 
 def _fmt_first(sel: pd.DataFrame, metric: str) -> str:

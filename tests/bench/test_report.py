@@ -14,7 +14,8 @@ from bench.experiments.store import Outcome, Store
 from bench.experiments.sweeps import expand, get_sweep
 from bench.report import write_report
 from bench.report.aggregate import ci95, sweep_data
-from bench.report.claims import claim_fig5, claim_fig8
+from bench.report.claims import claim_fig5
+from bench.report.claims_channel import claim_fig8
 
 
 def test_ci95_is_student_t_half_width() -> None:
@@ -87,13 +88,16 @@ def test_fig5_claim_is_computed_from_the_runs(tmp_path: Path) -> None:
     ks = [35, 40, 45, 50, 55, 60]
     want = float(np.mean([100 / (202 + k) for k in ks]))
     assert claim.ours.startswith(f"{100 * want:.2f}%")
-    assert claim.verdict == ("yes" if abs(100 * want - 54.42) <= 10 else "direction only")
+    assert claim.verdict == ("reproduced" if abs(100 * want - 54.42) <= 10 else "refuted")
+    ratio = float(np.mean([(202 + k) / (102 + k) - 1 for k in ks]))
+    assert f"W_local / W_comm - 1 = {100 * ratio:.1f}%" in claim.ours
+    assert claim.command == "agvbench sweep fig5; agvbench report"
 
 
 def test_fig5_claim_fails_when_comm_is_worse(tmp_path: Path) -> None:
     with Store(tmp_path / "r.sqlite") as st:
         _fill(st, "fig5", {"local": 100.0, "comm ideal": 150.0})
-        assert claim_fig5(sweep_data(st, "fig5")).verdict == "no"
+        assert claim_fig5(sweep_data(st, "fig5")).verdict == "refuted"
         assert claim_fig8(None).verdict == "not run"
 
 
@@ -153,5 +157,56 @@ def test_turning_point_claim(tmp_path: Path) -> None:
     with Store(tmp_path / "t.sqlite") as st:
         _fill(st, "fig7", {})  # makespan = 100 + seed + K: rises with K from the start
         rising = claim_trend(sweep_data(st, "fig7"), "Fig. 7", "S")
-    assert rising.verdict == "no" and "S=1: K*=10" in rising.ours
+    assert rising.verdict == "refuted" and "S=1: K*=10" in rising.ours
     assert claim_trend(None, "Fig. 7", "S").verdict == "not run"
+
+
+def test_fig6_claim_has_both_bands_and_the_period_for_17(tmp_path: Path) -> None:
+    from bench.report.claims_channel import claim_fig6
+
+    w = {"local": 200.0, "comm": 190.0, "comm tdma": 150.0, "comm silent": 190.0}
+    with Store(tmp_path / "6.sqlite") as st:
+        _fill(st, "fig6", w, quick=False)
+        c = claim_fig6(sweep_data(st, "fig6"))
+    # W = base + seed (mean +2): gains vs local 202 at D = 25
+    assert c.ours.startswith(f"contention: {100 * 10 / 202:.2f}% at D = 25")
+    assert f"silent band: {100 * 10 / 202:.2f}%" in c.ours and "at 10 of 10 D" in c.ours
+    assert f"tdma band: {100 * 50 / 202:.2f}% at D = 25" in c.ours
+    assert "every D <= 50 slots" in c.ours and c.verdict == "refuted"
+
+
+def test_fig7_claims_both_readings_and_broadcast(tmp_path: Path) -> None:
+    from bench.report.claims_channel import claim_fig7
+
+    with Store(tmp_path / "7.sqlite") as st:
+        _fill(st, "fig7", {})
+        claims = claim_fig7(sweep_data(st, "fig7"))
+    assert [c.figure for c in claims] == [
+        "Fig. 7 (reading K = 60)",
+        "Fig. 7 (reading K = 10)",
+        "Fig. 7 (reading K = 60 downlink=all)",
+        "Fig. 7 (reading K = 10 downlink=all)",
+    ]
+    assert all(c.verdict != "not run" and "S=10: 1" in c.ours for c in claims)  # W has no S
+    assert claims[0].verdict == "unresolved" and "agvbench sweep fig7 --quick" in claims[0].command
+
+
+def test_quick_fig8_claim_is_judged_not_not_run(tmp_path: Path) -> None:
+    with Store(tmp_path / "8.sqlite") as st:
+        _fill(st, "fig8", {})  # W independent of C: C never helps
+        c = claim_fig8(sweep_data(st, "fig8"))
+    assert c.verdict == "refuted" and "K=30: C does not help" in c.ours
+
+
+def test_report_shows_variants_bands_and_the_72_readings(tmp_path: Path) -> None:
+    from bench.report.claims import reproduction_markdown
+
+    with Store(tmp_path / "m.sqlite") as st:
+        _fill(st, "fig6", {})
+        _fill(st, "fig7", {})
+        md = reproduction_markdown({n: d for n in ("fig6", "fig7") if (d := sweep_data(st, n))})
+    flat = " ".join(md.split())
+    assert "Reference without a channel: comm silent = 101 ± 2" in flat
+    assert "Variant downlink=all:" in md and "Variant nan" not in md
+    assert "D \\ scheme | comm | comm tdma |" in flat
+    assert "| S = 2 throughput peak read as the crossover | C=60, D=2 | K = 72 |" in flat
