@@ -141,28 +141,33 @@ def claim_fig8(d: SweepData | None) -> Claim:
     if d is None or "C" not in d.table:
         return c
     n, t = PAPER["fig8"].numbers, main_rows(d.table)
-    parts, saturates = [], []
+    parts, helps, saturates = [], [], []
     for k in values(t, "K"):
         if float(k) < n["K_min"]:
             continue
         rows = select(t, K=k)
-        curve = sorted((float(cv), mean_ci(rows, C=cv)) for cv in values(rows, "C"))
-        free = dict(curve).pop(float(NO_CONTENTION_C), None)
+        curve = [(float(cv), mean_ci(rows, C=cv)) for cv in values(rows, "C")]
+        free = dict(curve).get(float(NO_CONTENTION_C))
         finite = [(cv, x) for cv, x in curve if cv != NO_CONTENTION_C and x is not None]
         if free is None or len(finite) < 2:
             continue
         w0 = finite[0][1]
-        if w0[0] <= free[0] * (1 + n["within"]):
-            parts.append(f"K={k}: C does not help (W({finite[0][0]:g}) = {pm(w0)})")
-            continue
-        sat = [cv for cv, x in finite if x[0] <= free[0] * (1 + n["within"])]
-        saturates.append(bool(sat))
-        where = f"C_sat = {sat[0]:g}" if sat else f"not within 2% by C = {finite[-1][0]:g}"
-        parts.append(f"K={k}: {pm(w0)} at C={finite[0][0]:g} -> {pm(free)} no contention, {where}")
+        helps.append(w0[0] > free[0] and apart(w0, free))
+        # C_sat: from here on, no finite C is distinguishable from no contention
+        sat = next((cv for i, (cv, _) in enumerate(finite)
+                    if not any(apart(x, free) for _, x in finite[i:])), None)  # fmt: skip
+        saturates.append(sat is not None and sat < finite[-1][0])
+        where = f"C_sat = {sat:g}" if sat is not None else "no C reaches it"
+        parts.append(f"K={k}: {pm(w0)} at C={finite[0][0]:g}, {pm(free)} no contention, {where}")
     if not parts:
         return c
     c.ours = "; ".join(parts)
-    c.verdict = "refuted" if not saturates else "reproduced" if all(saturates) else "unresolved"
+    if not any(helps):
+        c.verdict = "unresolved"
+    elif all(s for s, h in zip(saturates, helps, strict=True) if h):
+        c.verdict = "reproduced"
+    else:
+        c.verdict = "refuted" if not any(saturates) else "unresolved"
     return c
 
 

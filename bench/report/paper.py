@@ -118,11 +118,12 @@ PAPER: dict[str, PaperClaim] = {
         "Fig. 8",
         "more channels C lower the makespan, but the benefit saturates",
         "saturation in C",
-        "per K >= 20: C_sat = smallest C within 2% of the no-contention row (C = 10000); "
-        "reproduced if C helps (W(C_min) more than 2% above no contention) and C_sat is at "
-        "most the largest finite C for every such K, refuted if C never helps",
+        "per K >= 20, against the no-contention row (C = 10000): C helps if W(C_min) is "
+        "above it with non-overlapping 95% CIs; C_sat = the smallest C from which no finite C "
+        "is distinguishable from it; reproduced if C_sat is below the largest finite C at "
+        "every K where C helps, refuted if it is at none, unresolved otherwise",
         "fig8",
-        {"K_min": 20, "within": 0.02},
+        {"K_min": 20},
     ),
     "trend": PaperClaim(
         "{figure} (trend)",

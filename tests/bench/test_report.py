@@ -193,9 +193,9 @@ def test_fig7_claims_both_readings_and_broadcast(tmp_path: Path) -> None:
 
 def test_quick_fig8_claim_is_judged_not_not_run(tmp_path: Path) -> None:
     with Store(tmp_path / "8.sqlite") as st:
-        _fill(st, "fig8", {})  # W independent of C: C never helps
+        _fill(st, "fig8", {})  # W independent of C: C is never seen to help
         c = claim_fig8(sweep_data(st, "fig8"))
-    assert c.verdict == "refuted" and "K=30: C does not help" in c.ours
+    assert c.verdict == "unresolved" and "K=30: 131 ± 2 at C=1, 131 ± 2 no contention" in c.ours
 
 
 def test_report_shows_variants_bands_and_the_72_readings(tmp_path: Path) -> None:
