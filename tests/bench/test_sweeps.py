@@ -85,25 +85,33 @@ def test_paper_grids() -> None:
         "comm ideal",
         "comm sigma=0.1",
         "comm sigma=0.3",
+        "comm sigma=0.1 S=2",
+        "comm sigma=0.3 S=2",
     }
     assert all(
         len([s for s in expand(fig5) if s.point == p]) == 5 for p in [{"scheme": "local", "K": 60}]
     )
     fig8 = get_sweep("fig8")
     grid = {(s.point["C"], s.point["K"]) for s in expand(fig8)}
-    assert len(grid) == 72
+    paper_c = {1, 2, 4, 6, 8, 10, 20, 40, 60}  # the paper's 9 x 8 = 72, plus 120, 240, 10000
+    assert len({(c, k) for c, k in grid if c in paper_c}) == 72
+    assert {c for c, _ in grid} == paper_c | {120, 240, 10_000}
     fig7 = expand(get_sweep("fig7"))
     assert {s.point["K"] for s in fig7} == {2, 5, 10, 20, 30, 40, 50, 60}
+    assert {s.point["K"] for s in fig7 if "extra" in s.point} == {10, 60}
+    assert all(s.config["sim"]["channel"]["downlink"] == "all" for s in fig7 if "extra" in s.point)
     assert all(
         s.config["sim"]["channel"]["C"] == 60 and s.config["sim"]["channel"]["D"] == 2 for s in fig7
     )
     fig6 = expand(get_sweep("fig6"))
     assert all(s.config["instance"]["agents"] == 60 for s in fig6)
+    contention = [s for s in fig6 if s.point.get("scheme") == "comm"]
+    assert len(contention) == 50
     assert all(
-        s.config["sim"]["channel"]["C"] == s.config["sim"]["channel"]["S"] == 1
-        for s in fig6
-        if "channel" in s.config["sim"]
+        s.config["sim"]["channel"]["C"] == s.config["sim"]["channel"]["S"] == 1 for s in contention
     )
+    modes = {s.point["scheme"]: s.config["sim"].get("channel", {}).get("mode") for s in fig6}
+    assert modes["comm tdma"] == "tdma" and modes["comm silent"] == "silent"
 
 
 def test_identical_runs_are_shared_between_sweeps() -> None:
