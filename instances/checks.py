@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from instances.model import UNREACHABLE, CellKind, require
 
 if TYPE_CHECKING:
@@ -36,20 +38,12 @@ def _check_cells(inst: Instance) -> None:
 
 
 def _check_reachability(inst: Instance) -> None:
-    free = [
-        (x, y)
-        for y in range(inst.height)
-        for x in range(inst.width)
-        if inst.cell_kind[y, x] == CellKind.FREE
-    ]
+    free = np.flatnonzero(inst.cell_kind.ravel() == CellKind.FREE)
     require(len(free) > 0, "layout", "the floor has no free cell")
-    reach = inst.bfs(free[0])
-    for c in free:
-        require(
-            reach[inst.flat(c)] < UNREACHABLE,
-            "layout",
-            f"free cell {c} cannot reach free cell {free[0]}",
-        )
+    first = inst.unflat(int(free[0]))
+    cut = free[inst.bfs(first)[free] >= UNREACHABLE]  # vectorised: big maps have 10^4+ cells
+    if len(cut):
+        require(False, "layout", f"free cell {inst.unflat(int(cut[0]))} cannot reach {first}")
     for i, cells in enumerate(inst.access_cells):
         require(
             len(cells) > 0,

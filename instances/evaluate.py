@@ -195,7 +195,9 @@ def cut_schedule(inst: Instance, schedule: Schedule, cut: int) -> tuple[EvalStat
 def origin_rows(inst: Instance, state: EvalState | None) -> tuple[Rows, Rows, Rows]:
     """Per AGV: distance row, resupply-detour cost row and point row from where it starts.
 
-    From a state cell c: ``d[n] = min over cells x of node n of cell_dist[c, x]``,
+    From a state cell c: ``d[n] = min over cells x of node n of cell_dist[c, x]`` for the
+    targets n (stations, resupply points); columns of AGV start nodes are UNREACHABLE (nothing
+    travels to a start, and filling them would cost one BFS per AGV),
     ``via[n] = min_u d[u] + refill + dist[u, n]`` over resupply nodes u (first argmin is the
     point). Results for the last few (inst, state) objects are memoised, since a search
     evaluates thousands of plans from one state; callers get fresh outer lists.
@@ -220,7 +222,9 @@ def origin_rows(inst: Instance, state: EvalState | None) -> tuple[Rows, Rows, Ro
 
 def _state_rows(inst: Instance, state: EvalState) -> tuple[Rows, Rows, Rows]:
     src = np.array([inst.flat(c) for c in state.agent_cell], dtype=np.int64)
-    d = inst.cell_distances[src][:, inst.node_cell_index].min(axis=2).astype(np.int64)
+    d = np.full((len(src), len(inst.node_cells)), UNREACHABLE, dtype=np.int64)
+    for n in range(inst.n_targets):  # targets only: an AGV never heads for another's start
+        d[:, n] = inst.node_field(n)[src]
     r0, n_r = inst.n_stations, inst.n_resupply
     if n_r == 0:
         via = np.full_like(d, UNREACHABLE)

@@ -15,13 +15,25 @@ the reference greedy schedule meets every deadline with zero tardiness by constr
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from instances.model import Agent, Batch, Instance, Line, Station, Task
+from instances.errors import InputError
+from instances.maps import (
+    GridMap,
+    check_connected,
+    place_resupply,
+    place_stations,
+    read_station_file,
+    resolve_map,
+)
+from instances.model import Agent, Batch, Cell, Instance, Line, Station, Task
+from instances.schema import MAX_SIDE
 from instances.streams import Domain, stream
 
 Preset = Literal["paper", "small"]
@@ -30,13 +42,23 @@ Preset = Literal["paper", "small"]
 class GeneratorConfig(BaseModel):
     """Every knob of the generator; each is a CLI flag of ``agvbench generate``."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     preset: Preset = Field("paper", description="Preset the defaults came from.")
     seed: int = Field(0, ge=0, description="Master seed of every random stream.")
     agents: int = Field(10, ge=1, le=1000, description="Fleet size K.")
-    width: int = Field(10, ge=3, le=60, description="Grid width W (cells).")
-    height: int = Field(10, ge=3, le=60, description="Grid height H (cells).")
+    width: int = Field(10, ge=3, le=MAX_SIDE, description="Grid width W (cells; a map's own).")
+    height: int = Field(10, ge=3, le=MAX_SIDE, description="Grid height H (cells; a map's own).")
+    map: str | None = Field(
+        None,
+        description="MovingAI .map file of the floor (a path, or a shipped map's file name); "
+        "its blocked cells are the floor's, stations go by the placement rule.",
+    )
+    stations_file: str | None = Field(
+        None,
+        description="Station layout file for a map: 'TYPE X Y' per station, 'R X Y' per "
+        "resupply point (default: the placement rule of instances.maps).",
+    )
     lines: int = Field(60, ge=1, description="Production lines over all batches.")
     tasks_per_line: int = Field(4, ge=1, le=9, description="omega: tasks (stages) per line.")
     batches: int = Field(4, ge=1, description="Initial batch plus reconfigurations.")
@@ -54,7 +76,7 @@ class GeneratorConfig(BaseModel):
     initial_stock: tuple[int, int] = Field((5, 10), description="Initial stock range per AGV.")
     refill_time: int = Field(0, ge=0, description="Slots spent at a resupply point.")
     deadline_slack: float = Field(
-        1.5, ge=1.0, description="Deadline = release + slack * greedy time."
+        1.5, ge=1.0, description="Deadline = release + slack * greedy time (finite)."
     )
     deadline_ref_agents: int = Field(
         2, ge=1, description="Fleet size of the deadline reference run."
@@ -72,6 +94,14 @@ class GeneratorConfig(BaseModel):
             raise ValueError("capacity: must be >= max d_plus + max d_minus")
         if self.initial_stock[1] > self.capacity:
             raise ValueError("initial_stock: must not exceed capacity")
+        if self.map is not None:
+            if self.blocked:
+                raise ValueError("blocked: a map's floor is its own; no random blocked cells")
+            return self  # the map's geometry is checked when it is read (instances.maps)
+        if self.stations_file is not None:
+            raise ValueError("stations_file: needs a map")
+        if max(self.width, self.height) > 60:
+            raise ValueError("width: the rectangle generator goes to 60 x 60; use a map beyond")
         types = self.tasks_per_line + 1
         if 2 * types > self.width:
             raise ValueError(f"width: {types} station columns need width >= {2 * types}")
@@ -105,7 +135,54 @@ PRESETS: dict[str, dict[str, object]] = {
 def config_for(preset: Preset, **overrides: object) -> GeneratorConfig:
     """The preset's defaults with ``overrides`` (None values ignored), validated."""
     values = {**PRESETS[preset], **{k: v for k, v in overrides.items() if v is not None}}
+    if values.get("map") is not None:  # the floor's size is the map's
+        gm = resolve_map(str(values["map"]))
+        for key, size in (("width", gm.width), ("height", gm.height)):
+            if overrides.get(key) not in (None, size):
+                raise InputError(f"{key}: the map {gm.name} is {gm.width} x {gm.height}", key)
+            values[key] = size
     return GeneratorConfig(preset=preset, **values)  # type: ignore[arg-type]
+
+
+def _map_layout(cfg: GeneratorConfig) -> tuple[list[Station], list[Cell], set[Cell], GridMap]:
+    """Stations and resupply points on ``cfg.map`` (its file, else the placement rule)."""
+    assert cfg.map is not None
+    gm = resolve_map(cfg.map)
+    if (gm.width, gm.height) != (cfg.width, cfg.height):
+        raise InputError(f"width: the map {gm.name} is {gm.width} x {gm.height}", "width")
+    check_connected(gm)
+    types = cfg.tasks_per_line + 1
+    if cfg.stations_file is None:
+        placed, resupply = place_stations(gm, types, cfg.stations_per_type), []
+    else:
+        placed, resupply = read_station_file(cfg.stations_file, gm)
+        missing = sorted(set(range(types)) - {t for _, t in placed})
+        extra = sorted({t for _, t in placed} - set(range(types)))
+        if missing or extra:
+            raise InputError(
+                f"need stations of types 0..{types - 1}: missing {missing}, unknown {extra}",
+                field="stations",
+            )
+    placed = sorted(placed, key=lambda ct: ct[1])  # ids grouped by type, file order within
+    stations = [Station(id=i, type=t, cell=c) for i, (c, t) in enumerate(placed)]
+    if not resupply:
+        resupply = place_resupply(gm, cfg.resupply_points, {s.cell for s in stations})
+    from instances.checks import _check_cells, _check_reachability
+
+    probe = _probe(cfg, stations, set(gm.blocked))
+    try:
+        _check_cells(probe)
+        _check_reachability(probe)
+    except InputError as exc:
+        raise InputError(f"{gm.name}: {exc}", field=exc.field) from None
+    return stations, resupply, set(gm.blocked), gm
+
+
+def _stations_source(cfg: GeneratorConfig) -> dict[str, str]:
+    if cfg.stations_file is None:
+        return {"rule": "instances.maps.place_stations"}
+    raw = Path(cfg.stations_file).read_bytes()
+    return {"file": Path(cfg.stations_file).name, "sha256": hashlib.sha256(raw).hexdigest()}
 
 
 def _uniform(rng: np.random.Generator, lohi: tuple[int, int]) -> int:
@@ -168,10 +245,9 @@ def _layout(
     return stations, resupply, blocked
 
 
-def _connected(
-    cfg: GeneratorConfig, stations: list[Station], blocked: set[tuple[int, int]]
-) -> bool:
-    inst = Instance(
+def _probe(cfg: GeneratorConfig, stations: list[Station], blocked: set[Cell]) -> Instance:
+    """The floor alone (no fleet, no tasks), to check its reachability."""
+    return Instance(
         name="probe",
         width=cfg.width,
         height=cfg.height,
@@ -183,10 +259,13 @@ def _connected(
         lines=(),
         tasks=(),
     )
-    try:
-        from instances.checks import _check_reachability
 
-        _check_reachability(inst)
+
+def _connected(cfg: GeneratorConfig, stations: list[Station], blocked: set[Cell]) -> bool:
+    from instances.checks import _check_reachability
+
+    try:
+        _check_reachability(_probe(cfg, stations, blocked))
     except ValueError:
         return False
     return True
@@ -251,7 +330,15 @@ def generate(cfg: GeneratorConfig) -> Instance:
     from instances.evaluate import evaluate
     from instances.greedy import greedy_plan
 
-    stations, resupply, blocked = _layout(cfg, stream(cfg.seed, Domain.LAYOUT))
+    # exclude_none: rectangle instances keep the meta they had before maps existed
+    meta: dict[str, object] = {"generator": cfg.model_dump(mode="json", exclude_none=True)}
+    if cfg.map is None:
+        stations, resupply, blocked = _layout(cfg, stream(cfg.seed, Domain.LAYOUT))
+        name = f"{cfg.preset}-s{cfg.seed}-k{cfg.agents}"
+    else:
+        stations, resupply, blocked, gm = _map_layout(cfg)
+        name = f"{gm.name}-s{cfg.seed}-k{cfg.agents}"
+        meta["map"] = {"name": gm.name, "sha256": gm.sha256, "stations": _stations_source(cfg)}
     batches, lines, tasks = _tasks(cfg, stream(cfg.seed, Domain.TASKS), stations)
     occupied = {s.cell for s in stations} | blocked
     free = [
@@ -260,7 +347,6 @@ def generate(cfg: GeneratorConfig) -> Instance:
         for x in range(cfg.width)
         if (x, y) not in occupied and (x, y) not in resupply
     ]
-    name = f"{cfg.preset}-s{cfg.seed}-k{cfg.agents}"
 
     def build(agents: tuple[Agent, ...], tasks: tuple[Task, ...]) -> Instance:
         return Instance(
@@ -275,7 +361,7 @@ def generate(cfg: GeneratorConfig) -> Instance:
             lines=tuple(lines),
             tasks=tasks,
             refill_time=cfg.refill_time,
-            meta={"generator": cfg.model_dump(mode="json")},
+            meta=meta,
         )
 
     ref_fleet = _fleet(cfg, stream(cfg.seed, Domain.FLEET), cfg.deadline_ref_agents, free)

@@ -11,6 +11,7 @@ of one and any access cell of the other (a station is served from any free 4-nei
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import IntEnum
 from functools import cached_property
@@ -194,11 +195,13 @@ class Instance:
             )
         return tuple(adj)
 
-    def _bfs_list(self, src: int) -> list[int]:
+    def _bfs_list(self, sources: list[int]) -> list[int]:
+        """Multi-source BFS over free cells: distance of every cell to the nearest source."""
         adj = self._adjacency
         dist = [UNREACHABLE] * (self.width * self.height)
-        dist[src] = 0
-        frontier = [src]
+        for s in sources:
+            dist[s] = 0
+        frontier = list(sources)
         d = 0
         while frontier:
             d += 1
@@ -213,20 +216,41 @@ class Instance:
 
     def bfs(self, source: Cell) -> np.ndarray:
         """Shortest 4-connected distances over free cells from ``source`` (flat array)."""
-        return np.array(self._bfs_list(self.flat(source)), dtype=np.int32)
+        return np.array(self._bfs_list([self.flat(source)]), dtype=np.int32)
+
+    @cached_property
+    def _fields(self) -> dict[frozenset[int], np.ndarray]:
+        return {}
+
+    def distance_field(self, cells: Iterable[Cell]) -> np.ndarray:
+        """Distance from every cell to the nearest of ``cells`` (flat int32, read-only).
+
+        Cached per cell set. Memory is one W*H array per set asked for; the package asks only
+        for its few targets (each station's access cells, single access cells, resupply
+        points), so it grows with the floor times the stations, never with the floor squared.
+        """
+        key = frozenset(self.flat(c) for c in cells)
+        got = self._fields.get(key)
+        if got is None:
+            got = np.array(self._bfs_list(sorted(key)), dtype=np.int32)
+            got.setflags(write=False)
+            self._fields[key] = got
+        return got
 
     @cached_property
     def cell_distances(self) -> np.ndarray:
         """All-pairs shortest distances between free cells, ``(W*H, W*H)``; read-only.
 
-        Rows of non-free cells are UNREACHABLE. Memory is (W*H)^2 int32: fine up to ~60x60.
+        Rows of non-free cells are UNREACHABLE. Memory is (W*H)^2 int32: for small floors
+        and brute-force tests only; nothing in the package's own paths uses it (they use
+        :meth:`distance_field` from the few targets).
         """
         n = self.width * self.height
         out = np.full((n, n), UNREACHABLE, dtype=np.int32)
         free = (self.cell_kind == CellKind.FREE).ravel().tolist()
         for i in range(n):
             if free[i]:
-                out[i] = self._bfs_list(i)
+                out[i] = self._bfs_list([i])
         out.setflags(write=False)
         return out
 
@@ -244,44 +268,52 @@ class Instance:
     def start_node(self, k: int) -> int:
         return self.n_stations + self.n_resupply + k
 
+    @property
+    def n_targets(self) -> int:
+        """Nodes an AGV travels to (stations, then resupply points); AGV starts come after."""
+        return self.n_stations + self.n_resupply
+
+    def node_field(self, node: int) -> np.ndarray:
+        """Distance from every cell to node ``node`` (:meth:`distance_field` of its cells)."""
+        return self.distance_field(self.node_cells[node])
+
+    def to_nodes(self, field: np.ndarray) -> np.ndarray:
+        """``min`` of a distance field over each node's cells (UNREACHABLE for a cell-less node)."""
+        idx = self.node_cell_index
+        out = field[idx].min(axis=1).astype(np.int64)
+        out[[not c for c in self.node_cells]] = UNREACHABLE
+        return out
+
     @cached_property
     def dist(self) -> np.ndarray:
-        """Node-to-node shortest distances (min over the nodes' cells); read-only int64."""
-        if any(not c for c in self.node_cells):
-            return self._dist_slow()
-        idx = self.node_cell_index
-        to_cells = self.cell_distances[idx].min(axis=1).astype(np.int64)  # node -> each cell
-        out = to_cells[:, idx].min(axis=2)
+        """Node-to-node shortest distances (min over the nodes' cells); read-only int64.
+
+        Rows of targets come from their cached distance fields; rows of AGV starts from one
+        BFS each that is not kept (start-to-start entries are exact but used by nothing).
+        """
+        n_t = self.n_targets
+        rows = [self.to_nodes(self.node_field(i)) for i in range(n_t)]
+        for cells in self.node_cells[n_t:]:
+            rows.append(self.to_nodes(np.array(self._bfs_list([self.flat(cells[0])]))))
+        out = np.array(rows, dtype=np.int64).reshape(len(rows), len(rows))
         out.setflags(write=False)
         return out
 
     @cached_property
     def node_cell_index(self) -> np.ndarray:
-        """``(nodes, c)`` flat cell indices of each node, padded by repeating its first cell,
-        so that ``cell_distances[:, node_cell_index].min(axis=2)`` is a cell-to-node distance."""
+        """``(nodes, c)`` flat cell indices of each node, padded by repeating its first cell
+        (a node without cells gets cell 0: :meth:`to_nodes` masks it)."""
         cells = self.node_cells
         width = max((len(c) for c in cells), default=1)
         idx = np.array(
-            [[self.flat(c) for c in cs] + [self.flat(cs[0])] * (width - len(cs)) for cs in cells],
+            [
+                [self.flat(c) for c in cs] + [self.flat(cs[0]) if cs else 0] * (width - len(cs))
+                for cs in cells
+            ],
             dtype=np.int64,
         ).reshape(len(cells), width)
         idx.setflags(write=False)
         return idx
-
-    def _dist_slow(self) -> np.ndarray:
-        """:attr:`dist` when some node has no cell (an unreachable station)."""
-        cd = self.cell_distances
-        flats = [
-            np.array([self.flat(c) for c in cells], dtype=np.int64) for cells in self.node_cells
-        ]
-        n = len(flats)
-        out = np.zeros((n, n), dtype=np.int64)
-        for i, fi in enumerate(flats):
-            sub = cd[fi]
-            for j, fj in enumerate(flats):
-                out[i, j] = sub[:, fj].min() if len(fi) and len(fj) else UNREACHABLE
-        out.setflags(write=False)
-        return out
 
     @cached_property
     def via_resupply(self) -> tuple[np.ndarray, np.ndarray]:

@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field
 INSTANCE_FORMAT = "agvbench-instance"
 PLAN_FORMAT = "agvbench-plan"
 VERSION = 1
-MAX_SIDE = 256  # cell_distances is (W*H)^2; a bigger floor is certainly a mistake
+MAX_SIDE = 1024  # the MovingAI maps reach 340 x 164 (instances/maps); distances are per target
 
 NonNeg = Annotated[int, Field(ge=0)]
 Pos = Annotated[int, Field(ge=1)]

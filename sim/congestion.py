@@ -70,9 +70,18 @@ class Snapshot:
     horizon: int
     routes: tuple[Route | None, ...]
     received_at: tuple[int, ...]
-    counts: np.ndarray
+    keys: np.ndarray  # relative keys (s - t) * n_cells + cell with a load > 0, ascending
+    loads: np.ndarray  # the predicted load at each of ``keys``
     pen: frozenset[int]
     pen_plus: frozenset[int]
+
+    @property
+    def counts(self) -> np.ndarray:
+        """M_global as a dense ``(horizon, n_cells)`` array (built on demand: on a big floor
+        it is large, and AGVs holding stale snapshots would otherwise keep one each)."""
+        dense = np.zeros(self.horizon * self.n_cells, dtype=np.int64)
+        dense[self.keys] = self.loads
+        return dense.reshape(self.horizon, self.n_cells)
 
     def position(self, k: int, s: int) -> int:
         """Cell where AGV k's received route puts it at slot s, or -1 when unknown."""
@@ -154,25 +163,37 @@ class EdgeServer:
         """Slots since AGV k's route was last received (-1 if never)."""
         return -1 if self.received_at[k] < 0 else t - self.received_at[k]
 
-    def counts(self, t: int) -> np.ndarray:
-        """M_global over ``[t, t + horizon)``: predicted AGVs per (slot, cell)."""
-        n, h = self.n_cells, self.horizon
+    def loads(self, t: int) -> tuple[np.ndarray, np.ndarray]:
+        """M_global over ``[t, t + horizon)`` in sparse form: the relative keys
+        ``(s - t) * n_cells + cell`` that some route occupies, and how many AGVs each.
+
+        Sparse because the map is ``horizon x cells`` but the fleet occupies at most
+        ``K x horizon`` of its entries: cost and memory follow the fleet, not the floor.
+        """
+        n = self.n_cells
         idx = (t - self.t0)[:, None] + self._cols[None, :]
         valid = (idx >= 0) & (idx < self.length[:, None])
         safe = np.where(valid, idx, 0)
         cells = np.take_along_axis(self.cells, safe, axis=1)
         keys = (self._cols[None, :] * n + cells)[valid]
-        return np.bincount(keys, minlength=h * n)[: h * n].reshape(h, n)
+        uniq, loads = np.unique(keys, return_counts=True)
+        return uniq, loads.astype(np.int64)
+
+    def counts(self, t: int) -> np.ndarray:
+        """M_global over ``[t, t + horizon)`` as a dense (slot, cell) array."""
+        return self.snapshot(t).counts
 
     def snapshot(self, t: int) -> Snapshot:
-        counts = self.counts(t)
+        keys, loads = self.loads(t)
+        base = t * self.n_cells
         return Snapshot(
             t=t,
             n_cells=self.n_cells,
             horizon=self.horizon,
             routes=tuple(self.routes),
             received_at=tuple(self.received_at),
-            counts=counts,
-            pen=penalised(counts, t, self.threshold),
-            pen_plus=penalised(counts, t, self.threshold + 1),
+            keys=keys,
+            loads=loads,
+            pen=frozenset((keys[loads >= self.threshold] + base).tolist()),
+            pen_plus=frozenset((keys[loads >= self.threshold + 1] + base).tolist()),
         )

@@ -200,15 +200,14 @@ class Production:
     ) -> EvalState:
         """When/where/with what stock each AGV becomes free; known inputs; station free times."""
         a, inst = self.a, self.inst
-        cd = inst.cell_distances
         times, cells, stocks = [], [], []
         for k, p in enumerate(pos):
             m = self.carrying[k]
             if m >= 0:
                 acc = sorted(self.access[a.delivery[m]])
-                row = cd[p]
-                c = min(acc, key=lambda v: (int(row[v]), v))
-                times.append(t + frozen[k] + int(row[c]))
+                far = [int(self._field(v)[p]) for v in acc]
+                d, c = min(zip(far, acc, strict=True))
+                times.append(t + frozen[k] + d)
                 cells.append(inst.unflat(c))
                 stocks.append(self.stock[k] - a.d_minus[m])
             else:
@@ -287,15 +286,18 @@ class Production:
         self.leg[k] = Leg(leg[0], leg[1], leg[2], leg[3], self._keys)
 
     def _resupply_point(self, p: int, pickup: int) -> int:
-        cd = self.inst.cell_distances
         r0 = self.inst.n_stations
         dist = self.a.dist
-        costs = [int(cd[p, c]) + dist[r0 + r][pickup] for r, c in enumerate(self.res_cells)]
+        costs = [int(self._field(c)[p]) + dist[r0 + r][pickup] for r, c in enumerate(self.res_cells)]
         if not costs:
             raise InputError(
                 "a task needs a resupply but the instance has no resupply point", field="resupply"
             )
         return costs.index(min(costs))
+
+    def _field(self, cell: int) -> np.ndarray:
+        """Distances from one target cell (an access cell or a resupply point) to all cells."""
+        return self.inst.distance_field((self.inst.unflat(cell),))
 
     def _agv_events(self, k: int, t: int, p: int) -> None:
         a, rec = self.a, self.rec

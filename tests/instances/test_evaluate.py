@@ -16,7 +16,7 @@ from instances.errors import InputError
 from instances.evaluate import EvalState, cut_schedule, estimated_makespan, evaluate, origin_rows
 from instances.generate import config_for, generate
 from instances.greedy import greedy_plan
-from instances.model import Instance
+from instances.model import UNREACHABLE, Instance
 from instances.plan import Plan, Schedule
 from instances.validate import validate_schedule
 from tests.instances.conftest import T
@@ -308,7 +308,8 @@ def test_origin_rows_from_state_brute_force(data: st.DataObject) -> None:
         d = [
             min(int(cd[inst.flat(cell), inst.flat(c)]) for c in cells) for cells in inst.node_cells
         ]
-        assert rows[k] == d
+        n_t = inst.n_targets  # start columns are not computed: nothing travels to a start
+        assert rows[k][:n_t] == d[:n_t] and set(rows[k][n_t:]) <= {UNREACHABLE}
         for n in range(len(d)):
             legs = [
                 d[r0 + r] + inst.refill_time + int(inst.dist[r0 + r, n])
@@ -317,7 +318,7 @@ def test_origin_rows_from_state_brute_force(data: st.DataObject) -> None:
             assert vias[k][n] == min(legs) and legs[points[k][n]] == min(legs)
     # memoised: a caller replacing rows must not change the next answer
     rows[0] = []
-    assert origin_rows(inst, state)[0][0] == [
+    assert origin_rows(inst, state)[0][0][: inst.n_targets] == [
         min(int(cd[inst.flat(state.agent_cell[0]), inst.flat(c)]) for c in cells)
-        for cells in inst.node_cells
+        for cells in inst.node_cells[: inst.n_targets]
     ]
