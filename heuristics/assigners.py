@@ -10,17 +10,12 @@ from __future__ import annotations
 import numpy as np
 
 from heuristics.sa import SAParams, solve_sa
-from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan
+from sim.production import GreedyAssigner
 from sim.protocols import AssignmentRequest
 
-
-class GreedyAssigner:
-    """Earliest-completion append (:func:`instances.greedy.greedy_plan`); ignores ``rng``."""
-
-    def assign(self, inst: Instance, request: AssignmentRequest, rng: np.random.Generator) -> Plan:
-        return greedy_plan(inst, tasks=sorted(request.tasks), state=request.state)
+__all__ = ["GreedyAssigner", "SAAssigner"]  # GreedyAssigner lives in sim (sim.marl's default)
 
 
 #: a re-plan's cooling schedule is at least this share of a full one

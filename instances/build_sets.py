@@ -40,7 +40,7 @@ class Entry:
 
     file: str
     preset: Preset
-    overrides: dict[str, int]
+    overrides: dict[str, int | str]
 
     def cli(self, set_name: str) -> str:
         flags = " ".join(f"--{k.replace('_', '-')} {v}" for k, v in self.overrides.items())
@@ -82,7 +82,28 @@ def paper_entries() -> list[Entry]:
     ]
 
 
-SETS = {"small": small_entries, "medium": medium_entries, "paper": paper_entries}
+MAPS = ("empty-32-32.map", "random-32-32-20.map", "room-32-32-4.map", "warehouse.map")
+MAP_AGENTS = (10, 30)
+
+
+def map_entries() -> list[Entry]:
+    """Paper preset (tasks, batches, payload) on the shipped maps (instances/maps/)."""
+    return [
+        Entry(
+            f"{m.removesuffix('.map')}-s{s}-k{k}.json", "paper", {"map": m, "agents": k, "seed": s}
+        )
+        for m in MAPS
+        for s in (0, 1)
+        for k in MAP_AGENTS
+    ]
+
+
+SETS = {
+    "small": small_entries,
+    "medium": medium_entries,
+    "paper": paper_entries,
+    "maps": map_entries,
+}
 DESCRIPTIONS = {
     "small": "For exact solving: small preset (7x5 floor, 2 tasks per line, 1 batch), "
     "seeds {0,1} x K {2,3,4} x tasks {4,8,12}.",
@@ -90,6 +111,9 @@ DESCRIPTIONS = {
     "more lines, seeds {0,1} x K {2,3,4,6} x tasks {16,24,32,40,60}.",
     "paper": "Paper preset (DESIGN section 9: 10x10, 60 lines x 4 tasks, 4 batches), "
     "K {2,5,10,20,30,40,50,60,80,100} x seeds 0..4.",
+    "maps": "Paper preset tasks on the shipped MovingAI/MAPD floors (instances/maps: empty, "
+    "random and room 32x32, the 35x21 MAPD warehouse), stations by the placement rule of "
+    "instances.maps, K {10,30} x seeds {0,1}.",
 }
 
 
@@ -144,7 +168,7 @@ def _row(e: Entry, set_name: str, text: str) -> dict[str, Any]:
         "tasks": n_tasks,
         "seed": cfg.seed,
         "overrides": e.overrides,
-        "config": cfg.model_dump(mode="json"),
+        "config": cfg.model_dump(mode="json", exclude_none=True),
         "command": e.cli(set_name),
         "sha256": sha256(text),
     }

@@ -153,7 +153,7 @@ def _map_layout(cfg: GeneratorConfig) -> tuple[list[Station], list[Cell], set[Ce
     check_connected(gm)
     types = cfg.tasks_per_line + 1
     if cfg.stations_file is None:
-        placed, resupply = place_stations(gm, types, cfg.stations_per_type), []
+        placed, resupply = place_stations(gm, types, cfg.stations_per_type), list[Cell]()
     else:
         placed, resupply = read_station_file(cfg.stations_file, gm)
         missing = sorted(set(range(types)) - {t for _, t in placed})

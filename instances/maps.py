@@ -244,7 +244,7 @@ def place_resupply(gm: GridMap, count: int, stations: set[Cell]) -> list[Cell]:
         free[y, x] = False
     ys, xs = (a.astype(np.int64) for a in np.nonzero(free))
     used = np.zeros(len(xs), dtype=bool)
-    targets = np.linspace(0, gm.height - 1, count + 2)[1:-1] if count else []
+    targets: list[float] = np.linspace(0, gm.height - 1, count + 2)[1:-1].tolist()
     out: list[Cell] = []
     for ty in targets:
         cand = np.flatnonzero(~used)

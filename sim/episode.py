@@ -16,9 +16,9 @@ import numpy as np
 
 from instances.model import Instance
 from sim.config import SimConfig
-from sim.floor import Floor, Grid
+from sim.floor import Floor, Grid, StepOutcome
 from sim.production import Production, TaskRecord
-from sim.protocols import FleetPolicy, TaskAssigner
+from sim.protocols import FleetPolicy, Goal, TaskAssigner
 from sim.trace import IdealTrace, ReceptionTrace, UplinkGate, independent_error_trace
 
 METRIC_NAMES: tuple[str, ...] = (
@@ -68,6 +68,160 @@ def build_trace(inst: Instance, cfg: SimConfig, rng: np.random.Generator) -> Rec
     return IdealTrace(k)
 
 
+def episode_gate(
+    inst: Instance, cfg: SimConfig, seed: int, trace: ReceptionTrace | None = None
+) -> UplinkGate | None:
+    """The uplink gate of an episode of ``seed``: ``trace`` (or, under comm, the trace that
+    ``cfg`` describes, drawn from the seed's channel stream) behind an :class:`UplinkGate`;
+    None when there is no trace (uncontrolled and local need none)."""
+    from instances.errors import InputError
+    from instances.streams import Domain, stream
+
+    if cfg.scheme == "comm" and trace is None:
+        trace = build_trace(inst, cfg, stream(seed, Domain.CHANNEL))
+    if trace is None:
+        return None
+    if trace.n_agents != inst.n_agents:
+        raise InputError(
+            f"trace has {trace.n_agents} AGVs, the instance {inst.n_agents}", field="trace"
+        )
+    from sim.channel import parse_channel_spec
+
+    busy = cfg.channel is not None and parse_channel_spec(cfg.channel).senders == "busy"
+    return UplinkGate(trace, busy_only=busy)
+
+
+def start_run(
+    inst: Instance,
+    cfg: SimConfig,
+    seed: int,
+    assigner: TaskAssigner,
+    trace: ReceptionTrace | None = None,
+    station_orders: dict[int, tuple[int, ...]] | None = None,
+) -> EpisodeRun:
+    """The episode of ``seed``: its gate (:func:`episode_gate`) and the seed's assigner and
+    jitter streams (:mod:`instances.streams`), so every driver of one seed runs one episode."""
+    from instances.errors import InputError
+    from instances.streams import Domain, stream
+
+    if seed < 0:
+        raise InputError("seed must be >= 0", field="seed")
+    gate = episode_gate(inst, cfg, seed, trace)
+    return EpisodeRun(
+        inst,
+        cfg,
+        Grid.of(inst),
+        assigner,
+        stream(seed, Domain.ASSIGNER),
+        stream(seed, Domain.JITTER),
+        station_orders,
+        gate,
+    )
+
+
+class EpisodeRun:
+    """One episode advanced slot by slot: :func:`run_episode` drives it with a fleet policy,
+    :mod:`sim.marl` with the agents' actions. Per slot: :meth:`begin` (production; the goals,
+    or None once the episode is over), then :meth:`step` with every AGV's desired cell."""
+
+    def __init__(
+        self,
+        inst: Instance,
+        cfg: SimConfig,
+        grid: Grid,
+        assigner: TaskAssigner,
+        rng: np.random.Generator,
+        floor_rng: np.random.Generator,
+        station_orders: dict[int, tuple[int, ...]] | None = None,
+        gate: UplinkGate | None = None,
+    ) -> None:
+        self.wall0 = time.perf_counter()
+        self.inst, self.cfg, self.grid, self.gate = inst, cfg, grid, gate
+        starts = [inst.flat(a.start) for a in inst.agents]
+        self.floor = Floor(
+            grid,
+            starts,
+            cfg.collision_delay,
+            cfg.congestion_delay,
+            cfg.kappa_star,
+            floor_rng,
+            cfg.collision_jitter,
+            cfg.physics,
+        )
+        self.prod = Production(inst, grid, assigner, rng, station_orders, cfg.record_events)
+        self.positions: list[list[int]] = [list(self.floor.pos)] if cfg.record_events else []
+        self.events = self.prod.stats.events
+        if gate is not None and cfg.record_events:
+            gate.log = self.events
+        self.counts = dict.fromkeys(
+            ("collisions", "congestion_events", "conflicts", "waits", "frozen_slots"), 0
+        )
+        self.t = 0
+        self.failed = self.over = False
+        self.goals: list[Goal] = []
+
+    def begin(self) -> list[Goal] | None:
+        """Production at slot ``t``; this slot's goals, or None when the episode is over."""
+        if self.over:
+            return None
+        prod, t = self.prod, self.t
+        prod.begin_slot(t, self.floor.pos, self.floor.frozen)
+        if prod.done() or t >= self.cfg.slot_cap:
+            self.failed = not prod.done()
+            self.over = True
+            return None
+        self.goals = goals = prod.goals(t)
+        gate = self.gate
+        if gate is not None and gate.busy_only:
+            gate.set_senders(np.fromiter((bool(g.cells) for g in goals), bool, len(goals)))
+        return goals
+
+    def step(self, desired: list[int]) -> StepOutcome:
+        """Resolve slot ``t`` on the floor with every AGV's desired cell; then ``t += 1``."""
+        floor, n, cfg = self.floor, self.counts, self.cfg
+        pos, frz = floor.pos, floor.frozen
+        for k, g in enumerate(self.goals):
+            if frz[k] > 0:
+                n["frozen_slots"] += 1
+            elif desired[k] == pos[k] and g.cells and not g.hold and pos[k] not in g.cells:
+                n["waits"] += 1
+        out = floor.step(desired)
+        n["collisions"] += out.collisions
+        n["congestion_events"] += out.congestion_events
+        n["conflicts"] += out.conflicts
+        if cfg.record_events:
+            self.positions.append(list(floor.pos))
+            kind = "conflict" if cfg.physics == "strict" else "collision"
+            for c in out.contested_cells:
+                self.events.append({"t": self.t + 1, "event": kind, "cell": c})
+            for c in out.congested_cells:
+                self.events.append({"t": self.t + 1, "event": "congestion", "cell": c})
+        self.t += 1
+        return out
+
+    def result(self, policy: FleetPolicy | None = None) -> EpisodeResult:
+        """Metrics (with ``policy``'s own statistics when given), per-task times, per AGV."""
+        metrics = _metrics(self.inst, self.prod, self.t, self.failed)
+        metrics.update(self.counts)
+        if policy is not None:
+            metrics.update(policy.stats())
+        metrics.setdefault("uplink_success_rate", None)
+        metrics.setdefault("mean_info_age", None)
+        metrics["runtime_s"] = round(time.perf_counter() - self.wall0, 6)
+        per_agent: dict[str, list[Any]] = {"final_stock": list(self.prod.stock)}
+        extra = getattr(policy, "per_agent", None)
+        if callable(extra):
+            per_agent.update(extra())
+        record = self.cfg.record_events
+        return EpisodeResult(
+            metrics=metrics,
+            tasks=self.prod.rec,
+            per_agent=per_agent,
+            events=self.events if record else None,
+            positions=np.array(self.positions, dtype=np.int32) if record else None,
+        )
+
+
 def run_episode(
     inst: Instance,
     cfg: SimConfig,
@@ -85,80 +239,10 @@ def run_episode(
     the comm scheme's trace wrapper; each slot it learns which AGVs hold a task (its
     ``senders=busy`` reading), and with ``record_events`` it logs every uplink attempt.
     """
-    wall0 = time.perf_counter()
-    starts = [inst.flat(a.start) for a in inst.agents]
-    floor = Floor(
-        grid,
-        starts,
-        cfg.collision_delay,
-        cfg.congestion_delay,
-        cfg.kappa_star,
-        floor_rng,
-        cfg.collision_jitter,
-        cfg.physics,
-    )
-    prod = Production(inst, grid, assigner, rng, station_orders, cfg.record_events)
-    record = cfg.record_events
-    positions: list[list[int]] = [list(floor.pos)] if record else []
-    events = prod.stats.events
-    if gate is not None and record:
-        gate.log = events
-    collisions = congestion = conflicts = waits = frozen_slots = 0
-    t = 0
-    failed = False
-    while True:
-        prod.begin_slot(t, floor.pos, floor.frozen)
-        if prod.done():
-            break
-        if t >= cfg.slot_cap:
-            failed = True
-            break
-        goals = prod.goals(t)
-        if gate is not None and gate.busy_only:
-            gate.set_senders(np.fromiter((bool(g.cells) for g in goals), bool, len(goals)))
-        desired = policy.decide(t, floor, goals)
-        pos, frz = floor.pos, floor.frozen
-        for k, g in enumerate(goals):
-            if frz[k] > 0:
-                frozen_slots += 1
-            elif desired[k] == pos[k] and g.cells and not g.hold and pos[k] not in g.cells:
-                waits += 1
-        out = floor.step(desired)
-        collisions += out.collisions
-        congestion += out.congestion_events
-        conflicts += out.conflicts
-        if record:
-            positions.append(list(floor.pos))
-            kind = "conflict" if cfg.physics == "strict" else "collision"
-            for c in out.contested_cells:
-                events.append({"t": t + 1, "event": kind, "cell": c})
-            for c in out.congested_cells:
-                events.append({"t": t + 1, "event": "congestion", "cell": c})
-        t += 1
-    metrics = _metrics(inst, prod, t, failed)
-    metrics.update(
-        collisions=collisions,
-        congestion_events=congestion,
-        conflicts=conflicts,
-        waits=waits,
-        frozen_slots=frozen_slots,
-    )
-    pstats = policy.stats()
-    metrics.update(pstats)
-    metrics.setdefault("uplink_success_rate", None)
-    metrics.setdefault("mean_info_age", None)
-    metrics["runtime_s"] = round(time.perf_counter() - wall0, 6)
-    per_agent: dict[str, list[Any]] = {"final_stock": list(prod.stock)}
-    extra = getattr(policy, "per_agent", None)
-    if callable(extra):
-        per_agent.update(extra())
-    return EpisodeResult(
-        metrics=metrics,
-        tasks=prod.rec,
-        per_agent=per_agent,
-        events=events if record else None,
-        positions=np.array(positions, dtype=np.int32) if record else None,
-    )
+    run = EpisodeRun(inst, cfg, grid, assigner, rng, floor_rng, station_orders, gate)
+    while (goals := run.begin()) is not None:
+        run.step(policy.decide(run.t, run.floor, goals))
+    return run.result(policy)
 
 
 def _metrics(inst: Instance, prod: Production, t_end: int, failed: bool) -> dict[str, Any]:

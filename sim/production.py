@@ -28,6 +28,7 @@ import numpy as np
 
 from instances.errors import InputError
 from instances.evaluate import EvalState, check_plan
+from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan
 from sim.floor import Grid
@@ -91,6 +92,14 @@ class FixedPlanAssigner:
         res = self.plan.resupply
         sub = None if res is None else {m: r for m, r in res.items() if m in want}
         return Plan.of(seqs, resupply=sub)
+
+
+class GreedyAssigner:
+    """Earliest-completion append (:func:`instances.greedy.greedy_plan`) from the request's
+    state; ignores ``rng``. The default task assigner of :mod:`sim.marl`."""
+
+    def assign(self, inst: Instance, request: AssignmentRequest, rng: np.random.Generator) -> Plan:
+        return greedy_plan(inst, tasks=sorted(request.tasks), state=request.state)
 
 
 class Production:
@@ -288,7 +297,9 @@ class Production:
     def _resupply_point(self, p: int, pickup: int) -> int:
         r0 = self.inst.n_stations
         dist = self.a.dist
-        costs = [int(self._field(c)[p]) + dist[r0 + r][pickup] for r, c in enumerate(self.res_cells)]
+        costs = [
+            int(self._field(c)[p]) + dist[r0 + r][pickup] for r, c in enumerate(self.res_cells)
+        ]
         if not costs:
             raise InputError(
                 "a task needs a resupply but the instance has no resupply point", field="resupply"

@@ -3,6 +3,7 @@ documented rule, and every shipped map runs a full comm episode delivering every
 
 from __future__ import annotations
 
+import functools
 from importlib import resources
 from pathlib import Path
 
@@ -22,8 +23,10 @@ def _passable_from_file(name: str) -> set[tuple[int, int]]:
     return {(x, y) for y, row in enumerate(grid) for x, ch in enumerate(row) if ch in ".GS"}
 
 
-def _small_cfg(name: str, **kw: object) -> Instance:
-    return generate(config_for("paper", map=name, agents=8, lines=6, batches=2, **kw))
+@functools.cache
+def _small_cfg(name: str) -> Instance:
+    """A short paper-preset instance on the map (cached: the big map takes ~1 s)."""
+    return generate(config_for("paper", map=name, agents=8, lines=6, batches=2))
 
 
 @pytest.mark.parametrize("name", shipped_maps())
@@ -96,10 +99,10 @@ def _components(free: np.ndarray) -> int:
         while stack:
             cy, cx = stack.pop()
             for ny, nx in ((cy + 1, cx), (cy - 1, cx), (cy, cx + 1), (cy, cx - 1)):
-                if 0 <= ny < free.shape[0] and 0 <= nx < free.shape[1]:
-                    if free[ny, nx] and not seen[ny, nx]:
-                        seen[ny, nx] = True
-                        stack.append((ny, nx))
+                inside = 0 <= ny < free.shape[0] and 0 <= nx < free.shape[1]
+                if inside and free[ny, nx] and not seen[ny, nx]:
+                    seen[ny, nx] = True
+                    stack.append((ny, nx))
     return n
 
 
@@ -137,7 +140,7 @@ def test_station_file(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="not a passable cell"):
         generate(config_for("small", map=grid, stations_file=str(spec)))
     spec.write_text("0 0 0\n1 1 0\n2 0 1\n")  # (0,0) walled in by two stations
-    with pytest.raises(InputError, match="unreachable|cannot reach"):
+    with pytest.raises(InputError, match=r"unreachable|cannot reach"):
         generate(config_for("small", map=grid, stations_file=str(spec)))
 
 
@@ -148,3 +151,45 @@ def test_config_refuses_infinite_slack_and_rectangle_beyond_60() -> None:
         config_for("paper", width=80)
     with pytest.raises(ValueError, match="stations_file"):
         config_for("paper", stations_file="x.txt")
+
+
+def _set_files() -> list[str]:
+    from instances import build_sets
+
+    return [e.file for e in build_sets.map_entries()]
+
+
+def test_maps_set_manifest_and_bytes() -> None:
+    import json
+
+    from instances import build_sets
+
+    folder = build_sets.SETS_DIR / "maps"
+    man = json.loads((folder / "manifest.json").read_text())
+    assert [r["file"] for r in man["files"]] == _set_files()
+    maps = {e.overrides["map"] for e in build_sets.map_entries()}
+    assert maps == {m for m in shipped_maps() if m != "warehouse-20-40-10-2-2.map"}
+    for e in build_sets.map_entries()[::4]:  # one file per map regenerates byte for byte
+        assert build_sets.render(e) == (folder / e.file).read_text(encoding="utf-8")
+
+
+def _episode_delivers_all(file: str) -> None:
+    from bench.simulate import simulate
+    from instances import build_sets
+    from instances.io import load_instance
+    from sim.config import SimConfig
+
+    inst = load_instance(build_sets.SETS_DIR / "maps" / file)
+    res = simulate(inst, SimConfig(scheme="comm", mrta="greedy"), seed=0)
+    assert res.metrics["tasks_done"] == inst.n_tasks and not res.metrics["failed"]
+
+
+@pytest.mark.parametrize("file", _set_files()[::4])
+def test_shipped_map_instance_full_comm_episode(file: str) -> None:
+    _episode_delivers_all(file)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("file", _set_files())
+def test_every_shipped_map_instance_full_comm_episode(file: str) -> None:
+    _episode_delivers_all(file)
