@@ -201,7 +201,7 @@ def removable_cells(free: np.ndarray) -> np.ndarray:
 
 
 def place_stations(gm: GridMap, types: int, per_type: int) -> list[tuple[Cell, int]]:
-    """The documented placement rule (``docs/model.md``, "Floors from maps"): ``(cell, type)``.
+    """The documented placement rule (``docs/maps.md``): ``(cell, type)``.
 
     The map is cut into ``types`` vertical bands of equal width, type t in band t (the
     paper's columns by type, left to right). Station i of type t goes to the allowed cell
