@@ -131,3 +131,21 @@ def test_congestion_map_ages_with_the_reception_trace(small: Instance) -> None:
             stale += want > 0
         obs, *_ = env.step(dict.fromkeys(env.agents, 0))
     assert stale > 0  # the trace did lose uplinks, so some maps were stale
+
+
+def test_example_rollouts_print_makespans(capsys: pytest.CaptureFixture[str]) -> None:
+    import runpy
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "examples" / "marl_rollout.py"
+    argv, sys.argv = sys.argv, [str(script), "--slot-cap", "120"]
+    try:
+        runpy.run_path(str(script), run_name="__main__")
+    finally:
+        sys.argv = argv
+    out = capsys.readouterr().out
+    assert "random: makespan 120" in out  # random walkers do not finish the small instance
+    cfg = SimConfig(scheme="comm", mrta="greedy", slot_cap=120)
+    want = simulate(generate(config_for("small", seed=1)), cfg, 0).metrics["makespan"]
+    assert f"A*-driven: makespan {want} " in out
