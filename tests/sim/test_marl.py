@@ -65,9 +65,13 @@ def _same_as_simulate(inst: Instance, cfg: SimConfig, seed: int) -> dict[str, ob
     return got
 
 
+@pytest.mark.parametrize("physics", ["paper", "strict"])
 @pytest.mark.parametrize("scheme", ["comm", "local", "uncontrolled"])
-def test_astar_driven_env_is_the_simulate_episode_small(small: Instance, scheme: str) -> None:
-    _same_as_simulate(small, SimConfig(scheme=scheme, mrta="greedy"), seed=3)
+def test_astar_driven_env_is_the_simulate_episode_small(
+    small: Instance, scheme: str, physics: str
+) -> None:
+    cfg = SimConfig(scheme=scheme, mrta="greedy", physics=physics)  # type: ignore[arg-type]
+    _same_as_simulate(small, cfg, seed=3)
 
 
 def test_astar_driven_env_is_the_simulate_episode_paper() -> None:
