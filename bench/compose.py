@@ -10,17 +10,13 @@ from __future__ import annotations
 
 import time
 
-from instances.errors import InputError
 from instances.model import Instance
 from instances.plan import Plan
-from instances.streams import Domain, stream
-from sim.channel import parse_channel_spec
 from sim.config import SimConfig
-from sim.episode import EpisodeResult, build_trace, run_episode
-from sim.floor import Grid
+from sim.episode import EpisodeResult, start_run
 from sim.production import FixedPlanAssigner
 from sim.protocols import TaskAssigner
-from sim.trace import ReceptionTrace, UplinkGate
+from sim.trace import ReceptionTrace
 
 
 def make_assigner(cfg: SimConfig) -> TaskAssigner:
@@ -48,35 +44,12 @@ def simulate(
     from heuristics.policies import make_policy
 
     wall0 = time.perf_counter()
-    if seed < 0:
-        raise InputError("seed must be >= 0", field="seed")
-    grid = Grid.of(inst)
-    if config.scheme == "comm" and trace is None:
-        trace = build_trace(inst, config, stream(seed, Domain.CHANNEL))
-    if trace is not None and trace.n_agents != inst.n_agents:
-        raise InputError(
-            f"trace has {trace.n_agents} AGVs, the instance {inst.n_agents}", field="trace"
-        )
     assigner: TaskAssigner = (
         FixedPlanAssigner(inst, plan) if plan is not None else make_assigner(config)
     )
-    gate = None
-    if trace is not None:
-        busy = config.channel is not None and parse_channel_spec(config.channel).senders == "busy"
-        trace = gate = UplinkGate(trace, busy_only=busy)
-    policy = make_policy(inst, grid, config, trace)
     orders = plan.station_orders if plan is not None and config.keep_station_orders else None
-    res = run_episode(
-        inst,
-        config,
-        grid,
-        assigner,
-        policy,
-        stream(seed, Domain.ASSIGNER),
-        stream(seed, Domain.JITTER),
-        station_orders=orders,
-        gate=gate,
-    )
+    run = start_run(inst, config, seed, assigner, trace, orders)
+    res = run.run(make_policy(inst, run.grid, config, run.gate))
     res.metrics["runtime_s"] = round(time.perf_counter() - wall0, 6)
     res.metrics["scheme"] = config.scheme
     res.metrics["seed"] = seed

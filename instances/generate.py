@@ -139,7 +139,7 @@ def config_for(preset: Preset, **overrides: object) -> GeneratorConfig:
         gm = resolve_map(str(values["map"]))
         for key, size in (("width", gm.width), ("height", gm.height)):
             if overrides.get(key) not in (None, size):
-                raise InputError(f"{key}: the map {gm.name} is {gm.width} x {gm.height}", key)
+                raise InputError(f"the map {gm.name} is {gm.width} x {gm.height}", key)
             values[key] = size
     return GeneratorConfig(preset=preset, **values)  # type: ignore[arg-type]
 
@@ -149,7 +149,7 @@ def _map_layout(cfg: GeneratorConfig) -> tuple[list[Station], list[Cell], set[Ce
     assert cfg.map is not None
     gm = resolve_map(cfg.map)
     if (gm.width, gm.height) != (cfg.width, cfg.height):
-        raise InputError(f"width: the map {gm.name} is {gm.width} x {gm.height}", "width")
+        raise InputError(f"the map {gm.name} is {gm.width} x {gm.height}", "width")
     check_connected(gm)
     types = cfg.tasks_per_line + 1
     if cfg.stations_file is None:

@@ -199,6 +199,12 @@ class EpisodeRun:
         self.t += 1
         return out
 
+    def run(self, policy: FleetPolicy) -> EpisodeResult:
+        """Drive the rest of the episode with ``policy`` choosing every AGV's next cell."""
+        while (goals := self.begin()) is not None:
+            self.step(policy.decide(self.t, self.floor, goals))
+        return self.result(policy)
+
     def result(self, policy: FleetPolicy | None = None) -> EpisodeResult:
         """Metrics (with ``policy``'s own statistics when given), per-task times, per AGV."""
         metrics = _metrics(self.inst, self.prod, self.t, self.failed)
@@ -239,10 +245,7 @@ def run_episode(
     the comm scheme's trace wrapper; each slot it learns which AGVs hold a task (its
     ``senders=busy`` reading), and with ``record_events`` it logs every uplink attempt.
     """
-    run = EpisodeRun(inst, cfg, grid, assigner, rng, floor_rng, station_orders, gate)
-    while (goals := run.begin()) is not None:
-        run.step(policy.decide(run.t, run.floor, goals))
-    return run.result(policy)
+    return EpisodeRun(inst, cfg, grid, assigner, rng, floor_rng, station_orders, gate).run(policy)
 
 
 def _metrics(inst: Instance, prod: Production, t_end: int, failed: bool) -> dict[str, Any]:

@@ -95,7 +95,7 @@ def generate_cmd(
         Path | None, typer.Option("-o", "--output", help="Write here (default: stdout).")
     ] = None,
     name: Annotated[
-        str | None, typer.Option(help="Instance name (default preset-sSEED-kK).")
+        str | None, typer.Option(help="Instance name (default preset-sSEED-kK, MAP-sSEED-kK).")
     ] = None,
     seed: Annotated[int | None, typer.Option(help=_h("seed"))] = None,
     agents: Annotated[int | None, typer.Option(help=_h("agents"))] = None,
@@ -117,6 +117,10 @@ def generate_cmd(
     refill_time: Annotated[int | None, typer.Option(help=_h("refill_time"))] = None,
     deadline_slack: Annotated[float | None, typer.Option(help=_h("deadline_slack"))] = None,
     deadline_ref_agents: Annotated[int | None, typer.Option(help=_h("deadline_ref_agents"))] = None,
+    map: Annotated[str | None, typer.Option("--map", help=_h("map"))] = None,
+    stations_file: Annotated[
+        str | None, typer.Option("--stations", "--stations-file", help=_h("stations_file"))
+    ] = None,
 ) -> None:
     """Generate an instance file (the same flags always give the same bytes)."""
     given = dict(locals())
@@ -138,7 +142,7 @@ def generate_cmd(
 
 
 def generate_set_cmd(
-    which: Annotated[str, typer.Option("--set", help="small, paper or all.")] = "all",
+    which: Annotated[str, typer.Option("--set", help="small, paper, maps or all.")] = "all",
     root: Annotated[
         Path | None, typer.Option(help="Directory of the sets (default: shipped).")
     ] = None,
@@ -150,7 +154,7 @@ def generate_set_cmd(
     from instances import build_sets
 
     if which not in (*build_sets.SETS, "all"):
-        fail(f"--set: unknown set {which!r} (choose small, paper or all)")
+        fail(f"--set: unknown set {which!r} (choose small, paper, maps or all)")
     argv = [
         "--set",
         which,

@@ -31,7 +31,7 @@ def measure(
 ) -> dict[str, object]:
     """One case, in this process: generation, then one episode (greedy MRTA, so the time
     is the floor's and A*'s, not the assigner's)."""
-    from bench.simulate import simulate
+    from bench.compose import simulate
     from instances.generate import config_for, generate
     from sim.config import SimConfig
 

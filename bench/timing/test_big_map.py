@@ -11,7 +11,7 @@ from typing import Any
 
 import pytest
 
-from bench.simulate import simulate
+from bench.compose import simulate
 from instances.generate import config_for, generate
 from instances.model import Instance
 from sim.config import SimConfig

@@ -49,7 +49,7 @@ def test_floor_is_the_map_and_stations_reach_each_other(name: str) -> None:
 
 @pytest.mark.parametrize("name", shipped_maps())
 def test_full_comm_episode_delivers_every_task(name: str) -> None:
-    from bench.simulate import simulate
+    from bench.compose import simulate
     from sim.config import SimConfig
 
     inst = _small_cfg(name)
@@ -174,7 +174,7 @@ def test_maps_set_manifest_and_bytes() -> None:
 
 
 def _episode_delivers_all(file: str) -> None:
-    from bench.simulate import simulate
+    from bench.compose import simulate
     from instances import build_sets
     from instances.io import load_instance
     from sim.config import SimConfig

@@ -14,7 +14,7 @@ pytest.importorskip(
 
 from pettingzoo.test import parallel_api_test
 
-from bench.simulate import simulate
+from bench.compose import simulate
 from heuristics.policies import make_policy
 from instances.generate import config_for, generate
 from instances.io import load_instance
