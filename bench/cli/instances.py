@@ -142,7 +142,7 @@ def generate_cmd(
 
 
 def generate_set_cmd(
-    which: Annotated[str, typer.Option("--set", help="small, paper, maps or all.")] = "all",
+    which: Annotated[str, typer.Option("--set", help="small, medium, paper, maps or all.")] = "all",
     root: Annotated[
         Path | None, typer.Option(help="Directory of the sets (default: shipped).")
     ] = None,
@@ -154,7 +154,7 @@ def generate_set_cmd(
     from instances import build_sets
 
     if which not in (*build_sets.SETS, "all"):
-        fail(f"--set: unknown set {which!r} (choose small, paper, maps or all)")
+        fail(f"--set: unknown set {which!r} (choose {', '.join(build_sets.SETS)} or all)")
     argv = [
         "--set",
         which,
