@@ -146,10 +146,10 @@ def build_references(
     if not (set_dir / MANIFEST).is_file():
         raise InputError(f"no shipped set {set_name!r} under {root}", field="SET")
     planned = specs(set_dir, time_limit, threads)
+    version = code_version()  # of the code that runs, read before the (long) runs
     run_specs(planned, store, workers, None, progress, f"references {set_name}")
     done = {r.key: r for r in store.rows() if r.status == "done"}
     refs = load_references(set_dir)
-    version = code_version()
     lines = []
     for spec in planned:
         row = done.get(spec.key)

@@ -26,6 +26,7 @@ COMMAND_MODULES = (
     "bench.cli.table",  # table exact|sa|schemes|sim-gap
     "bench.cli.demo",  # demo
     "bench.cli.mapd",  # mapd (pickup and delivery on the strict floor)
+    "bench.cli.references",  # references SET
 )
 
 

@@ -4,6 +4,7 @@ a rebuild only ever improves an entry."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 
@@ -52,3 +53,10 @@ def test_merge_only_improves() -> None:
     assert better["status"] == "optimal" and better["code_version"] == "v3"
     kept, changed = merge(better, _run(None, 30), "v4")  # a run without a plan keeps the plan
     assert kept["best_makespan"] == 48 and changed == []
+
+
+def test_references_cli_rejects_bad_input(cli: Runner, tmp_path: Path) -> None:
+    from tests.bench.conftest import assert_one_line_error
+
+    assert_one_line_error(cli("references", "nope", "--db", tmp_path / "r.sqlite"), "SET")
+    assert_one_line_error(cli("references", "small", "--time-limit", "0"), "--time-limit")

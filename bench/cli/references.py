@@ -1,0 +1,45 @@
+"""``agvbench references SET``: build or improve a shipped set's reference file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from bench.cli.common import console, fail, one_line_errors
+from bench.experiments.store import DEFAULT_DB
+
+
+def references_cmd(
+    set_name: Annotated[str, typer.Argument(metavar="SET", help="small, medium or paper.")],
+    time_limit: Annotated[
+        float, typer.Option(help="Seconds per instance (SA start + CP-SAT).")
+    ] = 60.0,
+    threads: Annotated[int, typer.Option(help="CP-SAT workers per instance.")] = 2,
+    workers: Annotated[int, typer.Option(help="Instances solved in parallel.")] = 1,
+    db: Annotated[Path, typer.Option(help="Results store (resumable).")] = DEFAULT_DB,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> int:
+    """Solve every instance of SET (resumable through the results store) and improve
+    instances/sets/SET/references.json and its plans; print the entries that changed."""
+    from bench.experiments.store import Store
+    from bench.references import build_references
+
+    if not time_limit > 0:
+        fail(f"--time-limit: must be > 0, got {time_limit}")
+    if threads < 1:
+        fail(f"--threads: must be >= 1, got {threads}")
+    if workers < 1:
+        fail(f"--workers: must be >= 1, got {workers}")
+    with Store(db) as store:
+        changed = build_references(set_name, store, time_limit, threads, workers, progress)
+    for line in changed:
+        console.print(line)
+    console.print(f"{set_name}: {len(changed)} entr{'y' if len(changed) == 1 else 'ies'} changed")
+    return 0
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``references``."""
+    app.command("references")(one_line_errors(references_cmd))
