@@ -10,7 +10,10 @@ agents whose path is done take the token in id order:
   end of another agent's path, the one with the nearest pickup; it plans start -> pickup,
   then pickup -> delivery (parking there) around all reservations;
 - ``method="greedy"``: the open tasks, in appearance order, each go to the nearest free
-  agent (same constraints, same planning);
+  agent (same constraints, same planning); before that, a busy agent whose path ends on
+  the task's pickup or delivery is sent on from there to a free endpoint (its path is
+  extended now), which lifts the endpoint rule's block at once instead of after that agent
+  finished and left: tasks sharing a cell no longer wait for each other in turn;
 - an agent that gets no task moves off its cell to the nearest free endpoint when it
   stands on an open task's delivery (else it would block that task for good), otherwise
   it stays.
@@ -51,7 +54,7 @@ class TokenPassing:
         self.end_of: dict[int, int] = {s: k for k, s in enumerate(starts)}  # path end -> agent
         for k, s in enumerate(starts):
             self.table.park(k, s, 0)
-        self.failed_plans = self.moved_off = self.deviations = 0
+        self.failed_plans = self.moved_off = self.sent_on = self.deviations = 0
         self.plan_s = 0.0
 
     def decide(self, view: MapdView) -> tuple[dict[int, int], list[int]]:
@@ -81,7 +84,10 @@ class TokenPassing:
                         break
             return out
         pool = list(free)
+        avoid = {c for tk in tasks for c in (tk.pickup, tk.delivery)}
         for task in tasks:
+            for cell in (task.pickup, task.delivery):
+                self._send_on(self.end_of.get(cell, -1), view.t, avoid)
             pool.sort(key=lambda k: (self._dist(view.pos[k], task.pickup), k))
             for k in pool:
                 if self._allowed(task, k) and self._take(k, view.t, view.pos[k], task):
@@ -114,17 +120,44 @@ class TokenPassing:
 
     def _move_off(self, k: int, t: int, p: int, blocking: set[int]) -> None:
         """Leave an open task's delivery for the nearest endpoint nobody ends at."""
-        field = self.grid.distance_field(frozenset({p}))
-        cands = [e for e in self.problem.endpoints if e not in self.end_of and e not in blocking]
-        cands.sort(key=lambda e: (field[e], e))
         self._release(k, p)
+        res = self._to_free_endpoint(k, p, t, blocking)
+        if res is None:
+            self._hold(k, p, t, (p,))
+            return
+        self.moved_off += 1
+        self._hold(k, res.cells[-1], t, res.cells)
+
+    def _send_on(self, j: int, t: int, avoid: set[int]) -> None:
+        """``greedy`` only: a busy agent j whose path ends on a cell an open task needs goes
+        on from there to a free endpoint (planned now), so the task need not wait for j to
+        finish, then leave. Plain token passing (``tp``) serialises such tasks."""
+        if j < 0 or self._done(j, t):
+            return
+        cells, t0 = self.path[j], self.path_t0[j]
+        end, t_end = cells[-1], t0 + len(self.path[j]) - 1
+        self._release(j, end)
+        res = self._to_free_endpoint(j, end, t_end, avoid)
+        if res is None:
+            self.table.park(j, end, t_end)
+            self.end_of[end] = j
+            return
+        self.sent_on += 1
+        self.table.reserve(j, t_end, res.cells)  # only the extension: earlier slots are gone
+        self.table.park(j, res.cells[-1], t_end + len(res.cells) - 1)
+        self.end_of[res.cells[-1]] = j
+        self.path[j] = cells + res.cells[1:]
+
+    def _to_free_endpoint(self, k: int, p: int, t0: int, avoid: set[int]) -> PathResult | None:
+        """Path from (p, t0) to the nearest plannable endpoint nobody ends at, not in avoid."""
+        field = self.grid.distance_field(frozenset({p}))
+        cands = [e for e in self.problem.endpoints if e not in self.end_of and e not in avoid]
+        cands.sort(key=lambda e: (field[e], e))
         for e in cands[:8]:  # the nearest few: when none is plannable now, retry next slot
-            res = self._plan(p, t, e, k, park=True)
+            res = self._plan(p, t0, e, k, park=True)
             if res.found:
-                self.moved_off += 1
-                self._hold(k, e, t, res.cells)
-                return
-        self._hold(k, p, t, (p,))
+                return res
+        return None
 
     def _plan(self, start: int, t0: int, goal: int, k: int, park: bool) -> PathResult:
         c0 = time.perf_counter()
@@ -165,6 +198,7 @@ class TokenPassing:
             "astar_expanded": self.astar.expanded,
             "failed_plans": self.failed_plans,
             "moved_off": self.moved_off,
+            "sent_on": self.sent_on,
             "deviations": self.deviations,
             "planner_s": round(self.plan_s, 6),
         }

@@ -67,6 +67,7 @@ def test_token_passing_delivers_everything_conflict_free_and_reproducibly(method
     m = once(4)
     assert m["tasks_done"] == 120 and not m["failed"]
     assert m["conflicts"] == 0 and m["deviations"] == 0
+    assert (m["sent_on"] > 0) == (method == "greedy")  # paths extended past a needed cell
     assert isinstance(m["service_time"], float) and m["service_time"] > 0
     assert once(4) == m and once(5) != m
 
