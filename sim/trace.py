@@ -259,7 +259,7 @@ def outcomes(
     chunk = chunk_slots(cfg, n_agents)
     for start in range(0, n_slots, chunk):
         tx = _transmitters(cfg, n_agents, start, start + chunk, phases, block, rng)
-        got, draws = _receive(cfg, tx, rng)
+        got, draws = _receive(cfg, tx, rng, keep is not None)
         stop = min(n_slots, start + chunk)
         ok[start:stop] = got[: stop - start]
         txs[start:stop] = tx[: stop - start]
@@ -300,28 +300,37 @@ def _transmitters(
 
 
 def _receive(
-    cfg: ChannelConfig, tx: np.ndarray, rng: np.random.Generator
-) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Outcomes (same shape as ``tx``) of the transmissions ``tx``, and the draws: flat
-    indices of the transmissions, their channels (n, S) and erased copies (n, S)."""
+    cfg: ChannelConfig, tx: np.ndarray, rng: np.random.Generator, keep: bool = False
+) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+    """Outcomes (same shape as ``tx``) of the transmissions ``tx``; with ``keep`` also the
+    draws: flat indices of the transmissions, their channels (n, S) and erased copies (n, S).
+    Copies are laid out (S, n) while resolving: each copy's row is contiguous."""
     out = np.zeros(tx.shape, dtype=bool)
     flat = np.flatnonzero(tx)
     n, s = flat.size, cfg.select
+    cols: list[np.ndarray] = []
     if cfg.mode == "contention":
         cols = pick_channels(n, cfg.channels, s, rng)
         base = (flat // tx.shape[1]) * cfg.channels  # slot * C: one bin per (slot, channel)
         users = _users(np.concatenate([base + ch for ch in cols]), tx.shape[0] * cfg.channels)
-        good = (users == 1).reshape(s, n).T
-        chans = np.stack(cols, axis=1).astype(np.int16) if n else np.zeros((0, s), np.int16)
+        good = (users == 1).reshape(s, n)
     else:  # tdma: each AGV owns its slot, no collisions
-        good = np.ones((n, s), dtype=bool)
-        chans = np.zeros((n, s), dtype=np.int16)
-    # Erasures for every copy (not only the collision-free ones), so a slot can be
-    # re-resolved among fewer senders with the same draws.
-    erased = rng.random((n, s)) < cfg.sigma if cfg.sigma > 0.0 else np.zeros((n, s), bool)
-    got = (good & ~erased).any(axis=1)
-    out.reshape(-1)[flat[got]] = True
-    return out, (flat, chans, erased)
+        good = np.ones((s, n), dtype=bool)
+    erased = None
+    if cfg.sigma > 0.0 and keep:
+        # Erasures for every copy, so a slot can be re-resolved among fewer senders with the
+        # same draws (senders=busy).
+        erased = rng.random((s, n)) < cfg.sigma
+        good &= ~erased
+    elif cfg.sigma > 0.0:  # only the collision-free copies need one (measured 1.3x faster)
+        free = np.flatnonzero(good)
+        good.reshape(-1)[free] = rng.random(free.size) >= cfg.sigma
+    out.reshape(-1)[flat[good.any(axis=0)]] = True
+    if not keep:
+        return out, ()
+    chans = np.stack(cols, axis=1).astype(np.int16) if cols else np.zeros((n, s), np.int16)
+    lost = erased.T if erased is not None else np.zeros((n, s), dtype=bool)
+    return out, (flat, chans, lost)
 
 
 def _users(keys: np.ndarray, n_bins: int) -> np.ndarray:
