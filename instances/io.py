@@ -31,6 +31,7 @@ from instances.model import Agent, Batch, Instance, Line, Station, Task
 from instances.plan import Plan, Schedule, TaskTimes
 from instances.schema import (
     INSTANCE_FORMAT,
+    MAX_TASKS,
     PLAN_FORMAT,
     VERSION,
     InstanceFile,
@@ -335,9 +336,32 @@ def _task(t: TaskIn, line: int, batch: int, ids: list[int], pos: int) -> Task:
 _TASK_FIELD = re.compile(r"^tasks\[(\d+)\]")
 
 
+def _check_task_count(d: dict[str, Any], source: str | None) -> None:
+    """Refuse an instance of more than ``MAX_TASKS`` tasks before validating it (a cheap
+    count: pydantic alone would take a minute on a few hundred thousand tasks)."""
+    batches = d.get("batches")
+    lines = (
+        [ln for b in batches if isinstance(b, dict) for ln in b.get("lines") or []]
+        if isinstance(batches, list)
+        else []
+    )
+    n = sum(
+        len(ln["tasks"])
+        for ln in lines
+        if isinstance(ln, dict) and isinstance(ln.get("tasks"), list)
+    )
+    if n > MAX_TASKS:
+        raise InputError(
+            f"{n} tasks exceed the limit of {MAX_TASKS:,} tasks per instance",
+            field="batches",
+            source=source,
+        )
+
+
 def instance_from_dict(d: Any, source: str | None = None) -> Instance:
     """Parse and check instance file data; every problem is an InputError naming its field."""
     _check_header(d, INSTANCE_FORMAT, source)
+    _check_task_count(d, source)
     try:
         f = InstanceFile.model_validate(d)
     except ValidationError as e:

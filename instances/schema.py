@@ -16,6 +16,7 @@ INSTANCE_FORMAT = "agvbench-instance"
 PLAN_FORMAT = "agvbench-plan"
 VERSION = 1
 MAX_SIDE = 1024  # the MovingAI maps reach 340 x 164 (instances/maps); distances are per target
+MAX_TASKS = 100_000  # the paper has 240; past this loading and planning take minutes and GBs
 
 NonNeg = Annotated[int, Field(ge=0)]
 Pos = Annotated[int, Field(ge=1)]

@@ -176,12 +176,17 @@ def _read_npz(p: Path) -> tuple[np.ndarray, TraceMeta]:
     return ok, meta
 
 
-def _check_size(n_slots: int, n_agents: int, src: str) -> None:
+def check_trace_size(
+    n_slots: int, n_agents: int, src: str | None = None, field: str | None = None
+) -> None:
+    """Refuse a trace of more than ``MAX_TRACE_CELLS`` slot-AGV cells (read, written or
+    simulated: one bool per cell)."""
     if n_slots * n_agents > MAX_TRACE_CELLS:
         raise InputError(
-            f"trace of {n_slots} slots x {n_agents} AGVs exceeds the limit of "
+            f"a trace of {n_slots} slots x {n_agents} AGVs exceeds the limit of "
             f"{MAX_TRACE_CELLS:,} slot-AGV cells",
             source=src,
+            field=field,
         )
 
 
@@ -310,7 +315,7 @@ def _assemble(
     n_agents = declared.get("n_agents", int(agv.max()) + 1)
     if n_slots < 1 or n_agents < 1:
         raise InputError("declared n_slots and n_agents must be >= 1", source=src)
-    _check_size(n_slots, n_agents, src)
+    check_trace_size(n_slots, n_agents, src)
     if agv.max() >= n_agents:
         raise InputError(f"agv {int(agv.max())} out of range (n_agents={n_agents})", source=src)
     if slot.max() >= n_slots:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -21,7 +22,7 @@ from bench.report.channel import (
 )
 from instances.errors import InputError
 from sim.channel import ChannelConfig, generate_trace, p_success
-from sim.trace_io import load_trace_with_meta, save_trace
+from sim.trace_io import check_trace_size, load_trace_with_meta, save_trace
 
 channel_app = typer.Typer(
     name="channel",
@@ -50,11 +51,23 @@ AccessOpt = Annotated[
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print the rows as one JSON list.")]
 
 
+MAX_GRID_POINTS = 100_000  # K x S x D points of one command: a table of more is not read
+
+
+def check_grid(*sizes: int) -> None:
+    if math.prod(sizes) > MAX_GRID_POINTS:
+        raise InputError(
+            f"{' x '.join(map(str, sizes))} points exceed the limit of {MAX_GRID_POINTS:,}",
+            field="--agents/--select/--interval",
+        )
+
+
 def _configs(
     channels: int, select: str, interval: str, sigma: float, access: str
 ) -> list[ChannelConfig]:
     selects = parse_int_list(select, "--select")
     intervals = parse_int_list(interval, "--interval")
+    check_grid(len(selects), len(intervals))
     cfgs: list[ChannelConfig] = []
     for d in intervals:
         for s in selects:
@@ -110,6 +123,7 @@ def analytic(
     """Closed-form P_success and throughput eta = K P_success over a grid of K, S, D."""
     cfgs = _configs(channels, select, interval, sigma, "bernoulli")
     ks = parse_int_list(agents, "--agents")
+    check_grid(len(cfgs), len(ks))
     rows = analytic_rows(cfgs, ks)
     if csv_path is not None:
         _write_csv(rows, csv_path)
@@ -149,9 +163,10 @@ def montecarlo(
     if seed < 0:
         raise InputError(f"must be >= 0, got {seed}", field="--seed")
     cfgs = _configs(channels, select, interval, sigma, access)
-    rows = [
-        montecarlo_row(c, k, slots, seed) for c in cfgs for k in parse_int_list(agents, "--agents")
-    ]
+    ks = parse_int_list(agents, "--agents")
+    check_grid(len(cfgs), len(ks))
+    check_trace_size(slots, max(ks), field="--slots")  # each point simulates slots x K
+    rows = [montecarlo_row(c, k, slots, seed) for c in cfgs for k in ks]
     if json_out:
         emit_json(rows)
     else:
@@ -183,6 +198,7 @@ def trace(
     for flag, v in (("--agents", agents), ("--slots", slots)):
         if v < 1:
             raise InputError(f"must be >= 1, got {v}", field=flag)
+    check_trace_size(slots, agents, field="--slots")
     tr = generate_trace(cfg, agents, slots, np.random.default_rng(seed))
     try:
         save_trace(tr, output, channel=cfg, seed=seed)

@@ -114,6 +114,9 @@ def _default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
+MAX_LIST_VALUES = 10_000  # values of one list flag: a table of more is not read by anyone
+
+
 def parse_int_list(text: str, flag: str, lo: int = 1) -> list[int]:
     """``"5"``, ``"1:10"``, ``"10:100:10"``, ``"2,5,10"`` (mixable: ``"1:4,8"``) -> ints."""
     out: list[int] = []
@@ -126,6 +129,8 @@ def parse_int_list(text: str, flag: str, lo: int = 1) -> list[int]:
         step = int(m.group(3)) if m.group(3) else 1
         if step < 1 or b < a:
             raise InputError(f"empty or backwards range {part!r}", field=flag)
+        if len(out) + (b - a) // step + 1 > MAX_LIST_VALUES:
+            raise InputError(f"more than {MAX_LIST_VALUES:,} values in {text!r}", field=flag)
         out.extend(range(a, b + 1, step))
     if min(out) < lo:
         raise InputError(f"values must be >= {lo}, got {min(out)}", field=flag)

@@ -16,6 +16,7 @@ from instances.errors import InputError
 from instances.generate import GeneratorConfig, config_for, generate
 from instances.io import instance_to_json, load_instance, read_plan_file, write_atomic
 from instances.model import Instance
+from instances.schema import MAX_TASKS
 
 RANGE_FIELDS = ("t_p", "d_plus", "d_minus", "tau", "initial_stock")
 
@@ -68,9 +69,16 @@ def build_config(preset: str, values: dict[str, Any]) -> GeneratorConfig:
         if isinstance(values.get(name), str):
             values[name] = parse_range(values[name], name)
     try:
-        return config_for(preset, **values)  # type: ignore[arg-type]
+        cfg = config_for(preset, **values)  # type: ignore[arg-type]
     except ValidationError as e:
         raise config_error(e) from None
+    if cfg.lines * cfg.tasks_per_line > MAX_TASKS:  # the loader would refuse the file
+        raise InputError(
+            f"{cfg.lines} lines x {cfg.tasks_per_line} tasks exceed the limit of "
+            f"{MAX_TASKS:,} tasks per instance",
+            field="--lines",
+        )
+    return cfg
 
 
 def make_instance(cfg: GeneratorConfig, name: str | None = None) -> Instance:
