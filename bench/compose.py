@@ -20,16 +20,12 @@ from sim.trace import ReceptionTrace
 
 
 def make_assigner(cfg: SimConfig) -> TaskAssigner:
-    """The MRTA of ``cfg.mrta``: heuristics.assigners' SA/LNS or greedy."""
-    from heuristics import assigners
+    """The online task assigner of ``cfg.mrta`` (a registered method or a plugin)."""
+    from bench.registry import online_method
 
-    if cfg.mrta == "greedy":
-        return assigners.GreedyAssigner()
-    from heuristics.sa import SAParams
-
-    return assigners.SAAssigner(
-        SAParams(time_limit=cfg.mrta_time_limit, iterations=cfg.mrta_iterations)
-    )
+    factory = online_method(cfg.mrta, "mrta").assigner
+    assert factory is not None
+    return factory(cfg)
 
 
 def simulate(
@@ -41,8 +37,9 @@ def simulate(
 ) -> EpisodeResult:
     """Run one episode. ``plan`` replaces the assigner (replayed restricted to each release's
     tasks); ``trace`` replaces the trace that ``config`` describes (comm only)."""
-    from heuristics.policies import make_policy
+    from bench.registry import SCHEMES
 
+    make_policy = SCHEMES.get(config.scheme, "scheme")
     wall0 = time.perf_counter()
     assigner: TaskAssigner = (
         FixedPlanAssigner(inst, plan) if plan is not None else make_assigner(config)

@@ -17,6 +17,7 @@ from dataclasses import replace
 from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
 from instances.model import Instance
 from instances.result import Result
@@ -25,14 +26,33 @@ from models.params import ExactParams
 MIN_EXACT_SHARE = 0.1
 
 
-def sa_start(inst: Instance, time_limit: float, seed: int = 0) -> Result:
-    """SA/LNS with its defaults, cut at ``(1 - MIN_EXACT_SHARE) * time_limit`` at most."""
+class HybridParams(ExactParams):
+    """:class:`ExactParams` plus the choice of the SA/LNS start (the cpsat and milp methods'
+    parameters in :mod:`bench.registry`)."""
+
+    sa_start: bool = Field(
+        True,
+        strict=True,
+        description="Without a warm start: start from an SA/LNS plan made within the same "
+        "time limit.",
+    )
+
+    def exact(self) -> ExactParams:
+        """The exact model's own parameters."""
+        return ExactParams(**{k: getattr(self, k) for k in ExactParams.model_fields})
+
+
+def sa_start(
+    inst: Instance, time_limit: float, seed: int = 0, rng: np.random.Generator | None = None
+) -> Result:
+    """SA/LNS with its defaults, cut at ``(1 - MIN_EXACT_SHARE) * time_limit`` at most; its
+    stream is ``rng``, else the generator of ``seed``."""
     from heuristics.sa import SAParams, solve_sa
 
     default = SAParams()
     cap = (1 - MIN_EXACT_SHARE) * time_limit
     limit = cap if default.time_limit is None else min(default.time_limit, cap)
-    return solve_sa(inst, SAParams(time_limit=limit), np.random.default_rng(seed))
+    return solve_sa(inst, SAParams(time_limit=limit), rng or np.random.default_rng(seed))
 
 
 def solve_exact(
@@ -41,6 +61,7 @@ def solve_exact(
     params: ExactParams,
     start_with_sa: bool = True,
     seed: int = 0,
+    rng: np.random.Generator | None = None,
 ) -> Result:
     """``method`` within ``params.time_limit`` seconds, warm-started from SA/LNS unless
     ``params.warm_start`` is given or ``start_with_sa`` is false."""
@@ -51,7 +72,7 @@ def solve_exact(
     if params.warm_start is not None or not start_with_sa or inst.n_tasks == 0:
         return solve(inst, params)
     t0 = time.perf_counter()
-    sa = sa_start(inst, params.time_limit, seed)
+    sa = sa_start(inst, params.time_limit, seed, rng)
     left = max(MIN_EXACT_SHARE * params.time_limit, params.time_limit - (time.perf_counter() - t0))
     warm = sa.plan if sa.is_feasible() else None
     res = solve(inst, params.model_copy(update={"time_limit": left, "warm_start": warm}))

@@ -12,10 +12,15 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 Scheme = Literal["uncontrolled", "local", "comm"]
-Mrta = Literal["sa", "greedy"]
 Downlink = Literal["uplink_ok", "all"]
 Heuristic = Literal["manhattan", "exact"]
 Physics = Literal["paper", "strict"]
+
+
+def uses_channel(scheme: str) -> bool:
+    """Whether episodes of ``scheme`` get a reception trace: comm, and plugin schemes (which
+    may ignore it); uncontrolled and local need none."""
+    return scheme not in ("uncontrolled", "local")
 
 
 class SimConfig(BaseModel):
@@ -23,11 +28,19 @@ class SimConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    scheme: Scheme = Field(
-        default="comm", description="Navigation scheme: uncontrolled, local or comm."
+    # Names, checked against bench.registry where an episode is composed (sim does not know
+    # the registered methods and schemes, nor the plugins).
+    scheme: str = Field(
+        default="comm",
+        min_length=1,
+        description="Navigation scheme: uncontrolled, local, comm or a plugin's "
+        "package.module:attr (agvbench methods lists them).",
     )
-    mrta: Mrta = Field(
-        default="sa", description="Task assignment at batch releases: SA/LNS or greedy."
+    mrta: str = Field(
+        default="sa",
+        min_length=1,
+        description="Task assignment at batch releases: a method with an online assigner "
+        "(greedy, sa) or a plugin's package.module:attr.",
     )
     mrta_time_limit: float = Field(
         default=5.0,

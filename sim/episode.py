@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from instances.model import Instance
-from sim.config import SimConfig
+from sim.config import SimConfig, uses_channel
 from sim.floor import Floor, Grid, StepOutcome
 from sim.production import Production, TaskRecord
 from sim.protocols import FleetPolicy, Goal, TaskAssigner
@@ -77,7 +77,7 @@ def episode_gate(
     from instances.errors import InputError
     from instances.streams import Domain, stream
 
-    if cfg.scheme == "comm" and trace is None:
+    if uses_channel(cfg.scheme) and trace is None:
         trace = build_trace(inst, cfg, stream(seed, Domain.CHANNEL))
     if trace is None:
         return None

@@ -20,6 +20,7 @@ app = typer.Typer(
 COMMAND_MODULES = (
     "bench.cli.instances",  # generate, validate, inspect, evaluate
     "bench.cli.solve",  # solve
+    "bench.cli.methods",  # methods
     "bench.cli.simulate",  # simulate
     "bench.cli.channel",  # channel analytic|montecarlo|trace
     "bench.cli.sweep",  # sweep, report

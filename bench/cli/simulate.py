@@ -18,7 +18,7 @@ from rich.table import Table
 from bench.cli.common import console, emit_json, fail, pydantic_one_line
 from instances.errors import InputError
 from instances.model import Instance
-from sim.config import SimConfig
+from sim.config import SimConfig, uses_channel
 
 _F = SimConfig.model_fields
 
@@ -132,7 +132,12 @@ def _run(
         fail(f"--seed: must be >= 0, got {seed}")
     if animate_every < 1:
         fail(f"--animate-every: must be >= 1, got {animate_every}")
-    if scheme != "comm":
+    from bench.registry import SCHEMES, online_method
+
+    SCHEMES.get(scheme, "--scheme")  # an unknown name fails here, naming the flag
+    if plan is None:
+        online_method(mrta, "--mrta")
+    if not uses_channel(scheme):
         for flag, val in (
             ("--sigma", sigma),
             ("--select", select),

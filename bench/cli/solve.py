@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 import numpy as np
 import typer
@@ -12,13 +12,13 @@ from rich.table import Table
 
 from bench.cli.common import console, emit_json, fail, one_line_errors
 from bench.cli.instances import say
+from bench.methods import Method
+from bench.registry import method as get_method
 from instances.errors import InputError
 from instances.evaluate import evaluate
 from instances.io import load_instance, load_plan, save_plan
 from instances.model import Instance
 from instances.result import Result
-
-METHODS = ("greedy", "cpsat", "milp", "sa")
 
 
 @dataclass(frozen=True)
@@ -36,34 +36,34 @@ class SolveOptions:
     iterations: int | None = None
     sa_start: bool = True
 
-    def sa_fields(self) -> dict[str, Any]:
-        vals = {
-            "alpha": self.alpha,
-            "t0": self.t0,
-            "t_end": self.t_end,
-            "iterations": self.iterations,
-            "time_limit": self.time_limit,
-        }
+    def given(self) -> dict[str, Any]:
+        """The parameter fields the user set (the switches only when not at their default)."""
+        vals = {k: getattr(self, k) for k in _FLAGS}
+        vals["log"] = True if self.log else None
+        vals["sa_start"] = False if not self.sa_start else None
         return {k: v for k, v in vals.items() if v is not None}
 
 
-def _misused(method: str, opts: SolveOptions) -> None:
-    """Reject a flag that the chosen method would silently ignore."""
-    exact_only: dict[str, object] = {"--threads": opts.threads, "--warm-start": opts.warm_start}
-    sa_only: dict[str, object] = {
-        "--alpha": opts.alpha,
-        "--t0": opts.t0,
-        "--t-end": opts.t_end,
-        "--iterations": opts.iterations,
-    }
-    for name, val in exact_only.items():
-        if val is not None and method not in ("cpsat", "milp"):
-            fail(f"{name}: applies to --method cpsat or milp, not {method}")
-    for name, val in sa_only.items():
-        if val is not None and method != "sa":
-            fail(f"{name}: applies to --method sa, not {method}")
-    if opts.time_limit is not None and method == "greedy":
-        fail("--time-limit: greedy has no time limit")
+# parameter field -> the flag that sets it
+_FLAGS = {
+    "time_limit": "--time-limit",
+    "threads": "--threads",
+    "warm_start": "--warm-start",
+    "log": "--log",
+    "alpha": "--alpha",
+    "t0": "--t0",
+    "t_end": "--t-end",
+    "iterations": "--iterations",
+    "sa_start": "--no-sa-start",
+}
+
+
+def _misused(method: Method, opts: SolveOptions) -> None:
+    """Reject a flag that the chosen method would silently ignore, and bad common values."""
+    for field in opts.given():
+        if not method.accepts(field):
+            users = [n for n in BUILTINS if get_method(n).accepts(field)]
+            fail(f"{_FLAGS[field]}: applies to --method {' or '.join(users)}, not {method.name}")
     if opts.time_limit is not None and not opts.time_limit > 0:
         fail(f"--time-limit: must be > 0, got {opts.time_limit}")
     if opts.threads is not None and opts.threads < 1:
@@ -72,18 +72,24 @@ def _misused(method: str, opts: SolveOptions) -> None:
         fail(f"--seed: must be >= 0, got {opts.seed}")
 
 
-def run_method(inst: Instance, method: str, opts: SolveOptions) -> Result:
-    """Dispatch to a solver; solver modules are imported only when asked for."""
-    if method not in METHODS:
-        fail(f"--method: unknown method {method!r} (choose {', '.join(METHODS)})")
-    _misused(method, opts)
-    if method == "greedy":
-        from instances.greedy import solve_greedy
+BUILTINS = ("greedy", "cpsat", "milp", "sa")
 
-        return solve_greedy(inst)
-    if method in ("cpsat", "milp"):
-        return _run_exact(inst, method, opts)
-    return _run_sa(inst, opts)
+
+def run_method(inst: Instance, name: str, opts: SolveOptions) -> Result:
+    """Solve with a registered method (or a plugin); its modules are imported only now."""
+    method = get_method(name)
+    try:
+        _misused(method, opts)
+        values = opts.given()
+        if "warm_start" in values:
+            values["warm_start"] = load_plan(values["warm_start"], inst)
+        try:
+            return method.run(inst, values, np.random.default_rng(opts.seed))
+        except InputError as e:
+            raise _as_flag(e) from None
+    except ImportError as e:
+        fail(f"method {name} is not available: {e}")
+        raise AssertionError("unreachable") from None
 
 
 def _as_flag(e: InputError) -> InputError:
@@ -93,42 +99,6 @@ def _as_flag(e: InputError) -> InputError:
     if e.field and text.startswith(f"{e.field} "):
         text = text[len(e.field) + 1 :]
     return InputError(text, field=field)
-
-
-def _run_exact(inst: Instance, method: str, opts: SolveOptions) -> Result:
-    try:
-        from bench.hybrid import solve_exact
-        from models.params import ExactParams
-    except ImportError as e:
-        fail(f"method {method} is not available: {e}")
-    warm = load_plan(opts.warm_start, inst) if opts.warm_start is not None else None
-    kw: dict[str, Any] = {"log": opts.log, "warm_start": warm}
-    if opts.time_limit is not None:
-        kw["time_limit"] = opts.time_limit
-    if opts.threads is not None:
-        kw["threads"] = opts.threads
-    try:
-        params = ExactParams(**kw)
-    except InputError as e:
-        raise _as_flag(e) from None
-    except (TypeError, ValueError) as e:
-        fail(f"{method} parameters: {e}")
-    exact: Literal["cpsat", "milp"] = "cpsat" if method == "cpsat" else "milp"
-    return solve_exact(inst, exact, params, start_with_sa=opts.sa_start, seed=opts.seed)
-
-
-def _run_sa(inst: Instance, opts: SolveOptions) -> Result:
-    try:
-        from heuristics.sa import SAParams, solve_sa
-    except ImportError as e:
-        fail(f"method sa is not available: {e}")
-    try:
-        params = SAParams(**opts.sa_fields())
-    except InputError as e:
-        raise _as_flag(e) from None
-    except (TypeError, ValueError) as e:
-        fail(f"sa parameters: {e}")
-    return solve_sa(inst, params, np.random.default_rng(opts.seed))
 
 
 def result_json(inst: Instance, res: Result) -> dict[str, Any]:
@@ -170,7 +140,13 @@ def print_summary(inst: Instance, res: Result) -> None:
 
 def solve_cmd(
     instance: Annotated[Path, typer.Argument(help="Instance file.")],
-    method: Annotated[str, typer.Option(help="greedy, cpsat, milp or sa.")] = "greedy",
+    method: Annotated[
+        str,
+        typer.Option(
+            help="A method of `agvbench methods` (greedy, cpsat, milp, sa) or a plugin's "
+            "package.module:attr."
+        ),
+    ] = "greedy",
     time_limit: Annotated[float | None, typer.Option(help="Seconds (cpsat, milp, sa).")] = None,
     threads: Annotated[int | None, typer.Option(help="Solver threads (cpsat, milp).")] = None,
     warm_start: Annotated[

@@ -84,7 +84,8 @@ def register(app: typer.Typer) -> None:
             typer.Option(
                 "--mrta",
                 help="Task assignment in the figure sweeps' episodes: greedy "
-                "(deterministic, fast) or sa (SA/LNS at each batch release; see docs).",
+                "(deterministic, fast), sa (SA/LNS at each batch release; see docs) or any "
+                "method with an online assigner (agvbench methods; package.module:attr).",
             ),
         ] = "greedy",
         physics: Annotated[
@@ -95,6 +96,14 @@ def register(app: typer.Typer) -> None:
                 "swaps; conflicts counted as planner faults).",
             ),
         ] = "paper",
+        methods: Annotated[
+            str | None,
+            typer.Option(
+                "--methods",
+                help="Gap sweep: the compared methods, e.g. greedy,sa,mymod:Mine (default "
+                "greedy,sa); each gets a gap column.",
+            ),
+        ] = None,
         lease: Annotated[
             float,
             typer.Option(
@@ -125,9 +134,8 @@ def register(app: typer.Typer) -> None:
         from bench.experiments.sweeps import get_sweep
         from bench.report import write_report
 
-        spec = get_sweep(
-            name, quick=quick, mrta=mrta, physics=physics
-        )  # bad input: InputError -> one line
+        chosen = None if methods is None else tuple(m.strip() for m in methods.split(",") if m)
+        spec = get_sweep(name, quick=quick, mrta=mrta, physics=physics, methods=chosen)
         with Store(db) as store:
             summary = run_sweep(
                 spec,

@@ -79,8 +79,10 @@ def _scalars(d: dict[str, Any], prefix: str = "") -> Metrics:
     return out
 
 
-def _gap(value: float | None, ref: float | None) -> float | None:
-    """Relative gap ``(value - ref) / ref`` (None when either is missing or ref is 0)."""
+def excess(value: float | None, ref: float | None) -> float | None:
+    """Relative excess over a reference, ``(value - ref) / ref``: the gap tables' "gap to the
+    optimum" (W - W*) / W* (not :attr:`Result.gap`, a solver's (W - LB) / W). None when
+    either is missing or ref is 0."""
     if value is None or ref is None or ref == 0:
         return None
     return (float(value) - float(ref)) / float(ref)
@@ -160,7 +162,8 @@ def gap_run(config: dict[str, Any], seed: int) -> Metrics:
     """One instance of the gap table.
 
     ``stage="exact"`` (seed-independent): CP-SAT and MILP status, makespan, bound, solve time.
-    ``stage="heuristic"`` (per seed): greedy and SA estimated makespans and their gaps to the
+    ``stage="heuristic"`` (per seed): the estimated makespan of each method of
+    ``config["methods"]`` (name -> parameters; built-ins or plugins) and its gap to the
     CP-SAT optimum, ``gap = (W - W*) / W*``; then simulated makespans of SA + A* under each
     scheme of ``config["schemes"]``, and of the CP-SAT plan replayed under ``comm`` (ideal):
     ``sim_<scheme>_makespan`` and ``sim_comm_exact_makespan``, each with its gap to W*.
@@ -174,37 +177,41 @@ def gap_run(config: dict[str, Any], seed: int) -> Metrics:
         if "cpsat_makespan" in out and "milp_makespan" in out:
             out["exact_agree"] = out["cpsat_makespan"] == out["milp_makespan"]
         return out
-    from instances.greedy import solve_greedy
-
     _, ref = _exact(inst, "cpsat", config["cpsat"])
     opt = ref.makespan if ref.status == "optimal" else None
     out.update({"opt_makespan": opt, "opt_bound": ref.bound, "opt_status": ref.status})
-    greedy = solve_greedy(inst)
-    out.update(
-        greedy_makespan=greedy.makespan,
-        greedy_gap=_gap(greedy.makespan, opt),
-        greedy_valid=_valid(inst, greedy),
-    )
-    from heuristics.sa import SAParams, solve_sa
-
-    sa = solve_sa(inst, SAParams(**config["sa"]), np.random.default_rng(seed))
-    out.update(
-        sa_makespan=sa.makespan,
-        sa_gap=_gap(sa.makespan, opt),
-        sa_time_s=sa.runtime_s,
-        sa_iterations=sa.stats.get("iterations"),
-        sa_valid=_valid(inst, sa),
-    )
+    for name, values in config["methods"].items():
+        out.update(_method_metrics(inst, name, values, seed, opt))
     for scheme in config.get("schemes", ()):
         ep = _episode(inst, {**config["sim"], "scheme": scheme}, seed)
         out[f"sim_{scheme}_makespan"] = ep["makespan"]
-        out[f"sim_{scheme}_gap"] = _gap(ep["makespan"], opt)
+        out[f"sim_{scheme}_gap"] = excess(ep["makespan"], opt)
         out[f"sim_{scheme}_failed"] = ep.get("failed")
     if config.get("replay_exact") and ref.plan is not None:
         ep = _episode(inst, {**config["sim"], "scheme": "comm"}, seed, plan=ref.plan)
         out["sim_comm_exact_makespan"] = ep["makespan"]
-        out["sim_comm_exact_gap"] = _gap(ep["makespan"], opt)
+        out["sim_comm_exact_gap"] = excess(ep["makespan"], opt)
         out["sim_comm_exact_failed"] = ep.get("failed")
+    return out
+
+
+def _method_metrics(
+    inst: Instance, name: str, values: dict[str, Any], seed: int, opt: int | None
+) -> Metrics:
+    """A registered method (or plugin) solved offline: ``<name>_makespan``, its excess over
+    the optimum ``<name>_gap``, ``<name>_valid``, ``<name>_time_s`` (and iterations if the
+    method counts them)."""
+    from bench.registry import method
+
+    res = method(name, "methods").run(inst, values, np.random.default_rng(seed))
+    out: Metrics = {
+        f"{name}_makespan": res.makespan,
+        f"{name}_gap": excess(res.makespan, opt),
+        f"{name}_time_s": res.runtime_s,
+        f"{name}_valid": _valid(inst, res),
+    }
+    if "iterations" in res.stats:
+        out[f"{name}_iterations"] = res.stats["iterations"]
     return out
 
 

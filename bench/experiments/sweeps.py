@@ -79,6 +79,7 @@ class Sweep:
     metrics: tuple[str, ...]
     figure: str  # report layout: gap | fig4 | fig5 | fig6 | fig7 | fig8 | table
     variant: str = "full"
+    methods: tuple[str, ...] = ()  # the gap sweep's compared methods (registry names)
 
 
 @dataclass(frozen=True)
@@ -129,21 +130,19 @@ QUICK_SEEDS = (0, 1, 2)
 # paper preset, about 4 s per episode); the wall-clock limit is set far above that so it never
 # binds -- a binding wall-clock stop would make a run depend on the machine's load. If the
 # simulator offers an iteration cap (``SimConfig.mrta_iterations``), quick versions use it.
-MRTA_CHOICES = ("greedy", "sa")
+GAP_METHODS = ("greedy", "sa")
 GAP_MRTA: dict[str, Any] = {"mrta": "sa", "mrta_time_limit": 30.0}
 
 
 def episode_mrta(choice: str, quick: bool) -> dict[str, Any]:
-    """SimConfig fields for the figure sweeps' task assignment (see the comment above)."""
-    if choice not in MRTA_CHOICES:
-        raise InputError(
-            f"unknown MRTA {choice!r}; known: {', '.join(MRTA_CHOICES)}", field="--mrta"
-        )
-    if choice == "greedy":
-        return {"mrta": "greedy"}
-    from sim.config import SimConfig
+    """SimConfig fields for the figure sweeps' task assignment (see the comment above); any
+    method with an online assigner (a plugin too) is passed on by name."""
+    from bench.registry import online_method
 
-    if quick and "mrta_iterations" in SimConfig.model_fields:
+    online_method(choice, "--mrta")  # an unknown name or an offline-only method fails here
+    if choice != "sa":
+        return {"mrta": choice}
+    if quick:
         return {"mrta": "sa", "mrta_iterations": 100, "mrta_time_limit": 60.0}
     return {"mrta": "sa", "mrta_time_limit": 60.0}
 
@@ -193,7 +192,7 @@ def _case_label(spec: dict[str, Any]) -> str:
     return f"small-k{spec['agents']}-s{spec['seed']}"
 
 
-def gap(quick: bool, mrta: str = "greedy") -> Sweep:
+def gap(quick: bool, mrta: str = "greedy", methods: tuple[str, ...] = GAP_METHODS) -> Sweep:
     cases = small_set(quick)
     case_axis = Axis(
         "instance",
@@ -206,7 +205,7 @@ def gap(quick: bool, mrta: str = "greedy") -> Sweep:
     heuristic = {
         "stage": "heuristic",
         "cpsat": exact,
-        "sa": sa,
+        "methods": {m: (sa if m == "sa" else {}) for m in methods},
         "replay_exact": True,
         "schemes": ["uncontrolled", "local", "comm"],
         "sim": _sim(quick, "gap"),
@@ -240,20 +239,16 @@ def gap(quick: bool, mrta: str = "greedy") -> Sweep:
             "milp_makespan",
             "milp_bound",
             "milp_time_s",
-            "greedy_makespan",
-            "greedy_gap",
-            "sa_makespan",
-            "sa_gap",
-            "sa_time_s",
+            *(f"{m}_{x}" for m in methods for x in ("makespan", "gap", "time_s")),
             "sim_uncontrolled_makespan",
             "sim_local_makespan",
             "sim_comm_makespan",
             "sim_comm_exact_makespan",
             "cpsat_valid",
             "milp_valid",
-            "greedy_valid",
-            "sa_valid",
+            *(f"{m}_valid" for m in methods),
         ),
+        methods=methods,
     )
 
 
@@ -468,17 +463,30 @@ REPRODUCTION = ("gap", "fig4", "fig5", "fig6", "fig7", "fig8")
 
 
 def get_sweep(
-    name: str, quick: bool = False, mrta: str = "greedy", physics: str = "paper"
+    name: str,
+    quick: bool = False,
+    mrta: str = "greedy",
+    physics: str = "paper",
+    methods: tuple[str, ...] | None = None,
 ) -> Sweep:
     """The named sweep's quick or full version; ``mrta`` is the figure sweeps' assignment,
-    ``physics="strict"`` puts every simulator episode on the strict floor (variant +strict)."""
+    ``physics="strict"`` puts every simulator episode on the strict floor (variant +strict),
+    ``methods`` are the gap sweep's compared methods (registry names or plugins)."""
     if name not in SWEEPS:
         raise InputError(f"unknown sweep {name!r}; known: {', '.join(SWEEPS)}", field="NAME")
     if physics not in ("paper", "strict"):
         raise InputError(f"paper or strict, got {physics!r}", field="--physics")
     from dataclasses import replace
 
-    sweep = SWEEPS[name][1](quick, mrta)
+    from bench.registry import method
+
+    episode_mrta(mrta, quick)  # every sweep checks its --mrta, used or not
+    if methods is not None and name != "gap":
+        raise InputError(f"applies to the gap sweep, not {name}", field="--methods")
+    chosen = tuple(methods) if methods is not None else GAP_METHODS
+    for m in chosen:
+        method(m, "--methods")
+    sweep = gap(quick, mrta, chosen) if name == "gap" else SWEEPS[name][1](quick, mrta)
     variant = ("quick" if quick else "full") + ("+sa" if mrta == "sa" and name != "gap" else "")
     if physics == "strict":
         blocks = tuple(
@@ -488,4 +496,15 @@ def get_sweep(
             for b in sweep.blocks
         )
         sweep, variant = replace(sweep, blocks=blocks), variant + "+strict"
+    if name == "gap" and chosen != GAP_METHODS:
+        variant += "+methods=" + ",".join(chosen)
     return replace(sweep, variant=variant)
+
+
+def for_variant(name: str, variant: str) -> Sweep:
+    """The sweep as planned under ``variant`` (the report reads the metrics it names)."""
+    quick = variant.startswith("quick")
+    head, _, listed = variant.partition("+methods=")
+    physics = "strict" if "+strict" in head else "paper"
+    chosen = tuple(listed.split(",")) if listed else None
+    return get_sweep(name, quick=quick, physics=physics, methods=chosen)

@@ -17,7 +17,7 @@ import pandas as pd
 from scipy import stats
 
 from bench.experiments.store import Store
-from bench.experiments.sweeps import SWEEPS, Sweep, get_sweep
+from bench.experiments.sweeps import SWEEPS, Sweep, for_variant
 
 # Point columns averaged away (the gap sweep's exact and heuristic stages share a row).
 _COLLAPSE = {"stage"}
@@ -100,7 +100,7 @@ def sweep_data(store: Store, name: str) -> SweepData | None:
     variant = store.latest_variant(name)
     if variant is None:
         return None
-    sweep = get_sweep(name, quick=variant.startswith("quick")) if name in SWEEPS else None
+    sweep = for_variant(name, variant) if name in SWEEPS else None
     if sweep is None:
         return None
     runs = load_runs(store, name, variant)

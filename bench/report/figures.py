@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from bench.report.aggregate import SweepData, select, values
-from bench.report.tables import cell
+from bench.report.tables import SIM_COLS, cell, method_title
 
 
 def _line(ax: Any, t: pd.DataFrame, x: str, metric: str, label: str, **kw: Any) -> None:
@@ -145,14 +145,8 @@ def _heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
 
 def _gap_fig(data: SweepData, plt: Any) -> Any:
     t = data.table
-    cols = [
-        ("greedy_makespan", "greedy"),
-        ("sa_makespan", "SA/LNS"),
-        ("sim_uncontrolled_makespan", "sim uncontrolled"),
-        ("sim_local_makespan", "sim local"),
-        ("sim_comm_makespan", "sim comm"),
-        ("sim_comm_exact_makespan", "sim comm, exact plan"),
-    ]
+    cols = [(f"{m}_makespan", method_title(m)) for m in data.sweep.methods]
+    cols += [(metric, head) for head, metric in SIM_COLS]
     cols = [(c, lab) for c, lab in cols if f"{c}_n" in t and t[f"{c}_n"].sum() > 0]
     fig, ax = plt.subplots(figsize=(max(7, 0.9 * len(t) + 3), 4.5))
     opt = t.get("cpsat_makespan_mean")

@@ -135,23 +135,37 @@ def _fmt_first(sel: pd.DataFrame, metric: str) -> str:
     return fmt(r[f"{metric}_mean"], r[f"{metric}_ci95"], int(r[f"{metric}_n"]))
 
 
-_GAP_COLS: tuple[tuple[str, str, str], ...] = (  # header, metric, kind (n: number, p: percent)
+_EXACT_COLS = (  # header, metric, kind (n: number, p: percent)
     ("K", "n_agents", "n"),
     ("tasks", "n_tasks", "n"),
     ("W* CP-SAT", "cpsat_makespan", "n"),
     ("CP-SAT s", "cpsat_time_s", "n"),
     ("W* MILP", "milp_makespan", "n"),
     ("MILP s", "milp_time_s", "n"),
-    ("greedy gap", "greedy_gap", "p"),
-    ("SA/LNS gap", "sa_gap", "p"),
-    ("sim uncontrolled", "sim_uncontrolled_makespan", "n"),
-    ("sim local", "sim_local_makespan", "n"),
-    ("sim comm", "sim_comm_makespan", "n"),
-    ("sim comm, exact plan", "sim_comm_exact_makespan", "n"),
+)
+SIM_COLS = (
+    ("sim uncontrolled", "sim_uncontrolled_makespan"),
+    ("sim local", "sim_local_makespan"),
+    ("sim comm", "sim_comm_makespan"),
+    ("sim comm, exact plan", "sim_comm_exact_makespan"),
 )
 
 
-_VALID = ("cpsat_valid", "milp_valid", "greedy_valid", "sa_valid")
+def method_title(name: str) -> str:
+    """A method's column title from the registry (its name if it cannot be loaded here)."""
+    from bench.registry import method
+    from instances.errors import InputError
+
+    try:
+        return method(name, "methods").title
+    except InputError:
+        return name
+
+
+def gap_columns(methods: Sequence[str]) -> list[tuple[str, str, str]]:
+    """The gap table's columns: the optimum, one gap per compared method, the simulations."""
+    gaps = [(f"{method_title(m)} gap", f"{m}_gap", "p") for m in methods]
+    return [*_EXACT_COLS, *gaps, *((h, m, "n") for h, m in SIM_COLS)]
 
 
 def gap_markdown(data: SweepData) -> str:
@@ -160,27 +174,29 @@ def gap_markdown(data: SweepData) -> str:
     t = data.table
     if data.sweep.figure != "gap" or not len(t):
         return ""
+    cols = gap_columns(data.sweep.methods)
     rows = []
     for _, r in t.iterrows():
         cells = [str(r["instance"]).removeprefix("small-")]
-        for _, m, kind in _GAP_COLS:
+        for _, m, kind in cols:
             mean, ci, n = r.get(f"{m}_mean"), r.get(f"{m}_ci95", 0.0), int(r.get(f"{m}_n", 0))
             if kind == "p" and n:
                 cells.append(f"{100 * mean:.1f}%" + (f" ± {100 * ci:.1f}" if ci >= 5e-4 else ""))
             else:
                 cells.append(fmt(mean, ci, n))
         rows.append(cells)
-    lines = [md_table(["instance", *(h for h, _, _ in _GAP_COLS)], rows)]
+    lines = [md_table(["instance", *(h for h, _, _ in cols)], rows)]
     summary = []
-    checked = [(m, t[f"{m}_mean"], t[f"{m}_n"]) for m in _VALID if f"{m}_mean" in t]
+    valid = ["cpsat_valid", "milp_valid", *(f"{m}_valid" for m in data.sweep.methods)]
+    checked = [(m, t[f"{m}_mean"], t[f"{m}_n"]) for m in valid if f"{m}_mean" in t]
     n_plans = sum(int((mean * n).sum()) for _, mean, n in checked if n.sum() > 0)
     n_all = sum(int(n.sum()) for _, _, n in checked)
     if n_all:
         summary.append(
-            f"{n_plans} of {n_all} plans (CP-SAT, MILP, greedy, SA/LNS) pass the "
-            "independent validator"
+            f"{n_plans} of {n_all} plans (CP-SAT, MILP, "
+            f"{', '.join(map(method_title, data.sweep.methods))}) pass the independent validator"
         )
-    for label, m in (("greedy", "greedy_gap"), ("SA/LNS", "sa_gap")):
+    for label, m in ((method_title(x), f"{x}_gap") for x in data.sweep.methods):
         if f"{m}_mean" in t and t[f"{m}_n"].sum() > 0:
             v = t[f"{m}_mean"].dropna()
             summary.append(f"{label} gap median {100 * v.median():.1f}%, max {100 * v.max():.1f}%")

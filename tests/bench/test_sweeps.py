@@ -143,5 +143,7 @@ def test_mrta_choice_changes_configs_and_variant() -> None:
     assert not {s.key for s in expand(greedy)} & {s.key for s in expand(sa)}
     gap = expand(get_sweep("gap", quick=True))
     assert all(s.config["sim"]["mrta"] == "sa" for s in gap if "sim" in s.config)
-    with pytest.raises(InputError, match="MRTA"):
+    with pytest.raises(InputError, match="unknown method 'optimal'"):
         get_sweep("fig5", mrta="optimal")
+    with pytest.raises(InputError, match="no online task assigner"):
+        get_sweep("smoke", quick=True, mrta="cpsat")

@@ -1,0 +1,144 @@
+"""Task-assignment methods: the two protocols a method implements, and the built-ins.
+
+An **offline solver** is ``solve(inst, params, rng) -> Result`` (:class:`OfflineSolver`):
+``params`` is the method's validated parameter object (``Method.params``, a pydantic model)
+or a plain dict for a method without one; ``rng`` the only source of randomness. An **online
+assigner** is the simulator's :class:`sim.protocols.TaskAssigner`, made per episode by
+``assigner(config)`` from the episode's :class:`sim.config.SimConfig`.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from instances.errors import InputError
+from instances.model import Instance
+from instances.result import Result
+from sim.config import SimConfig
+from sim.protocols import AssignmentRequest, TaskAssigner
+
+
+class OfflineSolver(Protocol):
+    """Solve a whole instance: a plan (and its evaluated schedule) in a :class:`Result`."""
+
+    def __call__(self, inst: Instance, params: Any, rng: np.random.Generator) -> Result: ...
+
+
+AssignerFactory = Callable[[SimConfig], TaskAssigner]
+
+
+@dataclass(frozen=True)
+class Method:
+    """A registered method. ``label`` heads its table columns (default: the name);
+    ``exact`` methods prove optima (reported beside the optimum, not as a gap to it)."""
+
+    name: str
+    description: str = ""
+    solve: OfflineSolver | None = None
+    assigner: AssignerFactory | None = None
+    params: type[BaseModel] | str | None = None  # a model, or its "module:attr" (lazy)
+    label: str = ""
+    exact: bool = False
+
+    @property
+    def title(self) -> str:
+        return self.label or self.name
+
+    def param_model(self) -> type[BaseModel] | None:
+        """The parameter model (imported on first use when given as ``module:attr``)."""
+        if isinstance(self.params, str):
+            mod, _, attr = self.params.partition(":")
+            model: type[BaseModel] = getattr(importlib.import_module(mod), attr)
+            return model
+        return self.params
+
+    def make_params(self, values: Mapping[str, Any]) -> Any:
+        """The method's parameter object from ``values`` (field names of its model)."""
+        model = self.param_model()
+        return dict(values) if model is None else model(**values)
+
+    def accepts(self, field: str) -> bool:
+        """Whether ``field`` is one of the method's parameters (without a model: any field for
+        a solver, which gets them as a dict; none for an assigner used offline)."""
+        model = self.param_model()
+        return self.solve is not None if model is None else field in model.model_fields
+
+    def run(self, inst: Instance, values: Mapping[str, Any], rng: np.random.Generator) -> Result:
+        """Solve ``inst`` offline: with the solver, else by the assigner from time 0."""
+        params = self.make_params(values)
+        if self.solve is not None:
+            return self.solve(inst, params, rng)
+        assert self.assigner is not None
+        return solve_by_assigner(self.name, self.assigner(SimConfig()), inst, rng)
+
+
+def solve_by_assigner(
+    name: str, assigner: TaskAssigner, inst: Instance, rng: np.random.Generator
+) -> Result:
+    """An online assigner used offline: asked once for every task, from the instance's start."""
+    from heuristics.sa import initial_state
+    from instances.evaluate import evaluate
+
+    t0 = time.perf_counter()
+    request = AssignmentRequest(0, initial_state(inst), frozenset(range(inst.n_tasks)), {})
+    plan = assigner.assign(inst, request, rng)
+    if sorted(m for seq in plan.sequences for m in seq) != list(range(inst.n_tasks)):
+        raise InputError(f"{name}: the plan must cover every task exactly once", field="method")
+    return Result.of_schedule(name, evaluate(inst, plan), time.perf_counter() - t0)
+
+
+# ---------------------------------------------------------------------- built-ins
+class NoParams(BaseModel):
+    """A method without parameters: every parameter flag is refused."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _greedy(inst: Instance, params: Any, rng: np.random.Generator) -> Result:
+    from instances.greedy import solve_greedy
+
+    return solve_greedy(inst)
+
+
+def _greedy_assigner(cfg: SimConfig) -> TaskAssigner:
+    from heuristics.assigners import GreedyAssigner
+
+    return GreedyAssigner()
+
+
+def _sa(inst: Instance, params: Any, rng: np.random.Generator) -> Result:
+    from heuristics.sa import solve_sa
+
+    return solve_sa(inst, params, rng)
+
+
+def _sa_assigner(cfg: SimConfig) -> TaskAssigner:
+    from heuristics.assigners import SAAssigner
+    from heuristics.sa import SAParams
+
+    return SAAssigner(SAParams(time_limit=cfg.mrta_time_limit, iterations=cfg.mrta_iterations))
+
+
+def _cpsat(inst: Instance, params: Any, rng: np.random.Generator) -> Result:
+    from bench.hybrid import solve_exact
+
+    return solve_exact(inst, "cpsat", params.exact(), start_with_sa=params.sa_start, rng=rng)
+
+
+def _milp(inst: Instance, params: Any, rng: np.random.Generator) -> Result:
+    from bench.hybrid import solve_exact
+
+    return solve_exact(inst, "milp", params.exact(), start_with_sa=params.sa_start, rng=rng)
+
+
+GREEDY = Method("greedy", "", _greedy, _greedy_assigner, NoParams, label="greedy")
+SA = Method("sa", "", _sa, _sa_assigner, "heuristics.sa:SAParams", label="SA/LNS")
+CPSAT = Method("cpsat", "", _cpsat, None, "bench.hybrid:HybridParams", "CP-SAT", exact=True)
+MILP = Method("milp", "", _milp, None, "bench.hybrid:HybridParams", "MILP", exact=True)

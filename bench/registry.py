@@ -1,0 +1,200 @@
+"""One registry per kind of extension: task-assignment methods, navigation schemes, channel
+models. Built-ins are registered below, one line each, by ``module:attr`` references that
+are imported only when used; user code joins them without editing the project:
+
+- ``package.module:attr`` wherever a name is accepted (``--method``, ``--mrta``,
+  ``--methods``, ``--scheme``), importable from the current directory or ``sys.path``;
+- an entry point in the group ``agvbench.methods`` (``agvbench.schemes``, ``agvbench.channels``)
+  of an installed package, under its entry-point name.
+
+A **method** has an offline solver, an online task assigner, or both (the protocols in
+:mod:`bench.methods`); one with only an assigner is solved offline by asking it for the whole
+instance at time 0. See docs/architecture.md for the recipe of a new built-in.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import sys
+import typing
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, replace
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import Any, Generic, TypeVar
+
+from pydantic import BaseModel
+
+from bench.methods import Method
+from instances.errors import InputError
+
+T = TypeVar("T")
+
+
+def load_ref(ref: str, field: str) -> Any:
+    """The object ``package.module:attr`` names (the current directory is searched first,
+    as ``python -m`` does); a missing module or attribute is an :class:`InputError`."""
+    mod_name, _, attr = ref.partition(":")
+    if not mod_name or not attr:
+        raise InputError(f"expected package.module:attr, got {ref!r}", field=field)
+    cwd = str(Path.cwd())
+    if cwd not in sys.path:
+        sys.path.insert(0, cwd)
+    try:
+        obj: Any = importlib.import_module(mod_name)
+    except ImportError as e:
+        raise InputError(f"cannot import {mod_name!r} for {ref!r}: {e}", field=field) from None
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise InputError(f"{mod_name!r} has no attribute {attr!r}", field=field)
+        obj = getattr(obj, part)
+    return obj
+
+
+def first_line(obj: Any) -> str:
+    """The first line of ``obj``'s docstring ('' without one)."""
+    doc = inspect.getdoc(obj) or ""
+    return doc.strip().splitlines()[0] if doc.strip() else ""
+
+
+@dataclass(frozen=True)
+class Entry:
+    """A registered name: its one-line description and what it resolves to (a
+    ``module:attr`` reference, loaded on first use)."""
+
+    name: str
+    description: str
+    ref: str
+
+
+class Registry(Generic[T]):
+    """Names -> objects of one kind. ``adapt(obj, name)`` turns what a reference points at
+    into the registry's type (and rejects what cannot be one)."""
+
+    def __init__(self, kind: str, group: str, adapt: Callable[[Any, str], T]) -> None:
+        self.kind, self.group, self._adapt = kind, group, adapt
+        self._entries: dict[str, Entry] = {}
+        self._loaded: dict[str, T] = {}
+
+    def add(self, name: str, description: str, ref: str) -> None:
+        """Register ``name`` (a built-in's one registration line)."""
+        self._entries[name] = Entry(name, description, ref)
+
+    def entries(self) -> list[Entry]:
+        """The built-ins, then the installed entry points (their docstring's first line)."""
+        out = list(self._entries.values())
+        for ep in entry_points(group=self.group):
+            if ep.name not in self._entries:
+                out.append(Entry(ep.name, f"(plugin {ep.value})", ep.value))
+        return out
+
+    def describe(self, name: str) -> str:
+        """The registered one-line description of ``name`` ('' if none)."""
+        entry = self._entries.get(name)
+        return entry.description if entry is not None else ""
+
+    def names(self) -> list[str]:
+        return [e.name for e in self.entries()]
+
+    def get(self, name: str, field: str) -> T:
+        """The object registered as ``name``, or loaded from ``package.module:attr``."""
+        if name not in self._loaded:
+            self._loaded[name] = self._adapt(load_ref(self._ref(name, field), field), name)
+        return self._loaded[name]
+
+    def _ref(self, name: str, field: str) -> str:
+        if ":" in name:
+            return name
+        for e in self.entries():
+            if e.name == name:
+                return e.ref
+        known = ", ".join(self.names())
+        raise InputError(
+            f"unknown {self.kind} {name!r} (known: {known}; or package.module:attr)", field=field
+        )
+
+    def __iter__(self) -> Iterator[Entry]:
+        return iter(self.entries())
+
+
+def _method(obj: Any, name: str) -> Method:
+    """What a method reference may name: a :class:`Method` (as is); a ``TaskAssigner`` class,
+    constructed per episode with the :class:`SimConfig` if its constructor takes an argument,
+    else without (online; solved offline through it); a ``TaskAssigner`` instance; or any
+    other callable, an offline solver whose ``params`` annotation, if a pydantic model, is its
+    parameter model (else it gets the parameters as a dict)."""
+    if isinstance(obj, Method):
+        return replace(obj, name=name, description=obj.description or METHODS.describe(name))
+    desc = METHODS.describe(name) or first_line(obj)
+    if hasattr(obj, "assign"):
+        takes_config = inspect.isclass(obj) and len(inspect.signature(obj).parameters) > 0
+
+        def make(cfg: Any) -> Any:
+            if not inspect.isclass(obj):
+                return obj
+            build = typing.cast(Callable[..., Any], obj)
+            return build(cfg) if takes_config else build()
+
+        return Method(name, desc, assigner=make, label=_attr(name))
+    if callable(obj):
+        return Method(name, desc, solve=obj, params=_params_model(obj), label=_attr(name))
+    raise InputError(
+        f"{name!r} is neither a Method, a TaskAssigner nor a solver function", field="method"
+    )
+
+
+def _params_model(fn: Any) -> type[BaseModel] | None:
+    """The pydantic model ``fn``'s ``params`` argument is annotated with (None if not)."""
+    try:
+        hint = typing.get_type_hints(fn).get("params")
+    except Exception:  # an annotation that does not resolve: parameters as a dict
+        return None
+    return hint if inspect.isclass(hint) and issubclass(hint, BaseModel) else None
+
+
+def _attr(name: str) -> str:
+    """A plugin's short title: ``pkg.mod:Mine`` -> ``Mine``."""
+    return name.rpartition(":")[2]
+
+
+def _as_is(obj: Any, name: str) -> Any:
+    return obj
+
+
+METHODS: Registry[Method] = Registry("method", "agvbench.methods", _method)
+METHODS.add("greedy", "earliest-completion append, deterministic", "bench.methods:GREEDY")
+METHODS.add("sa", "simulated annealing with LNS, the paper's Algorithm 1", "bench.methods:SA")
+METHODS.add("cpsat", "OR-Tools CP-SAT: proven optimum or lower bound", "bench.methods:CPSAT")
+METHODS.add("milp", "Pyomo + HiGHS MILP: proven optimum or lower bound", "bench.methods:MILP")
+
+# A scheme is ``make(inst, grid, config, trace) -> sim.protocols.FleetPolicy``; comm and
+# plugin schemes get the episode's reception trace, the others None.
+SCHEMES: Registry[Any] = Registry("scheme", "agvbench.schemes", _as_is)
+_POLICY = "heuristics.policies:make_policy"
+SCHEMES.add("uncontrolled", "A* routes, no rules: AGVs collide", _POLICY)
+SCHEMES.add("local", "right of way and crowds seen within the sensing radius", _POLICY)
+SCHEMES.add("comm", "congestion map broadcast to AGVs whose uplink got through", _POLICY)
+
+# A channel model makes the reception trace of a comm episode (DESIGN section 8).
+CHANNELS: Registry[Any] = Registry("channel model", "agvbench.channels", _as_is)
+_TRACE = "sim.channel:generate_trace"
+CHANNELS.add("ideal", "every uplink is received (no channel given)", "sim.trace:IdealTrace")
+CHANNELS.add("independent", "each copy lost w.p. sigma", "sim.trace:independent_error_trace")
+CHANNELS.add("contention", "multi-link ALOHA over C channels, S copies", _TRACE)
+CHANNELS.add("tdma", "collision-free slots, one sender per channel", _TRACE)
+CHANNELS.add("silent", "no uplink at all", _TRACE)
+
+
+def method(name: str, field: str = "--method") -> Method:
+    """The method registered as ``name`` (or loaded from ``package.module:attr``)."""
+    return METHODS.get(name, field)
+
+
+def online_method(name: str, field: str = "--mrta") -> Method:
+    """A method that can assign tasks online (in the simulator)."""
+    m = method(name, field)
+    if m.assigner is None:
+        online = ", ".join(e.name for e in METHODS if method(e.name, field).assigner is not None)
+        raise InputError(f"{name} has no online task assigner (online: {online})", field=field)
+    return m
