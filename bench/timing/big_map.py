@@ -41,7 +41,7 @@ def measure(
     gen_s = time.perf_counter() - t0
     gen_rss = _rss_mb()
     t0 = time.perf_counter()
-    cfg = SimConfig(scheme=scheme, mrta="greedy", sigma=sigma)  # type: ignore[arg-type]
+    cfg = SimConfig(scheme=scheme, mrta="greedy", sigma=sigma)
     res = simulate(inst, cfg, seed).metrics
     ep_s = time.perf_counter() - t0
     free = inst.width * inst.height - len(inst.blocked) - inst.n_stations
