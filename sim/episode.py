@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from instances.errors import InputError
 from instances.model import Instance
 from sim.config import SimConfig, uses_channel
 from sim.floor import Floor, Grid, StepOutcome
@@ -138,6 +139,8 @@ class EpisodeRun:
         self.wall0 = time.perf_counter()
         self.inst, self.cfg, self.grid, self.gate = inst, cfg, grid, gate
         starts = [inst.flat(a.start) for a in inst.agents]
+        if cfg.physics == "strict":
+            _distinct_starts(inst, starts)
         self.floor = Floor(
             grid,
             starts,
@@ -246,6 +249,19 @@ def run_episode(
     ``senders=busy`` reading), and with ``record_events`` it logs every uplink attempt.
     """
     return EpisodeRun(inst, cfg, grid, assigner, rng, floor_rng, station_orders, gate).run(policy)
+
+
+def _distinct_starts(inst: Instance, starts: list[int]) -> None:
+    """Strict physics holds one AGV per cell from slot 0 on."""
+    first: dict[int, int] = {}
+    for k, c in enumerate(starts):
+        j = first.setdefault(c, k)
+        if j != k:
+            raise InputError(
+                f"strict physics needs distinct start cells; AGVs {j} and {k} start at "
+                f"{inst.agents[k].start}",
+                field="physics",
+            )
 
 
 def _metrics(inst: Instance, prod: Production, t_end: int, failed: bool) -> dict[str, Any]:

@@ -17,6 +17,8 @@ def test_simulate_strict_reports_conflicts_never_collisions(cli: Runner) -> None
             assert m["conflicts"] == 0  # ideal comm decides every wait from fresh routes
     assert cli(*args, "--json").json()["conflicts"] == 0  # the paper's floor has none
     assert_one_line_error(cli(*args, "--physics", "mapf"), "--physics")
+    crowded = ("simulate", "gen:paper,agents=100,seed=1", "--mrta", "greedy", "--slot-cap", "5")
+    assert_one_line_error(cli(*crowded, "--physics", "strict"), "distinct start cells")
 
 
 def test_strict_sweeps_put_every_episode_on_the_strict_floor(cli: Runner) -> None:
