@@ -87,8 +87,10 @@ def canonical(obj: Any) -> str:
 # a result for the same config and seed (a seed domain, a channel reading's default, a
 # physics rule). A resumed sweep then plans new keys and reruns, and says how many stored
 # runs it no longer reuses, instead of mixing rows made by two versions of the code.
-# 1: before the key carried it; 2: named seed domains (instances.streams), issue 12.
-SEMANTICS_VERSION = 2
+# 1: before the key carried it; 2: named seed domains (instances.streams), issue 12;
+# 3: issue 12's final trace generation (erasures drawn per collision-free copy again), and
+# the other result-changing landings of the same session (SA re-plan at releases, comm).
+SEMANTICS_VERSION = 3
 
 
 def run_key(kind: str, config: dict[str, Any], seed: int) -> str:
