@@ -27,6 +27,9 @@ from instances.io import dumps, plan_from_dict, plan_to_dict, read_json, write_a
 from instances.model import Instance
 
 KIND = "reference"
+# part of every run's key: bump it when the exact machinery changes, so that a rebuild with
+# the same settings reruns instead of reusing rows the older code made (2: resupply work bound)
+MACHINERY = 2
 FORMAT = "agvbench-references"
 FIELDS = (
     "instance",
@@ -125,6 +128,7 @@ def specs(set_dir: Path, time_limit: float, threads: int) -> list[Any]:
             "instance": {"file": rel, "sha256": file_sha256(path)},
             "time_limit": time_limit,
             "threads": threads,
+            "machinery": MACHINERY,
         }
         out.append(RunSpec(KIND, cfg, 0, {"instance": path.stem}))
     return out

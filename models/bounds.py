@@ -9,9 +9,14 @@ stations, so they are available at any instance size within any time limit:
   schedule) at every station: heads ``est_s``, processing ``t_p``, tails
   ``tail[m] = dd[m] + sum over the downstream tasks u of (t_p[u] + dd[u])``. It equals the
   best subset bound ``max_J min_J head + sum_J t_p + min_J tail`` (Carlier 1982);
-* work:    ``ceil(sum_m (dd[m] + in[m]) / K)`` with ``in[m]`` the shortest leg into
-  ``pickup_m`` from any start or another task's delivery: the AGVs' routes together are that
-  long.
+* work:    ``ceil((sum_m (dd[m] + in[m]) + sum of the R smallest (vin[m] - in[m])) / K)``
+  with ``in[m]`` the shortest leg into ``pickup_m`` from any start or another task's
+  delivery and ``vin[m]`` the shortest such leg through a resupply point: the AGVs' routes
+  together are that long. ``R`` is the least number of resupply visits: a visit before task
+  j raises the stock to ``cap - d_plus_j``, so by at most ``cap - min d_plus``, and the
+  fleet consumes ``sum d_minus`` from its initial stock, hence
+  ``R >= ceil((sum d_minus - sum stock) / (cap - min d_plus))``; each visited task's leg is
+  at least ``vin`` instead of ``in``.
 
 The CP-SAT relaxation in :mod:`models.relax` raises them further when time allows.
 """
@@ -90,8 +95,24 @@ def least_in_leg(
     return out
 
 
-def work_bound(dd: list[int], in_leg: np.ndarray, n_agents: int) -> int:
-    return math.ceil((sum(dd) + int(in_leg.sum())) / n_agents) if dd else 0
+def least_resupplies(d_minus: list[int], d_plus: list[int], stock: list[int], cap: int) -> int:
+    """The least number of resupply visits of any plan (module docstring, work bound)."""
+    room = cap - min(d_plus, default=0)
+    return max(0, math.ceil((sum(d_minus) - sum(stock)) / room)) if room > 0 else 0
+
+
+def work_bound(
+    dd: list[int],
+    in_leg: np.ndarray,
+    n_agents: int,
+    extra: np.ndarray | None = None,
+    visits: int = 0,
+) -> int:
+    """Total route length over K; ``extra`` is ``vin - in`` per task (None: no resupply)."""
+    if not dd:
+        return 0
+    detours = int(np.sort(extra)[:visits].sum()) if extra is not None and visits > 0 else 0
+    return math.ceil((sum(dd) + int(in_leg.sum()) + detours) / n_agents)
 
 
 def least_arrival(

@@ -385,7 +385,10 @@ def prepare(
     extra = (vc - dist) if inst.n_resupply > 0 else np.zeros_like(dist)
     min_extra = np.maximum(0, bounds.least_in_leg(extra, deliv, pick, s_via_np - s_cost_np))
     in_leg = bounds.least_in_leg(dist, deliv, pick, s_cost_np)
-    lb, parts = _lower_bound(inst, w, dd, stations, in_leg)
+    detour = None
+    if inst.n_resupply > 0:
+        detour = bounds.least_in_leg(vc, deliv, pick, s_via_np) - in_leg
+    lb, parts = _lower_bound(inst, w, dd, stations, in_leg, detour)
     horizon = w.horizon
     if lb > horizon:
         if incumbent is None:
@@ -433,16 +436,20 @@ def _lower_bound(
     dd: list[int],
     stations: dict[int, list[int]],
     in_leg: np.ndarray,
+    detour: np.ndarray | None,
 ) -> tuple[int, dict[str, int]]:
     """``max(chain, station, work)`` of :mod:`models.bounds`."""
     a = inst.arrays
     if inst.n_tasks == 0:
         return 0, {"chain": 0, "station": 0, "work": 0}
     tail = bounds.tails(a.mu, a.downstream, a.t_p, dd)
+    stock = [ag.stock for ag in inst.agents]
+    cap = max(ag.capacity for ag in inst.agents)
+    visits = bounds.least_resupplies(a.d_minus, a.d_plus, stock, cap) if detour is not None else 0
     parts = {
         "chain": max(w.est_t),
         "station": bounds.station_bound(stations, w.est_s, a.t_p, tail),
-        "work": bounds.work_bound(dd, in_leg, inst.n_agents),
+        "work": bounds.work_bound(dd, in_leg, inst.n_agents, detour, visits),
     }
     return max(parts.values()), parts
 

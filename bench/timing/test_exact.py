@@ -1,0 +1,55 @@
+"""Timing of the exact machinery at realistic sizes (issue 10): the preparation at 4000 tasks,
+the relaxation bound and relax-and-cover proof at the paper preset, a medium-set proof.
+
+Run: ``.venv/bin/python -m pytest bench/timing/test_exact.py --benchmark-only -o addopts=''``
+Figures: ``docs/results/exact.md``; the frontier table: ``python -m bench.timing.frontier``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+
+from instances.generate import config_for, generate
+from instances.model import Instance
+from models.common import Deadline, prepare
+from models.cpsat import SECONDS_PER_ARC, solve_cpsat
+from models.params import ExactParams
+from models.relax import relaxation_bound
+
+
+@pytest.fixture(scope="module")
+def huge() -> Instance:
+    inst = generate(config_for("paper", agents=60, lines=1000, seed=0))  # 4000 tasks
+    inst.arrays  # noqa: B018  (cached tables outside the timing)
+    return inst
+
+
+def test_prepare_4000_tasks(benchmark: Any, huge: Instance) -> None:
+    def run() -> Any:
+        return prepare(huge, None, 0.25, Deadline.start(5.0), SECONDS_PER_ARC)
+
+    p = benchmark.pedantic(run, rounds=3, iterations=1)
+    assert not p.arcs_listed and p.lb > 0  # too large to model in 5 s, bound still there
+
+
+def test_relaxation_paper_k60(benchmark: Any, paper_instance: Callable[[int], Instance]) -> None:
+    p = prepare(paper_instance(60), None)
+    rb = benchmark.pedantic(relaxation_bound, args=(p, 30.0), rounds=3, iterations=1)
+    assert rb is not None and rb.bound >= p.lb
+
+
+def test_cpsat_paper_k60_proof(benchmark: Any, paper_instance: Callable[[int], Instance]) -> None:
+    inst = paper_instance(60)
+    params = ExactParams(time_limit=60.0)
+    res = benchmark.pedantic(solve_cpsat, args=(inst, params), rounds=3, iterations=1)
+    assert res.status == "optimal"
+
+
+def test_cpsat_medium_k3_m24(benchmark: Any) -> None:
+    inst = generate(config_for("small", agents=3, lines=12, seed=0))
+    params = ExactParams(time_limit=60.0, threads=2)
+    res = benchmark.pedantic(solve_cpsat, args=(inst, params), rounds=3, iterations=1)
+    assert res.makespan is not None
