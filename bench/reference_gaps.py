@@ -66,12 +66,12 @@ def by_fleet(rs: list[dict[str, Any]]) -> str:
     groups: dict[tuple[int, int], list[dict[str, Any]]] = {}
     for r in rs:
         groups.setdefault((r["K"], r["tasks"]), []).append(r)
-    cols = ["K", "tasks", "n", "optimal", "reference gap", "greedy vs best", "greedy vs bound"]
+    cols = ["K", "tasks", "n", "optimal", "(best - bound) / best", "greedy vs best", "greedy vs bound"]
     cols += ["SA vs best", "SA vs bound"]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for (k, m), g in sorted(groups.items()):
         mean = _mean_of(g)
-        ref_gap = statistics.fmean(gap(r["best"], r["lb"]) or 0.0 for r in g)
+        ref_gap = statistics.fmean((r["best"] - r["lb"]) / r["best"] for r in g)
         n_opt = sum(r["status"] == "optimal" for r in g)
         lines.append(
             f"| {k} | {m} | {len(g)} | {n_opt} | {_pct(ref_gap)} | {_pct(mean('greedy_best'))} | "
