@@ -66,8 +66,8 @@ def by_fleet(rs: list[dict[str, Any]]) -> str:
     groups: dict[tuple[int, int], list[dict[str, Any]]] = {}
     for r in rs:
         groups.setdefault((r["K"], r["tasks"]), []).append(r)
-    cols = ["K", "tasks", "n", "optimal", "(best - bound) / best", "greedy vs best", "greedy vs bound"]
-    cols += ["SA vs best", "SA vs bound"]
+    cols = ["K", "tasks", "n", "optimal", "(best - bound) / best"]
+    cols += ["greedy vs best", "greedy vs bound", "SA vs best", "SA vs bound"]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for (k, m), g in sorted(groups.items()):
         mean = _mean_of(g)
