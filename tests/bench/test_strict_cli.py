@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
+
+import pytest
+
+from bench.compose import simulate
 from bench.experiments.sweeps import expand, get_sweep
+from instances.generate import config_for, generate
+from sim.config import SimConfig
 from tests.bench.conftest import Runner, assert_one_line_error
 
 
@@ -28,3 +35,20 @@ def test_strict_sweeps_put_every_episode_on_the_strict_floor(cli: Runner) -> Non
     assert len(runs) == len(base) and all(r.config["sim"]["physics"] == "strict" for r in runs)
     assert not {r.key for r in runs} & {r.key for r in base}  # stored apart from paper runs
     assert_one_line_error(cli("sweep", "smoke", "--physics", "mapf"), "--physics")
+
+
+@pytest.mark.parametrize("scheme", ["uncontrolled", "local", "comm"])
+def test_strict_episodes_never_share_a_cell_or_swap(scheme: str) -> None:
+    inst = generate(config_for("small", agents=4, seed=2))
+    cfg = SimConfig(
+        scheme=scheme, mrta="greedy", physics="strict", slot_cap=300, record_events=True
+    )
+    res = simulate(inst, cfg, seed=1)
+    pos = res.positions
+    assert pos is not None and len(pos) > 1
+    for before, after in itertools.pairwise(pos):
+        assert len(set(after.tolist())) == len(after)
+        moved = before != after
+        swaps = {(int(a), int(b)) for a, b, m in zip(before, after, moved, strict=True) if m}
+        assert not any((b, a) in swaps for a, b in swaps)
+    assert res.metrics["collisions"] == 0 and res.metrics["congestion_events"] == 0
