@@ -37,8 +37,9 @@ def _small(agents: int, lines: int, seed: int) -> Instance:
 def _validate(
     inst: Instance, sched: Schedule, state: EvalState | None = None, tasks: set[int] | None = None
 ) -> list[str]:
-    validate = pytest.importorskip("instances.validate").validate_schedule
-    return validate(inst, sched, tasks=tasks, state=state)
+    from instances.validate import validate_schedule
+
+    return validate_schedule(inst, sched, tasks=tasks, state=state)
 
 
 def _brute_force(inst: Instance) -> int:
@@ -89,19 +90,16 @@ def test_never_above_greedy_and_always_valid(seed: int, agents: int, lines: int)
 
 
 def test_never_below_cpsat_optimum() -> None:
-    cpsat = pytest.importorskip("models.cpsat")
-    params = pytest.importorskip("models.params")
-    for name in ("small-s0-k2-m8", "small-s1-k3-m8"):
-        path = SMALL_SET / f"{name}.json"
-        if not path.exists():
-            pytest.skip("small set not built")
-        from instances.io import load_instance
+    from instances.io import load_instance
+    from models.cpsat import solve_cpsat
+    from models.params import ExactParams
 
-        inst = load_instance(path)
-        opt = cpsat.solve_cpsat(inst, params.ExactParams(time_limit=20.0))
+    for name in ("small-s0-k2-m8", "small-s1-k3-m8"):
+        inst = load_instance(SMALL_SET / f"{name}.json")
+        opt = solve_cpsat(inst, ExactParams(time_limit=20.0))
+        lower = opt.makespan if opt.status == "optimal" else opt.bound  # bound if not proven
         res = solve_sa(inst, FAST, np.random.default_rng(0))
-        if opt.status == "optimal":
-            assert res.makespan is not None and res.makespan >= opt.makespan
+        assert lower is not None and res.makespan is not None and res.makespan >= lower
 
 
 def test_same_seed_same_plan_other_seed_runs() -> None:

@@ -159,10 +159,9 @@ class RecordingTrace:
 
 
 def _simulate() -> Any:
-    mod = pytest.importorskip("bench.compose")
-    if not hasattr(mod, "simulate"):
-        pytest.skip("bench.compose.simulate not there yet")
-    return mod.simulate
+    from bench.compose import simulate
+
+    return simulate
 
 
 def _instance(k: int) -> Any:
@@ -172,8 +171,9 @@ def _instance(k: int) -> Any:
 
 
 def _sim_config(**kw: Any) -> Any:
-    config = pytest.importorskip("sim.config")
-    return config.SimConfig(**kw)
+    from sim.config import SimConfig
+
+    return SimConfig(**kw)
 
 
 SPEC = "C=4,S=2,D=2,sigma=0.1"

@@ -151,23 +151,24 @@ def test_trace_must_fit_fleet(paper12: Instance) -> None:
 @given(inst=small_instances(max_agents=3, max_tasks=6), scheme=st.sampled_from(SCHEMES))
 def test_simulated_at_least_exact_optimum(inst: Instance, scheme: str) -> None:
     """The exact optimum (clairvoyant, no traffic) bounds every simulated makespan: online
-    MRTA, and the optimal plan itself replayed on the floor."""
-    models = pytest.importorskip("models.cpsat")
+    MRTA, and the solver's plan itself replayed on the floor. When CP-SAT is not proven
+    optimal within its limit, its lower bound is the bound checked."""
+    from models.cpsat import solve_cpsat
     from models.params import ExactParams
 
-    res = models.solve_cpsat(inst, ExactParams(time_limit=5.0))
-    if res.status != "optimal" or res.plan is None:
-        return
+    res = solve_cpsat(inst, ExactParams(time_limit=5.0))
+    lower = res.makespan if res.status == "optimal" else res.bound
+    assert lower is not None, res.summary()
     online = simulate(inst, cfg(scheme=scheme), seed=0)
-    replay = simulate(inst, cfg(scheme=scheme), seed=0, plan=res.plan)
     check_invariants(inst, online)
-    check_invariants(inst, replay, fcfs=res.plan.station_orders is None)
-    assert online.metrics["makespan"] >= res.makespan
-    assert replay.metrics["makespan"] >= res.makespan
+    assert online.metrics["makespan"] >= lower
+    if res.plan is not None:
+        replay = simulate(inst, cfg(scheme=scheme), seed=0, plan=res.plan)
+        check_invariants(inst, replay, fcfs=res.plan.station_orders is None)
+        assert replay.metrics["makespan"] >= lower
 
 
 def test_same_seed_same_metrics_with_sa(paper12: Instance) -> None:
-    pytest.importorskip("heuristics.assigners")
     c = cfg(scheme="comm", mrta="sa", mrta_iterations=150, record_events=False)
     a, b = (simulate(paper12, c, seed=4).metrics for _ in range(2))
     drop = {"runtime_s", "planner_cpu_s", "assign_cpu_s"}

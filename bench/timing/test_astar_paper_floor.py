@@ -1,11 +1,11 @@
-"""Stand-in timing (bench engineer): space-time A* on the paper's 10 x 10 floor.
+"""Timing: space-time A* on the paper's 10 x 10 floor.
 
 The A* suite (``test_astar.py``) times 50 x 50; the issue also asks for 10 x 10. The floor is
 the paper preset's (K = 60, seed 0: stations in columns), the congestion map is built from 60
 random shortest-path routes, queries are random free-cell pairs (all seeded).
 
 Run (from the repository root):
-``pytest bench/timing/test_missing_astar_10x10.py --benchmark-only -o addopts=''``
+``pytest bench/timing/test_astar_paper_floor.py --benchmark-only -o addopts=''``
 """
 
 from __future__ import annotations

@@ -1,10 +1,10 @@
-"""Stand-in timing (bench engineer): one simulator episode at K = 20.
+"""Timing: one simulator episode at K = 20.
 
 ``test_sim.py`` times K = 60 and K = 100; the issue also asks for K = 20. Paper preset, seed 0,
 greedy MRTA (so the assigner does not dominate), each scheme.
 
 Run (from the repository root):
-``pytest bench/timing/test_missing_sim_k20.py --benchmark-only -o addopts=''``
+``pytest bench/timing/test_sim_k20.py --benchmark-only -o addopts=''``
 """
 
 from __future__ import annotations
