@@ -27,9 +27,14 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m pytest bench/timing --benchmark-only --benchmark-autosave -p no:cacheprovider -o addopts=''
 
+BENCH_CURRENT ?= results/bench-current.json
+
+# minima normalised by the calibration benchmark of the same session (bench/timing/compare.py)
 bench-compare: $(STAMP)
-	$(PY) -m pytest bench/timing --benchmark-only -o addopts='' \
-		--benchmark-compare --benchmark-compare-fail=median:25%
+	mkdir -p $(dir $(BENCH_CURRENT))
+	$(PY) -m pytest bench/timing --benchmark-only -p no:cacheprovider -o addopts='' \
+		--benchmark-json=$(BENCH_CURRENT)
+	$(PY) -m bench.timing.compare $(BENCH_CURRENT)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

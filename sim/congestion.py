@@ -14,6 +14,7 @@ iff ``a >= x`` or ``b >= x``).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import chain
 from dataclasses import dataclass
 
 import numpy as np
@@ -140,23 +141,26 @@ class EdgeServer:
         self.received_at[k] = t
 
     def receive_all(self, t: int, agents: list[int], routes: list[list[int]]) -> None:
-        """:meth:`receive` of ``routes[i]`` from ``agents[i]``, all sent at slot t, in one
-        matrix write (the per-AGV, per-slot bookkeeping was most of a greedy comm episode)."""
+        """:meth:`receive` of ``routes[i]`` from ``agents[i]``, all sent at slot t, with one
+        scatter into the route matrix (the per-AGV, per-slot writes were most of a greedy
+        comm episode's bookkeeping)."""
         if not agents:
             return
-        keep, hold, width = self.width - self.hold, self.hold, self.width
-        rows, lengths = [], []
+        keep, hold = self.width - self.hold, self.hold
+        exts = []
         for k, cells in zip(agents, routes, strict=True):
             m = min(len(cells), keep)
             ext = cells[:m] + [cells[m - 1]] * hold
             self.routes[k] = (t, ext)
             self.received_at[k] = t
-            lengths.append(len(ext))
-            # cells past the length are never read (counts() masks them): pad with the last
-            rows.append(ext + [ext[-1]] * (width - len(ext)))
+            exts.append(ext)
+        lens = np.fromiter(map(len, exts), dtype=np.int64, count=len(exts))
+        flat = np.fromiter(chain.from_iterable(exts), dtype=np.int64, count=int(lens.sum()))
         idx = np.asarray(agents, dtype=np.int64)
-        self.cells[idx] = rows
-        self.length[idx] = lengths
+        starts = np.cumsum(lens) - lens
+        cols = np.arange(flat.size, dtype=np.int64) - np.repeat(starts, lens)
+        self.cells[np.repeat(idx, lens), cols] = flat
+        self.length[idx] = lens
         self.t0[idx] = t
 
     def age(self, k: int, t: int) -> int:

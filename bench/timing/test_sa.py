@@ -1,4 +1,6 @@
-"""SA/LNS timing: one full cooling schedule (goal: paper K=60 <= 2 s, small <= 1 s).
+"""SA/LNS timing: one full cooling schedule (array engine and the reference path, for the
+ratio; goal >= 8x at K=60), and a K=60 comm episode with SA against greedy task assignment
+(goal: SA <= 1.5x greedy).
 
 Run: ``.venv/bin/python -m pytest bench/timing/test_sa.py --benchmark-only -o addopts=''``
 
@@ -12,15 +14,19 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import pytest
 
+from bench.simulate import simulate
 from heuristics.incremental import FastEvaluator
 from heuristics.lns import LNSState, best_insertion, remove_by_mu
 from heuristics.sa import SAParams, initial_state, solve_sa
 from instances.evaluate import estimated_makespan
 from instances.greedy import greedy_plan
 from instances.model import Instance
+from sim.config import Mrta, SimConfig
 
 NO_LIMIT = SAParams(time_limit=60.0)
+REFERENCE = SAParams(time_limit=60.0, engine="reference")
 # the paper's single schedule (one move per temperature) in each plan space, for the ratio
 PAPER_FCFS = SAParams(
     time_limit=60.0, steps=1, restarts=1, station_orders=False, early_resupply=False
@@ -48,6 +54,23 @@ def test_sa_full_schedule_paper_k60(
     benchmark: Any, paper_k60: Instance, make_rng: Callable[[int], np.random.Generator]
 ) -> None:
     _run(benchmark, paper_k60, NO_LIMIT, make_rng)
+
+
+def test_sa_full_schedule_paper_k60_reference(
+    benchmark: Any, paper_k60: Instance, make_rng: Callable[[int], np.random.Generator]
+) -> None:
+    """The same schedule on the pure-Python reference path (same plan), for the ratio."""
+    _run(benchmark, paper_k60, REFERENCE, make_rng)
+
+
+@pytest.mark.parametrize("mrta", ["sa", "greedy"])
+def test_comm_episode_k60_mrta(benchmark: Any, paper_k60: Instance, mrta: Mrta) -> None:
+    """A K=60 comm episode with SA/LNS at every release against greedy assignment."""
+    cfg = SimConfig(scheme="comm", mrta=mrta)
+    simulate(paper_k60, cfg, 0)  # warm: compiled kernels loaded, instance caches built
+    res = benchmark.pedantic(simulate, args=(paper_k60, cfg, 0), rounds=3, iterations=1)
+    benchmark.extra_info.update(makespan=res.metrics["makespan"])
+    assert not res.metrics["failed"]
 
 
 def test_sa_full_schedule_paper_k20(
