@@ -24,16 +24,18 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
 
+# CPU time of this process, not wall time: time the other processes take is not counted
+BENCH_OPTS := --benchmark-only --benchmark-timer=time.process_time -p no:cacheprovider -o addopts=''
+
 bench: $(STAMP)
-	$(PY) -m pytest bench/timing --benchmark-only --benchmark-autosave -p no:cacheprovider -o addopts=''
+	$(PY) -m pytest bench/timing $(BENCH_OPTS) --benchmark-autosave
 
 BENCH_CURRENT ?= results/bench-current.json
 
 # minima normalised by the calibration benchmark of the same session (bench/timing/compare.py)
 bench-compare: $(STAMP)
 	mkdir -p $(dir $(BENCH_CURRENT))
-	$(PY) -m pytest bench/timing --benchmark-only -p no:cacheprovider -o addopts='' \
-		--benchmark-json=$(BENCH_CURRENT)
+	$(PY) -m pytest bench/timing $(BENCH_OPTS) --benchmark-json=$(BENCH_CURRENT)
 	$(PY) -m bench.timing.compare $(BENCH_CURRENT)
 
 clean:
