@@ -14,8 +14,8 @@ iff ``a >= x`` or ``b >= x``).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from itertools import chain
 from dataclasses import dataclass
+from itertools import chain
 
 import numpy as np
 

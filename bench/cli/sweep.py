@@ -83,11 +83,12 @@ def register(app: typer.Typer) -> None:
             str,
             typer.Option(
                 "--mrta",
-                help="Task assignment in the figure sweeps' episodes: greedy "
-                "(deterministic, fast), sa (SA/LNS at each batch release; see docs) or any "
-                "method with an online assigner (agvbench methods; package.module:attr).",
+                help="Task assignment in the figure sweeps' episodes: sa (SA/LNS at each "
+                "batch release, the paper's method; the default), greedy (deterministic, "
+                "cheaper) or any method with an online assigner (agvbench methods; "
+                "package.module:attr).",
             ),
-        ] = "greedy",
+        ] = "sa",
         physics: Annotated[
             str,
             typer.Option(

@@ -127,6 +127,26 @@ def schemes(
     _write(schemes_markdown(rows, ks, names), output)
 
 
+@table_app.command("sa-floor")
+@one_line_errors
+def sa_floor(
+    agents: Annotated[str, typer.Option(help="Fleet sizes K.")] = "20,40,60,100",
+    seeds: Annotated[str, typer.Option(help="Seeds (instance and episode).")] = "0:9",
+    csv_out: Annotated[
+        Path | None, typer.Option("--csv", help="Also write the paired rows as CSV.")
+    ] = None,
+    output: OutputOpt = None,
+) -> None:
+    """Does SA pay on the floor: paired comm episodes with SA/LNS vs greedy task assignment
+    (paper preset), the makespan difference per K with a 95% t interval."""
+    from bench.report.sa_floor import episode_rows, summary, write_csv
+
+    rows = episode_rows(_ints(agents, "--agents"), _ints(seeds, "--seeds", lo=0))
+    if csv_out is not None:
+        write_csv(rows, csv_out)
+    _write(summary(rows), output)
+
+
 @table_app.command("sim-gap")
 @one_line_errors
 def sim_gap(

@@ -124,13 +124,15 @@ FIG5_K = (2, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 80, 100)
 SEEDS = (0, 1, 2, 3, 4)
 QUICK_SEEDS = (0, 1, 2)
 
-# Task assignment inside the episodes. ``greedy`` (the default of the figure sweeps) is
-# deterministic and cheap (~1 s per episode). ``sa`` runs SA/LNS at every batch release with
-# its own stop (T_end = T0/100: 919 iterations at alpha = 0.995; 0.4-1.7 s per release on the
-# paper preset, about 4 s per episode); the wall-clock limit is set far above that so it never
-# binds -- a binding wall-clock stop would make a run depend on the machine's load. If the
-# simulator offers an iteration cap (``SimConfig.mrta_iterations``), quick versions use it.
+# Task assignment inside the episodes: ``sa`` (the default, the paper's own method) runs
+# SA/LNS at every batch release, from the previous release's plan with a cooling schedule of
+# max(0.25, new / open) of the 919 levels (heuristics.assigners.SAAssigner; 0.04-0.06 s per
+# release on the paper preset at K = 60). Its own stop ends it; the wall-clock limit is set
+# far above that so it never binds -- a binding wall-clock stop would make a run depend on
+# the machine's load. Quick versions cap it at 100 iterations per release. ``greedy`` is the
+# deterministic, cheaper alternative (--mrta greedy).
 GAP_METHODS = ("greedy", "sa")
+DEFAULT_MRTA = "sa"
 GAP_MRTA: dict[str, Any] = {"mrta": "sa", "mrta_time_limit": 30.0}
 
 
@@ -192,7 +194,7 @@ def _case_label(spec: dict[str, Any]) -> str:
     return f"small-k{spec['agents']}-s{spec['seed']}"
 
 
-def gap(quick: bool, mrta: str = "greedy", methods: tuple[str, ...] = GAP_METHODS) -> Sweep:
+def gap(quick: bool, mrta: str = DEFAULT_MRTA, methods: tuple[str, ...] = GAP_METHODS) -> Sweep:
     cases = small_set(quick)
     case_axis = Axis(
         "instance",
@@ -252,7 +254,7 @@ def gap(quick: bool, mrta: str = "greedy", methods: tuple[str, ...] = GAP_METHOD
     )
 
 
-def fig4(quick: bool, mrta: str = "greedy") -> Sweep:
+def fig4(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     ks_a = (
         (1, 2, 5, 10, 20, 30, 40, 60, 80, 100)
         if quick
@@ -301,7 +303,7 @@ def fig4(quick: bool, mrta: str = "greedy") -> Sweep:
     )
 
 
-def fig5(quick: bool, mrta: str = "greedy") -> Sweep:
+def fig5(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     ks = (2, 5, 10, 20, 30, 40, 60, 100) if quick else FIG5_K
     schemes = tuple(SCHEMES)
     return Sweep(
@@ -330,7 +332,7 @@ def _comm_channel(quick: bool, mrta: str, c: int, s: int, d: int) -> dict[str, A
     }
 
 
-def fig6(quick: bool, mrta: str = "greedy") -> Sweep:
+def fig6(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     ds = (1, 5, 10, 25, 50) if quick else (1, 2, 5, 10, 15, 20, 25, 30, 40, 50)
     seeds = QUICK_SEEDS if quick else SEEDS
     base = _comm_channel(quick, mrta, 1, 1, 1)
@@ -376,7 +378,7 @@ def _channel_by_k(
     )
 
 
-def fig7(quick: bool, mrta: str = "greedy") -> Sweep:
+def fig7(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     ss = (1, 2, 10) if quick else (1, 2, 5, 10, 20, 30)
     s_axis = Axis("S", ss, paths=("sim.channel.S",))
     base = _comm_channel(quick, mrta, 60, 1, 2)
@@ -400,7 +402,7 @@ def fig7(quick: bool, mrta: str = "greedy") -> Sweep:
 NO_CONTENTION_C = 10_000
 
 
-def fig8(quick: bool, mrta: str = "greedy") -> Sweep:
+def fig8(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     cs = (1, 10, 60, 240) if quick else (1, 2, 4, 6, 8, 10, 20, 40, 60, 120, 240)
     return _channel_by_k(
         "fig8",
@@ -411,7 +413,7 @@ def fig8(quick: bool, mrta: str = "greedy") -> Sweep:
     )
 
 
-def smoke(quick: bool, mrta: str = "greedy") -> Sweep:
+def smoke(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     """Greedy on generated paper instances: checks the machinery in seconds."""
     ks = (2, 10, 30) if quick else (2, 5, 10, 20, 30, 40, 50, 60)
     return Sweep(
@@ -430,7 +432,7 @@ def smoke(quick: bool, mrta: str = "greedy") -> Sweep:
     )
 
 
-def load(quick: bool, mrta: str = "greedy") -> Sweep:
+def load(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     """Probe runs (no model): the runner and store under many runs and concurrent sweeps."""
     groups, seeds = (24, 10) if quick else (100, 100)
     return Sweep(
@@ -465,7 +467,7 @@ REPRODUCTION = ("gap", "fig4", "fig5", "fig6", "fig7", "fig8")
 def get_sweep(
     name: str,
     quick: bool = False,
-    mrta: str = "greedy",
+    mrta: str = DEFAULT_MRTA,
     physics: str = "paper",
     methods: tuple[str, ...] | None = None,
 ) -> Sweep:
@@ -487,7 +489,8 @@ def get_sweep(
     for m in chosen:
         method(m, "--methods")
     sweep = gap(quick, mrta, chosen) if name == "gap" else SWEEPS[name][1](quick, mrta)
-    variant = ("quick" if quick else "full") + ("+sa" if mrta == "sa" and name != "gap" else "")
+    other = mrta != DEFAULT_MRTA and name != "gap"  # the gap sweep has its own assignment
+    variant = ("quick" if quick else "full") + (f"+{mrta}" if other else "")
     if physics == "strict":
         blocks = tuple(
             replace(b, base={**b.base, "sim": {**b.base["sim"], "physics": "strict"}})

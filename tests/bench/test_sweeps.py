@@ -136,8 +136,8 @@ def test_unknown_sweep_is_an_input_error() -> None:
 
 
 def test_mrta_choice_changes_configs_and_variant() -> None:
-    greedy, sa = get_sweep("fig5", quick=True), get_sweep("fig5", quick=True, mrta="sa")
-    assert sa.variant == "quick+sa" and greedy.variant == "quick"
+    sa, greedy = get_sweep("fig5", quick=True), get_sweep("fig5", quick=True, mrta="greedy")
+    assert greedy.variant == "quick+greedy" and sa.variant == "quick"  # SA is the default
     assert all(s.config["sim"]["mrta"] == "greedy" for s in expand(greedy))
     assert all(s.config["sim"]["mrta"] == "sa" for s in expand(sa))
     assert not {s.key for s in expand(greedy)} & {s.key for s in expand(sa)}

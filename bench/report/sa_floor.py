@@ -1,6 +1,6 @@
 """Does SA/LNS task assignment pay on the floor? Paired SA-vs-greedy comm episodes.
 
-``python -m bench.sa_floor --agents 20,40,60,100 --seeds 0-9 -o results/sa_floor.csv``
+``agvbench table sa-floor --agents 20,40,60,100 --seeds 0:9 --csv results/sa_floor.csv``
 
 For each K and seed: the paper-preset instance of that seed, one comm episode with
 ``mrta=sa`` and one with ``mrta=greedy``, same episode seed (so the same reception trace and
@@ -10,7 +10,6 @@ summarised per K with a 95% t confidence interval; the episodes' wall times are 
 
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 import statistics
@@ -19,17 +18,19 @@ from pathlib import Path
 
 from scipy.stats import t as student_t
 
-from bench.simulate import simulate
+from bench.compose import simulate
 from instances.generate import config_for, generate
 from sim.config import SimConfig
 
+Row = dict[str, float]  # K, seed, makespans and wall seconds of one pair
 
-def episode_rows(agents: list[int], seeds: list[int]) -> list[dict[str, object]]:
-    rows: list[dict[str, object]] = []
+
+def episode_rows(agents: list[int], seeds: list[int]) -> list[Row]:
+    rows: list[Row] = []
     for k in agents:
         for seed in seeds:
             inst = generate(config_for("paper", agents=k, seed=seed))
-            row: dict[str, object] = {"agents": k, "seed": seed}
+            row: Row = {"agents": k, "seed": seed}
             for mrta in ("greedy", "sa"):
                 m = simulate(inst, SimConfig(scheme="comm", mrta=mrta), seed).metrics
                 row[f"{mrta}_makespan"] = m["makespan"]
@@ -39,18 +40,18 @@ def episode_rows(agents: list[int], seeds: list[int]) -> list[dict[str, object]]
     return rows
 
 
-def summary(rows: list[dict[str, object]]) -> str:
+def summary(rows: list[Row]) -> str:
     lines = [
         "| K | pairs | SA better / tie / worse | mean diff (SA - greedy) | 95% CI | "
         "median | wall SA / greedy |",
         "|---|---|---|---|---|---|---|",
     ]
-    for k in sorted({int(r["agents"]) for r in rows}):  # type: ignore[call-overload]
+    for k in sorted({int(r["agents"]) for r in rows}):
         mine = [r for r in rows if r["agents"] == k]
         diffs = [
             100.0
-            * (float(r["sa_makespan"]) - float(r["greedy_makespan"]))  # type: ignore[arg-type]
-            / float(r["greedy_makespan"])  # type: ignore[arg-type]
+            * (float(r["sa_makespan"]) - float(r["greedy_makespan"]))
+            / float(r["greedy_makespan"])
             for r in mine
         ]
         n = len(diffs)
@@ -62,7 +63,7 @@ def summary(rows: list[dict[str, object]]) -> str:
         )
         better = sum(d < 0 for d in diffs)
         tie = sum(d == 0 for d in diffs)
-        wall = sum(float(r["sa_s"]) for r in mine) / sum(float(r["greedy_s"]) for r in mine)  # type: ignore[arg-type]
+        wall = sum(float(r["sa_s"]) for r in mine) / sum(float(r["greedy_s"]) for r in mine)
         lines.append(
             f"| {k} | {n} | {better} / {tie} / {n - better - tie} | {mean:+.2f}% | "
             f"[{mean - half:+.2f}%, {mean + half:+.2f}%] | {statistics.median(diffs):+.2f}% | "
@@ -71,28 +72,9 @@ def summary(rows: list[dict[str, object]]) -> str:
     return "\n".join(lines)
 
 
-def _ints(spec: str) -> list[int]:
-    out: list[int] = []
-    for part in spec.split(","):
-        lo, _, hi = part.partition("-")
-        out.extend(range(int(lo), int(hi or lo) + 1))
-    return out
-
-
-def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--agents", default="20,40,60,100")
-    ap.add_argument("--seeds", default="0-9")
-    ap.add_argument("-o", "--out", type=Path, default=Path("results/sa_floor.csv"))
-    args = ap.parse_args(argv)
-    rows = episode_rows(_ints(args.agents), _ints(args.seeds))
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    with args.out.open("w", newline="") as fh:
+def write_csv(rows: list[Row], path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    print(summary(rows))
-
-
-if __name__ == "__main__":
-    main()
