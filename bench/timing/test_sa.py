@@ -23,7 +23,7 @@ from heuristics.sa import SAParams, initial_state, solve_sa
 from instances.evaluate import estimated_makespan
 from instances.greedy import greedy_plan
 from instances.model import Instance
-from sim.config import Mrta, SimConfig
+from sim.config import SimConfig
 
 NO_LIMIT = SAParams(time_limit=60.0)
 REFERENCE = SAParams(time_limit=60.0, engine="reference")
@@ -64,7 +64,7 @@ def test_sa_full_schedule_paper_k60_reference(
 
 
 @pytest.mark.parametrize("mrta", ["sa", "greedy"])
-def test_comm_episode_k60_mrta(benchmark: Any, paper_k60: Instance, mrta: Mrta) -> None:
+def test_comm_episode_k60_mrta(benchmark: Any, paper_k60: Instance, mrta: str) -> None:
     """A K=60 comm episode with SA/LNS at every release against greedy assignment."""
     cfg = SimConfig(scheme="comm", mrta=mrta)
     simulate(paper_k60, cfg, 0)  # warm: compiled kernels loaded, instance caches built
