@@ -1,15 +1,23 @@
-"""Episode parameters: scheme, task assignment, floor physics, planner and channel.
+"""Episode parameters, composed of parts: floor physics, the planner (navigation scheme and
+A*), task assignment, the uplink and the contention channel (a typed
+:class:`sim.channel.ChannelConfig`).
 
-Every field is a CLI flag of ``agvbench simulate`` with the same default. The defaults the
-paper fixes are kept (r = 2, kappa_star = 3, 2 safety slots); the ones it leaves open are
-our choices, documented in ``docs/simulator.md``.
+Every field is a CLI flag of ``agvbench simulate`` with the same default and its help text
+(the CLI reads the descriptions). The defaults the paper fixes are kept (r = 2, kappa_star =
+3, 2 safety slots); the ones it leaves open are our choices, documented in
+``docs/simulator.md``. Flat construction and reading still work: ``SimConfig(scheme="local",
+radius=3, channel="C=60,S=2")`` puts each field into its part, and ``cfg.radius`` reads
+``cfg.planner.radius``.
 """
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic.fields import FieldInfo
+
+from sim.channel import ChannelConfig, parse_channel_spec
 
 Scheme = Literal["uncontrolled", "local", "comm"]
 Downlink = Literal["uplink_ok", "all"]
@@ -23,35 +31,14 @@ def uses_channel(scheme: str) -> bool:
     return scheme not in ("uncontrolled", "local")
 
 
-class SimConfig(BaseModel):
-    """One episode's configuration (validated; frozen)."""
+_FROZEN = ConfigDict(extra="forbid", frozen=True)
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
-    # Names, checked against bench.registry where an episode is composed (sim does not know
-    # the registered methods and schemes, nor the plugins).
-    scheme: str = Field(
-        default="comm",
-        min_length=1,
-        description="Navigation scheme: uncontrolled, local, comm or a plugin's "
-        "package.module:attr (agvbench methods lists them).",
-    )
-    mrta: str = Field(
-        default="sa",
-        min_length=1,
-        description="Task assignment at batch releases: a method with an online assigner "
-        "(greedy, sa) or a plugin's package.module:attr.",
-    )
-    mrta_time_limit: float = Field(
-        default=5.0,
-        gt=0,
-        description="Safety time cap (s) of one SA/LNS call (a cut makes a run irreproducible).",
-    )
-    mrta_iterations: int | None = Field(
-        default=None,
-        ge=1,
-        description="SA/LNS iterations per release (None: one full cooling schedule).",
-    )
+class FloorConfig(BaseModel):
+    """Floor physics: how the shared floor treats moves, conflicts and crowds."""
+
+    model_config = _FROZEN
+
     physics: Physics = Field(
         default="paper",
         description="Floor physics: paper (shared cells, congestion) or strict (MAPF: one AGV"
@@ -70,8 +57,29 @@ class SimConfig(BaseModel):
     congestion_delay: int = Field(
         default=3, ge=0, description="Slots every AGV in a congested cell is stuck."
     )
-    radius: int = Field(default=2, ge=0, description="Sensing radius r (Manhattan).")
     kappa_star: int = Field(default=3, ge=2, description="AGVs in one cell that make it congested.")
+    slot_cap: int = Field(
+        default=5000, ge=1, description="Slots after which an unfinished episode is a failure."
+    )
+    record_events: bool = Field(
+        default=False, description="Keep the event log and the per-slot positions in the result."
+    )
+
+
+class PlannerConfig(BaseModel):
+    """Navigation: the scheme and its route planning (space-time A*)."""
+
+    model_config = _FROZEN
+
+    # A name, checked against bench.registry where an episode is composed (sim does not
+    # know the registered schemes, nor the plugins).
+    scheme: str = Field(
+        default="comm",
+        min_length=1,
+        description="Navigation scheme: uncontrolled, local, comm or a plugin's "
+        "package.module:attr (agvbench methods lists them).",
+    )
+    radius: int = Field(default=2, ge=0, description="Sensing radius r (Manhattan).")
     p_congestion: int = Field(
         default=10, ge=0, description="A* penalty for a state whose predicted load is congested."
     )
@@ -82,22 +90,6 @@ class SimConfig(BaseModel):
         default=48,
         ge=0,
         description="Slots the local scheme remembers crowds it saw (0: memoryless).",
-    )
-    slot_cap: int = Field(
-        default=5000, ge=1, description="Slots after which an unfinished episode is a failure."
-    )
-    sigma: float = Field(
-        default=0.0, ge=0.0, le=1.0, description="Per-copy uplink error probability."
-    )
-    select: int = Field(default=1, ge=1, description="Copies (channels) per uplink packet, S.")
-    channel: str | None = Field(
-        default=None,
-        description="Channel spec, e.g. 'C=60,S=2,D=2,sigma=0.1[,schedule=fixed][,senders=busy]"
-        "[,mode=tdma|silent]' (sim.channel, docs/channel.md).",
-    )
-    downlink: Downlink = Field(
-        default="uplink_ok",
-        description="Map broadcast reaches: AGVs whose uplink got through, or all.",
     )
     map_horizon: int = Field(
         default=48, ge=1, description="Slots ahead covered by the congestion map."
@@ -116,48 +108,159 @@ class SimConfig(BaseModel):
         default=True,
         description="Penalise a state when others' load + 1 >= kappa_star (else load >= kappa).",
     )
+
+
+class AssignmentConfig(BaseModel):
+    """Task assignment at batch releases (online MRTA), or a replayed plan."""
+
+    model_config = _FROZEN
+
+    # A name, checked against bench.registry where an episode is composed.
+    mrta: str = Field(
+        default="sa",
+        min_length=1,
+        description="Task assignment at batch releases: a method with an online assigner "
+        "(greedy, sa) or a plugin's package.module:attr.",
+    )
+    mrta_time_limit: float = Field(
+        default=5.0,
+        gt=0,
+        description="Safety time cap (s) of one SA/LNS call (a cut makes a run irreproducible).",
+    )
+    mrta_iterations: int | None = Field(
+        default=None,
+        ge=1,
+        description="SA/LNS iterations per release (None: one full cooling schedule).",
+    )
     keep_station_orders: bool = Field(
         default=True,
         description="With --plan: stations follow the plan's station orders if it has them.",
     )
-    record_events: bool = Field(
-        default=False, description="Keep the event log and the per-slot positions in the result."
+
+
+class UplinkConfig(BaseModel):
+    """The comm scheme's uplink without a contention channel, and the map downlink."""
+
+    model_config = _FROZEN
+
+    sigma: float = Field(
+        default=0.0, ge=0.0, le=1.0, description="Per-copy uplink error probability."
     )
-
-    @field_validator("channel")
-    @classmethod
-    def _channel_spec(cls, spec: str | None) -> str | None:
-        """A bad spec fails here, before any work (the message names the key)."""
-        if spec is not None:
-            from sim.channel import parse_channel_spec
-
-            parse_channel_spec(spec)
-        return spec
+    select: int = Field(default=1, ge=1, description="Copies (channels) per uplink packet, S.")
+    downlink: Downlink = Field(
+        default="uplink_ok",
+        description="Map broadcast reaches: AGVs whose uplink got through, or all.",
+    )
 
     @field_validator("downlink", mode="before")
     @classmethod
     def _downlink_spelling(cls, value: Any) -> Any:
         return "uplink_ok" if value == "uplink-ok" else value
 
+
+_PARTS: dict[str, type[BaseModel]] = {
+    "floor": FloorConfig,
+    "planner": PlannerConfig,
+    "assignment": AssignmentConfig,
+    "uplink": UplinkConfig,
+}
+#: flat field name -> the part that holds it
+_FLAT = {name: part for part, model in _PARTS.items() for name in model.model_fields}
+
+
+class SimConfig(BaseModel):
+    """One episode's configuration (validated; frozen), made of its parts."""
+
+    model_config = _FROZEN
+
+    floor: FloorConfig = Field(default_factory=FloorConfig, description="Floor physics.")
+    planner: PlannerConfig = Field(default_factory=PlannerConfig, description="Navigation.")
+    assignment: AssignmentConfig = Field(
+        default_factory=AssignmentConfig, description="Task assignment."
+    )
+    uplink: UplinkConfig = Field(default_factory=UplinkConfig, description="Uplink, downlink.")
+    channel: ChannelConfig | None = Field(
+        default=None,
+        description="Contention channel (None: ideal or independent errors); on the CLI a spec "
+        "'C=60,S=2,D=2,sigma=0.1[,schedule=fixed][,senders=busy][,mode=tdma|silent]' "
+        "(sim.channel, docs/channel.md).",
+    )
+
+    if TYPE_CHECKING:  # flat reading (``cfg.radius``), delegated to the parts by
+        # __getattr__; ClassVar only so that type checkers do not take them for fields
+        physics: ClassVar[Physics]
+        collision_delay: ClassVar[int]
+        collision_jitter: ClassVar[int]
+        congestion_delay: ClassVar[int]
+        kappa_star: ClassVar[int]
+        slot_cap: ClassVar[int]
+        record_events: ClassVar[bool]
+        scheme: ClassVar[str]
+        radius: ClassVar[int]
+        p_congestion: ClassVar[int]
+        safety_stay: ClassVar[int]
+        local_memory: ClassVar[int]
+        map_horizon: ClassVar[int]
+        hold_slots: ClassVar[int]
+        astar_slack: ClassVar[int]
+        astar_heuristic: ClassVar[Heuristic]
+        count_self: ClassVar[bool]
+        mrta: ClassVar[str]
+        mrta_time_limit: ClassVar[float]
+        mrta_iterations: ClassVar[int | None]
+        keep_station_orders: ClassVar[bool]
+        sigma: ClassVar[float]
+        select: ClassVar[int]
+        downlink: ClassVar[Downlink]
+
+    def __init__(self, **data: Any) -> None:
+        """Parts, or their fields flat (``SimConfig(scheme="local", radius=3)``)."""
+        super().__init__(**data)
+
+    def __getattr__(self, name: str) -> Any:
+        part = _FLAT.get(name)
+        if part is None:
+            return super().__getattr__(name)  # type: ignore[misc]
+        return getattr(getattr(self, part), name)
+
+    @classmethod
+    def field(cls, name: str) -> FieldInfo:
+        """The field ``name`` (flat or a part's name) with its default and description."""
+        part = _FLAT.get(name)
+        return (_PARTS[part] if part else cls).model_fields[name]
+
     @model_validator(mode="before")
     @classmethod
-    def _downlink_from_channel(cls, data: Any) -> Any:
-        """A ``downlink=`` inside the channel spec sets ``downlink`` (one source of truth)."""
-        spec = data.get("channel") if isinstance(data, dict) else None
-        if not isinstance(spec, str) or "downlink=" not in spec.replace(" ", ""):
+    def _compose(cls, data: Any) -> Any:
+        """Flat fields go into their parts; a channel spec string is parsed; a ``downlink=``
+        inside the spec sets the downlink (one source of truth)."""
+        if not isinstance(data, dict):
             return data
-        from sim.channel import parse_channel_spec
-
-        dl = parse_channel_spec(spec).downlink
-        if str(data.get("downlink", dl)).replace("-", "_") != dl:
-            raise ValueError(
-                f"downlink: the channel spec says {dl}, downlink says {data['downlink']}"
-            )
-        return {**data, "downlink": dl}
+        out: dict[str, Any] = {k: v for k, v in data.items() if k not in _FLAT}
+        for part in _PARTS:
+            given = out.get(part, {})
+            given = given.model_dump() if isinstance(given, BaseModel) else dict(given)
+            flat = {k: v for k, v in data.items() if _FLAT.get(k) == part}
+            if flat or part in out:
+                out[part] = {**given, **flat}
+        chan = out.get("channel")
+        if isinstance(chan, str):
+            chan = out["channel"] = parse_channel_spec(chan)
+        elif isinstance(chan, dict):
+            chan = out["channel"] = ChannelConfig(**chan)
+        if isinstance(chan, ChannelConfig) and "downlink" in chan.model_fields_set:
+            uplink = out.setdefault("uplink", {})
+            said = str(uplink.get("downlink", chan.downlink)).replace("-", "_")
+            if said != chan.downlink:
+                raise ValueError(
+                    f"downlink: the channel spec says {chan.downlink}, downlink says {said}"
+                )
+            uplink["downlink"] = chan.downlink
+        return out
 
     @model_validator(mode="after")
     def _consistent(self) -> SimConfig:
-        if self.channel is not None and self.sigma > 0:
+        if self.channel is not None and self.uplink.sigma > 0:
             raise ValueError("sigma: give the error inside the channel spec, not both")
         return self
 
@@ -165,6 +268,7 @@ class SimConfig(BaseModel):
     def congestion_threshold(self) -> int:
         """Load of *other* AGVs at which a state is penalised (kappa_star - 1 with count_self;
         1 under strict physics, where a cell holds one AGV)."""
-        if self.physics == "strict":
+        if self.floor.physics == "strict":
             return 1
-        return self.kappa_star - 1 if self.count_self else self.kappa_star
+        kappa = self.floor.kappa_star
+        return kappa - 1 if self.planner.count_self else kappa

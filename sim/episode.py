@@ -61,9 +61,9 @@ def build_trace(inst: Instance, cfg: SimConfig, rng: np.random.Generator) -> Rec
     """The reception trace of ``cfg``: contention channel, independent errors, or ideal."""
     k, slots = inst.n_agents, cfg.slot_cap + 1
     if cfg.channel is not None:
-        from sim.channel import generate_trace, parse_channel_spec  # lazy: another module
+        from sim.channel import generate_trace  # lazy: another module
 
-        return generate_trace(parse_channel_spec(cfg.channel), k, slots, rng)
+        return generate_trace(cfg.channel, k, slots, rng)
     if cfg.sigma > 0:
         return independent_error_trace(k, slots, cfg.sigma, cfg.select, rng)
     return IdealTrace(k)
@@ -86,9 +86,8 @@ def episode_gate(
         raise InputError(
             f"trace has {trace.n_agents} AGVs, the instance {inst.n_agents}", field="trace"
         )
-    from sim.channel import parse_channel_spec
 
-    busy = cfg.channel is not None and parse_channel_spec(cfg.channel).senders == "busy"
+    busy = cfg.channel is not None and cfg.channel.senders == "busy"
     return UplinkGate(trace, busy_only=busy)
 
 

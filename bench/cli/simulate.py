@@ -20,12 +20,10 @@ from instances.errors import InputError
 from instances.model import Instance
 from sim.config import SimConfig, uses_channel
 
-_F = SimConfig.model_fields
-
 
 def _h(name: str) -> str:
     """Help text of a SimConfig field with its default."""
-    f = _F[name]
+    f = SimConfig.field(name)
     return f"{f.description} [default: {f.default}]"
 
 
@@ -151,13 +149,19 @@ def _run(
         fail("--trace: replaces --channel/--sigma; give only one")
     if plan is not None and (mrta_time_limit is not None or mrta_iterations is not None):
         fail("--mrta-time-limit/--mrta-iterations: --plan replaces the task assigner")
+    chan = None
+    if channel is not None:
+        from sim.channel import parse_channel_spec
+
+        chan = parse_channel_spec(channel)  # the one parse of the spec; a bad key is named
     fields: dict[str, Any] = dict(
         scheme=scheme,
         mrta=mrta,
         sigma=sigma,
         select=select,
-        channel=channel,
+        channel=chan,
         mrta_time_limit=mrta_time_limit,
+        mrta_iterations=mrta_iterations,
         collision_delay=collision_delay,
         downlink=downlink,
         record_events=events is not None or animate is not None,
@@ -165,8 +169,11 @@ def _run(
     )
     try:
         cfg = SimConfig(**{k: v for k, v in fields.items() if v is not None})
-    except ValidationError as e:
-        fail("--" + pydantic_one_line(e).replace("_", "-"))
+    except ValidationError as e:  # name the flag, not the part: planner.radius -> --radius
+        err = e.errors()[0]
+        msg = err["msg"].replace("\n", " ").removeprefix("Value error, ")
+        name = str(err["loc"][-1]) if err["loc"] else ""
+        fail(f"--{name.replace('_', '-')}: {msg}" if name else f"--{msg}")
         return
     inst = load_instance_arg(instance)
     the_plan = None
@@ -179,10 +186,6 @@ def _run(
         from sim.trace_io import load_trace
 
         the_trace = load_trace(trace, n_agents=inst.n_agents, min_slots=cfg.slot_cap + 1)
-    if channel is not None:
-        from sim.channel import parse_channel_spec
-
-        parse_channel_spec(channel)  # a bad spec fails here with its own one-line message
     from bench.compose import simulate
 
     res = simulate(inst, cfg, seed, plan=the_plan, trace=the_trace)

@@ -34,7 +34,7 @@ def compare(
         for seed in seeds:
             inst = generate(config_for(preset, agents=k, seed=seed))  # type: ignore[arg-type]
             for name in variants:
-                cfg = SimConfig(mrta=mrta, **SCHEME_VARIANTS[name])  # type: ignore[arg-type]
+                cfg = SimConfig(mrta=mrta, **SCHEME_VARIANTS[name])
                 m = simulate(inst, cfg, seed).metrics
                 rows.append({"agents": k, "seed": seed, "variant": name, **m})
     return rows
