@@ -157,6 +157,8 @@ def test_simulated_at_least_exact_optimum(inst: Instance, scheme: str) -> None:
     from models.params import ExactParams
 
     res = solve_cpsat(inst, ExactParams(time_limit=5.0))
+    if res.status == "infeasible":  # no plan meets the deadlines (e.g. K = 1): no bound to
+        return  # check, since the simulator runs late plans too
     lower = res.makespan if res.status == "optimal" else res.bound
     assert lower is not None, res.summary()
     online = simulate(inst, cfg(scheme=scheme), seed=0)
