@@ -39,6 +39,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from instances.errors import InputError
+from instances.spec import parse_pairs
 from sim.trace import generate_trace, outcomes, pick_channels
 
 __all__ = [
@@ -244,14 +245,7 @@ def parse_channel_spec(spec: str) -> ChannelConfig:
     naming it, before any work is done.
     """
     values: dict[str, Any] = {}
-    for raw in spec.split(","):
-        item = raw.strip()
-        if not item:
-            continue
-        key, eq, text = item.partition("=")
-        key, text = key.strip(), text.strip()
-        if not eq or not text:
-            raise InputError(f"expected key=value, got {item!r}", field=key or item)
+    for key, text in parse_pairs(spec):
         name = _SPEC_KEYS.get(key.lower())
         if name is None:
             raise InputError(f"unknown key {key!r} (known: {_KNOWN})", field=key)

@@ -101,17 +101,9 @@ def run_guarded(fn: Callable[[], Any]) -> int:
 
 def emit_json(obj: Any) -> None:
     """Print ``obj`` as one JSON document on stdout."""
-    print(json.dumps(obj, default=_default))
+    from bench.experiments.store import jsonable
 
-
-def _default(o: Any) -> Any:
-    if hasattr(o, "item"):
-        return o.item()
-    if hasattr(o, "tolist"):
-        return o.tolist()
-    if isinstance(o, set | frozenset | tuple):
-        return list(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+    print(json.dumps(obj, default=jsonable))
 
 
 MAX_LIST_VALUES = 10_000  # values of one list flag: a table of more is not read by anyone

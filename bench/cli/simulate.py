@@ -18,6 +18,7 @@ from rich.table import Table
 from bench.cli.common import console, emit_json, fail, pydantic_one_line
 from instances.errors import InputError
 from instances.model import Instance
+from instances.spec import parse_pairs
 from sim.config import SimConfig, uses_channel
 
 
@@ -35,12 +36,10 @@ def load_instance_arg(spec: str) -> Instance:
         preset, *pairs = spec[4:].split(",")
         if preset not in ("paper", "small"):
             raise InputError(f"unknown preset {preset!r} (paper or small)", field="INSTANCE")
-        kw: dict[str, Any] = {}
-        for pair in pairs:
-            key, sep, val = pair.partition("=")
-            if not sep:
-                raise InputError(f"expected key=value, got {pair!r}", field="INSTANCE")
-            kw[key.strip()] = int(val) if val.strip().lstrip("-").isdigit() else val.strip()
+        kw: dict[str, Any] = {
+            key: int(val) if val.lstrip("-").isdigit() else val
+            for key, val in parse_pairs(",".join(pairs), field="INSTANCE")
+        }
         try:
             return generate(config_for(preset, **kw))  # type: ignore[arg-type]
         except ValidationError as e:

@@ -313,7 +313,7 @@ class Store:
                     canonical(config),
                     int(seed),
                     outcome.status,
-                    json.dumps(outcome.metrics, sort_keys=True, default=_jsonable),
+                    json.dumps(outcome.metrics, sort_keys=True, default=jsonable),
                     outcome.error,
                     version,
                     outcome.host,
@@ -376,11 +376,15 @@ def _row(r: tuple[Any, ...]) -> RunRow:
     )
 
 
-def _jsonable(o: Any) -> Any:
+def jsonable(o: Any) -> Any:
+    """``json.dumps(..., default=jsonable)``: numpy scalars and arrays as Python values, sets
+    and tuples as lists, anything else as its text (the one numpy-to-JSON helper)."""
     if hasattr(o, "item"):
         return o.item()
     if hasattr(o, "tolist"):
         return o.tolist()
+    if isinstance(o, set | frozenset | tuple):
+        return list(o)
     return str(o)
 
 

@@ -373,3 +373,12 @@ def test_random_damage_gives_input_error_or_a_plan(
         assert "\n" not in e.one_line()
     else:
         assert sorted(m for s in got.plan.sequences for m in s) == list(range(small.n_tasks))
+
+
+def test_one_key_value_parser() -> None:
+    from instances.spec import parse_pairs
+
+    assert parse_pairs(" C=60, S = 2,,") == [("C", "60"), ("S", "2")]
+    for bad in ("C", "C=", "=3"):
+        with pytest.raises(InputError, match="expected key=value"):
+            parse_pairs(bad)
