@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from bench.simulate import simulate
+from bench.compose import simulate
 
 from heuristics.incremental import FastEvaluator
 from heuristics.lns import LNSState, best_insertion, remove_by_mu
