@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 import pytest
-from bench.compose import simulate
 
+from bench.compose import simulate
 from heuristics.incremental import FastEvaluator
 from heuristics.lns import LNSState, best_insertion, remove_by_mu
 from heuristics.sa import SAParams, initial_state, solve_sa
