@@ -11,7 +11,14 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from bench.cli.common import console, emit_json, one_line_errors, parse_int_list
+from bench.cli.common import (
+    PLOT_SUFFIXES,
+    check_output,
+    console,
+    emit_json,
+    one_line_errors,
+    parse_int_list,
+)
 from bench.report.channel import (
     Row,
     analytic_rows,
@@ -121,6 +128,8 @@ def analytic(
     ] = None,
 ) -> None:
     """Closed-form P_success and throughput eta = K P_success over a grid of K, S, D."""
+    check_output(csv_path, "--csv", (".csv",))
+    check_output(plot, "--plot", PLOT_SUFFIXES)
     cfgs = _configs(channels, select, interval, sigma, "bernoulli")
     ks = parse_int_list(agents, "--agents")
     check_grid(len(cfgs), len(ks))
@@ -190,8 +199,7 @@ def trace(
     json_out: JsonOpt = False,
 ) -> None:
     """Generate a seeded reception trace (slots x AGVs) and save it for --trace replay."""
-    if output.suffix.lower() not in (".npz", ".csv"):
-        raise InputError(f"must end in .npz or .csv, got {output.name!r}", field="--output")
+    check_output(output, "--output", (".npz", ".csv"))
     if seed < 0:
         raise InputError(f"must be >= 0, got {seed}", field="--seed")
     cfg = _configs(channels, str(select), str(interval), sigma, access)[0]
@@ -270,6 +278,7 @@ def repro(
     """The closed-form reproduction of the paper's channel claims (docs/results/channel.md)."""
     if mc_slots < 2:
         raise InputError(f"must be >= 2, got {mc_slots}", field="--mc-slots")
+    check_output(plot, "--plot", PLOT_SUFFIXES)
     print(repro_markdown(mc_slots), end="")
     if plot is not None:
         paper_fig4(plot)

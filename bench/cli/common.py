@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import re
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, ParamSpec, TypeVar
 
 import typer
@@ -127,3 +129,44 @@ def parse_int_list(text: str, flag: str, lo: int = 1) -> list[int]:
     if min(out) < lo:
         raise InputError(f"values must be >= {lo}, got {min(out)}", field=flag)
     return list(dict.fromkeys(out))
+
+
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")  # what matplotlib's savefig writes by extension
+
+
+def check_output(
+    path: Path | None,
+    flag: str,
+    suffixes: tuple[str, ...] = (),
+    *,
+    directory: bool = False,
+    make_parents: bool = False,
+) -> None:
+    """Refuse, before any work, an output the command could not write where it was asked:
+    a file path that is a directory or lacks one of ``suffixes`` (matplotlib would add
+    ``.png`` to a directory's name, or fail on ``.txt`` after the whole run), a directory path
+    that is an existing file, or a parent that is missing (created only when ``make_parents``:
+    the default locations under ``results/``), not a directory or not writable."""
+    if path is None:
+        return
+    if directory:
+        if path.exists() and not path.is_dir():
+            raise InputError(f"{path} exists and is not a directory", field=flag)
+    elif path.is_dir():
+        want = f" ending in {' or '.join(suffixes)}" if suffixes else ""
+        raise InputError(f"{path} is a directory; give a file name{want}", field=flag)
+    elif suffixes and path.suffix.lower() not in suffixes:
+        raise InputError(f"{path.name} must end in {' or '.join(suffixes)}", field=flag)
+    _check_parent(path.parent, flag, make_parents)
+
+
+def _check_parent(parent: Path, flag: str, make_parents: bool) -> None:
+    existing = parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing != parent and not make_parents:
+        raise InputError(f"directory {parent} does not exist", field=flag)
+    if not existing.is_dir():
+        raise InputError(f"{existing} is not a directory", field=flag)
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"directory {existing} is not writable", field=flag)

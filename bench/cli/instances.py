@@ -11,7 +11,7 @@ import typer
 from pydantic import ValidationError
 from rich.table import Table
 
-from bench.cli.common import console, emit_json, fail, one_line_errors
+from bench.cli.common import check_output, console, emit_json, fail, one_line_errors
 from instances.errors import InputError
 from instances.generate import GeneratorConfig, config_for, generate
 from instances.io import instance_to_json, load_instance, read_plan_file, write_atomic
@@ -62,16 +62,32 @@ def config_error(exc: ValidationError) -> InputError:
     return InputError(msg, field="generator")
 
 
+MAX_FLAG_INT = 1_000_000_000
+MAX_REF_AGENTS = 1000  # as the fleet size itself
+
+
 def build_config(preset: str, values: dict[str, Any]) -> GeneratorConfig:
     if preset not in ("paper", "small"):
         raise InputError(f"unknown preset {preset!r} (choose paper or small)", field="--preset")
     for name in RANGE_FIELDS:
         if isinstance(values.get(name), str):
             values[name] = parse_range(values[name], name)
+    for name, v in (
+        (k, x) for k, x in values.items() if k != "seed"
+    ):  # beyond this the generator's int64 arrays overflow
+        if any(
+            isinstance(x, int) and abs(x) > MAX_FLAG_INT
+            for x in (v if isinstance(v, tuple) else (v,))
+        ):
+            raise InputError(f"must be at most {MAX_FLAG_INT:,} in size, got {v}", field=flag(name))
     try:
         cfg = config_for(preset, **values)  # type: ignore[arg-type]
     except ValidationError as e:
         raise config_error(e) from None
+    if cfg.batches > cfg.lines:
+        raise InputError(f"{cfg.batches} batches but {cfg.lines} lines", field="--batches")
+    if cfg.deadline_ref_agents > MAX_REF_AGENTS:  # the reference run allocates per AGV
+        raise InputError(f"must be at most {MAX_REF_AGENTS}", field="--deadline-ref-agents")
     if cfg.lines * cfg.tasks_per_line > MAX_TASKS:  # the loader would refuse the file
         raise InputError(
             f"{cfg.lines} lines x {cfg.tasks_per_line} tasks exceed the limit of "
@@ -132,6 +148,7 @@ def generate_cmd(
 ) -> None:
     """Generate an instance file (the same flags always give the same bytes)."""
     given = dict(locals())
+    check_output(output, "--output")
     values = {
         k: v
         for k, v in given.items()
@@ -273,8 +290,10 @@ def evaluate_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> int:
     """Estimated times of a plan (shortest paths, no interference): makespan, feasibility.
+
     Exits 1 when the plan is infeasible; a deadlocked plan has no makespan, and the cycle of
-    waits is named."""
+    waits is named.
+    """
     from instances.evaluate import evaluate
 
     inst = load_instance(instance)

@@ -15,7 +15,7 @@ import typer
 from pydantic import ValidationError
 from rich.table import Table
 
-from bench.cli.common import console, emit_json, fail, pydantic_one_line
+from bench.cli.common import check_output, console, emit_json, fail, pydantic_one_line
 from instances.errors import InputError
 from instances.model import Instance
 from instances.spec import parse_pairs
@@ -129,6 +129,8 @@ def _run(
         fail(f"--seed: must be >= 0, got {seed}")
     if animate_every < 1:
         fail(f"--animate-every: must be >= 1, got {animate_every}")
+    check_output(events, "--events")
+    check_output(animate, "--animate", (".gif",))
     from bench.registry import SCHEMES, online_method
 
     SCHEMES.get(scheme, "--scheme")  # an unknown name fails here, naming the flag

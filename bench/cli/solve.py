@@ -10,7 +10,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from bench.cli.common import console, emit_json, fail, one_line_errors
+from bench.cli.common import check_output, console, emit_json, fail, one_line_errors
 from bench.cli.instances import say
 from bench.methods import Method
 from bench.registry import method as get_method
@@ -171,6 +171,7 @@ def solve_cmd(
     ] = None,
 ) -> int:
     """Solve an instance; exit 0 with a plan (optimal/feasible), 1 without one."""
+    check_output(output, "--output")
     inst = load_instance(instance)
     opts = SolveOptions(
         time_limit=time_limit,

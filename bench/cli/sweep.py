@@ -10,7 +10,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from bench.cli.common import console, emit_json, fail
+from bench.cli.common import check_output, console, emit_json, err_console, fail
 from bench.experiments.store import DEFAULT_DB, DEFAULT_LEASE_S
 
 DEFAULT_OUT = Path("results") / "report"
@@ -36,6 +36,11 @@ def _list_sweeps(as_json: bool) -> None:
             str(r["name"]), str(r["runs_quick"]), str(r["runs_full"]), str(r["description"])
         )
     console.print(table)
+
+
+def _note_skipped(skipped: dict[str, int]) -> None:
+    for name, n in skipped.items():
+        err_console.print(f"note: {name}: {n} corrupted stored rows skipped (not JSON objects)")
 
 
 def _print_report(files: object) -> None:
@@ -130,6 +135,9 @@ def register(app: typer.Typer) -> None:
             fail("--workers: must be >= 0")
         if not 0 < lease < float("inf"):
             fail(f"--lease: must be a positive finite number of seconds, got {lease}")
+        check_output(db, "--db", make_parents=db == DEFAULT_DB)
+        if not no_report:
+            check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
         from bench.experiments.runner import run_sweep
         from bench.experiments.store import Store
         from bench.experiments.sweeps import get_sweep
@@ -148,6 +156,7 @@ def register(app: typer.Typer) -> None:
             )
             if not no_report:
                 files = write_report(store, out)
+                _note_skipped(files.skipped)
                 if not as_json:
                     _print_report(files)
         if as_json:
@@ -179,11 +188,14 @@ def register(app: typer.Typer) -> None:
         reproduction section from the results store."""
         if not db.is_file():
             fail(f"--db: {db}: no such results file")
+        check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
+        check_output(reproduction, "--reproduction", (".md",))
         from bench.experiments.store import Store
         from bench.report import write_report
 
-        with Store(db) as store:
+        with Store(db, readonly=True) as store:  # a report never writes to the store
             files = write_report(store, out, reproduction=reproduction)
+        _note_skipped(files.skipped)
         if as_json:
             emit_json(
                 {
@@ -191,6 +203,7 @@ def register(app: typer.Typer) -> None:
                     "markdown": [str(p) for p in files.markdown],
                     "png": [str(p) for p in files.png],
                     "reproduction": str(files.reproduction),
+                    "skipped": files.skipped,
                 }
             )
         else:

@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from bench.cli.common import one_line_errors, parse_int_list
+from bench.cli.common import check_output, one_line_errors, parse_int_list
 from instances.errors import InputError
 
 table_app = typer.Typer(
@@ -49,6 +49,7 @@ def exact(
     output: OutputOpt = None,
 ) -> None:
     """CP-SAT and MILP side by side: status, makespan, bound and time per instance."""
+    check_output(output, "--output")
     from bench.report.exact import SMALL, exact_table, instances_of
 
     folder = set_dir or SMALL
@@ -83,6 +84,7 @@ def sa(
 ) -> None:
     """SA/LNS gap to the CP-SAT optimum on small instances, and SA vs greedy on the paper
     preset."""
+    check_output(output, "--output")
     from bench.report.sa import SMALL, sa_tables
 
     text = sa_tables(
@@ -111,6 +113,7 @@ def schemes(
 ) -> None:
     """Paper-preset episodes: one JSON line per episode on stderr, then mean makespan per K
     and variant."""
+    check_output(output, "--output")
     from bench.report.schemes import SCHEME_VARIANTS, compare, schemes_markdown
 
     names = [v.strip() for v in variants.split(",") if v.strip()]
@@ -155,6 +158,7 @@ def sim_gap(
 ) -> None:
     """Small preset (K=2): CP-SAT optimum, greedy estimate and simulated makespans (online
     greedy, and the optimal plan replayed) under each scheme."""
+    check_output(output, "--output")
     from bench.report.schemes import gap_rows, rows_markdown
 
     _write(rows_markdown(gap_rows(_ints(seeds, "--seeds", lo=0))), output)

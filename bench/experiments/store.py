@@ -33,7 +33,7 @@ import subprocess
 import threading
 import time
 import uuid
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -348,6 +348,23 @@ class Store:
             (sweep, variant),
         )
         return [(json.loads(r[0]), _row(r[1:])) for r in cur.fetchall()]
+
+    def sweep_chunks(
+        self, sweep: str, variant: str, size: int = 2000
+    ) -> Iterator[list[tuple[str, int, str, str | None, str | None, str | None, float | None]]]:
+        """The stored runs of a sweep variant as raw ``(point, seed, status, metrics, error's
+        first line, version, duration_s)`` tuples, ``size`` at a time: the report reads a sweep
+        of any size without holding every row as Python objects (JSON left unparsed)."""
+        cur = self.conn.execute(
+            "SELECT m.point, r.seed, r.status, r.metrics, "
+            "CASE WHEN instr(r.error, char(10)) > 0 "
+            "THEN substr(r.error, 1, instr(r.error, char(10)) - 1) ELSE r.error END, "
+            "r.version, r.duration_s FROM members m JOIN runs r ON r.key = m.key "
+            "WHERE m.sweep=? AND m.variant=? ORDER BY m.point, r.seed",
+            (sweep, variant),
+        )
+        while rows := cur.fetchmany(size):
+            yield rows
 
     def planned(self, sweep: str, variant: str) -> int:
         row = self.conn.execute(

@@ -478,6 +478,7 @@ def get_sweep(
         raise InputError(f"unknown sweep {name!r}; known: {', '.join(SWEEPS)}", field="NAME")
     if physics not in ("paper", "strict"):
         raise InputError(f"paper or strict, got {physics!r}", field="--physics")
+    episode_mrta(mrta, quick)  # checks the name for every sweep, also those without episodes
     from dataclasses import replace
 
     from bench.registry import method

@@ -10,7 +10,7 @@ stand-alone tables of ``agvbench table`` (:mod:`~bench.report.exact`, :mod:`~ben
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from bench.experiments.store import Store
@@ -29,6 +29,7 @@ class ReportFiles:
     markdown: list[Path]
     png: list[Path]
     reproduction: Path | None
+    skipped: dict[str, int] = field(default_factory=dict)  # sweep -> corrupted rows left out
 
 
 def write_report(
@@ -45,6 +46,8 @@ def write_report(
         if data is None or not len(data.runs):
             continue
         datas[name] = data
+        if data.skipped:
+            files.skipped[name] = data.skipped
         csv = out / f"{name}.csv"
         data.table.to_csv(csv, index=False)
         data.runs.to_csv(out / f"{name}_runs.csv", index=False)

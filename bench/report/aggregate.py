@@ -8,6 +8,7 @@ Each sweep is reported from the variant (``quick`` or ``full``) planned most rec
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -38,24 +39,48 @@ class SweepData:
     table: pd.DataFrame  # one row per point: <m>_mean, <m>_ci95, <m>_n
     keys: list[str]  # the point columns of ``table``
     planned: int
+    skipped: int = 0  # stored rows left out: their metrics or point is not a JSON object
 
 
-def load_runs(store: Store, name: str, variant: str) -> pd.DataFrame:
-    rows = []
-    for point, run in store.sweep_rows(name, variant):
-        metrics = {k: _num(v) for k, v in run.metrics.items() if k not in point}
-        rows.append(
-            {
-                **metrics,
-                **point,
-                "seed": run.seed,
-                "status": run.status,
-                "duration_s": run.duration_s,
-                "version": run.version,
-                "error": (run.error or "").split("\n")[0],
-            }
-        )
-    return pd.DataFrame(rows)
+def load_runs(store: Store, name: str, variant: str) -> tuple[pd.DataFrame, int]:
+    """One row per stored run (point columns, seed, status, metrics), read a chunk at a time
+    into columnar frames, and the number of corrupted rows skipped (metrics or point that is
+    not a JSON object)."""
+    frames: list[pd.DataFrame] = []
+    points: dict[str, dict[str, Any] | None] = {}  # each distinct point parsed once
+    skipped = 0
+    for chunk in store.sweep_chunks(name, variant):
+        records = []
+        for point_text, seed, status, metrics_text, error, version, duration in chunk:
+            if point_text not in points:
+                points[point_text] = _json_object(point_text)
+            point, metrics = points[point_text], _json_object(metrics_text or "{}")
+            if point is None or metrics is None:
+                skipped += 1
+                continue
+            records.append(
+                {
+                    **{k: _num(v) for k, v in metrics.items() if k not in point},
+                    **point,
+                    "seed": seed,
+                    "status": status,
+                    "duration_s": duration,
+                    "version": version,
+                    "error": error or "",
+                }
+            )
+        if records:
+            frames.append(pd.DataFrame.from_records(records))
+    runs = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    return runs, skipped
+
+
+def _json_object(text: str) -> dict[str, Any] | None:
+    try:
+        value = json.loads(text)
+    except (json.JSONDecodeError, TypeError):
+        return None
+    return value if isinstance(value, dict) else None
 
 
 def _num(v: Any) -> Any:
@@ -103,11 +128,11 @@ def sweep_data(store: Store, name: str) -> SweepData | None:
     sweep = for_variant(name, variant) if name in SWEEPS else None
     if sweep is None:
         return None
-    runs = load_runs(store, name, variant)
+    runs, skipped = load_runs(store, name, variant)
     keys = [k for k in _point_keys(sweep) if k in runs.columns]
     metrics = list(sweep.metrics)
     table = aggregate(runs, keys, metrics) if len(runs) else pd.DataFrame()
-    return SweepData(sweep, runs, table, keys, store.planned(name, variant))
+    return SweepData(sweep, runs, table, keys, store.planned(name, variant), skipped)
 
 
 def _point_keys(sweep: Sweep) -> list[str]:

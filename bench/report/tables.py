@@ -67,9 +67,10 @@ def status_line(data: SweepData) -> str:
     failed = int((r["status"] == "failed").sum()) if len(r) else 0
     total = float(r["duration_s"].sum()) if len(r) else 0.0
     versions = sorted(set(r["version"].dropna())) if "version" in r else []
+    corrupted = f"; {data.skipped} corrupted stored rows skipped" if data.skipped else ""
     return (
         f"{done} runs done, {failed} failed, of {data.planned} planned; "
-        f"{total:.0f} s of run time in all; code version {', '.join(versions) or '?'}"
+        f"{total:.0f} s of run time in all; code version {', '.join(versions) or '?'}{corrupted}"
     )
 
 

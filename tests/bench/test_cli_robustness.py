@@ -68,3 +68,170 @@ def test_a_trace_declaring_a_huge_slot_count_is_refused(
     r = cli("simulate", small_file, "--trace", tr, "--mrta", "greedy")
     assert_one_line_error(r, "big.csv", "999999999999 slots", "exceeds the limit")
     assert_one_line_error(cli("channel", "inspect", tr), "exceeds the limit")
+
+
+# ------------------------------------------------------------------ writers
+def _tree(root: Path) -> dict[str, bytes | None]:
+    """Every path under ``root`` with its bytes (None for folders): what a command wrote."""
+    return {
+        str(p.relative_to(root)): (p.read_bytes() if p.is_file() else None)
+        for p in sorted(root.rglob("*"))
+    }
+
+
+@pytest.fixture
+def no_episode(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A writer check must come before the episode: running one fails the test."""
+    import bench.compose
+
+    def ran(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the episode ran before the output path was checked")
+
+    monkeypatch.setattr(bench.compose, "simulate", ran)
+
+
+@pytest.mark.parametrize(
+    ("where", "needles"),
+    [
+        ("out.txt", ("--animate", "out.txt must end in .gif")),
+        ("adir", ("--animate", "is a directory")),
+        ("nope/x.gif", ("--animate", "nope does not exist")),
+    ],
+)
+def test_simulate_animate_is_checked_before_the_episode(
+    cli: Runner, small_file: Path, tmp_path: Path, no_episode: None, where: str, needles: tuple
+) -> None:
+    (tmp_path / "adir").mkdir()
+    before = _tree(tmp_path)
+    r = cli("simulate", small_file, "--mrta", "greedy", "--animate", tmp_path / where)
+    assert_one_line_error(r, *needles)
+    assert _tree(tmp_path) == before
+
+
+def test_simulate_events_to_a_directory_or_missing_parent(
+    cli: Runner, small_file: Path, tmp_path: Path, no_episode: None
+) -> None:
+    for where in (tmp_path, tmp_path / "nope" / "e.jsonl"):
+        r = cli("simulate", small_file, "--mrta", "greedy", "--events", where)
+        assert_one_line_error(r, "--events")
+    assert not (tmp_path / "nope").exists()
+
+
+@pytest.mark.parametrize("target", ["p.txt", "somedir", "nope/p.png"])
+def test_channel_plot_is_checked_first(cli: Runner, tmp_path: Path, target: str) -> None:
+    (tmp_path / "somedir").mkdir()
+    before = _tree(tmp_path)
+    r = cli("channel", "analytic", "-K", "1:3", "--plot", tmp_path / target)
+    assert_one_line_error(r, "--plot")
+    assert _tree(tmp_path) == before  # in particular no somedir.png
+    assert_one_line_error(cli("channel", "repro", "--plot", tmp_path / target), "--plot")
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("channel", "analytic", "--csv", "{d}/rows.txt"),
+        ("channel", "trace", "-o", "{d}/t.txt"),
+        ("channel", "trace", "-o", "{d}"),
+        ("generate", "-o", "{d}"),
+        ("generate", "-o", "{d}/nope/x.json"),
+        ("solve", "{small}", "-o", "{d}"),
+        ("table", "exact", "-o", "{d}/nope/t.md"),
+        ("table", "sa", "-o", "{d}"),
+        ("table", "schemes", "-o", "{d}/nope/t.md"),
+        ("table", "sim-gap", "-o", "{d}"),
+    ],
+)
+def test_every_writer_refuses_a_bad_path_before_working(
+    cli: Runner, small_file: Path, tmp_path: Path, argv: tuple[str, ...]
+) -> None:
+    before = _tree(tmp_path)
+    r = cli(*(a.format(d=tmp_path, small=small_file) for a in argv))
+    assert_one_line_error(r, argv[-2])
+    assert _tree(tmp_path) == before
+
+
+# ------------------------------------------------------------------ store and report
+@pytest.fixture
+def store(cli: Runner, tmp_path: Path) -> Path:
+    db = tmp_path / "s.sqlite"
+    r = cli("sweep", "smoke", "--quick", "--workers", "1", "--db", db, "--no-report")
+    assert r.code == 0, r.err
+    return db
+
+
+def test_sweep_db_that_is_a_directory(cli: Runner, tmp_path: Path) -> None:
+    r = cli("sweep", "smoke", "--quick", "--workers", "1", "--db", tmp_path, "--no-report")
+    assert_one_line_error(r, "--db", "is a directory")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sweep_with_an_unknown_mrta_runs_nothing(cli: Runner, tmp_path: Path) -> None:
+    r = cli("sweep", "smoke", "--quick", "--mrta", "bogus", "--db", tmp_path / "s.sqlite")
+    assert_one_line_error(r, "--mrta", "bogus")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_report_out_that_is_a_file(cli: Runner, store: Path, tmp_path: Path) -> None:
+    out = tmp_path / "report.txt"
+    out.write_text("keep me\n")
+    assert_one_line_error(cli("report", "--db", store, "--out", out), "--out", "not a directory")
+    assert out.read_text() == "keep me\n"
+
+
+def test_report_never_writes_to_the_store(cli: Runner, store: Path, tmp_path: Path) -> None:
+    before = store.read_bytes()
+    r = cli("report", "--db", store, "--out", tmp_path / "rep")
+    assert r.code == 0, r.err
+    assert store.read_bytes() == before
+
+
+def test_report_skips_and_counts_corrupted_rows(cli: Runner, store: Path, tmp_path: Path) -> None:
+    import sqlite3
+
+    conn = sqlite3.connect(store)
+    with conn:
+        conn.execute(
+            "UPDATE runs SET metrics='{not json' WHERE rowid = (SELECT MIN(rowid) FROM runs)"
+        )
+    conn.close()
+    r = cli("report", "--db", store, "--out", tmp_path / "rep", "--json")
+    assert r.code == 0, r.err
+    assert "smoke: 1 corrupted stored rows skipped" in r.err and "Traceback" not in r.err
+    assert r.json()["skipped"] == {"smoke": 1}
+    md = (tmp_path / "rep" / "smoke.md").read_text()
+    assert "5 runs done" in md and "1 corrupted stored rows skipped" in md
+
+
+@pytest.mark.parametrize("kind", ["empty", "foreign", "text"])
+def test_report_on_a_file_that_is_not_a_store(cli: Runner, tmp_path: Path, kind: str) -> None:
+    import sqlite3
+
+    db = tmp_path / "x.sqlite"
+    if kind == "empty":
+        db.write_bytes(b"")
+    elif kind == "text":
+        db.write_text("hello\n")
+    else:
+        conn = sqlite3.connect(db)
+        conn.execute("CREATE TABLE notes (t TEXT)")
+        conn.commit()
+        conn.close()
+    before = db.read_bytes()
+    r = cli("report", "--db", db, "--out", tmp_path / "rep")
+    assert_one_line_error(r, "--db", "not an agvbench results file")
+    assert db.read_bytes() == before and not (tmp_path / "rep").exists()
+
+
+# ------------------------------------------------------------------ channel specs (issue 12's caps)
+@pytest.mark.parametrize("spec", ["C=99999999999999999999", "C=1000000,S=2"])
+def test_simulate_refuses_channel_sizes_past_the_caps(
+    cli: Runner, small_file: Path, spec: str, no_episode: None
+) -> None:
+    r = cli("simulate", small_file, "--mrta", "greedy", "--channel", spec)
+    assert_one_line_error(r, "--channel", "channels must be <= 10000")
+
+
+def test_simulate_accepts_the_downlink_spelling_it_prints(cli: Runner, small_file: Path) -> None:
+    r = cli("simulate", small_file, "--mrta", "greedy", "--channel", "C=60,downlink=uplink-ok")
+    assert r.code == 0, r.err
