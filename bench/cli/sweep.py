@@ -135,9 +135,6 @@ def register(app: typer.Typer) -> None:
             fail("--workers: must be >= 0")
         if not 0 < lease < float("inf"):
             fail(f"--lease: must be a positive finite number of seconds, got {lease}")
-        check_output(db, "--db", make_parents=db == DEFAULT_DB)
-        if not no_report:
-            check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
         from bench.experiments.runner import run_sweep
         from bench.experiments.store import Store
         from bench.experiments.sweeps import get_sweep
@@ -145,6 +142,9 @@ def register(app: typer.Typer) -> None:
 
         chosen = None if methods is None else tuple(m.strip() for m in methods.split(",") if m)
         spec = get_sweep(name, quick=quick, mrta=mrta, physics=physics, methods=chosen)
+        check_output(db, "--db", make_parents=db == DEFAULT_DB)
+        if not no_report:
+            check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
         with Store(db) as store:
             summary = run_sweep(
                 spec,
