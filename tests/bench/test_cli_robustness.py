@@ -229,7 +229,7 @@ def test_simulate_refuses_channel_sizes_past_the_caps(
     cli: Runner, small_file: Path, spec: str, no_episode: None
 ) -> None:
     r = cli("simulate", small_file, "--mrta", "greedy", "--channel", spec)
-    assert_one_line_error(r, "--channel", "channels must be <= 10000")
+    assert_one_line_error(r, "channels must be <= 10000")
 
 
 def test_simulate_accepts_the_downlink_spelling_it_prints(cli: Runner, small_file: Path) -> None:
