@@ -353,6 +353,8 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
         )
     opt.config.time_limit = dl.remaining()
     res = opt.solve(m)
+    if res.termination_condition == TerminationCondition.error and dl.remaining() > 0.05:
+        res = _solve_without_presolve(opt, m, dl)
     tc = res.termination_condition
     stats: dict[str, Any] = {
         "solver_status": str(tc.name),
@@ -380,6 +382,21 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
         plan = _extract(m, p)
     # optimality is settled in build_result: the evaluated makespan meets ceil(bound)
     return build_result(METHOD, p, dl, plan, False, objective, bound, stats)
+
+
+def _solve_without_presolve(opt: Highs, m: Any, dl: Deadline) -> Any:
+    """Solve again with presolve off, in the time that is left.
+
+    HiGHS 1.16's presolve can reduce a tiny model to nothing and then fail its postsolve with a
+    bound violation ("Solve error"; seen on K = 1 instances of a few tasks). The same model
+    solves without presolve, so an error is retried once rather than reported as a timeout.
+    """
+    h = getattr(opt, "_solver_model", None)
+    if h is None:
+        return opt.solve(m)
+    h.setOptionValue("presolve", "off")
+    opt.config.time_limit = dl.remaining()
+    return opt.solve(m)
 
 
 def _highs_info(opt: Highs) -> dict[str, Any]:

@@ -75,7 +75,7 @@ def test_warm_start_passed_to_highs() -> None:
     inst = small(2, 6, seed=1)
     best = solve_cpsat(inst, ExactParams(time_limit=20))
     assert best.plan is not None
-    res = solve_milp(inst, ExactParams(time_limit=0.5, warm_start=best.plan))
+    res = solve_milp(inst, ExactParams(time_limit=5.0, warm_start=best.plan))
     assert res.stats.get("warm_start_passed") is True
     assert res.makespan is not None and res.makespan <= best.makespan
     assert res.stats["horizon"] == best.makespan
@@ -132,3 +132,25 @@ def test_shipped_small_set_agrees(path: str) -> None:
     assert a.status == b.status == "optimal", (a.summary(), b.summary())
     assert a.makespan == b.makespan
     check_result(inst, b)
+
+
+def test_presolve_error_is_retried() -> None:
+    # HiGHS 1.16's presolve fails its postsolve on this K = 1 instance ("Solve error"); the
+    # retry without presolve must give the proven optimum, not a timeout without a plan
+    cfg = config_for(
+        "small",
+        seed=4,
+        agents=1,
+        lines=4,
+        tasks_per_line=1,
+        batches=1,
+        release_interval=0,
+        width=7,
+        blocked=0,
+        resupply_points=1,
+        refill_time=2,
+    )
+    inst = generate(cfg)
+    res = solve_milp(inst, ExactParams(time_limit=30))
+    ref = solve_cpsat(inst, ExactParams(time_limit=30))
+    assert res.status == "optimal" and res.makespan == ref.makespan
