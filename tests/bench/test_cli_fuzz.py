@@ -25,7 +25,8 @@ from hypothesis import strategies as st
 
 from tests.bench.conftest import SETS
 
-CASE_BUDGET_S = 20  # a case that takes longer is a hang (the slowest valid case takes ~2 s)
+CASE_BUDGET_S = 120  # a hang detector: the slowest valid case takes ~2 s, but a first call with new
+# argument types makes numba compile SA kernels (~20 s on a loaded 2-core machine)
 # Minutes of default work (``demo``, ``table``, ``channel repro``, ``mapd``, ``references``),
 # or writing into the shipped sets (``generate-set``): left out, see the module docstring.
 LONG_RUNNING = {
@@ -189,6 +190,14 @@ def test_every_command_survives_hostile_arguments(
     monkeypatch.chdir(root)  # default outputs (results/...) land in the scratch folder
     monkeypatch.setenv("MPLBACKEND", "Agg")
     seen: list[list[str]] = []
+    # numba compiles the SA/LNS kernels on their first call in a process (about 20 s on a
+    # loaded 2-core machine, then cached on disk): compile them outside the per-case budget,
+    # which an interrupted compilation would also leave broken for the rest of the process
+    for warm in (
+        ["simulate", str(paths["small"])],
+        ["solve", str(paths["small"]), "--method", "sa"],
+    ):
+        assert main(warm) == 0
 
     @settings(
         max_examples=int(os.environ.get("AGVBENCH_FUZZ_EXAMPLES", "60")),
