@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from bench.report.aggregate import SweepData, select, values
-from bench.report.tables import SIM_COLS, cell, method_title
+from bench.report.tables import SIM_COLS, cell, main_rows, method_title
 
 
 def _line(ax: Any, t: pd.DataFrame, x: str, metric: str, label: str, **kw: Any) -> None:
@@ -85,10 +85,14 @@ def _fig5(data: SweepData, plt: Any) -> Any:
 def _fig6(data: SweepData, plt: Any) -> Any:
     t = data.table
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    comm = t[t["D"].notna()] if "D" in t else t.iloc[0:0]
-    _line(ax, comm, "D", "makespan", "comm, channel C = S = 1", color="C0")
-    xs = pd.to_numeric(comm["D"]).to_numpy(float) if len(comm) else np.array([1.0, 50.0])
-    for i, ref in enumerate(("local", "comm ideal")):
+    with_d = t[t["D"].notna()] if "D" in t else t.iloc[0:0]
+    # one line per channel mode: the contention channel ("comm") and the tdma band
+    for i, s in enumerate(values(with_d, "scheme")):
+        label = "comm, contention C = S = 1" if s == "comm" else f"{s} (contention-free)"
+        _line(ax, select(with_d, scheme=s), "D", "makespan", label, color=f"C{(0, 4, 5)[i % 3]}")
+    comm = select(with_d, scheme="comm")
+    xs = pd.to_numeric(with_d["D"]).to_numpy(float) if len(with_d) else np.array([1.0, 50.0])
+    for i, ref in enumerate(("local", "comm ideal", "comm silent")):
         r = select(t, scheme=ref)
         r = r[r["D"].isna()] if "D" in r else r
         if len(r):
@@ -111,7 +115,7 @@ def _fig6(data: SweepData, plt: Any) -> Any:
 
 
 def _heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
-    t = data.table
+    t = main_rows(data.table)  # a variant beside the grid (Fig. 7's downlink=all) is a table
     rows, ks = values(t, row), values(t, "K")
     grid = np.full((len(rows), len(ks)), np.nan)
     for i, r in enumerate(rows):
