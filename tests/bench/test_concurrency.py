@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -74,14 +75,14 @@ def _claims_of(db: Path, pid: int) -> int:
     return sum(owner.split(":")[1] == str(pid) for owner in owners)
 
 
-def _wait_for_victim(log: Path, survivors: set[int], n: int) -> None:
-    """Until ``n`` runs were logged by a process that is not a survivor (the pool's workers)."""
+def _wait_for_runs(log: Path, by: Callable[[int], bool], n: int) -> None:
+    """Until ``n`` runs were logged by processes whose pid satisfies ``by``."""
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
-        if log.exists() and sum(pid not in survivors for _, pid in _log(log)) >= n:
+        if log.exists() and sum(by(pid) for _, pid in _log(log)) >= n:
             return
-        time.sleep(0.02)
-    pytest.fail("the sweep to be killed never ran a run")
+        time.sleep(0.01)
+    pytest.fail("a sweep never ran a run")
 
 
 def test_two_sweeps_share_the_work(tmp_path: Path) -> None:
@@ -101,10 +102,14 @@ def test_four_sweeps_one_killed_each_run_once(tmp_path: Path) -> None:
     first runs. Each run is executed once by the survivors; the only repeats allowed are runs
     the killed sweep finished but had not committed (at most its 4 in-flight slots)."""
     db, log = tmp_path / "s.sqlite", tmp_path / "runs.log"
+    # the victim starts first and is killed once all four have run something: a pool starts
+    # slower than an in-process sweep, and on a cold clone three in-process sweeps could
+    # otherwise finish every run before the victim's pool ran one
     victim = _sweep(db, log, workers=2)
+    _wait_for_runs(log, lambda pid: pid != os.getpid(), 1)
     survivors = [_sweep(db, log, workers=1) for _ in range(3)]
     survivor_pids = {p.pid for p in survivors}
-    _wait_for_victim(log, survivor_pids, 3)
+    _wait_for_runs(log, lambda pid: pid in survivor_pids, 1)
     os.killpg(victim.pid, signal.SIGKILL)
     victim.wait()
     assert _claims_of(db, victim.pid) > 0  # it died holding runs: they must be taken over
