@@ -340,11 +340,12 @@ def _check_task_count(d: dict[str, Any], source: str | None) -> None:
     """Refuse an instance of more than ``MAX_TASKS`` tasks before validating it (a cheap
     count: pydantic alone would take a minute on a few hundred thousand tasks)."""
     batches = d.get("batches")
-    lines = (
-        [ln for b in batches if isinstance(b, dict) for ln in b.get("lines") or []]
-        if isinstance(batches, list)
-        else []
-    )
+    lines = [  # only the well-formed parts count here; validation names the others
+        ln
+        for b in (batches if isinstance(batches, list) else [])
+        if isinstance(b, dict) and isinstance(b.get("lines"), list)
+        for ln in b["lines"]
+    ]
     n = sum(
         len(ln["tasks"])
         for ln in lines

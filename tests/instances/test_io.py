@@ -382,3 +382,14 @@ def test_one_key_value_parser() -> None:
     for bad in ("C", "C=", "=3"):
         with pytest.raises(InputError, match="expected key=value"):
             parse_pairs(bad)
+
+
+def test_a_batch_whose_lines_is_not_a_list_is_an_input_error() -> None:
+    # found by the random-damage test: the task count read ``lines: 1`` as a list
+    from instances.io import instance_from_dict
+
+    d = json.loads(SMALL.read_text())
+    d["batches"][0]["lines"] = 1
+    with pytest.raises(InputError) as err:
+        instance_from_dict(d)
+    assert err.value.field == "batches[0].lines"
