@@ -29,7 +29,11 @@ Row = dict[str, Any]
 
 def analytic_row(cfg: ChannelConfig, k: int) -> Row:
     """One ``--json`` row of ``agvbench channel analytic``."""
-    p = p_success(cfg, k)
+    return _row(cfg, k, p_success(cfg, k))
+
+
+def _row(cfg: ChannelConfig, k: int, p: float) -> Row:
+    """The columns every channel row shares: the point and its success probability."""
     return {
         "agents": k,
         "channels": cfg.channels,
@@ -50,17 +54,7 @@ def montecarlo_row(cfg: ChannelConfig, k: int, n_slots: int, seed: int) -> Row:
     does not depend on the rest of the grid."""
     rng = np.random.default_rng([seed, cfg.channels, cfg.select, cfg.interval, k])
     p_hat, se = montecarlo(cfg, k, n_slots, rng)
-    return {
-        "agents": k,
-        "channels": cfg.channels,
-        "select": cfg.select,
-        "interval": cfg.interval,
-        "sigma": cfg.sigma,
-        "p_success": p_hat,
-        "throughput": k * p_hat,
-        "stderr": se,
-        "p_closed": p_success(cfg, k),
-    }
+    return {**_row(cfg, k, p_hat), "stderr": se, "p_closed": p_success(cfg, k)}
 
 
 # ---------------------------------------------------------------- crossover
