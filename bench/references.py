@@ -119,7 +119,7 @@ def merge(
 
 
 def specs(set_dir: Path, time_limit: float, threads: int) -> list[Any]:
-    from bench.experiments.sweeps import RunSpec
+    from bench.experiments.plan import RunSpec
 
     out = []
     for path in set_files(set_dir):

@@ -103,7 +103,7 @@ def run_guarded(fn: Callable[[], Any]) -> int:
 
 def emit_json(obj: Any) -> None:
     """Print ``obj`` as one JSON document on stdout."""
-    from bench.experiments.store import jsonable
+    from bench.experiments.keys import jsonable
 
     print(json.dumps(obj, default=jsonable))
 

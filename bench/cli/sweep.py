@@ -17,8 +17,9 @@ DEFAULT_OUT = Path("results") / "report"
 
 
 def _list_sweeps(as_json: bool) -> None:
+    from bench.experiments.plan import expand
     from bench.experiments.runner import unique
-    from bench.experiments.sweeps import SWEEPS, expand, get_sweep
+    from bench.experiments.sweeps import SWEEPS, get_sweep
 
     rows = []
     for name, (desc, _) in SWEEPS.items():

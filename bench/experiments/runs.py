@@ -1,7 +1,7 @@
 """Run kinds: one function per kind, ``fn(config, seed) -> flat metrics dict``.
 
 A config is a plain JSON-able dict (it is hashed into the run's key, see
-:func:`bench.experiments.store.run_key`); the result is a flat dict of JSON scalars. Every run
+:func:`bench.experiments.keys.run_key`); the result is a flat dict of JSON scalars. Every run
 is a pure function of its config and seed: all randomness comes from ``seed`` (instance
 generation when the instance spec has no seed of its own, SA's ``numpy.random.Generator``, the
 simulator's seed, Monte Carlo draws), so the worker count or the machine does not change a result.

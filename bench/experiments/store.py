@@ -1,16 +1,17 @@
 """The results store: one SQLite file, one row per run, keyed by a hash of the run.
 
-A run is identified by ``run_key(kind, config, seed)``: the SHA-256 of the canonical JSON of
-its kind, full config and seed, so the same run planned by two sweeps (or twice by one) is one
-row. Rows are written only by the sweep's parent process (its workers send results back), each
-committed as its run finishes; the file is in WAL mode so a reader (``agvbench report``) never
-blocks a sweep. A ``kill -9`` loses at most the runs in flight: finished rows are already
-durable, and the primary key makes a rerun replace, never duplicate.
+A run is identified by ``run_key(kind, config, seed)`` (:mod:`bench.experiments.keys`), so
+the same run planned by two sweeps (or twice by one) is one row. Rows are written only by the
+sweep's parent process (its workers send results back), each committed as its run finishes;
+the file is in WAL mode so a reader (``agvbench report``) never blocks a sweep. A ``kill -9``
+loses at most the runs in flight: finished rows are already durable, and the primary key
+makes a rerun replace, never duplicate.
 
 Several sweeps may share one file (N processes, or a local pool beside a Dask cluster): a run is
 *claimed* before it starts, in one ``BEGIN IMMEDIATE`` transaction that checks it is neither
 done nor claimed by a live owner. A claim is a lease: its owner renews it while the run is in
-flight, and a claim whose owner died (``kill -9``, lost node) expires and is taken over.
+flight, and a claim whose owner died (``kill -9``, lost node) expires and is taken over
+(:mod:`bench.experiments.lease`).
 
 Tables:
 
@@ -24,19 +25,37 @@ Tables:
 
 from __future__ import annotations
 
-import hashlib
 import json
-import os
-import socket
 import sqlite3
-import subprocess
-import threading
 import time
-import uuid
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from bench.experiments.keys import (
+    SEMANTICS_VERSION,
+    canonical,
+    code_version,
+    jsonable,
+    run_key,
+)
+from bench.experiments.lease import Lease
+from bench.experiments.records import Claims, Outcome, RunRow, run_row
+
+__all__ = [  # the store's own names, and those of its parts that importers use from here
+    "DEFAULT_DB",
+    "DEFAULT_LEASE_S",
+    "SEMANTICS_VERSION",
+    "Claims",
+    "Lease",
+    "Outcome",
+    "RunRow",
+    "Store",
+    "canonical",
+    "code_version",
+    "jsonable",
+    "run_key",
+]
 
 DEFAULT_DB = Path("results") / "agvbench.sqlite"
 DEFAULT_LEASE_S = 30.0  # a dead sweep's runs are taken over this long after it stopped renewing
@@ -76,97 +95,6 @@ CREATE TABLE IF NOT EXISTS sweeps (
     PRIMARY KEY (sweep, variant)
 );
 """
-
-
-def canonical(obj: Any) -> str:
-    """Canonical JSON (sorted keys, no spaces): the same config always hashes the same."""
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
-
-
-# The code's result semantics, folded into every run key: bump it in any change that alters
-# a result for the same config and seed (a seed domain, a channel reading's default, a
-# physics rule). A resumed sweep then plans new keys and reruns, and says how many stored
-# runs it no longer reuses, instead of mixing rows made by two versions of the code.
-# 1: before the key carried it; 2: named seed domains (instances.streams), issue 12;
-# 3: issue 12's final trace generation (erasures drawn per collision-free copy again), and
-# the other result-changing landings of the same session (SA re-plan at releases, comm).
-SEMANTICS_VERSION = 3
-
-
-def run_key(kind: str, config: dict[str, Any], seed: int) -> str:
-    """``sha256(canonical({"kind", "config", "seed", "semantics"}))`` as hex."""
-    body = {"kind": kind, "config": config, "seed": int(seed), "semantics": SEMANTICS_VERSION}
-    text = canonical(body)
-    return hashlib.sha256(text.encode()).hexdigest()
-
-
-def code_version() -> str:
-    """``git describe --always --dirty`` of the source tree, else the package version."""
-    here = Path(__file__).resolve().parent
-    try:
-        out = subprocess.run(
-            ["git", "describe", "--always", "--dirty", "--tags"],
-            cwd=here,
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        )
-        if out.stdout.strip():
-            return out.stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        pass
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("agvbench")
-    except PackageNotFoundError:  # pragma: no cover
-        return "unknown"
-
-
-@dataclass(frozen=True)
-class RunRow:
-    """One stored run as read back."""
-
-    key: str
-    kind: str
-    config: dict[str, Any]
-    seed: int
-    status: str
-    metrics: dict[str, Any]
-    error: str | None
-    version: str | None
-    host: str | None
-    started: float | None
-    finished: float | None
-    duration_s: float | None
-
-
-@dataclass(frozen=True)
-class Claims:
-    """What :meth:`Store.claim` did with each key: claimed for us, held by a live claim of
-    another owner, or settled (finished: nothing to run)."""
-
-    mine: list[str]
-    held: list[str]
-    settled: list[str]
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """What a worker sends back for one run (the store adds the version)."""
-
-    key: str
-    status: str
-    metrics: dict[str, Any]
-    error: str | None
-    host: str
-    started: float
-    finished: float
-
-    @property
-    def duration_s(self) -> float:
-        return self.finished - self.started
 
 
 _OUR_TABLES = ("runs", "members", "sweeps")
@@ -338,7 +266,7 @@ class Store:
 
     def rows(self) -> list[RunRow]:
         """All runs, ordered by key."""
-        return [_row(r) for r in self.conn.execute("SELECT * FROM runs ORDER BY key")]
+        return [run_row(r) for r in self.conn.execute("SELECT * FROM runs ORDER BY key")]
 
     def sweep_rows(self, sweep: str, variant: str) -> list[tuple[dict[str, Any], RunRow]]:
         """``(point, run)`` for every stored run of a sweep variant (unfinished ones absent)."""
@@ -347,7 +275,7 @@ class Store:
             "WHERE m.sweep=? AND m.variant=? ORDER BY m.point, r.seed",
             (sweep, variant),
         )
-        return [(json.loads(r[0]), _row(r[1:])) for r in cur.fetchall()]
+        return [(json.loads(r[0]), run_row(r[1:])) for r in cur.fetchall()]
 
     def sweep_chunks(
         self, sweep: str, variant: str, size: int = 2000
@@ -374,81 +302,3 @@ class Store:
 
     def count(self) -> int:
         return int(self.conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
-
-
-def _row(r: tuple[Any, ...]) -> RunRow:
-    return RunRow(
-        key=r[0],
-        kind=r[1],
-        config=json.loads(r[2]),
-        seed=int(r[3]),
-        status=r[4],
-        metrics=json.loads(r[5]) if r[5] else {},
-        error=r[6],
-        version=r[7],
-        host=r[8],
-        started=r[9],
-        finished=r[10],
-        duration_s=r[11],
-    )
-
-
-def jsonable(o: Any) -> Any:
-    """``json.dumps(..., default=jsonable)``: numpy scalars and arrays as Python values, sets
-    and tuples as lists, anything else as its text (the one numpy-to-JSON helper)."""
-    if hasattr(o, "item"):
-        return o.item()
-    if hasattr(o, "tolist"):
-        return o.tolist()
-    if isinstance(o, set | frozenset | tuple):
-        return list(o)
-    return str(o)
-
-
-class Lease:
-    """This process's claim owner: a unique id, and a daemon thread that renews all of its
-    claims every ``lease_s / 3`` s through its own connection. A process that dies stops
-    renewing, so its claims expire ``lease_s`` s later and other sweeps take its runs over;
-    leaving the ``with`` block releases the claims still held (runs not finished)."""
-
-    def __init__(self, path: str | Path, lease_s: float):
-        if not lease_s > 0 or lease_s == float("inf"):
-            from instances.errors import InputError
-
-            raise InputError(
-                f"lease must be a positive number of seconds, got {lease_s}", "--lease"
-            )
-        self.path = Path(path)
-        self.lease_s = float(lease_s)
-        self.owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._renew, name="agvbench-lease", daemon=True)
-
-    def _renew(self) -> None:
-        conn = sqlite3.connect(self.path, timeout=30.0)
-        try:
-            while not self._stop.wait(self.lease_s / 3):
-                try:
-                    with conn:
-                        conn.execute(
-                            "UPDATE claims SET expires=? WHERE owner=?",
-                            (time.time() + self.lease_s, self.owner),
-                        )
-                except sqlite3.Error:  # busy or locked for 30 s: the next tick tries again
-                    pass
-        finally:
-            conn.close()
-
-    def __enter__(self) -> Lease:
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join()
-        conn = sqlite3.connect(self.path, timeout=30.0)
-        try:
-            with conn:
-                conn.execute("DELETE FROM claims WHERE owner=?", (self.owner,))
-        finally:
-            conn.close()

@@ -17,8 +17,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from bench.experiments.plan import Sweep
 from bench.experiments.store import Store
-from bench.experiments.sweeps import SWEEPS, Sweep, for_variant
+from bench.experiments.sweeps import SWEEPS, for_variant
 
 # Point columns averaged away (the gap sweep's exact and heuristic stages share a row).
 _COLLAPSE = {"stage"}

@@ -7,7 +7,7 @@ import math
 
 import pandas as pd
 
-from bench.experiments.sweeps import EXTRA, NO_CONTENTION_C
+from bench.experiments.paper_sweeps import EXTRA, NO_CONTENTION_C
 from bench.report.aggregate import SweepData, select, values
 from bench.report.channel import approx_crossover_load, crossover_k
 from bench.report.claims import Claim, MeanCI, apart, mean_ci, pm

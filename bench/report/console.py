@@ -55,7 +55,7 @@ def gap_tables(table: pd.DataFrame) -> list[Table]:
 
 def fig5_table(table: pd.DataFrame) -> Table:
     """Makespan (mean ± 95% CI) by K (rows) and scheme (columns)."""
-    from bench.experiments.sweeps import SCHEMES
+    from bench.experiments.paper_sweeps import SCHEMES
 
     present = set(table["scheme"])
     schemes = [s for s in SCHEMES if s in present] + sorted(present - set(SCHEMES))

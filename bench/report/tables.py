@@ -9,7 +9,7 @@ from typing import Any
 
 import pandas as pd
 
-from bench.experiments.sweeps import EXTRA, SCHEMES
+from bench.experiments.paper_sweeps import EXTRA, SCHEMES
 from bench.report.aggregate import SweepData, select, values
 
 

@@ -15,8 +15,9 @@ from typing import Any
 
 import pytest
 
+from bench.experiments.plan import RunSpec, expand
 from bench.experiments.runs import run
-from bench.experiments.sweeps import RunSpec, expand, get_sweep
+from bench.experiments.sweeps import get_sweep
 
 GOLDEN = Path(__file__).with_name("golden_quick_sweeps.json")
 

@@ -10,7 +10,8 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-from bench.experiments.store import Outcome, Store
+from bench.experiments.records import Outcome
+from bench.experiments.store import Store
 from bench.experiments.sweeps import expand, get_sweep
 from bench.report import write_report
 from bench.report.aggregate import ci95, sweep_data

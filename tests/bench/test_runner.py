@@ -7,9 +7,9 @@ from typing import Any
 
 import pytest
 
+from bench.experiments.plan import Axis, Block, RunSpec, Sweep, expand
 from bench.experiments.runner import execute_one, run_specs, run_sweep
 from bench.experiments.store import Store
-from bench.experiments.sweeps import Axis, Block, RunSpec, Sweep, expand
 
 
 def _sweep(bad: bool = False) -> Sweep:
@@ -148,7 +148,7 @@ MANY = """
 import json, sys
 from bench.experiments.runner import run_specs
 from bench.experiments.store import Store
-from bench.experiments.sweeps import RunSpec
+from bench.experiments.plan import RunSpec
 
 if __name__ == "__main__":
     specs = [RunSpec("probe", {"offset": i}, i, {"i": i}) for i in range(1200)]
@@ -194,7 +194,7 @@ def test_semantics_version_change_reruns_and_says_so(
 ) -> None:
     """A result knows its code: after SEMANTICS_VERSION changes, a resumed sweep plans new
     keys, reruns every run and says how many stored runs it does not reuse."""
-    import bench.experiments.store
+    import bench.experiments.keys
 
     with Store(tmp_path / "v.sqlite") as st:
         first = run_sweep(_sweep(), st, workers=1, progress=False)
@@ -202,9 +202,9 @@ def test_semantics_version_change_reruns_and_says_so(
         again = run_sweep(_sweep(), st, workers=1, progress=False)
         assert again.new == 0 and "not reused" not in capsys.readouterr().err
         monkeypatch.setattr(
-            bench.experiments.store,
+            bench.experiments.keys,
             "SEMANTICS_VERSION",
-            bench.experiments.store.SEMANTICS_VERSION + 1,
+            bench.experiments.keys.SEMANTICS_VERSION + 1,
         )
         bumped = run_sweep(_sweep(), st, workers=1, progress=False)
         assert bumped.new == 13

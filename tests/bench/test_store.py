@@ -12,7 +12,9 @@ import textwrap
 import time
 from pathlib import Path
 
-from bench.experiments.store import Outcome, Store, run_key
+from bench.experiments.keys import run_key
+from bench.experiments.records import Outcome
+from bench.experiments.store import Store
 
 
 def _outcome(key: str, status: str = "done", value: int = 1) -> Outcome:
@@ -76,7 +78,7 @@ SCRIPT = textwrap.dedent("""
     import sys
     from bench.experiments.runner import run_sweep
     from bench.experiments.store import Store
-    from bench.experiments.sweeps import Axis, Block, Sweep
+    from bench.experiments.plan import Axis, Block, Sweep
 
     SWEEP = Sweep(name="crash", title="crash test", figure="table", metrics=("makespan",),
                   blocks=(Block("greedy", {"instance": {"preset": "paper"}},
@@ -166,7 +168,7 @@ def test_a_failure_is_not_retried_by_a_concurrent_sweep(tmp_path: Path) -> None:
 
 
 def test_lease_renews_and_releases(tmp_path: Path) -> None:
-    from bench.experiments.store import Lease
+    from bench.experiments.lease import Lease
 
     with Store(tmp_path / "l.sqlite") as st, Lease(st.path, lease_s=0.3) as lease:
         st.claim(["k"], lease.owner, lease.lease_s, 0.0)

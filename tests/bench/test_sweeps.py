@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import pytest
 
+from bench.experiments.keys import canonical
+from bench.experiments.plan import Axis, Block, Sweep, expand, set_path
 from bench.experiments.runner import unique
-from bench.experiments.store import canonical
-from bench.experiments.sweeps import SWEEPS, Axis, Block, Sweep, expand, get_sweep, set_path
+from bench.experiments.sweeps import SWEEPS, get_sweep
 from instances.errors import InputError
 
 

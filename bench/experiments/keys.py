@@ -1,0 +1,72 @@
+"""What identifies a run and its results: canonical JSON, the run key, the code version.
+
+A run is identified by ``run_key(kind, config, seed)``: the SHA-256 of the canonical JSON of
+its kind, full config, seed and the code's :data:`SEMANTICS_VERSION`, so the same run planned
+by two sweeps (or twice by one) is one row of the store (:mod:`bench.experiments.store`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import subprocess
+from pathlib import Path
+from typing import Any
+
+
+def canonical(obj: Any) -> str:
+    """Canonical JSON (sorted keys, no spaces): the same config always hashes the same."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+# The code's result semantics, folded into every run key: bump it in any change that alters
+# a result for the same config and seed (a seed domain, a channel reading's default, a
+# physics rule). A resumed sweep then plans new keys and reruns, and says how many stored
+# runs it no longer reuses, instead of mixing rows made by two versions of the code.
+# 1: before the key carried it; 2: named seed domains (instances.streams), issue 12;
+# 3: issue 12's final trace generation (erasures drawn per collision-free copy again), and
+# the other result-changing landings of the same session (SA re-plan at releases, comm).
+SEMANTICS_VERSION = 3
+
+
+def run_key(kind: str, config: dict[str, Any], seed: int) -> str:
+    """``sha256(canonical({"kind", "config", "seed", "semantics"}))`` as hex."""
+    body = {"kind": kind, "config": config, "seed": int(seed), "semantics": SEMANTICS_VERSION}
+    text = canonical(body)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def code_version() -> str:
+    """``git describe --always --dirty`` of the source tree, else the package version."""
+    here = Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(
+            ["git", "describe", "--always", "--dirty", "--tags"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=True,
+        )
+        if out.stdout.strip():
+            return out.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("agvbench")
+    except PackageNotFoundError:  # pragma: no cover
+        return "unknown"
+
+
+def jsonable(o: Any) -> Any:
+    """``json.dumps(..., default=jsonable)``: numpy scalars and arrays as Python values, sets
+    and tuples as lists, anything else as its text (the one numpy-to-JSON helper)."""
+    if hasattr(o, "item"):
+        return o.item()
+    if hasattr(o, "tolist"):
+        return o.tolist()
+    if isinstance(o, set | frozenset | tuple):
+        return list(o)
+    return str(o)
