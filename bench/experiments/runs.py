@@ -279,10 +279,12 @@ def probe_run(config: dict[str, Any], seed: int) -> Metrics:
     end the worker process abruptly if ``config["crash"]`` (``os._exit``; pool workers only:
     with ``--workers 1`` it would end the sweep itself). When the environment names a file in
     ``AGVBENCH_PROBE_LOG``, each finished run appends ``offset:seed pid`` to it (how the
-    concurrency tests count executions; not part of the run's key)."""
+    concurrency tests count executions; not part of the run's key), and
+    ``AGVBENCH_PROBE_SLEEP`` adds seconds to each run's sleep (a slow sweep beside fast ones;
+    not part of the key either)."""
     import os
 
-    time.sleep(float(config.get("sleep", 0.0)))
+    time.sleep(float(config.get("sleep", 0.0)) + float(os.environ.get("AGVBENCH_PROBE_SLEEP", 0)))
     if config.get("raise"):
         raise ValueError(f"probe asked to raise (seed {seed})")
     if config.get("crash"):

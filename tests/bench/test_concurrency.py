@@ -20,8 +20,10 @@ ROOT = Path(__file__).resolve().parents[2]
 N_RUNS = 240  # load --quick: 24 groups x 10 seeds, 30 ms each
 
 
-def _sweep(db: Path, log: Path, workers: int) -> subprocess.Popen[str]:
+def _sweep(db: Path, log: Path, workers: int, slow: float = 0.0) -> subprocess.Popen[str]:
+    """``slow`` seconds are added to each of its runs (not to their keys)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT), "AGVBENCH_PROBE_LOG": str(log)}
+    env["AGVBENCH_PROBE_SLEEP"] = str(slow)
     args = ["sweep", "load", "--quick", "--workers", str(workers), "--db", str(db)]
     return subprocess.Popen(
         [sys.executable, "-m", "bench.cli", *args, "--no-report", "--lease", "2", "--json"],
@@ -104,8 +106,10 @@ def test_four_sweeps_one_killed_each_run_once(tmp_path: Path) -> None:
     db, log = tmp_path / "s.sqlite", tmp_path / "runs.log"
     # the victim starts first and is killed once all four have run something: a pool starts
     # slower than an in-process sweep, and on a cold clone three in-process sweeps could
-    # otherwise finish every run before the victim's pool ran one
-    victim = _sweep(db, log, workers=2)
+    # otherwise finish every run before the victim's pool ran one; its runs are slowed
+    # (0.25 s more each: 240 runs take it 30 s) so that under load it cannot finish them all
+    # before the survivors have started
+    victim = _sweep(db, log, workers=2, slow=0.25)
     _wait_for_runs(log, lambda pid: pid != os.getpid(), 1)
     survivors = [_sweep(db, log, workers=1) for _ in range(3)]
     survivor_pids = {p.pid for p in survivors}
