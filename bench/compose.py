@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import time
 
+from instances.errors import InputError
 from instances.model import Instance
 from instances.plan import Plan
-from sim.config import SimConfig
+from instances.streams import Domain, stream
+from sim.channel_models import episode_channel
+from sim.config import SimConfig, uses_channel
 from sim.episode import EpisodeResult, start_run
 from sim.production import FixedPlanAssigner
 from sim.protocols import TaskAssigner
@@ -28,6 +31,26 @@ def make_assigner(cfg: SimConfig) -> TaskAssigner:
     return factory(cfg)
 
 
+def channel_trace(inst: Instance, config: SimConfig, seed: int) -> ReceptionTrace:
+    """The reception trace of an episode of ``seed``: the channel model of ``config``
+    (:func:`sim.channel_models.episode_channel`; registered or a plugin) over ``slot_cap + 1``
+    slots, drawn from the seed's channel stream."""
+    from bench.registry import channel_model
+
+    if seed < 0:
+        raise InputError("seed must be >= 0", field="seed")
+    channel = episode_channel(config)
+    model = channel_model(channel, "model")
+    trace = model.trace(inst.n_agents, config.slot_cap + 1, stream(seed, Domain.CHANNEL))
+    if not callable(getattr(trace, "uplink", None)) or not hasattr(trace, "n_agents"):
+        raise InputError(
+            f"channel model {channel.model!r} made {type(trace).__name__}, not a reception "
+            "trace (n_agents, uplink(slot))",
+            field="model",
+        )
+    return trace
+
+
 def simulate(
     inst: Instance,
     config: SimConfig,
@@ -36,7 +59,8 @@ def simulate(
     trace: ReceptionTrace | None = None,
 ) -> EpisodeResult:
     """Run one episode. ``plan`` replaces the assigner (replayed restricted to each release's
-    tasks); ``trace`` replaces the trace that ``config`` describes (comm only)."""
+    tasks); ``trace`` replaces the trace of ``config``'s channel model (:func:`channel_trace`;
+    comm and plugin schemes only)."""
     from bench.registry import SCHEMES
 
     make_policy = SCHEMES.get(config.scheme, "scheme")
@@ -45,6 +69,8 @@ def simulate(
         FixedPlanAssigner(inst, plan) if plan is not None else make_assigner(config)
     )
     orders = plan.station_orders if plan is not None and config.keep_station_orders else None
+    if trace is None and uses_channel(config.scheme):
+        trace = channel_trace(inst, config, seed)
     run = start_run(inst, config, seed, assigner, trace, orders)
     res = run.run(make_policy(inst, run.grid, config, run.gate))
     res.metrics["runtime_s"] = round(time.perf_counter() - wall0, 6)

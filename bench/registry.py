@@ -24,10 +24,12 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any, Generic, TypeVar
 
-from pydantic import BaseModel
+from pydantic import BaseModel, ValidationError
 
 from bench.methods import Method
 from instances.errors import InputError
+from sim.channel_config import ChannelConfig
+from sim.channel_models import ChannelModel, ModelFactory
 
 T = TypeVar("T")
 
@@ -162,6 +164,46 @@ def _as_is(obj: Any, name: str) -> Any:
     return obj
 
 
+def _channel(obj: Any, name: str) -> ModelFactory:
+    """What a channel-model reference may name: a class with ``trace`` (constructed with the
+    config's ``params`` as keyword arguments, which a pydantic model validates); an object
+    with ``trace`` (as is, without parameters); or a factory ``make(config) -> model``."""
+    has_trace = callable(getattr(obj, "trace", None)) and not inspect.ismodule(obj)
+    if inspect.isclass(obj) and has_trace:
+        return lambda cfg: _construct(obj, cfg.params, name)
+    if has_trace:
+        return lambda cfg: _construct(lambda **kw: obj, cfg.params, name)
+    if callable(obj) and not inspect.isclass(obj) and _takes(obj, 1):
+        return typing.cast(ModelFactory, obj)
+    raise InputError(
+        f"{name!r} is neither a channel model class, an object with "
+        "trace(n_agents, n_slots, rng) nor a factory make(config)",
+        field="model",
+    )
+
+
+def _takes(fn: Any, n: int) -> bool:
+    """Whether ``fn`` is a callable that accepts ``n`` positional arguments."""
+    try:
+        inspect.signature(fn).bind(*([None] * n))
+    except (TypeError, ValueError):
+        return False
+    return callable(fn)
+
+
+def _construct(build: Callable[..., Any], params: dict[str, Any], name: str) -> Any:
+    """``build(**params)``; a parameter it rejects is an InputError naming it."""
+    try:
+        return build(**params)
+    except ValidationError as e:
+        err = e.errors()[0]
+        key = str(err["loc"][0]) if err["loc"] else "params"
+        raise InputError(f"{name}: {err['msg']}, got {err.get('input')!r}", field=key) from None
+    except TypeError as e:
+        given = ", ".join(params) or "none"
+        raise InputError(f"{name} rejects the parameters ({given}): {e}", field="params") from None
+
+
 METHODS: Registry[Method] = Registry("method", "agvbench.methods", _method)
 METHODS.add("greedy", "earliest-completion append, deterministic", "bench.methods:GREEDY")
 METHODS.add("sa", "simulated annealing with LNS, the paper's Algorithm 1", "bench.methods:SA")
@@ -176,14 +218,43 @@ SCHEMES.add("uncontrolled", "A* routes, no rules: AGVs collide", _POLICY)
 SCHEMES.add("local", "right of way and crowds seen within the sensing radius", _POLICY)
 SCHEMES.add("comm", "congestion map broadcast to AGVs whose uplink got through", _POLICY)
 
-# A channel model makes the reception trace of a comm episode (DESIGN section 8).
-CHANNELS: Registry[Any] = Registry("channel model", "agvbench.channels", _as_is)
-_TRACE = "sim.channel:generate_trace"
-CHANNELS.add("ideal", "every uplink is received (no channel given)", "sim.trace:IdealTrace")
-CHANNELS.add("independent", "each copy lost w.p. sigma", "sim.trace:independent_error_trace")
-CHANNELS.add("contention", "multi-link ALOHA over C channels, S copies", _TRACE)
-CHANNELS.add("tdma", "collision-free slots, one sender per channel", _TRACE)
-CHANNELS.add("silent", "no uplink at all", _TRACE)
+# A channel model makes the reception trace of an episode (DESIGN section 8,
+# sim.channel_models): each name is a factory make(ChannelConfig) -> ChannelModel.
+CHANNELS: Registry[ModelFactory] = Registry("channel model", "agvbench.channels", _channel)
+_MODELS = "sim.channel_models:"
+CHANNELS.add(
+    "contention", "multi-link ALOHA: C channels, S copies, every D slots", _MODELS + "contention"
+)
+CHANNELS.add("tdma", "collision-free slots, one sender per channel", _MODELS + "tdma")
+CHANNELS.add("silent", "no uplink at all", _MODELS + "silent")
+CHANNELS.add(
+    "independent", "no contention, each of S copies lost w.p. sigma", _MODELS + "independent"
+)
+CHANNELS.add("ideal", "every uplink is received (no channel given)", _MODELS + "ideal")
+CHANNELS.add("file", "a recorded trace file (path=, past_end=)", _MODELS + "file")
+
+
+def channel_model(config: ChannelConfig, field: str = "model") -> ChannelModel:
+    """The channel model ``config.model`` names (registered, entry point or plugin), built
+    with ``config`` (a plugin class: with ``config.params``)."""
+    make = CHANNELS.get(config.model, field)
+    try:
+        model = make(config)
+    except InputError:
+        raise
+    except (TypeError, ValueError, AttributeError) as e:  # a plugin of the wrong shape
+        first = str(e).splitlines()[0][:200] if str(e) else ""
+        raise InputError(
+            f"{config.model!r} failed to make a channel model: {type(e).__name__}: {first}",
+            field=field,
+        ) from None
+    if not _takes(getattr(model, "trace", None), 3):
+        raise InputError(
+            f"{config.model!r} made {type(model).__name__}, not a channel model "
+            "(an object with trace(n_agents, n_slots, rng))",
+            field=field,
+        )
+    return typing.cast(ChannelModel, model)
 
 
 def method(name: str, field: str = "--method") -> Method:

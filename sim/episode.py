@@ -20,7 +20,7 @@ from sim.config import SimConfig, uses_channel
 from sim.floor import Floor, Grid, StepOutcome
 from sim.production import Production, TaskRecord
 from sim.protocols import FleetPolicy, Goal, TaskAssigner
-from sim.trace import IdealTrace, ReceptionTrace, UplinkGate, independent_error_trace
+from sim.trace import ReceptionTrace, UplinkGate
 
 METRIC_NAMES: tuple[str, ...] = (
     "makespan",
@@ -58,23 +58,21 @@ class EpisodeResult:
 
 
 def build_trace(inst: Instance, cfg: SimConfig, rng: np.random.Generator) -> ReceptionTrace:
-    """The reception trace of ``cfg``: contention channel, independent errors, or ideal."""
-    k, slots = inst.n_agents, cfg.slot_cap + 1
-    if cfg.channel is not None:
-        from sim.channel import generate_trace  # lazy: another module
+    """The reception trace of ``cfg``'s built-in channel model (:mod:`sim.channel_models`),
+    for drivers without the registry (:mod:`sim.marl`); ``bench.compose`` passes the trace
+    of any registered or plugin model instead."""
+    from sim.channel_models import builtin_model, episode_channel
 
-        return generate_trace(cfg.channel, k, slots, rng)
-    if cfg.sigma > 0:
-        return independent_error_trace(k, slots, cfg.sigma, cfg.select, rng)
-    return IdealTrace(k)
+    return builtin_model(episode_channel(cfg)).trace(inst.n_agents, cfg.slot_cap + 1, rng)
 
 
 def episode_gate(
     inst: Instance, cfg: SimConfig, seed: int, trace: ReceptionTrace | None = None
 ) -> UplinkGate | None:
-    """The uplink gate of an episode of ``seed``: ``trace`` (or, under comm, the trace that
-    ``cfg`` describes, drawn from the seed's channel stream) behind an :class:`UplinkGate`;
-    None when there is no trace (uncontrolled and local need none)."""
+    """The uplink gate of an episode of ``seed``: ``trace`` (or, under comm, the trace of
+    ``cfg``'s built-in channel model, :func:`build_trace` from the seed's channel stream)
+    behind an :class:`UplinkGate`; None when there is no trace (uncontrolled and local need
+    none)."""
     from instances.errors import InputError
     from instances.streams import Domain, stream
 

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, Literal, Protocol
 import numpy as np
 
 if TYPE_CHECKING:
-    from sim.channel import ChannelConfig
+    from sim.channel_config import ChannelConfig
 
 PastEnd = Literal["wrap", "lost", "error"]
 
@@ -211,10 +211,10 @@ def generate_trace(
     the first slots of a longer one (slots are made in whole chunks of a size fixed by cfg
     and n_agents; the last chunk is cut), so changing an episode's slot cap does not change
     its channel."""
-    from sim.channel import _check_int
+    from sim.channel_config import check_int
 
-    _check_int(n_agents, "agents", 1)
-    _check_int(n_slots, "slots", 1)
+    check_int(n_agents, "agents", 1)
+    check_int(n_slots, "slots", 1)
     phases = schedule_phases(cfg, n_agents, rng)
     keep: list[tuple[np.ndarray, ...]] | None = [] if cfg.senders == "busy" else None
     ok, tx = outcomes(cfg, n_agents, n_slots, rng, phases, n_slots, keep)
@@ -227,9 +227,9 @@ def schedule_phases(
 ) -> np.ndarray | None:
     """(1, K) offsets of the periodic schedules: tdma spreads the AGVs evenly (k mod D),
     ``schedule=fixed`` draws one uniformly per AGV, ``random`` has none."""
-    if cfg.mode == "tdma":
+    if cfg.model == "tdma":
         return (np.arange(n_agents) % cfg.interval)[None, :]
-    if cfg.schedule == "fixed" and cfg.mode == "contention":
+    if cfg.schedule == "fixed" and cfg.model == "contention":
         return rng.integers(cfg.interval, size=(1, n_agents))
     return None
 
@@ -254,7 +254,7 @@ def outcomes(
     chunk's draws (flat (slot, agent) index, channels, erasures)."""
     ok = np.zeros((n_slots, n_agents), dtype=bool)
     txs = np.zeros((n_slots, n_agents), dtype=bool)
-    if cfg.mode == "silent":
+    if cfg.model == "silent":
         return ok, txs
     chunk = chunk_slots(cfg, n_agents)
     for start in range(0, n_slots, chunk):
@@ -275,7 +275,7 @@ def _join_draws(
 ) -> Draws:
     flat = np.concatenate([k[0] for k in keep])  # sorted: row-major within ascending chunks
     start = np.searchsorted(flat // n_agents, np.arange(n_slots + 1))
-    chans = np.concatenate([k[1] for k in keep]) if cfg.mode == "contention" else None
+    chans = np.concatenate([k[1] for k in keep]) if cfg.model == "contention" else None
     erased = np.concatenate([k[2] for k in keep]) if cfg.sigma > 0 else None
     return Draws(start, (flat % n_agents).astype(np.int64), chans, erased, cfg.channels)
 
@@ -309,7 +309,7 @@ def _receive(
     flat = np.flatnonzero(tx)
     n, s = flat.size, cfg.select
     cols: list[np.ndarray] = []
-    if cfg.mode == "contention":
+    if cfg.model == "contention":
         cols = pick_channels(n, cfg.channels, s, rng)
         base = (flat // tx.shape[1]) * cfg.channels  # slot * C: one bin per (slot, channel)
         users = _users(np.concatenate([base + ch for ch in cols]), tx.shape[0] * cfg.channels)

@@ -60,7 +60,12 @@ def simulate_cmd(
     sigma: Annotated[float | None, typer.Option(help=_h("sigma"))] = None,
     select: Annotated[int | None, typer.Option(help=_h("select"))] = None,
     channel: Annotated[
-        str | None, typer.Option(help="Contention channel spec, e.g. C=60,S=2,D=2,sigma=0.1.")
+        str | None,
+        typer.Option(
+            help="Channel spec, e.g. C=60,S=2,D=2,sigma=0.1 (the contention model), "
+            "model=independent,sigma=0.1,S=2, model=file,path=t.npz or "
+            "model=package.module:attr,key=value (a plugin; agvbench methods lists models)."
+        ),
     ] = None,
     trace: Annotated[
         Path | None, typer.Option(help="Reception trace file (.npz or .csv slot,agv,uplink_ok).")
@@ -155,6 +160,9 @@ def _run(
         from sim.channel import parse_channel_spec
 
         chan = parse_channel_spec(channel)  # the one parse of the spec; a bad key is named
+        from bench.registry import channel_model
+
+        channel_model(chan)  # an unknown model or a parameter it rejects fails here
     fields: dict[str, Any] = dict(
         scheme=scheme,
         mrta=mrta,

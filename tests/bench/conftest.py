@@ -11,6 +11,7 @@ from typing import Any
 import pytest
 
 SETS = Path(__file__).resolve().parents[2] / "instances" / "sets"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 @dataclass(frozen=True)
@@ -58,3 +59,14 @@ def assert_one_line_error(run: CliRun, *needles: str) -> None:
     assert "Traceback" not in run.err and "Traceback" not in run.out
     for n in needles:
         assert n in lines[0], (n, lines[0])
+
+
+def example_dir(name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """``tmp_path`` holding only a copy of ``examples/<name>``, made the current directory
+    and put on the import path (as a user's plugin directory)."""
+    import shutil
+
+    shutil.copy(EXAMPLES / name, tmp_path / name)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    return tmp_path

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
@@ -13,19 +12,15 @@ from bench.experiments.sweeps import expand, get_sweep
 from bench.methods import Method
 from bench.registry import METHODS, method, online_method
 from instances.errors import InputError
-from tests.bench.conftest import Runner, assert_one_line_error
+from tests.bench.conftest import Runner, assert_one_line_error, example_dir
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "my_assigner.py"
 PLUGIN = "my_assigner:NearestFirst"
 
 
 @pytest.fixture
 def plugin_dir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     """A directory holding only a copy of the example, made the current directory."""
-    shutil.copy(EXAMPLE, tmp_path / "my_assigner.py")
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    return tmp_path
+    return example_dir("my_assigner.py", tmp_path, monkeypatch)
 
 
 def test_builtins_are_registered_with_their_roles() -> None:
