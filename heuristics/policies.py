@@ -24,6 +24,7 @@ import numpy as np
 
 from heuristics.astar import SpaceTimeAStar
 from heuristics.right_of_way import RightOfWay, strict_waits
+from heuristics.route_matrix import RouteMatrix
 from instances.model import Instance
 from sim.config import SimConfig
 from sim.congestion import EdgeServer, Snapshot
@@ -52,6 +53,7 @@ class _Planned:
         self.planner_cpu_s = 0.0
         # per AGV: cell -> (slot seen, AGVs seen standing there), from its own sensing
         self.memory: list[dict[int, tuple[int, int]]] = [{} for _ in range(n_agents)]
+        self._sensed_cells: dict[int, frozenset[int]] = {}  # cell -> cells within r (lazy)
 
     def _plan(self, k: int, t: int, p: int, goal: Goal, pen: frozenset[int]) -> None:
         c0 = time.perf_counter()  # process_time costs ~0.3 ms a call on this VM
@@ -65,6 +67,10 @@ class _Planned:
             self.no_path += 1
             cells = shortest_path(self.grid, p, goal.cells)
         self.route[k], self.route_t0[k], self.route_key[k] = cells, t, goal.key
+        self._routed(k)
+
+    def _routed(self, k: int) -> None:
+        """Hook: AGV k's route changed."""
 
     def _on_plan(self, k: int, t: int, p: int, goal: Goal) -> bool:
         if self.route_key[k] != goal.key:
@@ -90,14 +96,17 @@ class _Planned:
             else:
                 mem.pop(c, None)
 
-    def _recalled(self, k: int, t: int, sensed: set[int]) -> frozenset[int]:
-        """Penalised keys from remembered crowds out of sight: assumed there for
+    def _recalled(self, k: int, t: int, p: int) -> frozenset[int]:
+        """Penalised keys from remembered crowds out of sight of cell p: assumed there for
         ``local_memory`` slots after they were seen."""
         thr, n, span = self.cfg.congestion_threshold, self.grid.n, self.cfg.local_memory
+        sensed = self._sensed_cells.get(p)
+        if sensed is None:
+            sensed = self._sensed_cells[p] = frozenset(self.grid.within(self.cfg.radius)[p])
         keys: list[int] = []
         for c, (seen, load) in self.memory[k].items():
-            if load >= thr and c not in sensed:
-                keys.extend(s * n + c for s in range(t + 1, seen + span + 1))
+            if load >= thr and c not in sensed:  # keys s * n + c, s = t + 1 .. seen + span
+                keys.extend(range((t + 1) * n + c, (seen + span + 1) * n + c, n))
         return frozenset(keys)
 
     def _must_yield(self, k: int, p: int, nxt: int, others: dict[int, tuple[int, int]]) -> bool:
@@ -221,7 +230,7 @@ class LocalPolicy(_Planned):
                     self.cfg.map_horizon,
                 )
                 if self.cfg.local_memory:
-                    pen = pen | self._recalled(k, t, set(within[p]))
+                    pen = pen | self._recalled(k, t, p)
                 self._plan(k, t, p, goal, pen)
             nxt = self._next(k, t)
             if nxt == p:
@@ -271,7 +280,7 @@ def local_keys(
     for c in stay.keys() | move.keys():
         x = stay.get(c, 0)
         span = horizon if x >= threshold else short if x + move.get(c, 0) >= threshold else 0
-        keys.extend(s * n + c for s in range(t + 1, t + 1 + span))
+        keys.extend(range((t + 1) * n + c, (t + 1 + span) * n + c, n))  # s = t+1 .. t+span
     return frozenset(keys)
 
 
@@ -286,6 +295,8 @@ class CommPolicy(_Planned):
         thr = cfg.congestion_threshold
         self.server = EdgeServer(n_agents, grid.n, cfg.map_horizon, cfg.hold_slots, thr)
         self.snap: list[Snapshot | None] = [None] * n_agents
+        self.paths = RouteMatrix(n_agents)  # self.route as rows, for the uploads
+        self.moving = np.zeros(n_agents, dtype=bool)  # this slot: active, planned in _intend
         self.uplink_ok = np.zeros(n_agents, dtype=np.int64)
         self.slots = 0
         self.age_sum = 0
@@ -304,64 +315,75 @@ class CommPolicy(_Planned):
     def _intend(
         self, t: int, floor: FleetView, goals: list[Goal], sense: NeighbourIndex, pred: list[int]
     ) -> list[int]:
-        pos = floor.pos
+        pos, frozen = floor.pos, floor.frozen
         intent = list(pos)
-        thr = self.cfg.congestion_threshold
+        cfg, n = self.cfg, self.grid.n
+        # the config's fields read once per slot, not once per AGV (each read is a lookup
+        # through the config's parts)
+        memory, thr, hold, horizon = (
+            cfg.local_memory,
+            cfg.congestion_threshold,
+            cfg.hold_slots,
+            cfg.map_horizon,
+        )
         stand = standing(pos, pred)
-        within = self.grid.within(self.cfg.radius)
+        within = self.grid.within(cfg.radius)
+        moving = []
         for k, p in enumerate(pos):
             goal = goals[k]
-            if floor.frozen[k] > 0 or not _active(goal, p):
+            if frozen[k] > 0 or not _active(goal, p):
                 continue
-            if self.cfg.local_memory:
+            moving.append(k)
+            if memory:
                 self._remember(k, t, p, within[p], stand, pred)
             if not self._on_plan(k, t, p, goal):
-                snap = self.snap[k]
-                local = local_keys(
-                    sense[k],
-                    pos,
-                    pred,
-                    t,
-                    self.grid.n,
-                    thr,
-                    self.cfg.hold_slots,
-                    self.cfg.map_horizon,
-                )
-                if snap is None:
-                    pen = local
-                else:
-                    pen = snap.penalised_for(k)
-                    if local:
-                        pen = pen | local
-                    self.age_sum += t - 1 - snap.t
-                    self.age_n += 1
-                if self.cfg.local_memory:
-                    pen = pen | self._recalled(k, t, set(within[p]))
+                pen = self._merged(k, t, local_keys(sense[k], pos, pred, t, n, thr, hold, horizon))
+                if memory:
+                    pen = pen | self._recalled(k, t, p)
                 self._plan(k, t, p, goal, pen)
             intent[k] = self._next(k, t)
+        self.moving[:] = False
+        self.moving[moving] = True
         return intent
+
+    def _merged(self, k: int, t: int, local: frozenset[int]) -> frozenset[int]:
+        """The element-wise max of AGV k's last received M_global (without its own route)
+        and its local map, as penalised keys; counts the received map's age."""
+        snap = self.snap[k]
+        if snap is None:
+            return local
+        self.age_sum += t - 1 - snap.t
+        self.age_n += 1
+        pen = snap.penalised_for(k)
+        return pen | local if local else pen
 
     def _communicate(self, t: int, floor: FleetView, goals: list[Goal], intent: list[int]) -> None:
         ok = np.asarray(self.trace.uplink(t), dtype=bool)
         self.slots += 1
         self.uplink_ok += ok
         pos = floor.pos
-        senders, routes = np.flatnonzero(ok).tolist(), []
-        for k in senders:
-            p = pos[k]
-            if floor.frozen[k] == 0 and _active(goals[k], p):  # planned in _intend
-                i = t - self.route_t0[k]
-                cells = list(self.route[k][i:])
-            elif floor.frozen[k] > 0:  # it will replan once it can move again
-                cells = [p] * (floor.frozen[k] + 1)
-            else:  # idle, waiting for a product or refilling: it stays, as far as it knows
-                cells = [p] * self.cfg.map_horizon
-            routes.append(cells)
-        self.server.receive_all(t, senders, routes)
+        senders = np.flatnonzero(ok)
+        self._upload(t, senders, np.asarray(floor.frozen)[senders], np.asarray(pos)[senders])
         snap = self.server.snapshot(t)
-        receivers = range(len(pos)) if self.cfg.downlink == "all" else np.flatnonzero(ok).tolist()
-        for k in receivers:
-            self.snap[k] = snap
+        if self.cfg.downlink == "all":
+            self.snap = [snap] * len(pos)
+        else:
+            for k in senders.tolist():
+                self.snap[k] = snap
+
+    def _upload(self, t: int, senders: np.ndarray, frozen: np.ndarray, cell: np.ndarray) -> None:
+        """The senders' routes to the edge server, in one gather: a moving AGV its route from
+        now on; a frozen one stays until it can move again (then it replans); an idle one
+        (waiting for a product or refilling) stays, as far as it knows."""
+        paths, moving = self.paths, self.moving[senders]
+        start = t - paths.t0[senders]
+        left = np.where(
+            moving,
+            paths.length[senders] - start,
+            np.where(frozen > 0, frozen + 1, self.cfg.map_horizon),
+        )
+        stay = np.where(moving, -1, cell)
+        self.server.receive_rows(t, senders, paths.cells, senders, start, left, stay)
 
     def _resolve(
         self, t: int, pos: list[int], intent: list[int], near: NeighbourIndex, pred: list[int]
@@ -369,27 +391,21 @@ class CommPolicy(_Planned):
         if self.cfg.physics == "strict":
             return self._resolve_strict(t, pos, intent, near, pred)
         desired = list(intent)
+        beliefs = _Beliefs(t, pos, pred)
         for k, p in enumerate(pos):
             nxt = intent[k]
-            if nxt != p and self._must_yield(k, p, nxt, self._sensed(k, t, pos, near, pred)):
+            if nxt != p and self._must_yield(k, p, nxt, self._sensed(k, pos, near, beliefs)):
                 self.yields += 1
                 desired[k] = p
         return desired
 
     def _sensed(
-        self, k: int, t: int, pos: list[int], near: NeighbourIndex, pred: list[int]
+        self, k: int, pos: list[int], near: NeighbourIndex, beliefs: _Beliefs
     ) -> dict[int, tuple[int, int]]:
         """Sensed neighbours' (cell, next cell): by their received route while it agrees with
         where they are, else by their last action."""
-        snap = self.snap[k]
-        out: dict[int, tuple[int, int]] = {}
-        for j in near[k]:
-            pj, qj = pos[j], pred[j]
-            if snap is not None and snap.position(j, t) == pj:
-                q = snap.position(j, t + 1)
-                qj = pj if q < 0 else q
-            out[j] = (pj, qj)
-        return out
+        nxt = beliefs.next_cells(self.snap[k])
+        return {j: (pos[j], nxt[j]) for j in near[k]}
 
     def _resolve_strict(
         self, t: int, pos: list[int], intent: list[int], near: NeighbourIndex, pred: list[int]
@@ -399,6 +415,7 @@ class CommPolicy(_Planned):
         every route in its last broadcast, overridden by its own sensing and its own move.
         AGVs holding the same broadcast and seeing the same agree (computed once)."""
         desired = list(intent)
+        beliefs = _Beliefs(t, pos, pred)
         base: dict[int, dict[int, tuple[int, int]]] = {}
         cache: dict[tuple[int, frozenset[tuple[int, tuple[int, int]]]], set[int]] = {}
         for k, p in enumerate(pos):
@@ -408,9 +425,9 @@ class CommPolicy(_Planned):
             snap = self.snap[k]
             known = base.get(id(snap))
             if known is None:
-                known = base[id(snap)] = _route_beliefs(snap, t, len(pos))
+                known = base[id(snap)] = _route_beliefs(snap, t)
             over = {
-                j: b for j, b in self._sensed(k, t, pos, near, pred).items() if known.get(j) != b
+                j: b for j, b in self._sensed(k, pos, near, beliefs).items() if known.get(j) != b
             }
             if known.get(k) != (p, nxt):
                 over[k] = (p, nxt)
@@ -444,6 +461,10 @@ class CommPolicy(_Planned):
         """Insert one wait at slot t into AGV k's route (it stays on plan)."""
         r, i = self.route[k], t - self.route_t0[k]
         self.route[k] = r[: i + 1] + r[i:]
+        self._routed(k)
+
+    def _routed(self, k: int) -> None:
+        self.paths.set(k, self.route_t0[k], self.route[k])
 
     def stats(self) -> dict[str, float | int | None]:
         rates = self.uplink_ok / max(1, self.slots)
@@ -458,17 +479,38 @@ class CommPolicy(_Planned):
         return {"uplink_success_rate": (self.uplink_ok / max(1, self.slots)).round(6).tolist()}
 
 
-def _route_beliefs(snap: Snapshot | None, t: int, n_agents: int) -> dict[int, tuple[int, int]]:
+def _route_beliefs(snap: Snapshot | None, t: int) -> dict[int, tuple[int, int]]:
     """(cell at t, cell at t + 1) of every AGV whose received route covers slot t."""
-    out: dict[int, tuple[int, int]] = {}
     if snap is None:
-        return out
-    for j in range(n_agents):
-        c = snap.position(j, t)
-        if c >= 0:
-            q = snap.position(j, t + 1)
-            out[j] = (c, c if q < 0 else q)
-    return out
+        return {}
+    now, after = snap.positions(t), snap.positions(t + 1)
+    return {
+        j: (c, c if q < 0 else q) for j, (c, q) in enumerate(zip(now, after, strict=True)) if c >= 0
+    }
+
+
+class _Beliefs:
+    """One slot's believed next cells of the whole fleet, per broadcast held: an AGV's cell
+    at t + 1 by its received route while the route agrees with where it is at t (it stays
+    where the route ends), else by its last action. Built once per broadcast and slot, not
+    once per mover and neighbour."""
+
+    def __init__(self, t: int, pos: list[int], pred: list[int]) -> None:
+        self.t, self.pos, self.pred = t, pos, pred
+        self._next: dict[int, list[int]] = {}  # id(snapshot) -> next cell per AGV
+
+    def next_cells(self, snap: Snapshot | None) -> list[int]:
+        if snap is None:
+            return self.pred
+        got = self._next.get(id(snap))
+        if got is None:
+            now, after = snap.positions(self.t), snap.positions(self.t + 1)
+            got = [
+                d if c != p else p if q < 0 else q
+                for c, q, p, d in zip(now, after, self.pos, self.pred, strict=True)
+            ]
+            self._next[id(snap)] = got
+        return got
 
 
 def make_policy(

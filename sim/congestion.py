@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from itertools import chain
 
 import numpy as np
 
@@ -58,23 +57,45 @@ def penalised(counts: np.ndarray, t: int, threshold: int) -> frozenset[int]:
     return frozenset((np.flatnonzero(counts.ravel() >= threshold) + t * n).tolist())
 
 
+def _routes(t0: np.ndarray, cells: np.ndarray, length: np.ndarray) -> list[Route | None]:
+    """Route matrix rows as ``(t0, cells)`` (None where nothing was received)."""
+    return [
+        (int(s), row[:m].tolist()) if m else None
+        for s, row, m in zip(t0, cells, length, strict=True)
+    ]
+
+
 @dataclass(frozen=True, eq=False)
 class Snapshot:
     """What the edge server broadcasts at slot ``t``: the routes it holds and M_global.
 
-    ``pen`` holds the keys where M_global >= threshold, ``pen_plus`` where it is >= threshold
-    + 1: an AGV removes its own contribution with :meth:`penalised_for`.
+    The routes are the server's route matrix at ``t`` (copies: the server keeps writing):
+    AGV k's route puts it at ``cells[k, i]`` at slot ``t0[k] + i`` for ``i < length[k]``
+    (length 0: nothing received). ``pen`` holds the keys where M_global >= threshold,
+    ``pen_plus`` where it is >= threshold + 1: an AGV removes its own contribution with
+    :meth:`penalised_for`.
     """
 
     t: int
     n_cells: int
     horizon: int
-    routes: tuple[Route | None, ...]
-    received_at: tuple[int, ...]
+    cells: np.ndarray  # (K, width) int64
+    t0: np.ndarray  # (K,) start slot of each route
+    length: np.ndarray  # (K,) cells of each route (0: none received)
+    received: np.ndarray  # (K,) slot each route was received, -1 if never
     keys: np.ndarray  # relative keys (s - t) * n_cells + cell with a load > 0, ascending
     loads: np.ndarray  # the predicted load at each of ``keys``
     pen: frozenset[int]
     pen_plus: frozenset[int]
+
+    @property
+    def routes(self) -> tuple[Route | None, ...]:
+        """Each AGV's route ``(t0, cells)`` as received, or None."""
+        return tuple(_routes(self.t0, self.cells, self.length))
+
+    @property
+    def received_at(self) -> tuple[int, ...]:
+        return tuple(self.received.tolist())
 
     @property
     def counts(self) -> np.ndarray:
@@ -86,24 +107,25 @@ class Snapshot:
 
     def position(self, k: int, s: int) -> int:
         """Cell where AGV k's received route puts it at slot s, or -1 when unknown."""
-        r = self.routes[k]
-        if r is None:
-            return -1
-        t0, ext = r
-        i = s - t0
-        if i < 0 or i >= len(ext):
-            return -1
-        return int(ext[i])
+        i = s - int(self.t0[k])
+        return int(self.cells[k, i]) if 0 <= i < self.length[k] else -1
+
+    def positions(self, s: int) -> list[int]:
+        """:meth:`position` of every AGV at slot s, in one gather over the fleet (a mover
+        checking its neighbours reads this list instead of asking route by route)."""
+        i = s - self.t0
+        ok = (i >= 0) & (i < self.length)
+        at = self.cells[np.arange(self.cells.shape[0]), np.where(ok, i, 0)]
+        return np.where(ok, at, -1).tolist()
 
     def own_keys(self, k: int) -> frozenset[int]:
-        r = self.routes[k]
-        if r is None:
+        m = int(self.length[k])
+        if not m:
             return frozenset()
-        t0, ext = r
-        t, n = self.t, self.n_cells
-        i0 = max(0, t - t0)
-        seg = ext[i0 : i0 + self.horizon]
-        return frozenset((t0 + i0 + i) * n + c for i, c in enumerate(seg))
+        t0, n = int(self.t0[k]), self.n_cells
+        i0 = max(0, self.t - t0)
+        seg = self.cells[k, i0 : min(m, i0 + self.horizon)]
+        return frozenset(((np.arange(seg.size) + (t0 + i0)) * n + seg).tolist())
 
     def penalised_for(self, k: int) -> frozenset[int]:
         """Penalised keys of M_global without AGV k's own route (it must not avoid itself)."""
@@ -116,9 +138,9 @@ class Snapshot:
 class EdgeServer:
     """Keeps each AGV's last received route and its reception slot; builds snapshots.
 
-    Routes live in one ``(K, 2 * horizon + hold)`` int32 matrix (a route's cells past that
+    Routes live in one ``(K, 2 * horizon + hold)`` int64 matrix (a route's cells past that
     are dropped: a stale route older than ``horizon + hold`` slots then says nothing), so a
-    snapshot's M_global is one gather and one ``np.bincount`` for the whole fleet.
+    snapshot's M_global is one gather and one count for the whole fleet.
     """
 
     def __init__(self, n_agents: int, n_cells: int, horizon: int, hold: int, threshold: int):
@@ -127,59 +149,92 @@ class EdgeServer:
         self.cells = np.zeros((n_agents, self.width), dtype=np.int64)
         self.length = np.zeros(n_agents, dtype=np.int64)
         self.t0 = np.zeros(n_agents, dtype=np.int64)
-        self.routes: list[Route | None] = [None] * n_agents
-        self.received_at = [-1] * n_agents
+        self.received = np.full(n_agents, -1, dtype=np.int64)
         self._cols = np.arange(horizon, dtype=np.int64)
+        self._wcols = np.arange(self.width, dtype=np.int64)
+        self._rows = np.arange(n_agents, dtype=np.int64)[:, None]
+        # M_global counted densely (one bincount) while the window is small next to what
+        # the fleet can occupy; on a big floor sparsely (sort), so cost follows the fleet
+        self._dense = horizon * n_cells <= 16 * n_agents * horizon
 
-    def receive(self, k: int, t: int, t0: int, cells: list[int]) -> None:
-        m = min(len(cells), self.width - self.hold)
-        ext = cells[:m] + [cells[m - 1]] * self.hold
-        self.cells[k, : len(ext)] = ext
-        self.length[k] = len(ext)
-        self.t0[k] = t0
-        self.routes[k] = (t0, ext)
-        self.received_at[k] = t
+    @property
+    def routes(self) -> list[Route | None]:
+        """Each AGV's last received route ``(t0, cells)``, or None."""
+        return _routes(self.t0, self.cells, self.length)
 
-    def receive_all(self, t: int, agents: list[int], routes: list[list[int]]) -> None:
-        """:meth:`receive` of ``routes[i]`` from ``agents[i]``, all sent at slot t, with one
-        scatter into the route matrix (the per-AGV, per-slot writes were most of a greedy
-        comm episode's bookkeeping)."""
+    @property
+    def received_at(self) -> list[int]:
+        return self.received.tolist()
+
+    def receive(self, k: int, t: int, t0: int, cells: Sequence[int]) -> None:
+        """AGV k's route, sent at slot t, starting at slot t0 (``cells`` non-empty)."""
+        self.receive_all(t, [k], [cells], t0)
+
+    def receive_all(
+        self, t: int, agents: list[int], routes: list[Sequence[int]], t0: int | None = None
+    ) -> None:
+        """The routes ``routes[i]`` (non-empty) of AGVs ``agents[i]`` (distinct), all sent
+        at slot t and starting at slot ``t0`` (default t)."""
         if not agents:
             return
-        keep, hold = self.width - self.hold, self.hold
-        exts = []
-        for k, cells in zip(agents, routes, strict=True):
+        keep, n = self.width - self.hold, len(routes)
+        padded = np.empty((n, keep), dtype=np.int64)
+        for row, cells in zip(padded, routes, strict=True):  # each cut or padded to keep
             m = min(len(cells), keep)
-            ext = cells[:m] + [cells[m - 1]] * hold
-            self.routes[k] = (t, ext)
-            self.received_at[k] = t
-            exts.append(ext)
-        lens = np.fromiter(map(len, exts), dtype=np.int64, count=len(exts))
-        flat = np.fromiter(chain.from_iterable(exts), dtype=np.int64, count=int(lens.sum()))
+            row[:m] = cells[:m]
+            row[m:] = cells[m - 1]
+        left = np.fromiter(map(len, routes), dtype=np.int64, count=n)
         idx = np.asarray(agents, dtype=np.int64)
-        starts = np.cumsum(lens) - lens
-        cols = np.arange(flat.size, dtype=np.int64) - np.repeat(starts, lens)
-        self.cells[np.repeat(idx, lens), cols] = flat
-        self.length[idx] = lens
-        self.t0[idx] = t
+        self.receive_rows(t, idx, padded, np.arange(n), np.zeros(n, dtype=np.int64), left)
+        if t0 is not None:
+            self.t0[idx] = t0
+
+    def receive_rows(
+        self,
+        t: int,
+        agents: np.ndarray,
+        source: np.ndarray,
+        rows: np.ndarray,
+        start: np.ndarray,
+        left: np.ndarray,
+        stay: np.ndarray | None = None,
+    ) -> None:
+        """Routes of AGVs ``agents[i]`` (distinct) sent at slot t, read from a matrix of
+        routes padded with their last cell: ``left[i] >= 1`` cells from column ``start[i]``
+        of row ``rows[i]``, or where ``stay[i] >= 0`` the cell ``stay[i]`` for ``left[i]``
+        slots. One gather and one scatter for the whole slot (a write per AGV and slot was
+        most of a greedy comm episode's bookkeeping)."""
+        if not agents.size:
+            return
+        m = np.minimum(left, self.width - self.hold)  # then ``hold`` copies of the last cell
+        cols = start[:, None] + np.minimum(self._wcols[None, :], m[:, None] - 1)
+        got = source[rows[:, None], np.minimum(cols, source.shape[1] - 1)]
+        if stay is not None:
+            got = np.where(stay[:, None] >= 0, stay[:, None], got)
+        self.cells[agents] = got
+        self.length[agents] = m + self.hold
+        self.t0[agents] = t
+        self.received[agents] = t
 
     def age(self, k: int, t: int) -> int:
         """Slots since AGV k's route was last received (-1 if never)."""
-        return -1 if self.received_at[k] < 0 else t - self.received_at[k]
+        got = int(self.received[k])
+        return -1 if got < 0 else t - got
 
     def loads(self, t: int) -> tuple[np.ndarray, np.ndarray]:
         """M_global over ``[t, t + horizon)`` in sparse form: the relative keys
-        ``(s - t) * n_cells + cell`` that some route occupies, and how many AGVs each.
-
-        Sparse because the map is ``horizon x cells`` but the fleet occupies at most
-        ``K x horizon`` of its entries: cost and memory follow the fleet, not the floor.
-        """
+        ``(s - t) * n_cells + cell`` that some route occupies (ascending), and how many AGVs
+        each (sparse because the map is ``horizon x cells`` but the fleet occupies at most
+        ``K x horizon`` of its entries)."""
         n = self.n_cells
         idx = (t - self.t0)[:, None] + self._cols[None, :]
         valid = (idx >= 0) & (idx < self.length[:, None])
-        safe = np.where(valid, idx, 0)
-        cells = np.take_along_axis(self.cells, safe, axis=1)
+        cells = self.cells[self._rows, np.where(valid, idx, 0)]
         keys = (self._cols[None, :] * n + cells)[valid]
+        if self._dense:
+            counts = np.bincount(keys, minlength=self.horizon * n)
+            uniq = np.flatnonzero(counts)
+            return uniq, counts[uniq]
         uniq, loads = np.unique(keys, return_counts=True)
         return uniq, loads.astype(np.int64)
 
@@ -194,8 +249,10 @@ class EdgeServer:
             t=t,
             n_cells=self.n_cells,
             horizon=self.horizon,
-            routes=tuple(self.routes),
-            received_at=tuple(self.received_at),
+            cells=self.cells.copy(),
+            t0=self.t0.copy(),
+            length=self.length.copy(),
+            received=self.received.copy(),
             keys=keys,
             loads=loads,
             pen=frozenset((keys[loads >= self.threshold] + base).tolist()),
