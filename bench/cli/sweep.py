@@ -5,13 +5,17 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
 
 from bench.cli.common import check_output, console, emit_json, err_console, fail
 from bench.experiments.store import DEFAULT_DB, DEFAULT_LEASE_S
+
+if TYPE_CHECKING:
+    from bench.experiments.plan import Sweep
+    from bench.experiments.runner import Summary
 
 DEFAULT_OUT = Path("results") / "report"
 
@@ -54,158 +58,171 @@ def _print_report(files: object) -> None:
         console.print(f"wrote {files.reproduction}")
 
 
+def sweep(
+    name: Annotated[str | None, typer.Argument(help="Sweep to run (see --list).")] = None,
+    quick: Annotated[bool, typer.Option("--quick", help="Small version: each <= ~2 min.")] = False,
+    workers: Annotated[
+        int,
+        typer.Option("--workers", help="Local worker processes (0 = all cores; 1 = this process)."),
+    ] = 0,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler", help="Dask scheduler tcp://HOST:PORT instead of the local pool."
+        ),
+    ] = None,
+    db: Annotated[Path, typer.Option("--db", help="SQLite results file.")] = DEFAULT_DB,
+    out: Annotated[
+        Path,
+        typer.Option(
+            "--out", help="Report directory (CSV, markdown, PNG), written after the sweep."
+        ),
+    ] = DEFAULT_OUT,
+    list_: Annotated[bool, typer.Option("--list", help="List the named sweeps and exit.")] = False,
+    mrta: Annotated[
+        str,
+        typer.Option(
+            "--mrta",
+            help="Task assignment in the figure sweeps' episodes: sa (SA/LNS at each "
+            "batch release, the paper's method; the default), greedy (deterministic, "
+            "cheaper) or any method with an online assigner (agvbench methods; "
+            "package.module:attr).",
+        ),
+    ] = "sa",
+    physics: Annotated[
+        str,
+        typer.Option(
+            "--physics",
+            help="Floor physics of the episodes: paper, or strict (one AGV per cell, no "
+            "swaps; conflicts counted as planner faults).",
+        ),
+    ] = "paper",
+    methods: Annotated[
+        str | None,
+        typer.Option(
+            "--methods",
+            help="Gap sweep: the compared methods, e.g. greedy,sa,mymod:Mine (default "
+            "greedy,sa); each gets a gap column.",
+        ),
+    ] = None,
+    lease: Annotated[
+        float,
+        typer.Option(
+            "--lease",
+            help="Seconds a claimed run stays reserved without renewal: sweeps sharing the "
+            "store take over the runs of a sweep that died this long after.",
+        ),
+    ] = DEFAULT_LEASE_S,
+    no_report: Annotated[bool, typer.Option("--no-report", help="Skip the report.")] = False,
+    as_json: Annotated[
+        bool,
+        typer.Option("--json", help="Last line printed: {planned, done, new, failed} as JSON."),
+    ] = False,
+) -> None:
+    """Run a named sweep; finished runs are skipped, so an interrupted sweep resumes."""
+    if list_:
+        _list_sweeps(as_json)
+        return
+    if name is None:
+        fail("NAME: give a sweep name (or --list)")
+        return
+    if workers < 0:
+        fail("--workers: must be >= 0")
+    if not 0 < lease < float("inf"):
+        fail(f"--lease: must be a positive finite number of seconds, got {lease}")
+    from bench.experiments.sweeps import get_sweep
+
+    chosen = None if methods is None else tuple(m.strip() for m in methods.split(",") if m)
+    spec = get_sweep(name, quick=quick, mrta=mrta, physics=physics, methods=chosen)
+    check_output(db, "--db", make_parents=db == DEFAULT_DB)
+    if not no_report:
+        check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
+    summary = _run_and_report(
+        spec, db, None if no_report else out, workers, scheduler, lease, as_json
+    )
+    if as_json:
+        emit_json(summary.to_json())
+    else:
+        console.print(
+            f"{name} ({spec.variant}): planned {summary.planned}, done "
+            f"{summary.done}, new {summary.new}, failed {summary.failed} "
+            f"in {summary.elapsed_s:.1f} s; results in {db}"
+        )
+
+
+def _run_and_report(
+    spec: Sweep,
+    db: Path,
+    out: Path | None,
+    workers: int,
+    scheduler: str | None,
+    lease: float,
+    quiet: bool,
+) -> Summary:
+    """Run the sweep into the store at ``db``, then (``out`` given) write the report there."""
+    from bench.experiments.runner import run_sweep
+    from bench.experiments.store import Store
+    from bench.report import write_report
+
+    with Store(db) as store:
+        summary = run_sweep(
+            spec,
+            store,
+            workers=workers or os.cpu_count() or 1,
+            scheduler=scheduler,
+            progress=True,
+            lease_s=lease,
+        )
+        if out is not None:
+            files = write_report(store, out)
+            _note_skipped(files.skipped)
+            if not quiet:
+                _print_report(files)
+    return summary
+
+
+def report(
+    db: Annotated[Path, typer.Option("--db", help="SQLite results file.")] = DEFAULT_DB,
+    out: Annotated[Path, typer.Option("--out", help="Output directory.")] = DEFAULT_OUT,
+    reproduction: Annotated[
+        Path | None,
+        typer.Option(
+            "--reproduction",
+            help="Also write the reproduction section into this file, between its reproduction "
+            "markers if it has them (docs/benchmarks.md does).",
+        ),
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the written paths as JSON.")
+    ] = False,
+) -> None:
+    """Write per-sweep CSV + markdown (mean and 95% CI over seeds), PNG figures and the
+    reproduction section from the results store."""
+    if not db.is_file():
+        fail(f"--db: {db}: no such results file")
+    check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
+    check_output(reproduction, "--reproduction", (".md",))
+    from bench.experiments.store import Store
+    from bench.report import write_report
+
+    with Store(db, readonly=True) as store:  # a report never writes to the store
+        files = write_report(store, out, reproduction=reproduction)
+    _note_skipped(files.skipped)
+    if as_json:
+        emit_json(
+            {
+                "csv": [str(p) for p in files.csv],
+                "markdown": [str(p) for p in files.markdown],
+                "png": [str(p) for p in files.png],
+                "reproduction": str(files.reproduction),
+                "skipped": files.skipped,
+            }
+        )
+    else:
+        _print_report(files)
+
+
 def register(app: typer.Typer) -> None:
     """Add ``sweep`` and ``report`` to the main app."""
-
-    @app.command()
-    def sweep(
-        name: Annotated[str | None, typer.Argument(help="Sweep to run (see --list).")] = None,
-        quick: Annotated[
-            bool, typer.Option("--quick", help="Small version: each <= ~2 min.")
-        ] = False,
-        workers: Annotated[
-            int,
-            typer.Option(
-                "--workers", help="Local worker processes (0 = all cores; 1 = this process)."
-            ),
-        ] = 0,
-        scheduler: Annotated[
-            str | None,
-            typer.Option(
-                "--scheduler", help="Dask scheduler tcp://HOST:PORT instead of the local pool."
-            ),
-        ] = None,
-        db: Annotated[Path, typer.Option("--db", help="SQLite results file.")] = DEFAULT_DB,
-        out: Annotated[
-            Path,
-            typer.Option(
-                "--out", help="Report directory (CSV, markdown, PNG), written after the sweep."
-            ),
-        ] = DEFAULT_OUT,
-        list_: Annotated[
-            bool, typer.Option("--list", help="List the named sweeps and exit.")
-        ] = False,
-        mrta: Annotated[
-            str,
-            typer.Option(
-                "--mrta",
-                help="Task assignment in the figure sweeps' episodes: sa (SA/LNS at each "
-                "batch release, the paper's method; the default), greedy (deterministic, "
-                "cheaper) or any method with an online assigner (agvbench methods; "
-                "package.module:attr).",
-            ),
-        ] = "sa",
-        physics: Annotated[
-            str,
-            typer.Option(
-                "--physics",
-                help="Floor physics of the episodes: paper, or strict (one AGV per cell, no "
-                "swaps; conflicts counted as planner faults).",
-            ),
-        ] = "paper",
-        methods: Annotated[
-            str | None,
-            typer.Option(
-                "--methods",
-                help="Gap sweep: the compared methods, e.g. greedy,sa,mymod:Mine (default "
-                "greedy,sa); each gets a gap column.",
-            ),
-        ] = None,
-        lease: Annotated[
-            float,
-            typer.Option(
-                "--lease",
-                help="Seconds a claimed run stays reserved without renewal: sweeps sharing the "
-                "store take over the runs of a sweep that died this long after.",
-            ),
-        ] = DEFAULT_LEASE_S,
-        no_report: Annotated[bool, typer.Option("--no-report", help="Skip the report.")] = False,
-        as_json: Annotated[
-            bool,
-            typer.Option("--json", help="Last line printed: {planned, done, new, failed} as JSON."),
-        ] = False,
-    ) -> None:
-        """Run a named sweep; finished runs are skipped, so an interrupted sweep resumes."""
-        if list_:
-            _list_sweeps(as_json)
-            return
-        if name is None:
-            fail("NAME: give a sweep name (or --list)")
-            return
-        if workers < 0:
-            fail("--workers: must be >= 0")
-        if not 0 < lease < float("inf"):
-            fail(f"--lease: must be a positive finite number of seconds, got {lease}")
-        from bench.experiments.runner import run_sweep
-        from bench.experiments.store import Store
-        from bench.experiments.sweeps import get_sweep
-        from bench.report import write_report
-
-        chosen = None if methods is None else tuple(m.strip() for m in methods.split(",") if m)
-        spec = get_sweep(name, quick=quick, mrta=mrta, physics=physics, methods=chosen)
-        check_output(db, "--db", make_parents=db == DEFAULT_DB)
-        if not no_report:
-            check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
-        with Store(db) as store:
-            summary = run_sweep(
-                spec,
-                store,
-                workers=workers or os.cpu_count() or 1,
-                scheduler=scheduler,
-                progress=True,
-                lease_s=lease,
-            )
-            if not no_report:
-                files = write_report(store, out)
-                _note_skipped(files.skipped)
-                if not as_json:
-                    _print_report(files)
-        if as_json:
-            emit_json(summary.to_json())
-        else:
-            console.print(
-                f"{name} ({spec.variant}): planned {summary.planned}, done "
-                f"{summary.done}, new {summary.new}, failed {summary.failed} "
-                f"in {summary.elapsed_s:.1f} s; results in {db}"
-            )
-
-    @app.command()
-    def report(
-        db: Annotated[Path, typer.Option("--db", help="SQLite results file.")] = DEFAULT_DB,
-        out: Annotated[Path, typer.Option("--out", help="Output directory.")] = DEFAULT_OUT,
-        reproduction: Annotated[
-            Path | None,
-            typer.Option(
-                "--reproduction",
-                help="Also write the reproduction section into this file, between its reproduction "
-                "markers if it has them (docs/benchmarks.md does).",
-            ),
-        ] = None,
-        as_json: Annotated[
-            bool, typer.Option("--json", help="Print the written paths as JSON.")
-        ] = False,
-    ) -> None:
-        """Write per-sweep CSV + markdown (mean and 95% CI over seeds), PNG figures and the
-        reproduction section from the results store."""
-        if not db.is_file():
-            fail(f"--db: {db}: no such results file")
-        check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
-        check_output(reproduction, "--reproduction", (".md",))
-        from bench.experiments.store import Store
-        from bench.report import write_report
-
-        with Store(db, readonly=True) as store:  # a report never writes to the store
-            files = write_report(store, out, reproduction=reproduction)
-        _note_skipped(files.skipped)
-        if as_json:
-            emit_json(
-                {
-                    "csv": [str(p) for p in files.csv],
-                    "markdown": [str(p) for p in files.markdown],
-                    "png": [str(p) for p in files.png],
-                    "reproduction": str(files.reproduction),
-                    "skipped": files.skipped,
-                }
-            )
-        else:
-            _print_report(files)
+    app.command("sweep")(sweep)
+    app.command("report")(report)
