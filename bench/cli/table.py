@@ -1,5 +1,6 @@
-"""``agvbench table exact | sa | schemes | sim-gap``: stand-alone markdown tables (the
-documents in docs/results/ quote them), computed directly rather than through the store."""
+"""``agvbench table exact | sa | schemes | sa-floor | sim-gap | reference-gaps``: stand-alone
+markdown tables (the documents in docs/results/ quote them), computed directly rather than
+through the store."""
 
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ from instances.errors import InputError
 
 table_app = typer.Typer(
     name="table",
-    help="Markdown tables: exact models, SA/LNS quality, schemes side by side.",
+    help="Markdown tables: exact models, SA/LNS quality, schemes side by side, gaps to the "
+    "reference files.",
     no_args_is_help=True,
 )
 
@@ -162,6 +164,35 @@ def sim_gap(
     from bench.report.schemes import gap_rows, rows_markdown
 
     _write(rows_markdown(gap_rows(_ints(seeds, "--seeds", lo=0))), output)
+
+
+@table_app.command("reference-gaps")
+@one_line_errors
+def reference_gaps(
+    sets: Annotated[
+        str, typer.Option(help="Shipped sets with a references.json, comma-separated.")
+    ] = "small,medium,paper",
+    methods: Annotated[
+        str, typer.Option(help="Compared methods: registry names or package.module:attr.")
+    ] = "greedy,sa",
+    seed: Annotated[int, typer.Option(min=0, help="Seed of every method run.")] = 0,
+    output: OutputOpt = None,
+) -> None:
+    """Each method's gaps to every set's references, per (K, tasks): the gap sweep's reference
+    tables for one seed, computed directly (agvbench sweep gap puts them in the report)."""
+    check_output(output, "--output")
+    from bench.experiments.gap_sweep import reference_cases
+    from bench.registry import method
+    from bench.report.gaps import reference_gap_tables
+
+    names = [x.strip() for x in sets.split(",") if x.strip()]
+    for name in names:
+        if not reference_cases(name, quick=True):
+            raise InputError(f"{name}: no shipped set with a references.json", field="--sets")
+    chosen = [m.strip() for m in methods.split(",") if m.strip()]
+    for m in chosen:
+        method(m, "--methods")
+    _write(reference_gap_tables(names, chosen, seed), output)
 
 
 def register(app: typer.Typer) -> None:

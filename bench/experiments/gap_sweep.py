@@ -1,11 +1,16 @@
-"""The gap sweep: exact optima on the small set, and each compared method's gap to them.
+"""The gap sweep: exact optima on the small set and each compared method's gap to them, and
+each method's gaps to the reference file of every shipped set.
 
-The compared methods are registry names (built-ins or plugins); each gets the metrics
-``<name>_makespan``, ``<name>_gap``, ``<name>_valid`` and ``<name>_time_s``.
+The compared methods are registry names (built-ins or plugins). On the small set each gets
+``<name>_makespan``, ``<name>_gap`` (to the CP-SAT optimum), ``<name>_valid`` and
+``<name>_time_s``; on each set with a ``references.json`` (stage ``reference``, point label
+``set``) ``<name>_gap_best`` and ``<name>_gap_bound``, against the entry's ``best_makespan``
+and ``lower_bound`` (docs/benchmarks.md defines both).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +21,23 @@ from instances.build_sets import instance_files
 GAP_METHODS = ("greedy", "sa")
 # SA/LNS inside the gap sweep's episodes: its own stop ends it (the wall-clock limit never binds)
 GAP_MRTA: dict[str, Any] = {"mrta": "sa", "mrta_time_limit": 30.0}
+REFERENCE_SETS = ("small", "medium", "paper")
+SIM_METRICS = (
+    "sim_uncontrolled_makespan",
+    "sim_local_makespan",
+    "sim_comm_makespan",
+    "sim_comm_exact_makespan",
+)
+REFERENCE_METRICS = ("best_makespan", "lower_bound", "ref_optimal", "ref_gap")
+
+
+def _spec(path: Path) -> dict[str, Any]:
+    return {"file": str(path.relative_to(ROOT)), "sha256": file_sha256(path)}
+
+
+def _quick_pick(files: list[Path], quick: bool) -> list[Path]:
+    """Four files spread over the set in a quick sweep, else all of them."""
+    return files[:: max(1, len(files) // 4)][:4] if quick else files
 
 
 def small_set(quick: bool) -> list[dict[str, Any]]:
@@ -23,8 +45,7 @@ def small_set(quick: bool) -> list[dict[str, Any]]:
     folder = ROOT / "instances" / "sets" / "small"
     files = instance_files(folder) if folder.is_dir() else []
     if files:
-        chosen = files[:: max(1, len(files) // 4)][:4] if quick else files
-        return [{"file": str(p.relative_to(ROOT)), "sha256": file_sha256(p)} for p in chosen]
+        return [_spec(p) for p in _quick_pick(files, quick)]
     ks, seeds = ((2, 3), (0,)) if quick else ((2, 3, 4), (0, 1, 2))
     return [{"preset": "small", "agents": k, "seed": s, "lines": 3} for k in ks for s in seeds]
 
@@ -33,6 +54,66 @@ def _case_label(spec: dict[str, Any]) -> str:
     if "file" in spec:
         return Path(spec["file"]).stem
     return f"small-k{spec['agents']}-s{spec['seed']}"
+
+
+def reference_cases(set_name: str, quick: bool) -> dict[str, dict[str, Any]]:
+    """``{instance: {"instance": spec, "reference": entry}}`` for the referenced instances of a
+    shipped set ({} when it has no reference file). The entry's best makespan, bound and status
+    are part of the run's config: an improved reference file makes new runs."""
+    from bench.references import load_references
+
+    folder = ROOT / "instances" / "sets" / set_name
+    refs = load_references(folder) if folder.is_dir() else {}
+    files = [p for p in instance_files(folder) if p.stem in refs] if refs else []
+    keep = ("best_makespan", "lower_bound", "status")
+    return {
+        p.stem: {"instance": _spec(p), "reference": {k: refs[p.stem][k] for k in keep}}
+        for p in _quick_pick(files, quick)
+    }
+
+
+def _reference_blocks(quick: bool, methods: dict[str, dict[str, Any]]) -> list[Block]:
+    blocks = []
+    for name in REFERENCE_SETS:
+        cases = reference_cases(name, quick)
+        if cases:
+            blocks.append(
+                Block(
+                    "gap",
+                    {"stage": "reference", "methods": methods},
+                    (Axis("instance", tuple(cases), variants=cases),),
+                    seeds=(0,) if quick else SEEDS[:3],
+                    point={"stage": "reference", "set": name},
+                )
+            )
+    return blocks
+
+
+def _metrics(methods: tuple[str, ...]) -> tuple[str, ...]:
+    return (
+        "n_agents",
+        "n_tasks",
+        "cpsat_makespan",
+        "cpsat_bound",
+        "cpsat_time_s",
+        "milp_makespan",
+        "milp_bound",
+        "milp_time_s",
+        *(f"{m}_{x}" for m in methods for x in ("makespan", "gap", "time_s")),
+        *SIM_METRICS,
+        "cpsat_valid",
+        "milp_valid",
+        *(f"{m}_valid" for m in methods),
+        *REFERENCE_METRICS,
+        *(f"{m}_{x}" for m in methods for x in ("gap_best", "gap_bound")),
+    )
+
+
+def compared_methods(methods: Sequence[str], quick: bool) -> dict[str, dict[str, Any]]:
+    """Each compared method's parameters: SA/LNS without a wall-clock stop (its own stop ends
+    it, so a run does not depend on the machine's load), 500 iterations in a quick sweep."""
+    sa = {"time_limit": None, "iterations": 500 if quick else None}
+    return {m: (sa if m == "sa" else {}) for m in methods}
 
 
 def gap(quick: bool, mrta: str = "sa", methods: tuple[str, ...] = GAP_METHODS) -> Sweep:
@@ -45,27 +126,22 @@ def gap(quick: bool, mrta: str = "sa", methods: tuple[str, ...] = GAP_METHODS) -
     )
     exact = {"threads": 1, "time_limit": 10.0 if quick else 30.0}
     milp = {"threads": 1, "time_limit": 20.0 if quick else 60.0}
-    sa = {"time_limit": None, "iterations": 500 if quick else None}  # no wall-clock stop
+    compared = compared_methods(methods, quick)
     heuristic = {
         "stage": "heuristic",
         "cpsat": exact,
-        "methods": {m: (sa if m == "sa" else {}) for m in methods},
+        "methods": compared,
         "replay_exact": True,
         "schemes": ["uncontrolled", "local", "comm"],
         "sim": dict(GAP_MRTA),
     }
+    exact_stage = {"stage": "exact", "cpsat": exact, "milp": milp}
     return Sweep(
         name="gap",
-        title="Gap to optimal on the small set",
+        title="Gap to optimal on the small set, and to the references of every set",
         figure="gap",
         blocks=(
-            Block(
-                "gap",
-                {"stage": "exact", "cpsat": exact, "milp": milp},
-                (case_axis,),
-                seeds=(0,),
-                point={"stage": "exact"},
-            ),
+            Block("gap", exact_stage, (case_axis,), seeds=(0,), point={"stage": "exact"}),
             Block(
                 "gap",
                 heuristic,
@@ -73,24 +149,8 @@ def gap(quick: bool, mrta: str = "sa", methods: tuple[str, ...] = GAP_METHODS) -
                 seeds=(0,) if quick else SEEDS[:3],
                 point={"stage": "heuristic"},
             ),
+            *_reference_blocks(quick, compared),
         ),
-        metrics=(
-            "n_agents",
-            "n_tasks",
-            "cpsat_makespan",
-            "cpsat_bound",
-            "cpsat_time_s",
-            "milp_makespan",
-            "milp_bound",
-            "milp_time_s",
-            *(f"{m}_{x}" for m in methods for x in ("makespan", "gap", "time_s")),
-            "sim_uncontrolled_makespan",
-            "sim_local_makespan",
-            "sim_comm_makespan",
-            "sim_comm_exact_makespan",
-            "cpsat_valid",
-            "milp_valid",
-            *(f"{m}_valid" for m in methods),
-        ),
+        metrics=_metrics(methods),
         methods=methods,
     )

@@ -81,8 +81,8 @@ def _scalars(d: dict[str, Any], prefix: str = "") -> Metrics:
 
 def excess(value: float | None, ref: float | None) -> float | None:
     """Relative excess over a reference, ``(value - ref) / ref``: the gap tables' "gap to the
-    optimum" (W - W*) / W* (not :attr:`Result.gap`, a solver's (W - LB) / W). None when
-    either is missing or ref is 0."""
+    optimum" (W - W*) / W*, "gap to best" and "gap to bound" (docs/benchmarks.md; not
+    :attr:`Result.gap`, a solver's (W - LB) / W). None when either is missing or ref is 0."""
     if value is None or ref is None or ref == 0:
         return None
     return (float(value) - float(ref)) / float(ref)
@@ -159,57 +159,83 @@ def _exact(inst: Instance, method: str, opts: dict[str, Any]) -> tuple[Metrics, 
 
 
 def gap_run(config: dict[str, Any], seed: int) -> Metrics:
-    """One instance of the gap table.
+    """One instance of the gap tables, by ``config["stage"]``:
 
-    ``stage="exact"`` (seed-independent): CP-SAT and MILP status, makespan, bound, solve time.
-    ``stage="heuristic"`` (per seed): the estimated makespan of each method of
-    ``config["methods"]`` (name -> parameters; built-ins or plugins) and its gap to the
-    CP-SAT optimum, ``gap = (W - W*) / W*``; then simulated makespans of SA + A* under each
-    scheme of ``config["schemes"]``, and of the CP-SAT plan replayed under ``comm`` (ideal):
-    ``sim_<scheme>_makespan`` and ``sim_comm_exact_makespan``, each with its gap to W*.
+    - ``exact`` (seed-independent): CP-SAT and MILP status, makespan, bound, solve time;
+    - ``heuristic`` (per seed): each method of ``config["methods"]`` (name -> parameters;
+      built-ins or plugins) and its gap to the CP-SAT optimum, :func:`excess`; then the
+      simulated makespans (:func:`_simulated`);
+    - ``reference`` (per seed): each method against the set's reference entry
+      ``config["reference"]``: ``<name>_gap_best`` = excess over ``best_makespan`` and
+      ``<name>_gap_bound`` = excess over ``lower_bound``; with the entry's numbers and its
+      own gap ``ref_gap`` = (best - bound) / best.
     """
     inst = load_case(config["instance"], seed)
     out: Metrics = {"n_agents": inst.n_agents, "n_tasks": inst.n_tasks}
-    if config["stage"] == "exact":
-        for method in ("cpsat", "milp"):
-            if method in config:
-                out.update(_exact(inst, method, config[method])[0])
-        if "cpsat_makespan" in out and "milp_makespan" in out:
-            out["exact_agree"] = out["cpsat_makespan"] == out["milp_makespan"]
+    stage = config["stage"]
+    if stage == "exact":
+        return {**out, **_exact_stage(inst, config)}
+    if stage == "reference":
+        ref = config["reference"]
+        best, bound = ref["best_makespan"], ref["lower_bound"]
+        out.update(
+            best_makespan=best,
+            lower_bound=bound,
+            ref_optimal=ref["status"] == "optimal",
+            ref_gap=(best - bound) / best if best else None,
+        )
+        refs = {"gap_best": best, "gap_bound": bound}
+        for name, values in config["methods"].items():
+            out.update(_method_metrics(inst, name, values, seed, refs))
         return out
-    _, ref = _exact(inst, "cpsat", config["cpsat"])
-    opt = ref.makespan if ref.status == "optimal" else None
-    out.update({"opt_makespan": opt, "opt_bound": ref.bound, "opt_status": ref.status})
+    _, exact = _exact(inst, "cpsat", config["cpsat"])
+    opt = exact.makespan if exact.status == "optimal" else None
+    out.update({"opt_makespan": opt, "opt_bound": exact.bound, "opt_status": exact.status})
     for name, values in config["methods"].items():
-        out.update(_method_metrics(inst, name, values, seed, opt))
-    for scheme in config.get("schemes", ()):
-        ep = _episode(inst, {**config["sim"], "scheme": scheme}, seed)
-        out[f"sim_{scheme}_makespan"] = ep["makespan"]
-        out[f"sim_{scheme}_gap"] = excess(ep["makespan"], opt)
-        out[f"sim_{scheme}_failed"] = ep.get("failed")
-    if config.get("replay_exact") and ref.plan is not None:
-        ep = _episode(inst, {**config["sim"], "scheme": "comm"}, seed, plan=ref.plan)
-        out["sim_comm_exact_makespan"] = ep["makespan"]
-        out["sim_comm_exact_gap"] = excess(ep["makespan"], opt)
-        out["sim_comm_exact_failed"] = ep.get("failed")
+        out.update(_method_metrics(inst, name, values, seed, {"gap": opt}))
+    return {**out, **_simulated(inst, config, seed, exact, opt)}
+
+
+def _exact_stage(inst: Instance, config: dict[str, Any]) -> Metrics:
+    out: Metrics = {}
+    for method in ("cpsat", "milp"):
+        if method in config:
+            out.update(_exact(inst, method, config[method])[0])
+    if "cpsat_makespan" in out and "milp_makespan" in out:
+        out["exact_agree"] = out["cpsat_makespan"] == out["milp_makespan"]
+    return out
+
+
+def _simulated(
+    inst: Instance, config: dict[str, Any], seed: int, exact: Any, opt: int | None
+) -> Metrics:
+    """Simulated makespans of SA + A* under each scheme of ``config["schemes"]``, and of the
+    CP-SAT plan replayed under ``comm`` (ideal): ``sim_<scheme>_makespan`` and
+    ``sim_comm_exact_makespan``, each with its gap to W*."""
+    out: Metrics = {}
+    runs = [(s, s, None) for s in config.get("schemes", ())]
+    if config.get("replay_exact") and exact.plan is not None:
+        runs.append(("comm_exact", "comm", exact.plan))
+    for label, scheme, plan in runs:
+        ep = _episode(inst, {**config["sim"], "scheme": scheme}, seed, plan=plan)
+        out[f"sim_{label}_makespan"] = ep["makespan"]
+        out[f"sim_{label}_gap"] = excess(ep["makespan"], opt)
+        out[f"sim_{label}_failed"] = ep.get("failed")
     return out
 
 
 def _method_metrics(
-    inst: Instance, name: str, values: dict[str, Any], seed: int, opt: int | None
+    inst: Instance, name: str, values: dict[str, Any], seed: int, refs: dict[str, int | None]
 ) -> Metrics:
     """A registered method (or plugin) solved offline: ``<name>_makespan``, its excess over
-    the optimum ``<name>_gap``, ``<name>_valid``, ``<name>_time_s`` (and iterations if the
-    method counts them)."""
+    each reference (``<name>_<suffix>`` for each ``suffix: reference`` of ``refs``),
+    ``<name>_valid``, ``<name>_time_s`` (and iterations if the method counts them)."""
     from bench.registry import method
 
     res = method(name, "methods").run(inst, values, np.random.default_rng(seed))
-    out: Metrics = {
-        f"{name}_makespan": res.makespan,
-        f"{name}_gap": excess(res.makespan, opt),
-        f"{name}_time_s": res.runtime_s,
-        f"{name}_valid": _valid(inst, res),
-    }
+    out: Metrics = {f"{name}_makespan": res.makespan}
+    out.update({f"{name}_{suffix}": excess(res.makespan, ref) for suffix, ref in refs.items()})
+    out.update({f"{name}_time_s": res.runtime_s, f"{name}_valid": _valid(inst, res)})
     if "iterations" in res.stats:
         out[f"{name}_iterations"] = res.stats["iterations"]
     return out

@@ -82,7 +82,11 @@ def load(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
 
 
 SWEEPS: dict[str, tuple[str, Callable[[bool, str], Sweep]]] = {
-    "gap": ("CP-SAT/MILP optimum, greedy/SA gaps and simulated makespans on the small set", gap),
+    "gap": (
+        "CP-SAT/MILP optimum, greedy/SA gaps and simulated makespans on the small set; "
+        "greedy/SA gaps to the references of the small, medium and paper sets",
+        gap,
+    ),
     "fig4": ("closed-form and Monte Carlo channel curves (Fig. 4 a-c)", fig4),
     "fig5": ("makespan vs K for 7 schemes (Fig. 5; sigma with S = 1 and S = 2)", fig5),
     "fig6": ("makespan vs interval D, K=60, C=S=1, with tdma and silent bands (Fig. 6)", fig6),

@@ -12,10 +12,10 @@ import pandas as pd
 
 from bench.report.aggregate import SweepData, mean_at, select, values
 from bench.report.channel import crossover_k
+from bench.report.gaps import gap_markdown
 from bench.report.paper import PAPER
 from bench.report.tables import (
     cell,
-    gap_markdown,
     main_rows,
     md_table,
     pivot_markdown,

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import pandas as pd
 from rich.table import Table
 
+from bench.experiments.gap_sweep import GAP_METHODS
+from bench.report.gaps import EXACT_COLS, heuristic_columns, small_rows
 from bench.report.tables import fmt
 
 
@@ -30,26 +33,15 @@ def _table(title: str, table: pd.DataFrame, cols: list[tuple[str, str, bool]]) -
     return t
 
 
-def gap_tables(table: pd.DataFrame) -> list[Table]:
-    """Per instance: the optimum and solve times; then heuristic gaps and simulated makespans."""
-    exact = [
-        ("tasks", "n_tasks", False),
-        ("W* CP-SAT", "cpsat_makespan", False),
-        ("CP-SAT s", "cpsat_time_s", False),
-        ("W* MILP", "milp_makespan", False),
-        ("MILP s", "milp_time_s", False),
-    ]
-    heur = [
-        ("greedy", "greedy_gap", True),
-        ("SA/LNS", "sa_gap", True),
-        ("uncontrolled", "sim_uncontrolled_makespan", False),
-        ("local", "sim_local_makespan", False),
-        ("comm", "sim_comm_makespan", False),
-        ("comm, exact plan", "sim_comm_exact_makespan", False),
-    ]
+def gap_tables(table: pd.DataFrame, methods: Sequence[str] = GAP_METHODS) -> list[Table]:
+    """Per small-set instance: the optimum and solve times; then each method's gap (columns
+    from the registry, as in the markdown report) and the simulated makespans (SA + A*)."""
+    exact = [(head, m, False) for head, m, _ in EXACT_COLS if m != "n_agents"]
+    heur = [(head, m, kind == "p") for head, m, kind in heuristic_columns(methods)]
+    rows = small_rows(table)
     return [
-        _table("Gap (quick), exact models: optimum W* (slots) and solve time", table, exact),
-        _table("Gap (quick): estimated gap to W*, then simulated makespans (SA + A*)", table, heur),
+        _table("Gap (quick), exact models: optimum W* (slots) and solve time", rows, exact),
+        _table("Gap (quick): estimated gap to W*, then simulated makespans (SA + A*)", rows, heur),
     ]
 
 

@@ -9,7 +9,8 @@ import numpy as np
 import pandas as pd
 
 from bench.report.aggregate import SweepData, select, values
-from bench.report.tables import SIM_COLS, cell, main_rows, method_title
+from bench.report.gaps import SIM_COLS, method_title, small_rows
+from bench.report.tables import cell, main_rows
 
 
 def _line(ax: Any, t: pd.DataFrame, x: str, metric: str, label: str, **kw: Any) -> None:
@@ -148,7 +149,7 @@ def _heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
 
 
 def _gap_fig(data: SweepData, plt: Any) -> Any:
-    t = data.table
+    t = small_rows(data.table)
     cols = [(f"{m}_makespan", method_title(m)) for m in data.sweep.methods]
     cols += [(metric, head) for head, metric in SIM_COLS]
     cols = [(c, lab) for c, lab in cols if f"{c}_n" in t and t[f"{c}_n"].sum() > 0]

@@ -1,5 +1,6 @@
-"""Markdown tables of the report: the per-sweep table, the figure-shaped pivots and the gap
-table. Cells are ``mean ± 95% CI`` (see :mod:`bench.report.aggregate`)."""
+"""Markdown tables of the report: the per-sweep table and the figure-shaped pivots (the gap
+tables are in :mod:`bench.report.gaps`). Cells are ``mean ± 95% CI`` (see
+:mod:`bench.report.aggregate`); every table goes through :func:`md_table`."""
 
 from __future__ import annotations
 
@@ -56,6 +57,8 @@ def markdown(data: SweepData) -> str:
         "",
         md_table(head, rows),
     ]
+    from bench.report.gaps import gap_markdown  # gaps builds on this module's helpers
+
     pivot = pivot_markdown(data) or gap_markdown(data)
     return "\n".join(lines) + "\n" + (f"\n{pivot}" if pivot else "")
 
@@ -134,81 +137,3 @@ def _fmt_first(sel: pd.DataFrame, metric: str) -> str:
     """``fmt`` of the first selected row's ``metric``."""
     r = sel.iloc[0]
     return fmt(r[f"{metric}_mean"], r[f"{metric}_ci95"], int(r[f"{metric}_n"]))
-
-
-_EXACT_COLS = (  # header, metric, kind (n: number, p: percent)
-    ("K", "n_agents", "n"),
-    ("tasks", "n_tasks", "n"),
-    ("W* CP-SAT", "cpsat_makespan", "n"),
-    ("CP-SAT s", "cpsat_time_s", "n"),
-    ("W* MILP", "milp_makespan", "n"),
-    ("MILP s", "milp_time_s", "n"),
-)
-SIM_COLS = (
-    ("sim uncontrolled", "sim_uncontrolled_makespan"),
-    ("sim local", "sim_local_makespan"),
-    ("sim comm", "sim_comm_makespan"),
-    ("sim comm, exact plan", "sim_comm_exact_makespan"),
-)
-
-
-def method_title(name: str) -> str:
-    """A method's column title from the registry (its name if it cannot be loaded here)."""
-    from bench.registry import method
-    from instances.errors import InputError
-
-    try:
-        return method(name, "methods").title
-    except InputError:
-        return name
-
-
-def gap_columns(methods: Sequence[str]) -> list[tuple[str, str, str]]:
-    """The gap table's columns: the optimum, one gap per compared method, the simulations."""
-    gaps = [(f"{method_title(m)} gap", f"{m}_gap", "p") for m in methods]
-    return [*_EXACT_COLS, *gaps, *((h, m, "n") for h, m in SIM_COLS)]
-
-
-def gap_markdown(data: SweepData) -> str:
-    """The gap table: optimum and solve times, estimated gaps (W - W*) / W* in %, then the
-    simulated makespans; means ± 95% CI over the heuristic seeds. Summary line at the end."""
-    t = data.table
-    if data.sweep.figure != "gap" or not len(t):
-        return ""
-    cols = gap_columns(data.sweep.methods)
-    rows = []
-    for _, r in t.iterrows():
-        cells = [str(r["instance"]).removeprefix("small-")]
-        for _, m, kind in cols:
-            mean, ci, n = r.get(f"{m}_mean"), r.get(f"{m}_ci95", 0.0), int(r.get(f"{m}_n", 0))
-            if kind == "p" and n:
-                cells.append(f"{100 * mean:.1f}%" + (f" ± {100 * ci:.1f}" if ci >= 5e-4 else ""))
-            else:
-                cells.append(fmt(mean, ci, n))
-        rows.append(cells)
-    lines = [md_table(["instance", *(h for h, _, _ in cols)], rows)]
-    summary = []
-    valid = ["cpsat_valid", "milp_valid", *(f"{m}_valid" for m in data.sweep.methods)]
-    checked = [(m, t[f"{m}_mean"], t[f"{m}_n"]) for m in valid if f"{m}_mean" in t]
-    n_plans = sum(int((mean * n).sum()) for _, mean, n in checked if n.sum() > 0)
-    n_all = sum(int(n.sum()) for _, _, n in checked)
-    if n_all:
-        summary.append(
-            f"{n_plans} of {n_all} plans (CP-SAT, MILP, "
-            f"{', '.join(map(method_title, data.sweep.methods))}) pass the independent validator"
-        )
-    for label, m in ((method_title(x), f"{x}_gap") for x in data.sweep.methods):
-        if f"{m}_mean" in t and t[f"{m}_n"].sum() > 0:
-            v = t[f"{m}_mean"].dropna()
-            summary.append(f"{label} gap median {100 * v.median():.1f}%, max {100 * v.max():.1f}%")
-    opt = t.get("cpsat_makespan_mean")
-    for label, m in (
-        ("uncontrolled", "sim_uncontrolled_makespan"),
-        ("local", "sim_local_makespan"),
-        ("comm", "sim_comm_makespan"),
-        ("comm with the exact plan", "sim_comm_exact_makespan"),
-    ):
-        if opt is not None and f"{m}_mean" in t and t[f"{m}_n"].sum() > 0:
-            ratio = (t[f"{m}_mean"] / opt).dropna()
-            summary.append(f"simulated {label} / W* mean {ratio.mean():.2f}")
-    return "\n".join(lines) + "\n\n" + "; ".join(summary) + ".\n"

@@ -17,6 +17,7 @@ from bench.report import write_report
 from bench.report.aggregate import ci95, sweep_data
 from bench.report.claims import claim_fig5
 from bench.report.claims_channel import claim_fig8
+from tests.bench.conftest import Runner
 
 
 def test_ci95_is_student_t_half_width() -> None:
@@ -131,7 +132,7 @@ def test_failed_runs_are_excluded_from_means(tmp_path: Path) -> None:
 
 
 def test_gap_table_shows_optimum_and_gaps(tmp_path: Path) -> None:
-    from bench.report.tables import gap_markdown
+    from bench.report.gaps import gap_markdown
 
     sweep = get_sweep("gap", quick=True)
     specs = expand(sweep)
@@ -140,16 +141,61 @@ def test_gap_table_shows_optimum_and_gaps(tmp_path: Path) -> None:
         for s in specs:
             if s.config["stage"] == "exact":
                 m = {"cpsat_makespan": 40, "milp_makespan": 40, "cpsat_time_s": 0.5}
-            else:
+            elif s.config["stage"] == "heuristic":
                 m = {"greedy_gap": 0.1, "sa_gap": 0.0, "sim_comm_makespan": 60}
+            else:
+                continue  # the reference stage: its own test
+            st.record(s.kind, s.config, s.seed, Outcome(s.key, "done", m, None, "h", 0, 1), "t")
+        data = sweep_data(st, "gap")
+    assert data is not None
+    md = gap_markdown(data).split("####")[0]  # the small-set table, not the reference ones
+    rows = [r for r in md_rows(md) if r[0] != "instance"]
+    small = {s.point["instance"] for s in specs if s.config["stage"] != "reference"}
+    assert len(rows) == len(small) == 4
+    assert all("40" in r and "10.0%" in r and "0.0%" in r for r in rows)
+    assert "greedy gap median 10.0%" in md and "simulated comm / W* mean 1.50" in md
+    from bench.report.console import gap_tables  # the demo's: the same rows and titles
+
+    exact, heur = gap_tables(data.table)
+    assert exact.row_count == heur.row_count == 4
+    assert [c.header for c in heur.columns][1:3] == ["greedy gap", "SA/LNS gap"]
+
+
+def test_gap_report_has_each_sets_reference_gaps_with_registry_columns(tmp_path: Path) -> None:
+    """Every shipped set with references gets a by-fleet table in the gap report (so in the
+    reproduction section): mean gap to best and to bound per method, titled by the registry."""
+    from bench.report.claims import reproduction_markdown
+    from bench.report.gaps import gap_markdown
+
+    sweep = get_sweep("gap", quick=True)
+    specs = [s for s in expand(sweep) if s.config["stage"] == "reference"]
+    assert {s.point["set"] for s in specs} == {"small", "medium", "paper"}
+    with Store(tmp_path / "r.sqlite") as st:
+        st.register(sweep.name, sweep.variant, [(s.key, s.point) for s in specs])
+        seen: dict[str, int] = {}
+        for s in specs:
+            i = seen[s.point["set"]] = seen.get(s.point["set"], -1) + 1  # index within its set
+            m = {"n_agents": 2, "n_tasks": 10, "ref_optimal": i % 2 == 0, "ref_gap": 0.05}
+            m |= {"greedy_gap_best": 0.2, "greedy_gap_bound": 0.3 + 0.1 * (i % 2)}
+            m |= {"sa_gap_best": 0.0, "sa_gap_bound": 0.1}
             st.record(s.kind, s.config, s.seed, Outcome(s.key, "done", m, None, "h", 0, 1), "t")
         data = sweep_data(st, "gap")
     assert data is not None
     md = gap_markdown(data)
-    rows = [r for r in md_rows(md) if r[0] != "instance"]
-    assert len(rows) == len({s.point["instance"] for s in specs}) == 4
-    assert all("40" in r and "10.0%" in r and "0.0%" in r for r in rows)
-    assert "greedy gap median 10.0%" in md and "simulated comm / W* mean 1.50" in md
+    assert md in reproduction_markdown({"gap": data})
+    for name in ("small", "medium", "paper"):
+        table = md.split(f"references of the {name} set")[1].split("####")[0]
+        head, *body = md_rows(table)
+        assert head[5:] == [
+            "greedy vs best",
+            "greedy vs bound",
+            "SA/LNS vs best",
+            "SA/LNS vs bound",
+        ]
+        n = sum(s.point["set"] == name for s in specs)
+        bound_gap = f"{100 * (0.3 + 0.1 * (n // 2) / n):.1f}%"
+        optimal = str((n + 1) // 2)
+        assert body == [["2", "10", str(n), optimal, "5.0%", "20.0%", bound_gap, "0.0%", "10.0%"]]
 
 
 def test_turning_point_claim(tmp_path: Path) -> None:
@@ -236,3 +282,18 @@ def test_figures_keep_modes_and_variants_apart(tmp_path: Path) -> None:
         xs = list(ln.get_xdata())
         assert len(xs) == len(set(xs))
     plt.close("all")
+
+
+def test_table_reference_gaps_command(cli: Runner) -> None:
+    """``agvbench table reference-gaps``: the by-fleet table of a set computed directly; the
+    small set's references are all optimal, so the gap to best is the gap to the bound."""
+    r = cli("table", "reference-gaps", "--sets", "small", "--methods", "greedy")
+    assert r.code == 0, r.err
+    head, *body = md_rows(r.out)
+    refs = ["K", "tasks", "n", "optimal", "(best - bound) / best"]
+    assert head == [*refs, "greedy vs best", "greedy vs bound"]
+    assert [(row[0], row[1]) for row in body] == [(k, m) for k in "234" for m in ("4", "8", "12")]
+    assert all(row[2] == row[3] == "2" and row[4] == "0.0%" and row[5] == row[6] for row in body)
+    assert any(row[5] != "0.0%" for row in body)
+    bad = cli("table", "reference-gaps", "--sets", "small,nope")
+    assert bad.code == 2 and "--sets" in bad.err and len(bad.err.strip().splitlines()) == 1

@@ -8,7 +8,10 @@ from bench.experiments.keys import canonical
 from bench.experiments.plan import Axis, Block, Sweep, expand, set_path
 from bench.experiments.runner import unique
 from bench.experiments.sweeps import SWEEPS, get_sweep
+from instances.build_sets import SETS_DIR as SETS
 from instances.errors import InputError
+
+REF_KEYS = ("best_makespan", "lower_bound", "status")
 
 
 def test_expand_is_the_grid_product_with_labels_and_paths() -> None:
@@ -148,3 +151,36 @@ def test_mrta_choice_changes_configs_and_variant() -> None:
         get_sweep("fig5", mrta="optimal")
     with pytest.raises(InputError, match="no online task assigner"):
         get_sweep("smoke", quick=True, mrta="cpsat")
+
+
+def test_gap_sweep_plans_every_referenced_set_with_its_entries() -> None:
+    """Every shipped set with a references.json is in the gap sweep (all of its referenced
+    instances in the full version), each run carrying its instance's entry."""
+    from bench.references import load_references
+
+    full = [s for s in expand(get_sweep("gap")) if s.config["stage"] == "reference"]
+    for name in ("small", "medium", "paper"):
+        refs = load_references(SETS / name)
+        mine = [s for s in full if s.point["set"] == name]
+        assert {s.point["instance"] for s in mine} == set(refs)
+        for s in mine:
+            entry = refs[s.point["instance"]]
+            assert s.config["reference"] == {k: entry[k] for k in REF_KEYS}
+            assert s.config["instance"]["file"].endswith(f"{name}/{s.point['instance']}.json")
+
+
+def test_reference_stage_gaps_are_the_excess_over_best_and_bound() -> None:
+    from bench.experiments.gap_sweep import compared_methods, reference_cases
+    from bench.experiments.runs import gap_run
+
+    case = reference_cases("medium", quick=True)["medium-s1-k2-m16"]
+    best, bound = case["reference"]["best_makespan"], case["reference"]["lower_bound"]
+    assert bound < best  # an open reference: the two gaps differ
+    config = {"stage": "reference", "methods": compared_methods(("greedy", "sa"), True), **case}
+    m = gap_run(config, 0)
+    for method in ("greedy", "sa"):
+        w = m[f"{method}_makespan"]
+        assert w >= bound and m[f"{method}_valid"] is True
+        assert m[f"{method}_gap_best"] == pytest.approx((w - best) / best)
+        assert m[f"{method}_gap_bound"] == pytest.approx((w - bound) / bound)
+    assert m["ref_gap"] == pytest.approx((best - bound) / best) and m["ref_optimal"] is False
