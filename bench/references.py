@@ -28,8 +28,9 @@ from instances.model import Instance
 
 KIND = "reference"
 # part of every run's key: bump it when the exact machinery changes, so that a rebuild with
-# the same settings reruns instead of reusing rows the older code made (2: resupply work bound)
-MACHINERY = 2
+# the same settings reruns instead of reusing rows the older code made (2: resupply work bound;
+# 3: route-length LP bound)
+MACHINERY = 3
 FORMAT = "agvbench-references"
 FIELDS = (
     "instance",
@@ -63,10 +64,11 @@ def load_references(set_dir: Path) -> dict[str, dict[str, Any]]:
 
 
 def _bound_method(stats: dict[str, Any], bound: float) -> str:
-    """Which argument proved ``bound`` (the first of the a-priori parts that reaches it)."""
-    for part in ("relax", "station", "chain", "work"):
+    """Which argument proved ``bound``: the first a-priori part that reaches it, else the
+    relaxation (whose bound includes the a-priori ones, so it is asked last)."""
+    for part in ("station", "chain", "route", "work", "relax"):
         if stats.get(f"lb_{part}") is not None and stats[f"lb_{part}"] >= bound:
-            return {"relax": "relaxation"}.get(part, part)
+            return {"relax": "relaxation", "route": "route-length LP"}.get(part, part)
     return "cpsat search"
 
 

@@ -18,7 +18,9 @@ stations, so they are available at any instance size within any time limit:
   ``R >= ceil((sum d_minus - sum stock) / (cap - min d_plus))``; each visited task's leg is
   at least ``vin`` instead of ``in``.
 
-The CP-SAT relaxation in :mod:`models.relax` raises them further when time allows.
+The route-length LP of :mod:`models.routes` (the stock kept exactly, time dropped) dominates
+the work bound, and the CP-SAT relaxation in :mod:`models.relax` raises them further when
+time allows.
 """
 
 from __future__ import annotations

@@ -33,7 +33,7 @@ from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan, Schedule
 from instances.result import Result, Status
-from models import bounds
+from models import bounds, routes
 
 EPS = 1e-6
 
@@ -388,7 +388,8 @@ def prepare(
     detour = None
     if inst.n_resupply > 0:
         detour = bounds.least_in_leg(vc, deliv, pick, s_via_np) - in_leg
-    lb, parts = _lower_bound(inst, w, dd, stations, in_leg, detour)
+    route_s = ROUTE_MAX_S if dl is None else min(ROUTE_MAX_S, ROUTE_SHARE * dl.remaining())
+    lb, parts = _lower_bound(inst, w, dd, stations, in_leg, detour, route_s)
     horizon = w.horizon
     if lb > horizon:
         if incumbent is None:
@@ -430,6 +431,12 @@ def prepare(
     )
 
 
+# the route-length LP (models.routes) gets this share of the time left, at most ROUTE_MAX_S:
+# about 0.2 s on the paper preset, 1.4 s at 4000 tasks (skipped there under a 5 s limit)
+ROUTE_SHARE = 0.2
+ROUTE_MAX_S = 20.0
+
+
 def _lower_bound(
     inst: Instance,
     w: _Windows,
@@ -437,8 +444,10 @@ def _lower_bound(
     stations: dict[int, list[int]],
     in_leg: np.ndarray,
     detour: np.ndarray | None,
+    route_s: float = ROUTE_MAX_S,
 ) -> tuple[int, dict[str, int]]:
-    """``max(chain, station, work)`` of :mod:`models.bounds`."""
+    """``max(chain, station, work, route)`` of :mod:`models.bounds` and :mod:`models.routes`
+    (``route`` only when its LP is solved within ``route_s`` seconds)."""
     a = inst.arrays
     if inst.n_tasks == 0:
         return 0, {"chain": 0, "station": 0, "work": 0}
@@ -451,6 +460,9 @@ def _lower_bound(
         "station": bounds.station_bound(stations, w.est_s, a.t_p, tail),
         "work": bounds.work_bound(dd, in_leg, inst.n_agents, detour, visits),
     }
+    rb = routes.route_bound(inst, visits, route_s)
+    if rb is not None:
+        parts["route"] = rb.bound
     return max(parts.values()), parts
 
 

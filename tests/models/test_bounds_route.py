@@ -1,0 +1,119 @@
+"""The route-length LP bound (models.routes): below the fleet's travel and the makespan of every
+feasible plan (random, with early resupply visits, heuristic), below the brute-force optimum,
+and never below the older work bound it replaces."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from heuristics.sa import SAParams, solve_sa
+from instances.evaluate import evaluate
+from instances.greedy import solve_greedy
+from instances.io import load_instance
+from instances.model import Instance
+from instances.plan import Schedule
+from models import bounds
+from models.common import prepare
+from models.routes import route_bound
+from tests.models.test_bruteforce import brute_force
+from tests.strategies import plans, small_instances, with_explicit_choices
+
+PAPER = Path(__file__).resolve().parents[2] / "instances" / "sets" / "paper"
+
+
+def travel(inst: Instance, sched: Schedule) -> int:
+    """Total travel of the fleet in an evaluated schedule: every empty leg (through the
+    resupply point it visited, refill included) and every loaded leg."""
+    d, a = inst.dist, inst.arrays
+    total = 0
+    for k, seq in enumerate(sched.plan.sequences):
+        prev = inst.start_node(k)
+        for m in seq:
+            r = sched.times[m].resupply
+            if r >= 0:
+                u = inst.resupply_node(r)
+                total += int(d[prev, u]) + inst.refill_time + int(d[u, a.pickup[m]])
+            else:
+                total += int(d[prev, a.pickup[m]])
+            total += int(d[a.pickup[m], a.delivery[m]])
+            prev = a.delivery[m]
+    return total
+
+
+def _visits(inst: Instance) -> int:
+    a = inst.arrays
+    cap = max(ag.capacity for ag in inst.agents)
+    return bounds.least_resupplies(a.d_minus, a.d_plus, [ag.stock for ag in inst.agents], cap)
+
+
+@settings(max_examples=20, deadline=None)
+@given(data=st.data())
+def test_route_bound_below_the_travel_and_makespan_of_feasible_plans(data: st.DataObject) -> None:
+    inst = data.draw(small_instances(max_agents=3, max_tasks=10))
+    rb = route_bound(inst, _visits(inst), 10.0)
+    if rb is None:  # no plan can serve the demand (no resupply point, too little stock)
+        return
+    scheds = [
+        r.schedule
+        for r in (
+            solve_greedy(inst),
+            solve_sa(inst, SAParams(time_limit=0.3), np.random.default_rng(0)),
+        )
+        if r.schedule is not None
+    ]
+    for _ in range(6):
+        plan = data.draw(plans(inst))
+        scheds.append(evaluate(inst, data.draw(with_explicit_choices(inst, plan))))
+    for sched in scheds:
+        if not sched.feasible:
+            continue
+        assert rb.total <= travel(inst, sched) + 1e-6
+        assert rb.bound <= sched.makespan
+
+
+@settings(max_examples=25, deadline=None)
+@given(inst=small_instances(max_agents=3, max_tasks=12))
+def test_route_bound_at_least_the_work_bound(inst: Instance) -> None:
+    prep = prepare(inst, None)
+    if "route" in prep.lb_parts:
+        assert prep.lb_parts["route"] >= prep.lb_parts["work"]
+
+
+def test_route_bound_at_least_the_work_bound_with_mixed_capacities(
+    tiny_instances: list[Instance],
+) -> None:
+    for inst in tiny_instances:
+        ags = tuple(replace(ag, capacity=30) if ag.id == 0 else ag for ag in inst.agents)
+        prep = prepare(inst.with_agents(ags), None)
+        assert prep.lb_parts["route"] >= prep.lb_parts["work"]
+
+
+def test_route_bound_below_the_brute_force_optimum(tiny_instances: list[Instance]) -> None:
+    for inst in tiny_instances:
+        best = brute_force(inst)
+        rb = route_bound(inst, _visits(inst), 10.0)
+        assert rb is not None
+        if best is not None:
+            assert rb.bound <= best
+
+
+def test_route_bound_on_the_paper_set_between_the_old_bound_and_the_best_plan() -> None:
+    name = "paper-s0-k2"
+    refs = json.loads((PAPER / "references.json").read_text())["entries"]
+    best = next(e["best_makespan"] for e in refs if e["instance"] == name)
+    inst = load_instance(PAPER / f"{name}.json")
+    prep = prepare(inst, None)
+    route = prep.lb_parts["route"]
+    assert math.ceil(1.5 * prep.lb_parts["work"]) <= route <= best
+    assert prep.lb == route
+
+
+def test_no_time_no_bound(tiny_instances: list[Instance]) -> None:
+    assert route_bound(tiny_instances[0], 0, 0.0) is None
