@@ -146,12 +146,15 @@ def _build(
     targets: list[tuple[tuple[object, ...], int, np.ndarray]] = [
         (("P", p), p, v_nodes) for p in sorted(set(a.pickup))
     ]
-    targets += [(("J", j), a.pickup[j], v_nodes[v_nodes != deliv[j]]) for j in private]
-    predicted = (sum(len(f) for _, _, f in targets) + len(v_nodes) * (inst.n_resupply + 1)) * q_n
+    feeds = [(j, v_nodes[v_nodes != deliv[j]]) for j in private]
+    targets += [(("J", j), a.pickup[j], f) for j, f in feeds]
+    per_u = len(v_nodes) + sum(len(f) for _, f in feeds)
+    predicted = (sum(len(f) for _, _, f in targets) + len(v_nodes) + per_u * inst.n_resupply) * q_n
     if predicted + n * q_n > MAX_COLUMNS:
         return None
     lp = _Lp(_Rows(), [], [], [], [])
     _moves(inst, lp, targets, v_nodes, q_n)
+    _resupply_moves(inst, lp, v_nodes, feeds, q_n)
     cover, demand, after = _tasks(inst, lp, lonely, q_n - 1)
     rows = lp.rows
     b_eq = np.zeros(len(rows.ids))
@@ -192,9 +195,21 @@ def _moves(
         lp.add(dist[vv, p], [(src, 1.0), (dst, -1.0)])
     vv, _, src = d_rows(v_nodes)
     lp.add(np.zeros(len(vv)), [(src, 1.0), (np.full(len(vv), rows("sink")), -1.0)])
-    for u in range(inst.n_resupply):
-        to_u = dist[vv, inst.resupply_node(u)] + inst.refill_time
-        lp.add(to_u, [(src, 1.0), (np.full(len(vv), rows("U", u)), -1.0)])
+
+
+def _resupply_moves(
+    inst: Instance, lp: _Lp, v_nodes: np.ndarray, feeds: list[tuple[int, np.ndarray]], q_n: int
+) -> None:
+    """Legs to a resupply point ``D -> U(u)``; a lonely task j has its own ``U(u, j)``, fed by
+    every state but its own delivery station's."""
+    rows, dist = lp.rows, inst.dist
+    keyed: list[tuple[tuple[object, ...], np.ndarray]] = [(("U",), v_nodes)]
+    for key, feed in keyed + [(("UJ", j), f) for j, f in feeds]:
+        vv, qq = np.repeat(feed, q_n), np.tile(np.arange(q_n), len(feed))
+        src = np.array([rows("D", int(v), int(q)) for v, q in zip(vv, qq, strict=True)])
+        for u in range(inst.n_resupply):
+            to_u = dist[vv, inst.resupply_node(u)] + inst.refill_time
+            lp.add(to_u, [(src, 1.0), (np.full(len(vv), rows(*key, u)), -1.0)])
 
 
 def _tasks(
@@ -230,7 +245,7 @@ def _tasks(
         un = inst.resupply_node(u)
         cost = [float(dist[un, a.pickup[j]] + dist[a.pickup[j], a.delivery[j]]) for j in rep]
         ends = [rows("D", a.delivery[j], cap - a.d_plus[j] - a.d_minus[j]) for j in rep]
-        src = np.full(len(rep), rows("U", u))
+        src = np.array([rows("UJ", j, u) if a.delivery[j] in lonely else rows("U", u) for j in rep])
         cols = lp.add(np.array(cost), [(src, 1.0), (np.array(ends), -1.0), (cover[idx], 1.0)])
         after.append(cols)
     return cover, demand, np.concatenate(after) if after else np.arange(0)
