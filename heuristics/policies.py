@@ -43,6 +43,7 @@ class _Planned:
         self.grid, self.cfg = grid, cfg
         self.planner = SpaceTimeAStar(grid, cfg.p_congestion, cfg.astar_slack, cfg.astar_heuristic)
         self.rule = RightOfWay(grid)
+        self.strict = cfg.physics == "strict"
         self.route: list[tuple[int, ...]] = [()] * n_agents
         self.route_t0 = [0] * n_agents
         self.route_key = [-1] * n_agents
@@ -109,19 +110,23 @@ class _Planned:
                 keys.extend(range((t + 1) * n + c, (seen + span + 1) * n + c, n))
         return frozenset(keys)
 
-    def _must_yield(self, k: int, p: int, nxt: int, others: dict[int, tuple[int, int]]) -> bool:
-        """Does AGV k (moving p -> nxt) wait, given the others' believed (cell, next cell)?
+    def _must_yield(
+        self, k: int, p: int, nxt: int, near: list[int], pos: list[int], nexts: list[int]
+    ) -> bool:
+        """Does AGV k (moving p -> nxt) wait, given its neighbours ``near`` at ``pos`` and
+        their believed next cells ``nexts`` (both indexed by AGV)?
 
         Paper physics: a predicted shared target or swap with an AGV that has the right of
         way. Strict physics: :func:`~heuristics.right_of_way.strict_waits` over k and the
-        others (entering a cell someone stays in is a conflict there too).
+        neighbours (entering a cell someone stays in is a conflict there too).
         """
-        if self.cfg.physics == "strict":
-            cells = {j: c for j, (c, _) in others.items()}
-            nexts = {j: q for j, (_, q) in others.items()}
-            cells[k], nexts[k] = p, nxt
-            return k in strict_waits(cells, nexts, self.rule.rank)
-        for j, (pj, qj) in others.items():
+        if self.strict:
+            cells = {j: pos[j] for j in near}
+            targets = {j: nexts[j] for j in near}
+            cells[k], targets[k] = p, nxt
+            return k in strict_waits(cells, targets, self.rule.rank)
+        for j in near:
+            pj, qj = pos[j], nexts[j]
             if qj == pj or not (qj == nxt or (qj == p and nxt == pj)):
                 continue
             if self.rule.yields(k, p, nxt, j, pj, qj):
@@ -235,7 +240,7 @@ class LocalPolicy(_Planned):
             nxt = self._next(k, t)
             if nxt == p:
                 continue
-            if self._must_yield(k, p, nxt, {j: (pos[j], pred[j]) for j in near[k]}):
+            if self._must_yield(k, p, nxt, near[k], pos, pred):
                 self.yields += 1
                 self.stay_left[k] = self.cfg.safety_stay
                 nxt = p
@@ -388,13 +393,15 @@ class CommPolicy(_Planned):
     def _resolve(
         self, t: int, pos: list[int], intent: list[int], near: NeighbourIndex, pred: list[int]
     ) -> list[int]:
-        if self.cfg.physics == "strict":
+        if self.strict:
             return self._resolve_strict(t, pos, intent, near, pred)
         desired = list(intent)
         beliefs = _Beliefs(t, pos, pred)
         for k, p in enumerate(pos):
             nxt = intent[k]
-            if nxt != p and self._must_yield(k, p, nxt, self._sensed(k, pos, near, beliefs)):
+            if nxt != p and self._must_yield(
+                k, p, nxt, near[k], pos, beliefs.next_cells(self.snap[k])
+            ):
                 self.yields += 1
                 desired[k] = p
         return desired

@@ -44,6 +44,7 @@ CASES: list[tuple[str, int, int, dict[str, Any]]] = [
     ("k20-comm-memoryless", 20, 5, {"scheme": "comm", "local_memory": 0}),
     ("k20-local", 20, 0, {"scheme": "local"}),
     ("k20-local-r1", 20, 1, {"scheme": "local", "radius": 1}),
+    ("k20-local-strict", 20, 2, {"scheme": "local", "physics": "strict", "slot_cap": 300}),
     ("k20-uncontrolled", 20, 0, {"scheme": "uncontrolled"}),
     ("k60-comm-ideal", 60, 0, {"scheme": "comm"}),
     ("k60-comm-lossy", 60, 6, {"scheme": "comm", **LOSSY}),
