@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from bench.report.tables import md_table
 from sim.channel import ChannelConfig, montecarlo, p_success, throughput
 
 Row = dict[str, Any]
@@ -97,46 +98,42 @@ def crossover_table(
     channels: int = 60, interval: int = 2, selects: Sequence[int] = (2, 3, 4, 5, 6, 8)
 ) -> str:
     single = ChannelConfig(channels, 1, interval)
-    lines = [
-        "| S | K from which eta(S=1) > eta(S) | approx 1 + C D G* | G* "
-        "| eta(S=1) at K* | eta(S) at K* | paper |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    head = ["S", "K from which eta(S=1) > eta(S)", "approx 1 + C D G*", "G*"]
+    head += ["eta(S=1) at K*", "eta(S) at K*", "paper"]
+    rows = []
     for s in selects:
         multi = ChannelConfig(channels, s, interval)
         k = crossover_k(single, multi)
         assert k is not None
         g = approx_crossover_load(s)
-        lines.append(
-            f"| {s} | {k} | {1 + channels * interval * g:.1f} | {g:.4f} | "
-            f"{throughput(single, k):.3f} | {throughput(multi, k):.3f} | "
-            f"{'72' if s == 2 else '-'} |"
-        )
-    return "\n".join(lines)
+        eta = (f"{throughput(single, k):.3f}", f"{throughput(multi, k):.3f}")
+        paper = "72" if s == 2 else "-"
+        rows.append([s, k, f"{1 + channels * interval * g:.1f}", f"{g:.4f}", *eta, paper])
+    return md_table(head, rows)
 
 
 def crossover_sensitivity() -> str:
     """What it would take to see the S = 1 vs S = 2 crossover at K = 72."""
-    lines = ["| setting | crossover K (S=1 vs S=2) |", "|---|---|"]
+    rows: list[list[object]] = []
     for sigma in (0.0, 0.1, 0.2, 0.3, 0.35):
         k = crossover_k(ChannelConfig(60, 1, 2, sigma), ChannelConfig(60, 2, 2, sigma))
-        lines.append(f"| C=60, D=2, sigma={sigma:g} | {k} |")
+        rows.append([f"C=60, D=2, sigma={sigma:g}", k])
     for c in (72, 74):
         k = crossover_k(ChannelConfig(c, 1, 2), ChannelConfig(c, 2, 2))
-        lines.append(f"| C={c}, D=2, sigma=0 | {k} |")
+        rows.append([f"C={c}, D=2, sigma=0", k])
     k = crossover_k(ChannelConfig(60, 1, 3), ChannelConfig(60, 2, 3))
-    lines.append(f"| C=60, D=3, sigma=0 | {k} |")
-    return "\n".join(lines)
+    rows.append(["C=60, D=3, sigma=0", k])
+    return md_table(["setting", "crossover K (S=1 vs S=2)"], rows)
 
 
 def peak_table(channels: int = 60, interval: int = 2, selects: Sequence[int] = (1, 2, 3, 4)) -> str:
     """K maximising eta for each S: where each curve of Fig. 4(c) turns down."""
-    lines = ["| S | K maximising eta | max eta |", "|---|---|---|"]
+    rows = []
     for s in selects:
         cfg = ChannelConfig(channels, s, interval)
         k = max(range(1, 1001), key=lambda n: throughput(cfg, n))
-        lines.append(f"| {s} | {k} | {throughput(cfg, k):.3f} |")
-    return "\n".join(lines)
+        rows.append([s, k, f"{throughput(cfg, k):.3f}"])
+    return md_table(["S", "K maximising eta", "max eta"], rows)
 
 
 # ---------------------------------------------------------------- optimal interval
@@ -151,44 +148,38 @@ def best_interval(n_agents: int, channels: int = 1, select: int = 1, d_max: int 
 
 
 def optimal_interval_table(agents: Sequence[int] = (2, 5, 10, 20, 30, 40, 60, 80, 100)) -> str:
-    lines = [
-        "| K | D* (C=S=1) | eta at D* | eta at D=2 | eta at D=25 | eta at D=100 |",
-        "|---|---|---|---|---|---|",
-    ]
+    head = ["K", "D* (C=S=1)", "eta at D*", "eta at D=2", "eta at D=25", "eta at D=100"]
+    rows = []
     for k in agents:
         d = best_interval(k)
         eta = [throughput(ChannelConfig(1, 1, x), k) for x in (d, 2, 25, 100)]
-        lines.append(f"| {k} | {d} | " + " | ".join(f"{e:.4f}" for e in eta) + " |")
-    return "\n".join(lines)
+        rows.append([k, d, *(f"{e:.4f}" for e in eta)])
+    return md_table(head, rows)
 
 
 def interval_sweep_table(
     n_agents: int = 60, intervals: Sequence[int] = (1, 2, 5, 10, 25, 40, 60, 80, 120, 240)
 ) -> str:
-    lines = [f"| D | eta (C=S=1, K={n_agents}) | P_success |", "|---|---|---|"]
+    rows = []
     for d in intervals:
         cfg = ChannelConfig(1, 1, d)
-        lines.append(f"| {d} | {throughput(cfg, n_agents):.4f} | {p_success(cfg, n_agents):.5f} |")
-    return "\n".join(lines)
+        rows.append([d, f"{throughput(cfg, n_agents):.4f}", f"{p_success(cfg, n_agents):.5f}"])
+    return md_table(["D", f"eta (C=S=1, K={n_agents})", "P_success"], rows)
 
 
 # ---------------------------------------------------------------- Monte Carlo check
 
 
 def montecarlo_table(n_slots: int, seed: int = 0) -> str:
-    lines = [
-        "| K | S | closed-form P_success | Monte Carlo | stderr | z |",
-        "|---|---|---|---|---|---|",
-    ]
+    rows = []
     for k in (40, 58, 72):
         for s in (1, 2, 3):
             r = montecarlo_row(ChannelConfig(60, s, 2), k, n_slots, seed)
             z = (r["p_success"] - r["p_closed"]) / r["stderr"]
             cells = (r["p_closed"], r["p_success"], r["stderr"])
-            lines.append(
-                f"| {k} | {s} | " + " | ".join(f"{c:.5f}" for c in cells) + f" | {z:+.2f} |"
-            )
-    return "\n".join(lines)
+            rows.append([k, s, *(f"{c:.5f}" for c in cells), f"{z:+.2f}"])
+    head = ["K", "S", "closed-form P_success", "Monte Carlo", "stderr", "z"]
+    return md_table(head, rows)
 
 
 # ---------------------------------------------------------------- Fig. 4

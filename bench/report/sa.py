@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from bench.experiments.runs import ROOT
+from bench.report.tables import md_table
 from heuristics.sa import SAParams, solve_sa
 from instances.generate import config_for, generate
 from instances.greedy import solve_greedy
@@ -70,12 +71,10 @@ def small_table(
     alpha: float = 0.995,
     first_seed: int = 0,
 ) -> list[str]:
-    head = "| instance | K | optimum (CP-SAT) | greedy |"
-    rule = "|---|---|---|---|"
+    head = ["instance", "K", "optimum (CP-SAT)", "greedy"]
     for name in SPACES:
-        head += f" SA {name} (median) | gap {name} | max s {name} |"
-        rule += "---|---|---|"
-    rows = [head, rule]
+        head += [f"SA {name} (median)", f"gap {name}", f"max s {name}"]
+    rows: list[list[object]] = []
     gaps: dict[str, list[float]] = {n: [] for n in SPACES}
     times: dict[str, list[float]] = {n: [] for n in SPACES}
     for inst in instances:
@@ -83,7 +82,7 @@ def small_table(
         greedy = solve_greedy(inst).makespan
         proven = opt.status == "optimal" and opt.makespan is not None
         label = f"{opt.makespan}" if proven else f"{opt.makespan} ({opt.status})"
-        row = f"| {inst.name} | {inst.n_agents} | {label} | {greedy} |"
+        row: list[object] = [inst.name, inst.n_agents, label, greedy]
         for name, kw in SPACES.items():
             params = SAParams(alpha=alpha, time_limit=60.0, **kw)
             seeds = range(first_seed, first_seed + sa_seeds)
@@ -94,38 +93,35 @@ def small_table(
             if proven and opt.makespan:
                 gap = _gap(med, opt.makespan)
                 gaps[name].append(gap)
-                row += f" {med:g} | {gap:.1f}% | {slowest:.2f} |"
+                row += [f"{med:g}", f"{gap:.1f}%", f"{slowest:.2f}"]
             else:
-                row += f" {med:g} | - | {slowest:.2f} |"
+                row += [f"{med:g}", "-", f"{slowest:.2f}"]
         rows.append(row)
-    rows.append("")
+    lines = [md_table(head, rows), ""]
     for name in SPACES:
         g = gaps[name]
         if g:
-            rows.append(
+            lines.append(
                 f"- **{name}**: median gap {statistics.median(g):.1f}%, largest "
                 f"{max(g):.1f}% over {len(g)} proven instances; slowest run "
                 f"{max(times[name]):.2f} s."
             )
-    return rows
+    return lines
 
 
 def paper_table(seeds: list[int], agents: int) -> list[str]:
-    rows = [
-        "| instance | greedy | SA (fcfs) | improvement | iterations | s |",
-        "|---|---|---|---|---|---|",
-    ]
+    rows = []
     for seed in seeds:
         inst = generate(config_for("paper", agents=agents, seed=seed))
         greedy = solve_greedy(inst).makespan
         res = solve_sa(inst, SAParams(time_limit=60.0), np.random.default_rng(seed))
         assert res.makespan is not None and greedy is not None
+        gain = f"{100 * (greedy - res.makespan) / greedy:.1f}%"
         rows.append(
-            f"| {inst.name} | {greedy} | {res.makespan} | "
-            f"{100 * (greedy - res.makespan) / greedy:.1f}% | "
-            f"{res.stats['iterations']} | {res.runtime_s:.2f} |"
+            [inst.name, greedy, res.makespan, gain, res.stats["iterations"], f"{res.runtime_s:.2f}"]
         )
-    return rows
+    head = ["instance", "greedy", "SA (fcfs)", "improvement", "iterations", "s"]
+    return [md_table(head, rows)]
 
 
 def sa_tables(

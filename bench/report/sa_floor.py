@@ -19,6 +19,7 @@ from pathlib import Path
 from scipy.stats import t as student_t
 
 from bench.compose import simulate
+from bench.report.tables import md_table
 from instances.generate import config_for, generate
 from sim.config import SimConfig
 
@@ -41,11 +42,9 @@ def episode_rows(agents: list[int], seeds: list[int]) -> list[Row]:
 
 
 def summary(rows: list[Row]) -> str:
-    lines = [
-        "| K | pairs | SA better / tie / worse | mean diff (SA - greedy) | 95% CI | "
-        "median | wall SA / greedy |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    head = ["K", "pairs", "SA better / tie / worse", "mean diff (SA - greedy)", "95% CI"]
+    head += ["median", "wall SA / greedy"]
+    table: list[list[object]] = []
     for k in sorted({int(r["agents"]) for r in rows}):
         mine = [r for r in rows if r["agents"] == k]
         diffs = [
@@ -64,12 +63,11 @@ def summary(rows: list[Row]) -> str:
         better = sum(d < 0 for d in diffs)
         tie = sum(d == 0 for d in diffs)
         wall = sum(float(r["sa_s"]) for r in mine) / sum(float(r["greedy_s"]) for r in mine)
-        lines.append(
-            f"| {k} | {n} | {better} / {tie} / {n - better - tie} | {mean:+.2f}% | "
-            f"[{mean - half:+.2f}%, {mean + half:+.2f}%] | {statistics.median(diffs):+.2f}% | "
-            f"{wall:.2f} |"
-        )
-    return "\n".join(lines)
+        ci = f"[{mean - half:+.2f}%, {mean + half:+.2f}%]"
+        counts = f"{better} / {tie} / {n - better - tie}"
+        median = f"{statistics.median(diffs):+.2f}%"
+        table.append([k, n, counts, f"{mean:+.2f}%", ci, median, f"{wall:.2f}"])
+    return md_table(head, table)
 
 
 def write_csv(rows: list[Row], path: Path) -> None:

@@ -70,3 +70,13 @@ def example_dir(name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> P
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
     return tmp_path
+
+
+def md_rows(md: str) -> list[list[str]]:
+    """The cells of every markdown table row in ``md`` (rule rows left out), stripped: tables
+    compared by content, whatever their column padding."""
+    rows = []
+    for line in md.splitlines():
+        if line.startswith("|") and not set(line) <= set("|:- "):
+            rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+    return rows

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from sim.channel import ChannelConfig, p_success
-from tests.bench.conftest import Runner, assert_one_line_error
+from tests.bench.conftest import Runner, assert_one_line_error, md_rows
 
 
 def test_analytic_rows_are_the_closed_form(cli: Runner) -> None:
@@ -43,8 +43,8 @@ def test_repro_prints_the_crossover_tables(cli: Runner) -> None:
     r = cli("channel", "repro", "--mc-slots", "200")
     assert r.code == 0, r.err
     assert "### Crossover: C = 60, D = 2, sigma = 0" in r.out
-    row = next(line for line in r.out.splitlines() if line.startswith("| 2 |"))
-    assert row.split("|")[2].strip() == "58"  # S = 2 overtaken from K = 58 (not the paper's 72)
+    row = next(row for row in md_rows(r.out) if row[0] == "2")
+    assert row[1] == "58"  # S = 2 overtaken from K = 58 (not the paper's 72)
 
 
 @pytest.mark.parametrize(

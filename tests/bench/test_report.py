@@ -17,22 +17,13 @@ from bench.report import write_report
 from bench.report.aggregate import ci95, sweep_data
 from bench.report.claims import claim_fig5
 from bench.report.claims_channel import claim_fig8
-from tests.bench.conftest import Runner
+from tests.bench.conftest import Runner, md_rows
 
 
 def test_ci95_is_student_t_half_width() -> None:
     assert ci95(np.array([1.0, 2.0, 3.0])) == pytest.approx(4.303 / math.sqrt(3), rel=1e-4)
     assert ci95(np.array([5.0])) == 0.0
     assert ci95(np.array([2.0, 2.0, 2.0, np.nan])) == 0.0
-
-
-def md_rows(md: str) -> list[list[str]]:
-    """The cells of every markdown table row in ``md`` (rule rows left out), stripped."""
-    rows = []
-    for line in md.splitlines():
-        if line.startswith("|") and not set(line) <= set("|:- "):
-            rows.append([c.strip() for c in line.strip().strip("|").split("|")])
-    return rows
 
 
 def _fill(store: Store, name: str, makespan: dict[str, float], quick: bool = True) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from bench.report.sa_floor import summary
+from tests.bench.conftest import md_rows
 
 
 def test_summary_counts_and_interval() -> None:
@@ -17,6 +18,6 @@ def test_summary_counts_and_interval() -> None:
         }
         for s, sa in enumerate([90, 100, 110, 95])
     ]
-    line = summary(rows).splitlines()[-1]
+    last = md_rows(summary(rows))[-1]
     # diffs -10, 0, +10, -5: mean -1.25, sd 8.539, t(0.975, 3) = 3.182 -> half 13.59
-    assert line.startswith("| 5 | 4 | 2 / 1 / 1 | -1.25% | [-14.84%, +12.34%] | -2.50% | 1.50 |")
+    assert last == ["5", "4", "2 / 1 / 1", "-1.25%", "[-14.84%, +12.34%]", "-2.50%", "1.50"]
