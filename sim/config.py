@@ -181,9 +181,10 @@ class SimConfig(BaseModel):
     uplink: UplinkConfig = Field(default_factory=UplinkConfig, description="Uplink, downlink.")
     channel: ChannelConfig | None = Field(
         default=None,
-        description="Contention channel (None: ideal or independent errors); on the CLI a spec "
-        "'C=60,S=2,D=2,sigma=0.1[,schedule=fixed][,senders=busy][,mode=tdma|silent]' "
-        "(sim.channel, docs/channel.md).",
+        description="Channel model and its parameters (None: ideal or independent errors); on "
+        "the CLI a spec 'C=60,S=2,D=2,sigma=0.1[,schedule=fixed][,senders=busy]"
+        "[,model=tdma|silent|independent|ideal|file|package.module:attr]' "
+        "(sim.channel_config, docs/channel.md).",
     )
 
     if TYPE_CHECKING:  # flat reading (``cfg.radius``), delegated to the parts by

@@ -105,6 +105,14 @@ def sweep(
             "greedy,sa); each gets a gap column.",
         ),
     ] = None,
+    channel: Annotated[
+        str | None,
+        typer.Option(
+            "--channel",
+            help="Channel sweep: the channel model, a spec as simulate's --channel, e.g. "
+            "C=60,S=2,D=2 or model=mymod:MyChannel,key=value (default C=60,S=1,D=2).",
+        ),
+    ] = None,
     lease: Annotated[
         float,
         typer.Option(
@@ -133,7 +141,9 @@ def sweep(
     from bench.experiments.sweeps import get_sweep
 
     chosen = None if methods is None else tuple(m.strip() for m in methods.split(",") if m)
-    spec = get_sweep(name, quick=quick, mrta=mrta, physics=physics, methods=chosen)
+    spec = get_sweep(
+        name, quick=quick, mrta=mrta, physics=physics, methods=chosen, channel_spec=channel
+    )
     check_output(db, "--db", make_parents=db == DEFAULT_DB)
     if not no_report:
         check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)

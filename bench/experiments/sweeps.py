@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import replace
 
+from bench.experiments.channel_sweep import DEFAULT_CHANNEL, canonical_spec, channel
 from bench.experiments.gap_sweep import GAP_METHODS, gap
 from bench.experiments.paper_sweeps import (
     DEFAULT_MRTA,
@@ -92,6 +93,10 @@ SWEEPS: dict[str, tuple[str, Callable[[bool, str], Sweep]]] = {
     "fig6": ("makespan vs interval D, K=60, C=S=1, with tdma and silent bands (Fig. 6)", fig6),
     "fig7": ("makespan for S x K, C=60, D=2, plus downlink=all (Fig. 7)", fig7),
     "fig8": ("makespan for C x K, C up to 240 and a no-contention row (Fig. 8)", fig8),
+    "channel": (
+        "makespan vs K over one channel model (--channel), local and ideal beside",
+        channel,
+    ),
     "smoke": ("greedy on paper instances: a seconds-long check of the machinery", smoke),
     "load": ("probe runs: the runner and store at 10,000 runs and under concurrent sweeps", load),
 }
@@ -104,10 +109,12 @@ def get_sweep(
     mrta: str = DEFAULT_MRTA,
     physics: str = "paper",
     methods: tuple[str, ...] | None = None,
+    channel_spec: str | None = None,
 ) -> Sweep:
     """The named sweep's quick or full version; ``mrta`` is the figure sweeps' assignment,
     ``physics="strict"`` puts every simulator episode on the strict floor (variant +strict),
-    ``methods`` are the gap sweep's compared methods (registry names or plugins)."""
+    ``methods`` are the gap sweep's compared methods (registry names or plugins),
+    ``channel_spec`` the channel sweep's model (variant +channel=SPEC unless the default)."""
     if name not in SWEEPS:
         raise InputError(f"unknown sweep {name!r}; known: {', '.join(SWEEPS)}", field="NAME")
     if physics not in ("paper", "strict"):
@@ -120,13 +127,23 @@ def get_sweep(
     chosen = tuple(methods) if methods is not None else GAP_METHODS
     for m in chosen:
         method(m, "--methods")
-    sweep = gap(quick, mrta, chosen) if name == "gap" else SWEEPS[name][1](quick, mrta)
+    if channel_spec is not None and name != "channel":
+        raise InputError(f"applies to the channel sweep, not {name}", field="--channel")
+    spec = canonical_spec(channel_spec or DEFAULT_CHANNEL) if name == "channel" else None
+    if name == "gap":
+        sweep = gap(quick, mrta, chosen)
+    elif spec is not None:
+        sweep = channel(quick, mrta, spec)
+    else:
+        sweep = SWEEPS[name][1](quick, mrta)
     other = mrta != DEFAULT_MRTA and name != "gap"  # the gap sweep has its own assignment
     variant = ("quick" if quick else "full") + (f"+{mrta}" if other else "")
     if physics == "strict":
         sweep, variant = _on_strict_floor(sweep), variant + "+strict"
     if name == "gap" and chosen != GAP_METHODS:
         variant += "+methods=" + ",".join(chosen)
+    if spec is not None and spec != canonical_spec(DEFAULT_CHANNEL):
+        variant += "+channel=" + spec
     return replace(sweep, variant=variant)
 
 
@@ -144,7 +161,8 @@ def _on_strict_floor(sweep: Sweep) -> Sweep:
 def for_variant(name: str, variant: str) -> Sweep:
     """The sweep as planned under ``variant`` (the report reads the metrics it names)."""
     quick = variant.startswith("quick")
+    variant, _, spec = variant.partition("+channel=")
     head, _, listed = variant.partition("+methods=")
     physics = "strict" if "+strict" in head else "paper"
     chosen = tuple(listed.split(",")) if listed else None
-    return get_sweep(name, quick=quick, physics=physics, methods=chosen)
+    return get_sweep(name, quick, physics=physics, methods=chosen, channel_spec=spec or None)

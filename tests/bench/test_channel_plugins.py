@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from bench.compose import channel_trace
+from bench.experiments.runs import run
+from bench.experiments.sweeps import expand, for_variant, get_sweep
 from bench.registry import CHANNELS, channel_model
 from instances.errors import InputError
 from instances.generate import config_for, generate
@@ -123,3 +125,54 @@ def test_a_model_whose_trace_is_not_a_trace(
     cfg = SimConfig(channel="model=bad_chan:Wrong")
     with pytest.raises(InputError, match="not a reception trace"):
         channel_trace(inst, cfg, 0)
+
+
+# ------------------------------------------------------------------ the channel sweep
+
+
+def test_the_default_channel_sweep_plans_stored_runs() -> None:
+    """The default channel (C=60,S=1,D=2) plans exactly runs that Fig. 7 and Fig. 5 plan
+    (same keys: the default model never enters a key), under the plain variant."""
+    sweep = get_sweep("channel", quick=True)
+    assert sweep.variant == "quick"
+    others = {s.key for name in ("fig5", "fig7") for s in expand(get_sweep(name, quick=True))}
+    assert {s.key for s in expand(sweep)} <= others
+    assert get_sweep("channel", quick=True, channel_spec="model=contention,C=60,D=2,S=1") == sweep
+
+
+def test_the_example_through_the_channel_sweep(plugin_dir: Path) -> None:
+    spec = f"model={GE},p_bad=0.2"
+    sweep = get_sweep("channel", quick=True, mrta="greedy", channel_spec=spec)
+    assert sweep.variant == f"quick+greedy+channel={spec}"
+    assert for_variant("channel", sweep.variant).metrics == sweep.metrics
+    runs = expand(sweep)
+    mine = [s for s in runs if s.point["scheme"] == f"comm {spec}"]
+    assert len(mine) == 9 and mine[0].config["sim"]["channel"] == {"model": GE, "p_bad": "0.2"}
+    first = min(mine, key=lambda s: s.config["instance"]["agents"])
+    m = run(first.kind, first.config, first.seed)
+    assert m["tasks_done"] == m["n_tasks"] and m["uplink_success_rate"] < 0.9
+
+
+@pytest.mark.parametrize(
+    ("argv", "needles"),
+    [
+        (["channel", "--channel", "model=bogus"], ["model", "bogus"]),
+        (["channel", "--channel", f"model={GE},p_bad=x"], ["p_bad"]),
+        (["channel", "--channel", "C=0"], ["channels"]),
+        (["fig5", "--channel", "C=4"], ["--channel", "channel sweep"]),
+    ],
+)
+def test_bad_sweep_channels_are_one_line(
+    cli: Runner, plugin_dir: Path, argv: list[str], needles: list[str]
+) -> None:
+    assert_one_line_error(cli("sweep", *argv, "--quick", "--db", "/nonexistent/x.db"), *needles)
+
+
+@pytest.mark.slow
+def test_the_example_through_the_sweep_cli(cli: Runner, plugin_dir: Path) -> None:
+    spec = f"model={GE},p_bad=0.2"
+    argv = ["--quick", "--mrta", "greedy", "--workers", "2", "--db", "c.sqlite", "--out", "rep"]
+    r = cli("sweep", "channel", *argv, "--channel", spec)
+    assert r.code == 0, r.err
+    md = (plugin_dir / "rep" / "channel.md").read_text()
+    assert f"comm {spec}" in md and "comm ideal" in md and "local" in md

@@ -48,7 +48,7 @@ def test_config_is_composed_of_parts_and_flat_construction_still_works() -> None
 def test_fields_know_their_part_description_and_default() -> None:
     f = SimConfig.field("radius")
     assert f.default == 2 and "Sensing radius" in (f.description or "")
-    assert "Contention channel" in (SimConfig.field("channel").description or "")
+    assert "Channel model" in (SimConfig.field("channel").description or "")
     with pytest.raises(ValidationError, match="radius"):
         SimConfig(radius=-1)
     with pytest.raises(ValidationError, match="extra"):
