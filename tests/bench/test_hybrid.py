@@ -5,20 +5,27 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bench.hybrid import sa_start, solve_exact
+from bench.hybrid import MIN_EXACT_SHARE, sa_start, solve_exact
 from instances.generate import config_for, generate
 from models.params import ExactParams
 
 
 @pytest.mark.parametrize("method", ["cpsat", "milp"])
 def test_exact_never_worse_than_sa(method: str) -> None:
+    """Never worse than the SA/LNS plan it started from; and that start is the standalone
+    seeded SA run whenever neither SA run was cut by the clock (bench/hybrid.py's guarantee:
+    on a loaded machine SA can be cut at (1 - MIN_EXACT_SHARE) T, and the cut run is then the
+    start, possibly worse than an uncut one)."""
     inst = generate(config_for("small", agents=2, lines=8, seed=1))
     limit = 6.0
-    sa = sa_start(inst, limit, seed=0)
     res = solve_exact(inst, method, ExactParams(time_limit=limit), seed=0)  # type: ignore[arg-type]
+    sa = sa_start(inst, limit, seed=0)
     assert sa.makespan is not None and res.makespan is not None
-    assert res.makespan <= sa.makespan
-    assert res.stats["sa_makespan"] == sa.makespan  # the same seeded SA run was the start
+    start = res.stats["sa_makespan"]
+    assert res.makespan <= start
+    cut = (1 - MIN_EXACT_SHARE) * limit - 0.5  # a run this close to the cap may have been cut
+    if sa.runtime_s < cut and res.stats["sa_time_s"] < cut:
+        assert start == sa.makespan and res.makespan <= sa.makespan  # the same seeded run
     assert res.bound is not None and res.bound <= res.makespan
 
 

@@ -12,21 +12,28 @@ from bench.references import load_references, merge, plan_path
 from tests.bench.conftest import SETS, Runner
 
 WITH_REFS = [d.name for d in sorted(SETS.iterdir()) if (d / "references.json").is_file()]
+# one case per referenced instance (about 110): parallel workers share them out evenly
+ENTRIES = [(s, name) for s in WITH_REFS for name in load_references(SETS / s)]
 
 
 @pytest.mark.parametrize("set_name", WITH_REFS)
-def test_every_reference_plan_validates_to_its_makespan(cli: Runner, set_name: str) -> None:
+def test_every_set_has_reference_entries(set_name: str) -> None:
+    assert load_references(SETS / set_name), f"{SETS / set_name}/references.json has no entries"
+
+
+@pytest.mark.parametrize(("set_name", "name"), ENTRIES)
+def test_every_reference_plan_validates_to_its_makespan(
+    cli: Runner, set_name: str, name: str
+) -> None:
     set_dir = SETS / set_name
-    refs = load_references(set_dir)
-    assert refs, f"{set_dir}/references.json has no entries"
-    for name, e in refs.items():
-        assert e["status"] in ("optimal", "bounded")
-        assert e["lower_bound"] is not None and e["lower_bound"] <= e["best_makespan"], name
-        assert (e["status"] == "optimal") == (e["lower_bound"] == e["best_makespan"]), name
-        r = cli("validate", set_dir / f"{name}.json", "--plan", plan_path(set_dir, name))
-        assert r.code == 0, (name, r.out, r.err)
-        found = re.search(r"makespan (\d+)", r.out)
-        assert found is not None and int(found.group(1)) == e["best_makespan"], (name, r.out)
+    e = load_references(set_dir)[name]
+    assert e["status"] in ("optimal", "bounded")
+    assert e["lower_bound"] is not None and e["lower_bound"] <= e["best_makespan"], name
+    assert (e["status"] == "optimal") == (e["lower_bound"] == e["best_makespan"]), name
+    r = cli("validate", set_dir / f"{name}.json", "--plan", plan_path(set_dir, name))
+    assert r.code == 0, (name, r.out, r.err)
+    found = re.search(r"makespan (\d+)", r.out)
+    assert found is not None and int(found.group(1)) == e["best_makespan"], (name, r.out)
 
 
 def _run(makespan: int | None, bound: int | None) -> dict[str, object]:

@@ -87,7 +87,9 @@ SCRIPT = textwrap.dedent("""
 
     if __name__ == "__main__":
         with Store(sys.argv[1]) as st:
-            summary = run_sweep(SWEEP, st, workers=int(sys.argv[2]), progress=False)
+            # a 2 s lease: the resumed sweep takes the killed one's claims over 2 s after the
+            # kill (the default 30 s would be the test's whole run time)
+            summary = run_sweep(SWEEP, st, workers=int(sys.argv[2]), progress=False, lease_s=2.0)
             print(json.dumps(summary.to_json()))
 """)
 
