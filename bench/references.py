@@ -29,8 +29,8 @@ from instances.model import Instance
 KIND = "reference"
 # part of every run's key: bump it when the exact machinery changes, so that a rebuild with
 # the same settings reruns instead of reusing rows the older code made (2: resupply work bound;
-# 3: route-length LP bound)
-MACHINERY = 3
+# 3: route-length LP bound; 4: the bound-proving CP-SAT portfolio)
+MACHINERY = 4
 FORMAT = "agvbench-references"
 FIELDS = (
     "instance",

@@ -39,6 +39,13 @@ USE_OCCUPANCY = False  # AGV-occupancy cumulative (see _occupancy): slower on th
 # building cost per arc on the 2-core machine (measured about 2e-5 s), padded: a model whose
 # arcs would take longer than the time left is not built (the call returns start plan + bound)
 SECONDS_PER_ARC = 4e-5
+# full-problem workers by thread count (docs/model.md, "Search"): CP-SAT's own choice for two
+# workers is default_lp plus one thread of interleaved LNS, which only look for plans, so the
+# bound never leaves the a-priori one on the K = 2 medium instances. objective_lb_search
+# proves "C <= lb" infeasible and raises lb one step at a time (medium-s1-k2-m16: 43 -> 45 in
+# 30 s, 47 in 300 s). One thread stays with the LNS workers: with two full workers on two
+# threads the LNS starved (medium-s0-k2-m24 stayed at SA's 75 instead of 72).
+PORTFOLIO = ("objective_lb_search", "default_lp", "max_lp", "core", "quick_restart", "no_lp")
 
 
 @dataclass
@@ -239,6 +246,18 @@ def _extract(solver: cp_model.CpSolver, p: Prep, v: _Vars) -> Any:
     return plan_from_decisions(p.inst, seqs, resupplied, orders)
 
 
+def _portfolio(prm: Any, threads: int) -> None:
+    """``threads`` workers: one alone is CP-SAT's default; from two on, the first
+    ``threads - 1`` of :data:`PORTFOLIO` as full-problem workers and one thread of LNS."""
+    prm.num_workers = threads
+    if threads < 2:
+        return
+    full = PORTFOLIO[: threads - 1]
+    for name in full:
+        prm.subsolvers.append(name)
+    prm.num_full_subsolvers = len(full)
+
+
 def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
     """Minimise the makespan with CP-SAT within ``params.time_limit`` seconds (whole call)."""
     dl = Deadline.start(params.time_limit)
@@ -264,7 +283,7 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
     solver = cp_model.CpSolver()
     prm = solver.parameters
     prm.max_time_in_seconds = max(0.05, dl.remaining())
-    prm.num_workers = params.threads
+    _portfolio(prm, params.threads)
     prm.log_search_progress = params.log
     prm.log_to_stdout = params.log
     status = solver.solve(model)

@@ -3,8 +3,11 @@
 Read from a set's reference file (``agvbench references SET`` wrote it: SA/LNS start, then
 CP-SAT, one call per instance within its time limit). A cell lists each seed as the wall time
 of the proof (``0.8 s``) or the gap ``(best - bound) / best`` left at the limit (``gap 12.3%``).
+The reference file keeps the best of every run, so a cell may come from an older run; with
+``--db STORE`` the cells are the latest runs of ``agvbench references SET --db STORE`` instead
+(what the code of that run reached on its own).
 
-    python -m bench.timing.frontier --set medium
+    python -m bench.timing.frontier --set medium [--db results/ref-medium.sqlite]
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+from pathlib import Path
 
 from bench.references import load_references
 from instances.build_sets import SETS_DIR
@@ -27,8 +31,30 @@ def cell(entry: dict[str, object]) -> str:
     return f"gap {100 * (best - lb) / best:.1f}%"
 
 
-def table(set_name: str, tasks_of: dict[str, int] | None = None) -> str:
-    refs = load_references(SETS_DIR / set_name)
+def run_entries(db: Path) -> dict[str, dict[str, object]]:
+    """The latest finished reference run of every instance in the store ``db``, as entries."""
+    from bench.experiments.store import Store
+    from bench.references import KIND
+
+    rows = [r for r in Store(db, readonly=True).rows() if r.kind == KIND and r.status == "done"]
+    out: dict[str, dict[str, object]] = {}
+    for r in sorted(rows, key=lambda r: r.finished or 0.0):
+        m = r.metrics
+        out[m["instance"]] = {
+            "best_makespan": m["makespan"],
+            "lower_bound": m["bound"],
+            "status": "optimal" if m["status"] == "optimal" else "bounded",
+            "runtime_s": m["runtime_s"],
+        }
+    return out
+
+
+def table(
+    set_name: str,
+    tasks_of: dict[str, int] | None = None,
+    entries: dict[str, dict[str, object]] | None = None,
+) -> str:
+    refs = load_references(SETS_DIR / set_name) if entries is None else entries
     grid: dict[tuple[int, int], list[tuple[int, str]]] = {}
     for name, e in refs.items():
         m = NAME.search(name)
@@ -47,8 +73,9 @@ def table(set_name: str, tasks_of: dict[str, int] | None = None) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench.timing.frontier", description=__doc__)
     ap.add_argument("--set", default="medium")
+    ap.add_argument("--db", type=Path, default=None, help="cells from this store's runs")
     args = ap.parse_args(argv)
-    print(table(args.set))
+    print(table(args.set, entries=None if args.db is None else run_entries(args.db)))
     return 0
 
 

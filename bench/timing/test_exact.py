@@ -12,7 +12,9 @@ from typing import Any
 
 import pytest
 
+from instances.build_sets import SETS_DIR
 from instances.generate import config_for, generate
+from instances.io import load_instance
 from instances.model import Instance
 from models.common import Deadline, prepare
 from models.cpsat import SECONDS_PER_ARC, solve_cpsat
@@ -46,6 +48,15 @@ def test_cpsat_paper_k60_proof(benchmark: Any, paper_instance: Callable[[int], I
     params = ExactParams(time_limit=60.0)
     res = benchmark.pedantic(solve_cpsat, args=(inst, params), rounds=3, iterations=1)
     assert res.status == "optimal"
+
+
+def test_cpsat_medium_k2_m16(benchmark: Any) -> None:
+    # the one K = 2 medium instance proven today (2 threads: the bound-proving portfolio of
+    # models.cpsat.PORTFOLIO); no SA start, so the search has to find the plan too
+    inst = load_instance(SETS_DIR / "medium" / "medium-s0-k2-m16.json")
+    params = ExactParams(time_limit=60.0, threads=2)
+    res = benchmark.pedantic(solve_cpsat, args=(inst, params), rounds=3, iterations=1)
+    assert res.bound is not None and res.makespan is not None and res.bound <= res.makespan
 
 
 def test_cpsat_medium_k3_m24(benchmark: Any) -> None:

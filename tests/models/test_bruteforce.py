@@ -104,6 +104,19 @@ def test_occupancy_cumulative_is_valid(
         assert res.status == "optimal" and res.makespan == brute_force(inst)
 
 
+def test_two_thread_portfolio_agrees(tiny_instances: list[Instance]) -> None:
+    # two threads run the bound-proving portfolio (models.cpsat.PORTFOLIO); without the
+    # relaxation and cover the search itself has to find and prove the optimum
+    for inst in tiny_instances:
+        res = solve_cpsat(inst, ExactParams(time_limit=30, threads=2, relax_share=0))
+        want = brute_force(inst)
+        if want is None:
+            assert res.status == "infeasible", res.summary()
+            continue
+        assert res.status == "optimal" and res.makespan == want, res.summary()
+        check_result(inst, res)
+
+
 def test_no_resupply_points() -> None:
     # without resupply points the stock decides who can serve what
     from instances.generate import config_for
