@@ -132,6 +132,11 @@ class SAParams(BaseModel):
         description="Cooling schedules, each after the first reheated from the best plan; "
         "None: default_effort().",
     )
+    exact_polish: bool | None = Field(
+        None,
+        description="After the search, anneal once more in the exact models' space (station "
+        "orders, early resupply; reference path) from the best plan; None: polish_phase().",
+    )
     engine: Engine = Field(
         "array",
         description="array: numpy state and compiled kernels (heuristic space, default "
@@ -176,6 +181,8 @@ class SAStatistics:
     t_end: float | None = None
     temperature_final: float | None = None
     best_objective: float | None = None
+    polish_iterations: int = 0
+    polish_improved: bool = False
 
     def as_dict(self) -> dict[str, Any]:
         """The fields by name (the histories are not copied)."""
@@ -216,19 +223,36 @@ def task_limits(inst: Instance) -> list[int]:
 
 
 SMALL_TASKS = 16
+MEDIUM_TASKS = 60
 
 
-def default_effort(n_tasks: int) -> tuple[int, int]:
+def default_effort(n_tasks: int, offline: bool = False) -> tuple[int, int]:
     """``(moves per temperature level, cooling schedules)`` when :class:`SAParams` leaves
-    ``steps`` / ``restarts`` unset: ``(2, 2)`` for at most ``SMALL_TASKS`` = 16 tasks, else
-    ``(1, 1)``, the paper's single schedule of one move per level.
+    ``steps`` / ``restarts`` unset: ``(2, 2)`` for at most ``SMALL_TASKS`` = 16 tasks;
+    ``(4, 4)`` for an ``offline`` solve of a whole instance of at most ``MEDIUM_TASKS`` = 60
+    tasks; else ``(1, 1)``, the paper's single schedule of one move per level.
 
     A 12-task move costs ~0.17 ms, so the paper's 919 iterations use a fifth of a 1 s budget;
     two moves per level and a second schedule reheated from the best plan (3676 iterations,
-    ~0.7 s) measurably close the gap to the optimum (docs/results/sa.md), while 240-task
-    instances and the online re-plans (60+ open tasks at a batch release) are unchanged.
+    ~0.7 s) measurably close the gap to the optimum (docs/results/sa.md). At 17-60 tasks the
+    compiled FCFS search makes 14,704 moves in 0.1-0.6 s, which closes most of the gap the
+    single schedule leaves on the K = 2 medium instances. 240-task instances and the online
+    re-plans (60+ open tasks at a batch release) keep the paper's schedule.
     """
-    return (2, 2) if n_tasks <= SMALL_TASKS else (1, 1)
+    if n_tasks <= SMALL_TASKS:
+        return (2, 2)
+    return (4, 4) if offline and n_tasks <= MEDIUM_TASKS else (1, 1)
+
+
+def polish_phase(n_tasks: int, offline: bool) -> bool:
+    """Default of ``exact_polish``: an offline solve of a whole instance of at most
+    ``MEDIUM_TASKS`` tasks. Above 16 tasks the search runs in the FCFS space (station orders
+    first-come-first-served, resupply by need), which cannot express every exact plan, so
+    ``POLISH_EFFORT`` schedules in the exact space start from its best plan; at most 16 tasks
+    they are two more reheats there. Above 60 tasks (the paper preset) and online the
+    Python exact space is too slow for the budget, so the search is the paper's alone.
+    """
+    return offline and n_tasks <= MEDIUM_TASKS
 
 
 def exact_space(
@@ -467,7 +491,8 @@ def solve_sa(
     t_end = params.t_end if params.t_end is not None else t0 / END_RATIO
     if t_end >= t0:
         raise InputError(f"t_end {t_end} must be below the fitted t0 {t0:.4g}", field="t_end")
-    auto_steps, auto_schedules = default_effort(len(todo))
+    offline = state is None and tasks is None
+    auto_steps, auto_schedules = default_effort(len(todo), offline)
     steps = params.steps if params.steps is not None else auto_steps
     n_schedules = params.restarts if params.restarts is not None else auto_schedules
     run = _Run(t0, t_end, steps, n_schedules, (not times0.feasible, w0), t_start, deadline)
@@ -478,7 +503,59 @@ def solve_sa(
     stats.schedules, stats.steps, stats.iterations = run.schedules, steps, run.it
     stats.t0, stats.t_end, stats.temperature_final = t0, t_end, run.temp
     stats.best_objective = run.best_rank[1]
-    return _result(inst, engine.best_plan(), stats, t_start, state)
+    best = engine.best_plan()
+    polish = params.exact_polish
+    if polish is None:
+        custom = acceptance, stop, destroy, repair
+        polish = polish_phase(len(todo), offline) and custom == (None,) * 4
+    if polish and not math.isinf(run.best_rank[1]):
+        best = _exact_polish(inst, params, rng, best, run, fast, limit, todo, stats)
+    return _result(inst, best, stats, t_start, state)
+
+
+POLISH_EFFORT = (2, 2)  # moves per level, schedules: the small instances' effort
+
+
+def _exact_polish(
+    inst: Instance,
+    params: SAParams,
+    rng: np.random.Generator,
+    plan: Plan,
+    main: _Run,
+    fast: FastEvaluator,
+    limit: list[int],
+    todo: list[int],
+    stats: SAStatistics,
+) -> Plan:
+    """``POLISH_EFFORT`` cooling schedules from ``plan`` in the exact space (explicit station
+    orders and resupply visits, starting from the ones ``plan`` executes; T0 fitted again
+    from there), on the reference path after either engine, so both engines still give the
+    same plans. Returns ``plan`` unless the polish found a better one (feasible first, W)."""
+    left = None if params.iterations is None else params.iterations - main.it
+    if left == 0:
+        return plan  # the iteration cap counts both phases
+    exact = params.with_(station_orders=True, early_resupply=True, iterations=left)
+    engine = _reference_engine(inst, exact, None, todo, plan, fast(plan), fast, limit, None, None)
+    if plan.resupply is not None and engine.cur.forced is not None:  # keep its early visits
+        engine.cur.forced = [m in plan.resupply for m in range(inst.n_tasks)]
+    if params.t0 is not None:
+        t0 = params.t0
+    else:
+        t0 = fit_t0(engine, main.best_rank[1], params.probes, rng, main.deadline)
+        engine.restart_from_best()
+    t_end = params.t_end if params.t_end is not None else t0 / END_RATIO
+    if t_end >= t0:
+        return plan
+    steps, schedules = POLISH_EFFORT
+    run = _Run(t0, t_end, steps, schedules, main.best_rank, main.t_start, main.deadline)
+    _anneal(engine, run, exact, rng, stats, Metropolis(), None)
+    stats.polish_iterations = run.it
+    stats.iterations += run.it
+    if run.best_rank >= main.best_rank:
+        return plan
+    stats.best_objective = run.best_rank[1]
+    stats.polish_improved = True
+    return engine.best_plan()
 
 
 @dataclass

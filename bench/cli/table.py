@@ -1,6 +1,6 @@
-"""``agvbench table exact | sa | schemes | sa-floor | sim-gap | reference-gaps``: stand-alone
-markdown tables (the documents in docs/results/ quote them), computed directly rather than
-through the store."""
+"""``agvbench table exact | sa | sa-sets | schemes | sa-floor | sim-gap | reference-gaps``:
+stand-alone markdown tables (the documents in docs/results/ quote them), computed directly
+rather than through the store."""
 
 from __future__ import annotations
 
@@ -150,6 +150,23 @@ def sa_floor(
     if csv_out is not None:
         write_csv(rows, csv_out)
     _write(summary(rows), output)
+
+
+@table_app.command("sa-sets")
+@one_line_errors
+def sa_sets(
+    sets: Annotated[str, typer.Option(help="Shipped sets (instances/sets/NAME).")] = "small,medium",
+    seeds: Annotated[str, typer.Option(help="SA seeds.")] = "0:9",
+    workers: Annotated[int, typer.Option(min=1, help="Worker processes.")] = 1,
+    output: OutputOpt = None,
+) -> None:
+    """SA/LNS (default parameters) on every instance of the shipped sets, each seed, against
+    the sets' best known makespans (references.json): per-instance and overall gaps."""
+    check_output(output, "--output")
+    from bench.report.sa_sets import sa_sets_tables
+
+    names = [n.strip() for n in sets.split(",") if n.strip()]
+    _write(sa_sets_tables(names, _ints(seeds, "--seeds", lo=0), workers), output)
 
 
 @table_app.command("sim-gap")

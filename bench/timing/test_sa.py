@@ -17,11 +17,13 @@ import numpy as np
 import pytest
 
 from bench.compose import simulate
+from bench.experiments.runs import ROOT
 from heuristics.incremental import FastEvaluator
 from heuristics.lns import LNSState, best_insertion, remove_by_mu
 from heuristics.sa import SAParams, initial_state, solve_sa
 from instances.evaluate import estimated_makespan
 from instances.greedy import greedy_plan
+from instances.io import load_instance
 from instances.model import Instance
 from sim.config import SimConfig
 
@@ -82,8 +84,18 @@ def test_sa_full_schedule_paper_k20(
 def test_sa_full_schedule_small(
     benchmark: Any, small_instance: Instance, make_rng: Callable[[int], np.random.Generator]
 ) -> None:
-    """The defaults on 12 tasks: exact space, 2 moves per level, 2 schedules (goal <= 1 s)."""
+    """The defaults on 12 tasks: exact space, 2 moves per level, 2 schedules, then the exact
+    polish's 2 x 2 (issue 11)."""
     _run(benchmark, small_instance, NO_LIMIT, make_rng)
+
+
+def test_sa_offline_medium_k3_m40(
+    benchmark: Any, make_rng: Callable[[int], np.random.Generator]
+) -> None:
+    """The defaults on a 40-task medium instance (issue 11): 4 x 4 schedules of the compiled
+    FCFS search, then 2 x 2 in the exact space on the reference path (the polish)."""
+    inst = load_instance(ROOT / "instances" / "sets" / "medium" / "medium-s0-k3-m40.json")
+    _run(benchmark, inst, NO_LIMIT, make_rng)
 
 
 def test_sa_paper_schedule_small_fcfs(

@@ -1,7 +1,8 @@
 """The array engine (heuristics.arraystate / kernels) against the reference path (lns.LNSState).
 
 Same seed, same moves: the two engines must give the same plan, the same W history and the
-same acceptance counts; the evaluator kernel must give evaluate_times' times.
+same acceptance counts (the offline instances here have at most 60 tasks, so the exact polish
+after either engine runs too); the evaluator kernel must give evaluate_times' times.
 """
 
 from __future__ import annotations
@@ -46,7 +47,8 @@ def _both(
     assert fast.plan == ref.plan
     assert fast.stats["history_current"] == ref.stats["history_current"]
     assert fast.stats["history_best"] == ref.stats["history_best"]
-    for k in ("accepted", "improved", "iterations", "schedules", "t0", "best_objective"):
+    keys = ("accepted", "improved", "iterations", "schedules", "t0", "best_objective")
+    for k in (*keys, "polish_iterations", "polish_improved"):  # the shared exact polish
         assert fast.stats[k] == ref.stats[k], k
     assert fast.stats["search_agrees"] and ref.stats["search_agrees"]
 
@@ -86,7 +88,7 @@ def test_array_engine_same_plans_with_tardiness_penalties() -> None:
 def test_array_engine_python_loop_equals_compiled_loop() -> None:
     """A custom acceptance runs the Python loop over the array engine: same plan."""
     inst = _paper(6, 12, 6)
-    params = SAParams(**FCFS, alpha=0.97)  # type: ignore[arg-type]
+    params = SAParams(**FCFS, alpha=0.97, exact_polish=False)  # type: ignore[arg-type]
     a = solve_sa(inst, params, np.random.default_rng(3))
     b = solve_sa(inst, params, np.random.default_rng(3), acceptance=Metropolis())
     assert a.stats["engine"] == b.stats["engine"] == "array"

@@ -13,11 +13,13 @@ from hypothesis import strategies as st
 from heuristics.acceptance import IterationStop, Metropolis, Progress, TemperatureStop
 from heuristics.plots import plot_convergence
 from heuristics.sa import (
+    MEDIUM_TASKS,
     SMALL_TASKS,
     SAParams,
     default_effort,
     initial_state,
     objective,
+    polish_phase,
     solve_sa,
 )
 from instances.errors import InputError
@@ -130,7 +132,7 @@ def test_stats_and_history() -> None:
 def test_full_cooling_schedule_length() -> None:
     """Without an iteration cap the temperature stops it: ceil(ln(t0/t_end)/-ln(alpha))."""
     inst = _small(2, 3, 0)
-    one = SAParams(t0=10.0, t_end=1.0, alpha=0.9, steps=1, restarts=1)
+    one = SAParams(t0=10.0, t_end=1.0, alpha=0.9, steps=1, restarts=1, exact_polish=False)
     res = solve_sa(inst, one, np.random.default_rng(0))
     assert res.stats["iterations"] == 22  # 0.9^22 = 0.098 <= 0.1 < 0.9^21
     three = solve_sa(inst, one.with_(steps=3), np.random.default_rng(0))
@@ -139,21 +141,60 @@ def test_full_cooling_schedule_length() -> None:
 
 def test_default_effort_and_plan_space_scale_with_the_instance() -> None:
     """At most SMALL_TASKS tasks offline: 2 moves per level, 2 schedules, the exact space;
-    larger or online: the paper's single schedule in the FCFS space."""
+    up to MEDIUM_TASKS offline: 4 x 4 in the FCFS space; both then the exact polish (2 x 2);
+    larger or online: the paper's single schedule in the FCFS space, no polish."""
     assert default_effort(SMALL_TASKS) == (2, 2) and default_effort(SMALL_TASKS + 1) == (1, 1)
+    assert default_effort(MEDIUM_TASKS, offline=True) == (4, 4)
+    assert default_effort(MEDIUM_TASKS + 1, offline=True) == (1, 1)
+    assert polish_phase(MEDIUM_TASKS, True) and not polish_phase(MEDIUM_TASKS + 1, True)
+    assert not polish_phase(SMALL_TASKS, False)
     cool = SAParams(t0=10.0, t_end=1.0, alpha=0.9)
     small = _small(2, 3, 0)  # 6 tasks
     res = solve_sa(small, cool, np.random.default_rng(0))
-    assert res.stats["iterations"] == 2 * 2 * 22 and res.stats["schedules"] == 2
+    assert res.stats["schedules"] == 2 and res.stats["polish_iterations"] == 2 * 2 * 22
+    assert res.stats["iterations"] == 2 * 2 * 22 + 2 * 2 * 22
     assert res.stats["station_orders"] and res.stats["early_resupply"]
     big = _small(2, 9, 0)  # 18 tasks
     res = solve_sa(big, cool, np.random.default_rng(0))
-    assert res.stats["iterations"] == 22 and res.stats["schedules"] == 1
+    assert res.stats["steps"] == 4 and res.stats["schedules"] == 4
+    assert res.stats["iterations"] == 4 * 4 * 22 + 2 * 2 * 22
     assert not res.stats["station_orders"] and not res.stats["early_resupply"]
-    assert res.plan is not None and res.plan.station_orders is None and res.plan.resupply is None
+    assert (
+        res.plan is not None and (res.plan.station_orders is None) != res.stats["polish_improved"]
+    )
     sub = {m for m in range(small.n_tasks) if small.arrays.upstream[m] < 0}
     res = solve_sa(small, cool, np.random.default_rng(0), tasks=sub)  # a re-plan: FCFS
     assert not res.stats["station_orders"] and res.stats["iterations"] == 2 * 2 * 22
+    assert res.stats["polish_iterations"] == 0
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_exact_polish_never_worsens_and_stays_valid(seed: int) -> None:
+    """The polish starts from the search's best plan and keeps it unless it finds a better
+    one: W with it is at most W without it (same seed, so the same search before it)."""
+    inst = _small(3, 10, seed)  # 20 tasks: FCFS search, then the exact space
+    base = SAParams(time_limit=60.0, alpha=0.95)
+    off = solve_sa(inst, base.with_(exact_polish=False), np.random.default_rng(seed))
+    on = solve_sa(inst, base, np.random.default_rng(seed))
+    assert on.stats["polish_iterations"] > 0 and off.stats["polish_iterations"] == 0
+    assert on.schedule is not None and off.schedule is not None
+    w_on, w_off = objective(on.schedule, inst, 10.0), objective(off.schedule, inst, 10.0)
+    assert w_on <= w_off
+    assert (w_on < w_off) == on.stats["polish_improved"]
+    assert on.stats["search_agrees"] and _validate(inst, on.schedule) == []
+    if not on.stats["polish_improved"]:
+        assert on.plan == off.plan
+
+
+def test_exact_polish_respects_the_iteration_cap() -> None:
+    """The cap counts both phases: the polish gets what the search left."""
+    inst = _small(3, 10, 0)  # 20 tasks: 4 x 4 schedules of 22 levels = 352 iterations
+    cool = SAParams(t0=10.0, t_end=1.0, alpha=0.9)
+    res = solve_sa(inst, cool.with_(iterations=400), np.random.default_rng(0))
+    assert res.stats["iterations"] == 400 == len(res.stats["history_current"])
+    assert res.stats["polish_iterations"] == 48
+    res = solve_sa(inst, cool.with_(iterations=300), np.random.default_rng(0))
+    assert res.stats["iterations"] == 300 and res.stats["polish_iterations"] == 0
 
 
 def test_zero_iterations_returns_greedy() -> None:
@@ -350,12 +391,9 @@ def test_extended_space_online() -> None:
 
 def test_restarts_run_whole_cooling_schedules_from_the_best() -> None:
     inst = _small(2, 3, 0)
-    one = solve_sa(
-        inst, SAParams(t0=10.0, t_end=1.0, alpha=0.9, steps=1, restarts=1), np.random.default_rng(0)
-    )
-    three = solve_sa(
-        inst, SAParams(t0=10.0, t_end=1.0, alpha=0.9, steps=1, restarts=3), np.random.default_rng(0)
-    )
+    cool = SAParams(t0=10.0, t_end=1.0, alpha=0.9, steps=1, exact_polish=False)
+    one = solve_sa(inst, cool.with_(restarts=1), np.random.default_rng(0))
+    three = solve_sa(inst, cool.with_(restarts=3), np.random.default_rng(0))
     assert three.stats["schedules"] == 3 and three.stats["iterations"] == 66
     assert three.stats["history_current"][:22] == one.stats["history_current"]
     assert three.makespan is not None and one.makespan is not None
