@@ -21,6 +21,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from bench.experiments.runs import ROOT
+from bench.report.tables import md_table
 from heuristics.sa import SAParams, solve_sa
 from instances.errors import InputError
 from instances.io import load_instance
@@ -62,30 +63,41 @@ def set_rows(set_name: str, seeds: Sequence[int], workers: int) -> list[str]:
 def rows_markdown(set_name: str, refs: dict[str, int], done: Sequence[Run]) -> list[str]:
     """Per instance (in ``refs`` order) its runs by seed and gaps; then the set's summary."""
     seeds = sorted({r[1] for r in done})
-    rows = [
-        f"| instance | best known | SA, seeds {seeds[0]}-{seeds[-1]} | median gap | worst gap "
-        "| slowest CPU s |",
-        "|---|---|---|---|---|---|",
-    ]
+    head = (
+        "instance",
+        "best known",
+        f"SA, seeds {seeds[0]}-{seeds[-1]}",
+        "median gap",
+        "worst gap",
+        "slowest CPU s",
+    )
+    rows: list[list[str]] = []
     gaps: list[float] = []
     for name, best in refs.items():
         mine = sorted((r for r in done if r[0] == name), key=lambda r: r[1])
         g = [100.0 * (r[2] - best) / best for r in mine]
         gaps += g
         runs = " ".join(str(r[2]) for r in mine)
+        slowest = max(r[3] for r in mine)
         rows.append(
-            f"| {name} | {best} | {runs} | {statistics.median(g):.1f}% | {max(g):.1f}% | "
-            f"{max(r[3] for r in mine):.2f} |"
+            [
+                name,
+                str(best),
+                runs,
+                f"{statistics.median(g):.1f}%",
+                f"{max(g):.1f}%",
+                f"{slowest:.2f}",
+            ]
         )
     over = sum(1 for g in gaps if g > BOUND)
     below = sum(1 for g in gaps if g < 0)
-    rows += [
+    return [
+        md_table(head, rows),
         "",
         f"**{set_name}**: {len(gaps)} runs; median gap {statistics.median(gaps):.2f}% "
         f"(goal <= 1%), largest {max(gaps):.1f}% (goal <= {BOUND:g}%); {over} runs above "
         f"{BOUND:g}%; {below} runs below the best known.",
     ]
-    return rows
 
 
 def sa_sets_tables(sets: Sequence[str], seeds: Sequence[int], workers: int) -> str:
