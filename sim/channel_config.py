@@ -77,7 +77,7 @@ class ChannelConfig(BaseModel):
         default=1, ge=1, le=MAX_CHANNELS, description="C: orthogonal channels (RRUs) shared."
     )
     select: int = Field(
-        default=1, ge=1, le=MAX_SELECT, description="S: distinct channels a packet is copied on."
+        default=1, ge=1, description="S: distinct channels a packet is copied on (ALOHA: <= 64)."
     )
     interval: int = Field(
         default=1, ge=1, le=MAX_INTERVAL, description="D: mean slots between transmissions."
@@ -160,6 +160,12 @@ class ChannelConfig(BaseModel):
             unused = name not in (*reads, "model", "downlink", "senders")
             if unused and getattr(self, name) != info.get_default(call_default_factory=True):
                 raise InputError(f"model {self.model} does not use {name}", field=name)
+        if self.is_aloha and self.select > MAX_SELECT:  # the closed form's cost; not independent
+            raise InputError(
+                f"select must be <= {MAX_SELECT} (a documented limit, docs/channel.md), got "
+                f"{self.select}",
+                field="select",
+            )
         if self.is_aloha and self.select > self.channels:
             raise InputError(
                 f"select S={self.select} exceeds channels C={self.channels}", field="select"

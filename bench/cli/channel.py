@@ -28,7 +28,8 @@ from bench.report.channel import (
     repro_markdown,
 )
 from instances.errors import InputError
-from sim.channel import ChannelConfig, generate_trace, p_success
+from sim.channel import ChannelConfig, p_success
+from sim.trace import ArrayTrace
 from sim.trace_io import check_trace_size, load_trace_with_meta, save_trace
 
 channel_app = typer.Typer(
@@ -196,22 +197,42 @@ def trace(
     access: AccessOpt = "bernoulli",
     slots: Annotated[int, typer.Option("--slots", help="Slots in the trace (>= 1).")] = 10_000,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the trace.")] = 0,
+    channel: Annotated[
+        str | None,
+        typer.Option(
+            "--channel",
+            help="Any channel model as a spec (simulate's --channel, e.g. "
+            "model=mymod:MyChannel,key=value), instead of -C/-S/-D/--sigma/--access.",
+        ),
+    ] = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Generate a seeded reception trace (slots x AGVs) and save it for --trace replay."""
     check_output(output, "--output", (".npz", ".csv"))
     if seed < 0:
         raise InputError(f"must be >= 0, got {seed}", field="--seed")
-    cfg = _configs(channels, str(select), str(interval), sigma, access)[0]
+    if channel is not None and (channels, select, interval, sigma, access) != (
+        60,
+        1,
+        2,
+        0.0,
+        "bernoulli",
+    ):
+        raise InputError("give --channel or -C/-S/-D/--sigma/--access, not both", field="--channel")
+    if channel is not None:
+        cfg = _spec_config(channel)
+    else:
+        cfg = _configs(channels, str(select), str(interval), sigma, access)[0]
     for flag, v in (("--agents", agents), ("--slots", slots)):
         if v < 1:
             raise InputError(f"must be >= 1, got {v}", field=flag)
     check_trace_size(slots, agents, field="--slots")
-    tr = generate_trace(cfg, agents, slots, np.random.default_rng(seed))
+    tr = _draw(cfg, agents, slots, seed)
     try:
         save_trace(tr, output, channel=cfg, seed=seed)
     except OSError as e:
         raise InputError(f"cannot write {output}: {e.strerror}", field="--output") from None
+    closed = p_success(cfg, agents) if cfg.is_aloha else None
     summary = {
         "path": str(output),
         "agents": agents,
@@ -219,15 +240,36 @@ def trace(
         "seed": seed,
         "channel": cfg.spec(),
         "uplink_rate": float(tr.ok.mean()),
-        "p_success": p_success(cfg, agents),
+        "p_success": closed,
     }
     if json_out:
         emit_json(summary)
     else:
+        versus = f" (closed form {closed:.4f})" if closed is not None else ""
         console.print(
             f"wrote {output}: {slots} slots x {agents} AGVs, {cfg.spec()}, seed {seed}; "
-            f"uplink rate {summary['uplink_rate']:.4f} (closed form {summary['p_success']:.4f})"
+            f"uplink rate {summary['uplink_rate']:.4f}{versus}"
         )
+
+
+def _spec_config(spec: str) -> ChannelConfig:
+    """``--channel SPEC`` parsed and its model checked (registry, plugins)."""
+    from bench.registry import channel_model
+    from sim.channel import parse_channel_spec
+
+    cfg = parse_channel_spec(spec)
+    channel_model(cfg)
+    return cfg
+
+
+def _draw(cfg: ChannelConfig, agents: int, slots: int, seed: int) -> ArrayTrace:
+    """The model's trace, every slot materialised (a model may return any reception trace)."""
+    from bench.registry import channel_model
+
+    tr = channel_model(cfg).trace(agents, slots, np.random.default_rng(seed))
+    if isinstance(tr, ArrayTrace) and tr.n_slots == slots:
+        return tr
+    return ArrayTrace(np.array([np.asarray(tr.uplink(t), dtype=bool) for t in range(slots)]))
 
 
 @channel_app.command()
@@ -254,8 +296,9 @@ def inspect(
         "uplink_rate_min_agv": float(rates.min()),
         "uplink_rate_max_agv": float(rates.max()),
     }
-    if meta.channel is not None:
-        summary["p_success"] = p_success(ChannelConfig(**meta.channel), tr.n_agents)
+    made_by = ChannelConfig(**meta.channel) if meta.channel is not None else None
+    if made_by is not None and made_by.is_aloha:
+        summary["p_success"] = p_success(made_by, tr.n_agents)
     if json_out:
         emit_json(summary)
         return

@@ -176,3 +176,21 @@ def test_the_example_through_the_sweep_cli(cli: Runner, plugin_dir: Path) -> Non
     assert r.code == 0, r.err
     md = (plugin_dir / "rep" / "channel.md").read_text()
     assert f"comm {spec}" in md and "comm ideal" in md and "local" in md
+
+
+def test_a_plugin_trace_is_recorded_and_replayed(cli: Runner, plugin_dir: Path) -> None:
+    """``channel trace --channel`` records any model; ``model=file`` replays it exactly as
+    ``--trace`` does."""
+    spec = f"model={GE},p_bad=0.3"
+    w = cli("channel", "trace", "-o", "ge.npz", "-K", "4", "--slots", "900", "--channel", spec)
+    assert w.code == 0, w.err
+    info = cli("channel", "inspect", "ge.npz", "--json").json()
+    assert info["channel"]["model"] == GE and info["uplink_rate"] < 0.9 and "p_success" not in info
+    argv = ["simulate", INST, "--mrta", "greedy", "--json"]
+    by_file = cli(*argv, "--channel", "model=file,path=ge.npz").json()
+    by_flag = cli(*argv, "--trace", "ge.npz").json()
+    assert {k: v for k, v in by_file.items() if not k.endswith("_s")} == {
+        k: v for k, v in by_flag.items() if not k.endswith("_s")
+    }
+    both = cli("channel", "trace", "-o", "x.npz", "-C", "4", "--channel", "model=ideal")
+    assert_one_line_error(both, "--channel", "not both")
