@@ -25,6 +25,7 @@ from instances.build_sets import MANIFEST, PLAN_SUFFIX, REFERENCES, SETS_DIR
 from instances.errors import InputError
 from instances.io import dumps, plan_from_dict, plan_to_dict, read_json, write_atomic
 from instances.model import Instance
+from instances.plan import Plan
 
 KIND = "reference"
 # part of every run's key: bump it when the exact machinery changes, so that a rebuild with
@@ -73,13 +74,19 @@ def _bound_method(stats: dict[str, Any], bound: float) -> str:
 
 
 def reference_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
-    """One instance: SA/LNS then CP-SAT within ``time_limit`` seconds on ``threads``."""
+    """One instance: SA/LNS then CP-SAT within ``time_limit`` seconds on ``threads``; with a
+    ``polish`` config, a longer SA/LNS run from the stored best plan first (:func:`_polish`),
+    whose plan is CP-SAT's warm start."""
     from bench.hybrid import solve_exact
     from models.params import ExactParams
 
     inst = load_case(config["instance"], seed)
+    warm, how = None, "SA start"
+    if config.get("polish"):
+        warm, how = _polish(inst, config["instance"]["file"], config["polish"], seed)
     params = ExactParams(time_limit=config["time_limit"], threads=config["threads"])
-    res = solve_exact(inst, "cpsat", params, seed=seed)
+    res = solve_exact(inst, "cpsat", params.model_copy(update={"warm_start": warm}), seed=seed)
+    source = str(res.stats.get("incumbent_source", "none"))
     out: dict[str, Any] = {
         "instance": inst.name,
         "status": res.status,
@@ -87,13 +94,35 @@ def reference_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
         "bound": None if res.bound is None else int(res.bound),
         "runtime_s": round(res.runtime_s, 3),
         "threads": config["threads"],
-        "method": f"cpsat (SA start), plan from {res.stats.get('incumbent_source', 'none')}",
+        "method": f"cpsat ({how}), plan from {source.replace('warm_start', 'sa')}",
         "bound_method": _bound_method(res.stats, res.bound) if res.bound is not None else "",
         "plan": None,
     }
     if res.plan is not None and res.schedule is not None and res.schedule.feasible:
         out["plan"] = json.dumps(plan_to_dict(res.plan, res.schedule, {"instance": inst.name}))
     return out
+
+
+def _polish(inst: Instance, rel: str, polish: dict[str, Any], seed: int) -> tuple[Plan, str]:
+    """SA/LNS with ``polish`` (steps per level, restarts, seconds) started from the stored best
+    plan of the instance (``keep``); the better of its plan and the stored one."""
+    import numpy as np
+
+    from heuristics.sa import SAParams, solve_sa
+    from instances.evaluate import evaluate
+
+    path = plan_path((ROOT / rel).parent, inst.name)
+    start = plan_from_dict(read_json(path), inst, str(path)).plan if path.is_file() else None
+    params = SAParams(
+        time_limit=polish["time_limit"], steps=polish["steps"], restarts=polish["restarts"]
+    )
+    keep = None if start is None else tuple(tuple(s) for s in start.sequences)
+    res = solve_sa(inst, params, np.random.default_rng(seed), keep=keep)
+    how = f"SA start: {polish['steps']} moves per level, {polish['restarts']} schedules"
+    plans = [p for p in (res.plan if res.is_feasible() else None, start) if p is not None]
+    if not plans:
+        raise InputError(f"{inst.name}: no feasible start plan to polish", field="polish")
+    return min(plans, key=lambda p: evaluate(inst, p).makespan), how
 
 
 def merge(
@@ -120,18 +149,28 @@ def merge(
     return {k: entry.get(k) for k in FIELDS}, changed
 
 
-def specs(set_dir: Path, time_limit: float, threads: int) -> list[Any]:
-    from bench.experiments.plan import RunSpec
+def specs(
+    set_dir: Path, time_limit: float, threads: int, polish: dict[str, Any] | None = None
+) -> list[Any]:
+    """One run per instance whose entry is not optimal yet (an optimal one cannot improve).
+    A ``polish`` run's key holds the stored best plan's hash: a new best plan is a new run."""
+    from bench.experiments.sweeps import RunSpec
 
+    refs = load_references(set_dir)
     out = []
     for path in set_files(set_dir):
+        if refs.get(path.stem, {}).get("status") == "optimal":
+            continue
         rel = path.resolve().relative_to(ROOT).as_posix()
-        cfg = {
+        cfg: dict[str, Any] = {
             "instance": {"file": rel, "sha256": file_sha256(path)},
             "time_limit": time_limit,
             "threads": threads,
             "machinery": MACHINERY,
         }
+        if polish:
+            best = plan_path(set_dir, path.stem)
+            cfg["polish"] = {**polish, "start": file_sha256(best) if best.is_file() else None}
         out.append(RunSpec(KIND, cfg, 0, {"instance": path.stem}))
     return out
 
@@ -144,14 +183,16 @@ def build_references(
     workers: int = 1,
     progress: bool = True,
     root: Path = SETS_DIR,
+    polish: dict[str, Any] | None = None,
 ) -> list[str]:
-    """Run (or reuse) every instance of the set and improve its reference file."""
+    """Run (or reuse) every instance of the set not yet optimal and improve its reference
+    file (``polish``: see :func:`_polish`)."""
     from bench.experiments.runner import run_specs
 
     set_dir = root / set_name
     if not (set_dir / MANIFEST).is_file():
         raise InputError(f"no shipped set {set_name!r} under {root}", field="SET")
-    planned = specs(set_dir, time_limit, threads)
+    planned = specs(set_dir, time_limit, threads, polish)
     version = code_version()  # of the code that runs, read before the (long) runs
     run_specs(planned, store, workers, None, progress, f"references {set_name}")
     done = {r.key: r for r in store.rows() if r.status == "done"}

@@ -20,6 +20,15 @@ def references_cmd(
     workers: Annotated[int, typer.Option(help="Instances solved in parallel.")] = 1,
     db: Annotated[Path, typer.Option(help="Results store (resumable).")] = DEFAULT_DB,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    sa_steps: Annotated[
+        int,
+        typer.Option(
+            help="With > 0: first polish the stored best plan by SA/LNS with this many moves "
+            "per temperature level (its plan is CP-SAT's warm start)."
+        ),
+    ] = 0,
+    sa_restarts: Annotated[int, typer.Option(help="With --sa-steps: cooling schedules.")] = 2,
+    sa_time: Annotated[float, typer.Option(help="With --sa-steps: seconds of SA/LNS.")] = 60.0,
 ) -> int:
     """Solve every instance of SET (resumable through the results store) and improve
     instances/sets/SET/references.json and its plans; print the entries that changed."""
@@ -32,8 +41,18 @@ def references_cmd(
         fail(f"--threads: must be >= 1, got {threads}")
     if workers < 1:
         fail(f"--workers: must be >= 1, got {workers}")
+    if sa_steps < 0 or sa_restarts < 1 or not sa_time > 0:
+        fail(
+            f"--sa-steps/--sa-restarts/--sa-time: need >= 0, >= 1, > 0 (got "
+            f"{sa_steps}, {sa_restarts}, {sa_time})"
+        )
+    polish = (
+        {"steps": sa_steps, "restarts": sa_restarts, "time_limit": sa_time} if sa_steps else None
+    )
     with Store(db) as store:
-        changed = build_references(set_name, store, time_limit, threads, workers, progress)
+        changed = build_references(
+            set_name, store, time_limit, threads, workers, progress, polish=polish
+        )
     for line in changed:
         console.print(line)
     console.print(f"{set_name}: {len(changed)} entr{'y' if len(changed) == 1 else 'ies'} changed")

@@ -67,3 +67,17 @@ def test_references_cli_rejects_bad_input(cli: Runner, tmp_path: Path) -> None:
 
     assert_one_line_error(cli("references", "nope", "--db", tmp_path / "r.sqlite"), "SET")
     assert_one_line_error(cli("references", "small", "--time-limit", "0"), "--time-limit")
+
+
+def test_specs_skip_optimal_entries_and_key_the_polish_start() -> None:
+    from bench.references import specs
+    from instances.io import read_json
+
+    set_dir = SETS / "paper"
+    open_entries = {n for n, e in load_references(set_dir).items() if e["status"] != "optimal"}
+    planned = specs(set_dir, 1.0, 1, {"steps": 2, "restarts": 1, "time_limit": 1.0})
+    assert {s.point["instance"] for s in planned} == open_entries
+    for s in planned:
+        start = s.config["polish"]["start"]
+        name = s.point["instance"]
+        assert start is not None and read_json(plan_path(set_dir, name))["instance"] == name
