@@ -389,7 +389,8 @@ def prepare(
     if inst.n_resupply > 0:
         detour = bounds.least_in_leg(vc, deliv, pick, s_via_np) - in_leg
     route_s = ROUTE_MAX_S if dl is None else min(ROUTE_MAX_S, ROUTE_SHARE * dl.remaining())
-    lb, parts = _lower_bound(inst, w, dd, stations, in_leg, detour, route_s)
+    travel = None if incumbent is None else routes.travel(inst, incumbent.schedule)
+    lb, parts = _lower_bound(inst, w, dd, stations, in_leg, detour, route_s, travel)
     horizon = w.horizon
     if lb > horizon:
         if incumbent is None:
@@ -445,9 +446,11 @@ def _lower_bound(
     in_leg: np.ndarray,
     detour: np.ndarray | None,
     route_s: float = ROUTE_MAX_S,
+    travel: int | None = None,
 ) -> tuple[int, dict[str, int]]:
     """``max(chain, station, work, route)`` of :mod:`models.bounds` and :mod:`models.routes`
-    (``route`` only when its LP is solved within ``route_s`` seconds)."""
+    (``route`` only when its LP is solved within ``route_s`` seconds, and only if it could
+    matter: it is at most ``ceil(travel / K)``, ``travel`` that of a feasible plan)."""
     a = inst.arrays
     if inst.n_tasks == 0:
         return 0, {"chain": 0, "station": 0, "work": 0}
@@ -460,7 +463,8 @@ def _lower_bound(
         "station": bounds.station_bound(stations, w.est_s, a.t_p, tail),
         "work": bounds.work_bound(dd, in_leg, inst.n_agents, detour, visits),
     }
-    rb = routes.route_bound(inst, visits, route_s)
+    could = travel is None or math.ceil(travel / inst.n_agents) > max(parts.values())
+    rb = routes.route_bound(inst, visits, route_s) if could else None
     if rb is not None:
         parts["route"] = rb.bound
     return max(parts.values()), parts

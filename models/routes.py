@@ -43,6 +43,9 @@ Two cuts make the LP dominate the older work bound (:func:`models.bounds.work_bo
 Size: ``O(|V| * |P| * (Q+1) + n * (Q+1))`` columns (about 10^4 on the paper preset) and rows
 ``O((|V| + |P|) * (Q+1) + n)``; HiGHS solves it in about 0.1 s. The solve has a time limit;
 no bound (``None``) when it does not finish, or when the LP would be too large to be worth it.
+The LP is at most the travel of any feasible plan (:func:`travel`), so the exact models skip
+it when ``ceil(travel / K)`` of their incumbent is no more than the other bounds (with many
+AGVs the stations decide, and the LP would only cost time).
 """
 
 from __future__ import annotations
@@ -56,6 +59,7 @@ import scipy.sparse as sp
 from scipy.optimize import linprog
 
 from instances.model import Instance
+from instances.plan import Schedule
 
 MAX_COLUMNS = 2_000_000  # above this the LP is not built (it would not solve in a useful time)
 
@@ -97,6 +101,26 @@ class _Lp:
             self.v.append(np.full(m, val))
         self.n_cols += m
         return cols
+
+
+def travel(inst: Instance, sched: Schedule) -> int:
+    """The fleet's total travel in an evaluated schedule: every empty leg (through the resupply
+    point it visited, refill included) and every loaded leg. The flow of this schedule is
+    feasible for the LP, so ``LP <= travel`` (and ``ceil(LP / K) <= ceil(travel / K)``)."""
+    d, a = inst.dist, inst.arrays
+    total = 0
+    for k, seq in enumerate(sched.plan.sequences):
+        prev = inst.start_node(k)
+        for m in seq:
+            r = sched.times[m].resupply
+            if r >= 0:
+                u = inst.resupply_node(r)
+                total += int(d[prev, u]) + inst.refill_time + int(d[u, a.pickup[m]])
+            else:
+                total += int(d[prev, a.pickup[m]])
+            total += int(d[a.pickup[m], a.delivery[m]])
+            prev = a.delivery[m]
+    return total
 
 
 def route_bound(inst: Instance, visits: int, time_s: float) -> RouteBound | None:

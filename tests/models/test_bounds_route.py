@@ -18,33 +18,13 @@ from instances.evaluate import evaluate
 from instances.greedy import solve_greedy
 from instances.io import load_instance
 from instances.model import Instance
-from instances.plan import Schedule
 from models import bounds
 from models.common import prepare
-from models.routes import route_bound
+from models.routes import route_bound, travel
 from tests.models.test_bruteforce import brute_force
 from tests.strategies import plans, small_instances, with_explicit_choices
 
 PAPER = Path(__file__).resolve().parents[2] / "instances" / "sets" / "paper"
-
-
-def travel(inst: Instance, sched: Schedule) -> int:
-    """Total travel of the fleet in an evaluated schedule: every empty leg (through the
-    resupply point it visited, refill included) and every loaded leg."""
-    d, a = inst.dist, inst.arrays
-    total = 0
-    for k, seq in enumerate(sched.plan.sequences):
-        prev = inst.start_node(k)
-        for m in seq:
-            r = sched.times[m].resupply
-            if r >= 0:
-                u = inst.resupply_node(r)
-                total += int(d[prev, u]) + inst.refill_time + int(d[u, a.pickup[m]])
-            else:
-                total += int(d[prev, a.pickup[m]])
-            total += int(d[a.pickup[m], a.delivery[m]])
-            prev = a.delivery[m]
-    return total
 
 
 def _visits(inst: Instance) -> int:
@@ -81,9 +61,9 @@ def test_route_bound_below_the_travel_and_makespan_of_feasible_plans(data: st.Da
 @settings(max_examples=25, deadline=None)
 @given(inst=small_instances(max_agents=3, max_tasks=12))
 def test_route_bound_at_least_the_work_bound(inst: Instance) -> None:
-    prep = prepare(inst, None)
-    if "route" in prep.lb_parts:
-        assert prep.lb_parts["route"] >= prep.lb_parts["work"]
+    rb = route_bound(inst, _visits(inst), 10.0)
+    if rb is not None:
+        assert rb.bound >= prepare(inst, None).lb_parts["work"]
 
 
 def test_route_bound_at_least_the_work_bound_with_mixed_capacities(
@@ -91,8 +71,9 @@ def test_route_bound_at_least_the_work_bound_with_mixed_capacities(
 ) -> None:
     for inst in tiny_instances:
         ags = tuple(replace(ag, capacity=30) if ag.id == 0 else ag for ag in inst.agents)
-        prep = prepare(inst.with_agents(ags), None)
-        assert prep.lb_parts["route"] >= prep.lb_parts["work"]
+        mixed = inst.with_agents(ags)
+        rb = route_bound(mixed, _visits(mixed), 10.0)
+        assert rb is not None and rb.bound >= prepare(mixed, None).lb_parts["work"]
 
 
 def test_route_bound_below_the_brute_force_optimum(tiny_instances: list[Instance]) -> None:
@@ -117,3 +98,11 @@ def test_route_bound_on_the_paper_set_between_the_old_bound_and_the_best_plan() 
 
 def test_no_time_no_bound(tiny_instances: list[Instance]) -> None:
     assert route_bound(tiny_instances[0], 0, 0.0) is None
+
+
+def test_route_lp_skipped_where_it_cannot_raise_the_bound() -> None:
+    inst = load_instance(PAPER / "paper-s0-k60.json")  # the stations decide with 60 AGVs
+    prep = prepare(inst, None)
+    assert "route" not in prep.lb_parts
+    assert prep.incumbent is not None
+    assert math.ceil(travel(inst, prep.incumbent.schedule) / inst.n_agents) <= prep.lb
