@@ -16,6 +16,7 @@ from instances.errors import InputError
 from instances.generate import GeneratorConfig, config_for, generate
 from instances.io import instance_to_json, load_instance, read_plan_file, write_atomic
 from instances.model import Instance
+from instances.plan import Schedule
 from instances.schema import MAX_TASKS
 
 RANGE_FIELDS = ("t_p", "d_plus", "d_minus", "tau", "initial_stock")
@@ -297,41 +298,52 @@ def evaluate_cmd(
     from instances.evaluate import evaluate
 
     inst = load_instance(instance)
-    p = read_plan_file(plan, inst).plan
-    sched = evaluate(inst, p)
-    makespan = None if sched.deadlock else sched.makespan
+    sched = evaluate(inst, read_plan_file(plan, inst).plan)
     if as_json:
-        emit_json(
-            {
-                "makespan": makespan,
-                "feasible": sched.feasible,
-                "violations": list(sched.violations),
-                "deadlock": list(sched.deadlock),
-                "undelivered": sched.undelivered,
-                "total_tardiness": None if sched.deadlock else sched.total_tardiness,
-                "total_wait": None if sched.deadlock else sched.total_wait,
-                "tasks": [asdict(t) for t in sched.times],
-            }
-        )
-        return 0 if sched.feasible else 1
-    table = Table(title=f"{plan} on {inst.name}")
+        emit_json(_schedule_json(sched))
+    else:
+        console.print(_schedule_table(f"{plan} on {inst.name}", sched, inst.arrays.deadline))
+        if len(sched.times) > 40:
+            console.print(f"... {len(sched.times) - 40} more tasks (use --json for all)")
+        _say_verdict(sched)
+    return 0 if sched.feasible else 1
+
+
+def _schedule_json(sched: Schedule) -> dict[str, Any]:
+    """``evaluate --json``: a deadlocked plan has no makespan, tardiness or wait."""
+    stuck = bool(sched.deadlock)
+    return {
+        "makespan": None if stuck else sched.makespan,
+        "feasible": sched.feasible,
+        "violations": list(sched.violations),
+        "deadlock": list(sched.deadlock),
+        "undelivered": sched.undelivered,
+        "total_tardiness": None if stuck else sched.total_tardiness,
+        "total_wait": None if stuck else sched.total_wait,
+        "tasks": [asdict(t) for t in sched.times],
+    }
+
+
+def _schedule_table(title: str, sched: Schedule, deadline: Any, rows: int = 40) -> Table:
+    """The first ``rows`` tasks' times; "-" where a time was never reached (deadlock)."""
+    table = Table(title=title)
     cols = ("task", "agv", "arr", "start", "ready", "dep", "AT", "ddl", "tardy", "res")
     for col in cols:
         table.add_column(col, justify="right")
-    dl = inst.arrays.deadline
-    for t in sched.times[:40]:
+    for t in sched.times[:rows]:
         times = (t.arrive_pickup, t.start_processing, t.ready, t.depart_pickup, t.delivered)
         table.add_row(
             str(t.task),
             str(t.agent),
-            *(str(v) if v >= 0 else "-" for v in times),  # "-": never reached (deadlock)
-            str(dl[t.task]),
+            *(str(v) if v >= 0 else "-" for v in times),
+            str(deadline[t.task]),
             str(t.tardiness) if t.tardiness >= 0 else "-",
             str(t.resupply) if t.resupply >= 0 else "",
         )
-    console.print(table)
-    if len(sched.times) > 40:
-        console.print(f"... {len(sched.times) - 40} more tasks (use --json for all)")
+    return table
+
+
+def _say_verdict(sched: Schedule) -> None:
     if sched.deadlock:
         say(
             f"INFEASIBLE: the plan deadlocks, no makespan ({sched.undelivered} of "
@@ -345,7 +357,6 @@ def evaluate_cmd(
         )
     for v in (*sched.deadlock, *sched.violations):
         say(f"  {v}")
-    return 0 if sched.feasible else 1
 
 
 def register(app: typer.Typer) -> None:

@@ -141,34 +141,16 @@ def _run(
     SCHEMES.get(scheme, "--scheme")  # an unknown name fails here, naming the flag
     if plan is None:
         online_method(mrta, "--mrta")
-    if not uses_channel(scheme):
-        for flag, val in (
-            ("--sigma", sigma),
-            ("--select", select),
-            ("--channel", channel),
-            ("--trace", trace),
-            ("--downlink", downlink),
-        ):
-            if val is not None:
-                fail(f"{flag}: applies to --scheme comm, not {scheme}")
-    if trace is not None and (channel is not None or sigma is not None):
-        fail("--trace: replaces --channel/--sigma; give only one")
+    channel_flags = {"--sigma": sigma, "--select": select, "--channel": channel}
+    _check_channel_flags(scheme, {**channel_flags, "--trace": trace, "--downlink": downlink})
     if plan is not None and (mrta_time_limit is not None or mrta_iterations is not None):
         fail("--mrta-time-limit/--mrta-iterations: --plan replaces the task assigner")
-    chan = None
-    if channel is not None:
-        from sim.channel import parse_channel_spec
-
-        chan = parse_channel_spec(channel)  # the one parse of the spec; a bad key is named
-        from bench.registry import channel_model
-
-        channel_model(chan)  # an unknown model or a parameter it rejects fails here
     fields: dict[str, Any] = dict(
         scheme=scheme,
         mrta=mrta,
         sigma=sigma,
         select=select,
-        channel=chan,
+        channel=_parse_channel(channel),
         mrta_time_limit=mrta_time_limit,
         mrta_iterations=mrta_iterations,
         collision_delay=collision_delay,
@@ -176,25 +158,9 @@ def _run(
         record_events=events is not None or animate is not None,
         **physics,
     )
-    try:
-        cfg = SimConfig(**{k: v for k, v in fields.items() if v is not None})
-    except ValidationError as e:  # name the flag, not the part: planner.radius -> --radius
-        err = e.errors()[0]
-        msg = err["msg"].replace("\n", " ").removeprefix("Value error, ")
-        name = str(err["loc"][-1]) if err["loc"] else ""
-        fail(f"--{name.replace('_', '-')}: {msg}" if name else f"--{msg}")
-        return
+    cfg = _sim_config(fields)
     inst = load_instance_arg(instance)
-    the_plan = None
-    if plan is not None:
-        from instances.io import load_plan
-
-        the_plan = load_plan(plan, inst)
-    the_trace = None
-    if trace is not None:
-        from sim.trace_io import load_trace
-
-        the_trace = load_trace(trace, n_agents=inst.n_agents, min_slots=cfg.slot_cap + 1)
+    the_plan, the_trace = _plan_and_trace(inst, cfg, plan, trace)
     from bench.compose import simulate
 
     res = simulate(inst, cfg, seed, plan=the_plan, trace=the_trace)
@@ -208,6 +174,60 @@ def _run(
         emit_json({"instance": inst.name, **res.metrics})
         return
     _print(inst, res.metrics)
+
+
+def _check_channel_flags(scheme: str, given: dict[str, Any]) -> None:
+    """The channel flags apply to a scheme that uses the channel; a trace replaces the
+    channel and sigma."""
+    if not uses_channel(scheme):
+        for flag, val in given.items():
+            if val is not None:
+                fail(f"{flag}: applies to --scheme comm, not {scheme}")
+    if given["--trace"] is not None and (
+        given["--channel"] is not None or given["--sigma"] is not None
+    ):
+        fail("--trace: replaces --channel/--sigma; give only one")
+
+
+def _parse_channel(channel: str | None) -> Any:
+    """``--channel C=..,S=..`` parsed once, here at the edge; a bad key or a model (or a
+    parameter) the registry rejects fails naming it."""
+    if channel is None:
+        return None
+    from bench.registry import channel_model
+    from sim.channel import parse_channel_spec
+
+    chan = parse_channel_spec(channel)
+    channel_model(chan)
+    return chan
+
+
+def _sim_config(fields: dict[str, Any]) -> SimConfig:
+    """The episode's config from the given flags; a rejected value names its flag, not the
+    config part (planner.radius -> --radius)."""
+    try:
+        return SimConfig(**{k: v for k, v in fields.items() if v is not None})
+    except ValidationError as e:
+        err = e.errors()[0]
+        msg = err["msg"].replace("\n", " ").removeprefix("Value error, ")
+        name = str(err["loc"][-1]) if err["loc"] else ""
+        fail(f"--{name.replace('_', '-')}: {msg}" if name else f"--{msg}")
+
+
+def _plan_and_trace(
+    inst: Instance, cfg: SimConfig, plan: Path | None, trace: Path | None
+) -> tuple[Any, Any]:
+    """The ``--plan`` and ``--trace`` files, read against the instance (None when not given)."""
+    the_plan = the_trace = None
+    if plan is not None:
+        from instances.io import load_plan
+
+        the_plan = load_plan(plan, inst)
+    if trace is not None:
+        from sim.trace_io import load_trace
+
+        the_trace = load_trace(trace, n_agents=inst.n_agents, min_slots=cfg.slot_cap + 1)
+    return the_plan, the_trace
 
 
 def _write_events(path: Path, events: list[dict[str, Any]], metrics: dict[str, Any]) -> None:
