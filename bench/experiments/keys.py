@@ -25,8 +25,10 @@ def canonical(obj: Any) -> str:
 # runs it no longer reuses, instead of mixing rows made by two versions of the code.
 # 1: before the key carried it; 2: named seed domains (instances.streams), issue 12;
 # 3: issue 12's final trace generation (erasures drawn per collision-free copy again), and
-# the other result-changing landings of the same session (SA re-plan at releases, comm).
-SEMANTICS_VERSION = 3
+# the other result-changing landings of the same session (SA re-plan at releases, comm);
+# 4: offline SA/LNS of whole instances with <= 60 tasks gets more effort and the exact-space
+# polish (issue 11, session 2); online re-plans and the paper preset are unchanged.
+SEMANTICS_VERSION = 4
 
 
 def run_key(kind: str, config: dict[str, Any], seed: int) -> str:
