@@ -53,7 +53,9 @@ def test_every_bound_below_random_and_heuristic_plans(data: st.DataObject) -> No
         bounds["relax"] = relax.bound
     makespans = [
         solve_greedy(inst),
-        solve_sa(inst, SAParams(time_limit=1), np.random.default_rng(0)),
+        solve_sa(
+            inst, SAParams(iterations=1500), np.random.default_rng(0)
+        ),  # no clock: deterministic
     ]
     spans = [r.makespan for r in makespans if r.is_feasible() and r.makespan is not None]
     for _ in range(5):

@@ -44,7 +44,9 @@ def test_route_bound_below_the_travel_and_makespan_of_feasible_plans(data: st.Da
         r.schedule
         for r in (
             solve_greedy(inst),
-            solve_sa(inst, SAParams(time_limit=0.3), np.random.default_rng(0)),
+            solve_sa(
+                inst, SAParams(iterations=1500), np.random.default_rng(0)
+            ),  # no clock: deterministic
         )
         if r.schedule is not None
     ]
