@@ -1,6 +1,7 @@
 """Compare two pytest-benchmark runs so that machine load does not read as a regression.
 
-``python -m bench.timing.compare BASELINE.json CURRENT.json [--fail 1.5]``
+``python -m bench.timing.compare CURRENT.json [BASELINE.json] [--fail 1.5]`` (baseline: the newest
+run ``make bench`` saved under ``.benchmarks/``)
 
 Per benchmark the ratio is ``min(current) / min(baseline)``, divided by the same ratio of
 the calibration benchmark (``test_calibration``, a fixed pure-Python + numpy workload that
