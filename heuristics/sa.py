@@ -39,7 +39,7 @@ from heuristics.arraystate import ArrayEngine, Scored
 from heuristics.incremental import FastEvaluator
 from heuristics.lns import DESTROY, REORDER, REPAIR, SMALL, LNSState, Operator, insert_best
 from instances.errors import InputError
-from instances.evaluate import EvalState, EvalTimes, evaluate
+from instances.evaluate import EvalState, EvalTimes, cut_schedule, evaluate
 from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan, Schedule
@@ -255,6 +255,30 @@ def polish_phase(n_tasks: int, offline: bool) -> bool:
     return offline and n_tasks <= MEDIUM_TASKS
 
 
+_WARMED = [False]
+
+
+def warm_kernels() -> None:
+    """Compile the array engine's kernels once per process, before any SA clock starts.
+
+    Numba compiles on the first call (seconds, tens of seconds on a cold on-disk cache under
+    load). Counted inside a ``time_limit`` it cut the first search of a fresh process, so a
+    cold process did not repeat a warm one with the same seed. A 20-task FCFS solve with
+    its own generator, offline and as a re-plan, reaches every kernel and leaves the
+    caller's state alone."""
+    if _WARMED[0]:
+        return
+    _WARMED[0] = True
+    from instances.generate import config_for, generate  # only for the warm-up instance
+
+    inst = generate(config_for("small", agents=2, lines=5, seed=0))
+    params = SAParams(iterations=200, exact_polish=False)
+    solve_sa(inst, params, np.random.default_rng(0))  # offline
+    sched = evaluate(inst, greedy_plan(inst))
+    state, left = cut_schedule(inst, sched, sched.makespan // 3)
+    solve_sa(inst, params, np.random.default_rng(0), state=state, tasks=set(left))  # re-plan
+
+
 def exact_space(
     n_tasks: int, state: EvalState | None, tasks: set[int] | frozenset[int] | None
 ) -> bool:
@@ -435,6 +459,7 @@ def solve_sa(
     to ``tasks``, the other tasks inserted by the repair (:func:`warm_plan`). The search
     starts from it when its W is below the greedy plan's, else from the greedy plan.
     """
+    warm_kernels()  # before the clock: a time limit must not count numba's first compile
     t_start = time.perf_counter()
     deadline = t_start + (params.time_limit if params.time_limit is not None else math.inf)
     exact = exact_space(inst.n_tasks if tasks is None else len(tasks), state, tasks)
