@@ -23,7 +23,7 @@ from bench.experiments.runs import ROOT, file_sha256, load_case
 from bench.experiments.store import Store, code_version
 from instances.build_sets import MANIFEST, PLAN_SUFFIX, REFERENCES, SETS_DIR
 from instances.errors import InputError
-from instances.io import dumps, plan_from_dict, plan_to_dict, read_json, write_atomic
+from instances.io import dumps, load_plan, plan_from_dict, plan_to_dict, read_json, write_atomic
 from instances.model import Instance
 from instances.plan import Plan
 
@@ -112,7 +112,7 @@ def _polish(inst: Instance, rel: str, polish: dict[str, Any], seed: int) -> tupl
     from instances.evaluate import evaluate
 
     path = plan_path((ROOT / rel).parent, inst.name)
-    start = plan_from_dict(read_json(path), inst, str(path)).plan if path.is_file() else None
+    start = load_plan(path, inst) if path.is_file() else None
     params = SAParams(
         time_limit=polish["time_limit"], steps=polish["steps"], restarts=polish["restarts"]
     )

@@ -241,7 +241,7 @@ def default_effort(n_tasks: int, offline: bool = False) -> tuple[int, int]:
     """
     if n_tasks <= SMALL_TASKS:
         return (2, 2)
-    return (4, 4) if offline and n_tasks <= MEDIUM_TASKS else (1, 1)
+    return (4, 4) if polish_phase(n_tasks, offline) else (1, 1)
 
 
 def polish_phase(n_tasks: int, offline: bool) -> bool:
@@ -459,7 +459,8 @@ def solve_sa(
     to ``tasks``, the other tasks inserted by the repair (:func:`warm_plan`). The search
     starts from it when its W is below the greedy plan's, else from the greedy plan.
     """
-    warm_kernels()  # before the clock: a time limit must not count numba's first compile
+    if kn.COMPILED and params.engine == "array":
+        warm_kernels()  # before the clock: a time limit must not count numba's first compile
     t_start = time.perf_counter()
     deadline = t_start + (params.time_limit if params.time_limit is not None else math.inf)
     exact = exact_space(inst.n_tasks if tasks is None else len(tasks), state, tasks)

@@ -343,8 +343,11 @@ def prepare(
     polish_s: float = 0.0,
     dl: Deadline | None = None,
     seconds_per_arc: float = 0.0,
+    route: int | None = None,
 ) -> Prep:
     """Windows, bounds, allowed arcs and the incumbent of ``inst`` (see the module docstring).
+    ``route``: the route-length bound of an earlier preparation of ``inst`` (it depends on
+    the instance only), so a re-preparation does not solve its LP again.
 
     Nothing here builds an ``n x n`` Python structure unless the arcs are listed, and the
     listing reads the clock ``dl`` every :data:`ARC_BLOCK` rows, so preparation stays within
@@ -390,7 +393,7 @@ def prepare(
         detour = bounds.least_in_leg(vc, deliv, pick, s_via_np) - in_leg
     route_s = ROUTE_MAX_S if dl is None else min(ROUTE_MAX_S, ROUTE_SHARE * dl.remaining())
     travel = None if incumbent is None else routes.travel(inst, incumbent.schedule)
-    lb, parts = _lower_bound(inst, w, dd, stations, in_leg, detour, route_s, travel)
+    lb, parts = _lower_bound(inst, w, dd, stations, in_leg, detour, route_s, travel, route)
     horizon = w.horizon
     if lb > horizon:
         if incumbent is None:
@@ -447,10 +450,12 @@ def _lower_bound(
     detour: np.ndarray | None,
     route_s: float = ROUTE_MAX_S,
     travel: int | None = None,
+    route: int | None = None,
 ) -> tuple[int, dict[str, int]]:
     """``max(chain, station, work, route)`` of :mod:`models.bounds` and :mod:`models.routes`
     (``route`` only when its LP is solved within ``route_s`` seconds, and only if it could
-    matter: it is at most ``ceil(travel / K)``, ``travel`` that of a feasible plan)."""
+    matter: it is at most ``ceil(travel / K)``, ``travel`` that of a feasible plan; or taken
+    as given in ``route``)."""
     a = inst.arrays
     if inst.n_tasks == 0:
         return 0, {"chain": 0, "station": 0, "work": 0}
@@ -463,10 +468,12 @@ def _lower_bound(
         "station": bounds.station_bound(stations, w.est_s, a.t_p, tail),
         "work": bounds.work_bound(dd, in_leg, inst.n_agents, detour, visits),
     }
-    could = travel is None or math.ceil(travel / inst.n_agents) > max(parts.values())
-    rb = routes.route_bound(inst, visits, route_s) if could else None
-    if rb is not None:
-        parts["route"] = rb.bound
+    if route is not None:
+        parts["route"] = route
+    elif travel is None or math.ceil(travel / inst.n_agents) > max(parts.values()):
+        rb = routes.route_bound(inst, visits, route_s)
+        if rb is not None:
+            parts["route"] = rb.bound
     return max(parts.values()), parts
 
 

@@ -34,7 +34,8 @@ def strengthen(
         sched = cover_plan(p.inst, rb.start, rb.delivered, dl.t0 + dl.limit)
         stats["cover_makespan"] = sched.makespan if sched is not None else -1
         if sched is not None and (inc is None or sched.makespan < inc.schedule.makespan):
-            p = prepare(p.inst, sched.plan, 0.0, dl, seconds_per_arc)
+            route = p.lb_parts.get("route")  # instance-only: not solved again
+            p = prepare(p.inst, sched.plan, 0.0, dl, seconds_per_arc, route=route)
             if p.incumbent is not None and p.incumbent.source == "warm_start":
                 p = replace(p, incumbent=replace(p.incumbent, source="cover"))
     if rb.bound > p.lb:

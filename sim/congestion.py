@@ -155,7 +155,7 @@ class EdgeServer:
         self._rows = np.arange(n_agents, dtype=np.int64)[:, None]
         # M_global counted densely (one bincount) while the window is small next to what
         # the fleet can occupy; on a big floor sparsely (sort), so cost follows the fleet
-        self._dense = horizon * n_cells <= 16 * n_agents * horizon
+        self._dense = n_cells <= 16 * n_agents
 
     @property
     def routes(self) -> list[Route | None]:
@@ -171,7 +171,7 @@ class EdgeServer:
         self.receive_all(t, [k], [cells], t0)
 
     def receive_all(
-        self, t: int, agents: list[int], routes: list[Sequence[int]], t0: int | None = None
+        self, t: int, agents: list[int], routes: Sequence[Sequence[int]], t0: int | None = None
     ) -> None:
         """The routes ``routes[i]`` (non-empty) of AGVs ``agents[i]`` (distinct), all sent
         at slot t and starting at slot ``t0`` (default t)."""

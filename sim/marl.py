@@ -217,9 +217,9 @@ class AgvParallelEnv(ParallelEnv):
         ok = np.asarray(gate.uplink(t), dtype=bool)
         gate.log = log
         grid = run.grid
-        for k in np.flatnonzero(ok).tolist():
-            p = floor.pos[k]
-            self.server.receive(k, t, t, [p, grid.apply(p, floor.last_action[k])])
+        senders = np.flatnonzero(ok).tolist()
+        moves = [[floor.pos[k], grid.apply(floor.pos[k], floor.last_action[k])] for k in senders]
+        self.server.receive_all(t, senders, moves)  # one gather per slot, as the comm policy
         snap = self.server.snapshot(t)
         who = range(len(ok)) if self.cfg.downlink == "all" else np.flatnonzero(ok).tolist()
         for k in who:

@@ -220,7 +220,9 @@ def trace(
     ):
         raise InputError("give --channel or -C/-S/-D/--sigma/--access, not both", field="--channel")
     if channel is not None:
-        cfg = _spec_config(channel)
+        from bench.experiments.channel_sweep import channel_config
+
+        cfg = channel_config(channel)
     else:
         cfg = _configs(channels, str(select), str(interval), sigma, access)[0]
     for flag, v in (("--agents", agents), ("--slots", slots)):
@@ -250,16 +252,6 @@ def trace(
             f"wrote {output}: {slots} slots x {agents} AGVs, {cfg.spec()}, seed {seed}; "
             f"uplink rate {summary['uplink_rate']:.4f}{versus}"
         )
-
-
-def _spec_config(spec: str) -> ChannelConfig:
-    """``--channel SPEC`` parsed and its model checked (registry, plugins)."""
-    from bench.registry import channel_model
-    from sim.channel import parse_channel_spec
-
-    cfg = parse_channel_spec(spec)
-    channel_model(cfg)
-    return cfg
 
 
 def _draw(cfg: ChannelConfig, agents: int, slots: int, seed: int) -> ArrayTrace:

@@ -192,14 +192,9 @@ def _check_channel_flags(scheme: str, given: dict[str, Any]) -> None:
 def _parse_channel(channel: str | None) -> Any:
     """``--channel C=..,S=..`` parsed once, here at the edge; a bad key or a model (or a
     parameter) the registry rejects fails naming it."""
-    if channel is None:
-        return None
-    from bench.registry import channel_model
-    from sim.channel import parse_channel_spec
+    from bench.experiments.channel_sweep import channel_config
 
-    chan = parse_channel_spec(channel)
-    channel_model(chan)
-    return chan
+    return None if channel is None else channel_config(channel)
 
 
 def _sim_config(fields: dict[str, Any]) -> SimConfig:

@@ -15,10 +15,13 @@ import math
 import statistics
 import sys
 from pathlib import Path
+from typing import cast
 
-from scipy.stats import t as student_t
+import numpy as np
 
 from bench.compose import simulate
+from bench.experiments.runs import excess
+from bench.report.aggregate import ci95
 from bench.report.tables import md_table
 from instances.generate import config_for, generate
 from sim.config import SimConfig
@@ -47,19 +50,10 @@ def summary(rows: list[Row]) -> str:
     table: list[list[object]] = []
     for k in sorted({int(r["agents"]) for r in rows}):
         mine = [r for r in rows if r["agents"] == k]
-        diffs = [
-            100.0
-            * (float(r["sa_makespan"]) - float(r["greedy_makespan"]))
-            / float(r["greedy_makespan"])
-            for r in mine
-        ]
+        diffs = [100.0 * cast(float, excess(r["sa_makespan"], r["greedy_makespan"])) for r in mine]
         n = len(diffs)
         mean = statistics.fmean(diffs)
-        half = (
-            student_t.ppf(0.975, n - 1) * statistics.stdev(diffs) / math.sqrt(n)
-            if n > 1
-            else math.inf
-        )
+        half = ci95(np.asarray(diffs)) if n > 1 else math.inf
         better = sum(d < 0 for d in diffs)
         tie = sum(d == 0 for d in diffs)
         wall = sum(float(r["sa_s"]) for r in mine) / sum(float(r["greedy_s"]) for r in mine)

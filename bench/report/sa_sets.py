@@ -12,7 +12,6 @@ and the largest gap over all runs, and how many runs are above 5%.
 
 from __future__ import annotations
 
-import json
 import statistics
 import time
 from collections.abc import Sequence
@@ -21,6 +20,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from bench.experiments.runs import ROOT
+from bench.references import load_references
 from bench.report.tables import md_table
 from heuristics.sa import SAParams, solve_sa
 from instances.errors import InputError
@@ -32,11 +32,10 @@ BOUND = 5.0  # % : the issue's bound on every run's gap
 
 def references(name: str) -> dict[str, int]:
     """``instance name -> best_makespan`` of a shipped set."""
-    path = SETS / name / "references.json"
-    if not path.is_file():
-        raise InputError(f"no references.json for set {name!r} ({path})", field="--sets")
-    entries = json.loads(path.read_text())["entries"]
-    return {e["instance"]: int(e["best_makespan"]) for e in entries}
+    refs = load_references(SETS / name)
+    if not refs:
+        raise InputError(f"no references.json for set {name!r} ({SETS / name})", field="--sets")
+    return {n: int(e["best_makespan"]) for n, e in refs.items()}
 
 
 Run = tuple[str, int, int, float]  # instance, SA seed, makespan, CPU seconds

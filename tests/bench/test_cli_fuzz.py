@@ -227,4 +227,5 @@ def test_every_command_survives_hostile_arguments(
         assert not (root / "missing").exists() and not (root / "nope").exists(), where
 
     case()
-    assert {tuple(a[:2]) for a in seen}  # the draw reached commands
+    reached = {p for p, _ in COMMANDS for a in seen if tuple(a[: len(p)]) == p}
+    assert 2 * len(reached) >= len(COMMANDS), sorted(reached)  # the draws cover the CLI
