@@ -37,6 +37,7 @@ from heuristics.acceptance import (
 )
 from heuristics.arraystate import ArrayEngine, Scored
 from heuristics.incremental import FastEvaluator
+from heuristics.kernel_cache import compile_lock
 from heuristics.lns import DESTROY, REORDER, REPAIR, SMALL, LNSState, Operator, insert_best
 from instances.errors import InputError
 from instances.evaluate import EvalState, EvalTimes, cut_schedule, evaluate
@@ -269,14 +270,19 @@ def warm_kernels() -> None:
     if _WARMED[0]:
         return
     _WARMED[0] = True
+    from importlib.metadata import version
+
     from instances.generate import config_for, generate  # only for the warm-up instance
 
     inst = generate(config_for("small", agents=2, lines=5, seed=0))
-    params = SAParams(iterations=200, exact_polish=False)
-    solve_sa(inst, params, np.random.default_rng(0))  # offline
-    sched = evaluate(inst, greedy_plan(inst))
-    state, left = cut_schedule(inst, sched, sched.makespan // 3)
-    solve_sa(inst, params, np.random.default_rng(0), state=state, tasks=set(left))  # re-plan
+    # no clock: a cold compile of the first kernels outlasted the default 10 s, and then the
+    # loop kernel (anneal) was never reached and compiled later, inside a caller's limit
+    params = SAParams(iterations=200, time_limit=None, exact_polish=False)
+    with compile_lock(kn.__file__, version("numba")):  # other cold processes wait, then load
+        solve_sa(inst, params, np.random.default_rng(0))  # offline
+        sched = evaluate(inst, greedy_plan(inst))
+        state, left = cut_schedule(inst, sched, sched.makespan // 3)
+        solve_sa(inst, params, np.random.default_rng(0), state=state, tasks=set(left))
 
 
 def exact_space(

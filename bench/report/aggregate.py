@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from bench.experiments.plan import Sweep
 from bench.experiments.store import Store
@@ -30,6 +29,8 @@ def ci95(values: np.ndarray) -> float:
     v = values[~np.isnan(values)]
     if len(v) < 2:
         return 0.0
+    from scipy import stats  # 0.9 s to import: only when a report aggregates, not per CLI start
+
     return float(stats.t.ppf(0.975, len(v) - 1)) * float(np.std(v, ddof=1)) / math.sqrt(len(v))
 
 

@@ -16,8 +16,8 @@ def test_exact_never_worse_than_sa(method: str) -> None:
     seeded SA run whenever neither SA run was cut by the clock (bench/hybrid.py's guarantee:
     on a loaded machine SA can be cut at (1 - MIN_EXACT_SHARE) T, and the cut run is then the
     start, possibly worse than an uncut one)."""
-    inst = generate(config_for("small", agents=2, lines=8, seed=1))
-    limit = 6.0
+    inst = generate(config_for("small", agents=2, lines=5, seed=1))
+    limit = 4.0  # SA/LNS takes 1-2 s of it here: below the cut, so the equality is checked
     res = solve_exact(inst, method, ExactParams(time_limit=limit), seed=0)  # type: ignore[arg-type]
     sa = sa_start(inst, limit, seed=0)
     assert sa.makespan is not None and res.makespan is not None

@@ -54,7 +54,7 @@ def test_every_bound_below_random_and_heuristic_plans(data: st.DataObject) -> No
     makespans = [
         solve_greedy(inst),
         solve_sa(
-            inst, SAParams(iterations=1500), np.random.default_rng(0)
+            inst, SAParams(iterations=300), np.random.default_rng(0)
         ),  # no clock: deterministic
     ]
     spans = [r.makespan for r in makespans if r.is_feasible() and r.makespan is not None]

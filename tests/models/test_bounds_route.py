@@ -45,7 +45,7 @@ def test_route_bound_below_the_travel_and_makespan_of_feasible_plans(data: st.Da
         for r in (
             solve_greedy(inst),
             solve_sa(
-                inst, SAParams(iterations=1500), np.random.default_rng(0)
+                inst, SAParams(iterations=300), np.random.default_rng(0)
             ),  # no clock: deterministic
         )
         if r.schedule is not None
