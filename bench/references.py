@@ -30,8 +30,8 @@ from instances.plan import Plan
 KIND = "reference"
 # part of every run's key: bump it when the exact machinery changes, so that a rebuild with
 # the same settings reruns instead of reusing rows the older code made (2: resupply work bound;
-# 3: route-length LP bound; 4: the bound-proving CP-SAT portfolio)
-MACHINERY = 4
+# 3: route-length LP bound; 4: the bound-proving CP-SAT portfolio; 5: time-indexed bound)
+MACHINERY = 5
 FORMAT = "agvbench-references"
 FIELDS = (
     "instance",
@@ -67,9 +67,10 @@ def load_references(set_dir: Path) -> dict[str, dict[str, Any]]:
 def _bound_method(stats: dict[str, Any], bound: float) -> str:
     """Which argument proved ``bound``: the first a-priori part that reaches it, else the
     relaxation (whose bound includes the a-priori ones, so it is asked last)."""
-    for part in ("station", "chain", "route", "work", "relax"):
+    for part in ("station", "chain", "route", "work", "relax", "time"):
         if stats.get(f"lb_{part}") is not None and stats[f"lb_{part}"] >= bound:
-            return {"relax": "relaxation", "route": "route-length LP"}.get(part, part)
+            names = {"relax": "relaxation", "route": "route-length LP", "time": "time-indexed"}
+            return names.get(part, part)
     return "cpsat search"
 
 

@@ -17,6 +17,7 @@ from ortools.sat.python import cp_model
 
 from instances.model import Instance
 from instances.result import Result
+from models import timeidx
 from models.common import (
     BuildTimeout,
     Deadline,
@@ -267,6 +268,9 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
     if p.infeasible is not None:
         return infeasible_result(METHOD, p.infeasible, dl, {"proof": "time windows"})
     p, extra = strengthen(p, params, dl, SECONDS_PER_ARC)
+    if not solved(p):
+        p, ti = timeidx.tighten(p, params.time_share * dl.remaining(), dl, SECONDS_PER_ARC)
+        extra.update(ti)
     if solved(p):
         return build_result(
             METHOD, p, dl, None, False, None, None, {"build": "not needed", **extra}

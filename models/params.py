@@ -35,6 +35,13 @@ class ExactParams(BaseModel):
         description="Share of the time left after preparation that CP-SAT may spend on the "
         "relaxation bound and its cover plan (models.relax, models.cover); 0 skips them.",
     )
+    time_share: float = Field(
+        0.7,
+        ge=0,
+        lt=1,
+        description="Share of the time left after the relaxation that CP-SAT may spend on the "
+        "time-indexed bound (models.timeidx; fleets of at most 2 AGVs); 0 skips it.",
+    )
 
     def __init__(self, **data: Any) -> None:
         try:

@@ -106,9 +106,9 @@ def test_occupancy_cumulative_is_valid(
 
 def test_two_thread_portfolio_agrees(tiny_instances: list[Instance]) -> None:
     # two threads run the bound-proving portfolio (models.cpsat.PORTFOLIO); without the
-    # relaxation and cover the search itself has to find and prove the optimum
+    # relaxation, cover and time-indexed bound the search itself has to find and prove it
     for inst in tiny_instances:
-        res = solve_cpsat(inst, ExactParams(time_limit=30, threads=2, relax_share=0))
+        res = solve_cpsat(inst, ExactParams(time_limit=30, threads=2, relax_share=0, time_share=0))
         want = brute_force(inst)
         if want is None:
             assert res.status == "infeasible", res.summary()

@@ -155,7 +155,7 @@ def test_paper_preset_time_limited() -> None:
 
 def test_threads_and_log(capfd: pytest.CaptureFixture[str]) -> None:
     inst = small(2, 2, seed=0)
-    res = solve_cpsat(inst, ExactParams(time_limit=5, threads=2, log=True))
+    res = solve_cpsat(inst, ExactParams(time_limit=5, threads=2, log=True, time_share=0))
     assert res.status == "optimal" and res.stats["threads"] == 2
     assert "CP-SAT" in capfd.readouterr().out
 

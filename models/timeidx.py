@@ -1,0 +1,408 @@
+"""The time-indexed bound: destructive bounding with a time-expanded fleet network (a MILP).
+
+Why: with K = 2 neither the stations alone (:mod:`models.relax`) nor the routes alone
+(:mod:`models.routes`) hold the makespan down; what does is their interplay, an AGV that
+waits at a pickup for a product while the other is busy elsewhere. A time-indexed model
+keeps both, exactly, and HiGHS' LP of it is strong (time-indexed station constraints are
+the classic strong formulation of one-machine scheduling).
+
+**The network for a horizon H** (all times integer, ``<= H``). States of an AGV:
+
+* ``D(v, t, q)``: it stands at node v (a delivery station or its start) at t with stock q;
+* ``P(p, t, q)``: it is at the pickup station p at t with stock q, free to wait there;
+* ``U(u, t)``: it leaves the resupply point u at t (refill done).
+
+Moves: ``D(v, t, q) -> P(p, t + dist[v, p], q)``; ``D(v, t, q) -> U(u, t + dist[v, u] +
+refill)``; ``U(u, t) -> P(p, t + dist[u, p], Q - d⁺)`` for each ``d⁺`` of a task picked up
+at p (a refill before task m sets the stock to ``Q - d⁺_m``); a wait ``P(p, t, q) -> P(p,
+t + 1, q)``; task j departing at t, ``P(p_j, t, q) -> D(d_j, t + dd_j, q - d⁻_j)`` for
+``d⁻_j <= q <= Q - d⁺_j``; the end of a route ``D -> sink``. AGV k is one unit of flow
+from ``D(start_k, 0, stock_k)``; every task is carried once.
+
+Stations, time-indexed: ``z_{j,s}`` (j starts processing at s), ``sum_s z_{j,s} = 1``;
+at most one job in process per station and slot; j departs by t only if it started by
+``t - t_j``; j starts by s only if its upstream task u was delivered by s (departed by
+``s - dd_u``); release, deadline + tau and ``H`` bound the windows.
+
+**Validity.** Take any schedule of the exact model (docs/model.md, section 10) with makespan
+``C <= H``: let j depart at ``T_j - dd_j``; its AGV reaches ``p_j`` at ``T_i + c_ij`` (or
+through a resupply point) no later, and waits there; its processing starts at ``S_j``. That
+is an integral point of the network with the same stock levels, so "no integral point"
+proves ``C >= H + 1``. The LP is a relaxation of that, so an infeasible LP proves it too.
+The integral model is not exact the other way (a refill may leave the stock of another task
+at the same pickup), so a feasible point proves nothing: the search stops there.
+
+**Destructive bounding** (:func:`time_indexed_bound`): for H = LB, LB + 1, ... while below
+the incumbent, prove "no point with horizon H" (LP first, then the MILP within the time
+left); each proof raises the bound to H + 1. It stops at the first H it cannot refute, or
+when the clock runs out. Used for small fleets only (a network per AGV state is
+``O(|V| |P| H Q)`` columns); it skips itself when the model would be too large.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import LinearConstraint, milp
+
+from instances.evaluate import evaluate
+from instances.plan import Plan
+from models.common import Deadline, Prep, plan_from_decisions, prepare
+
+MAX_COLUMNS = 400_000  # above this the model is not built (it would not solve in a useful time)
+# with K >= 3 every medium instance's optimum met the relaxation bound: the search needs the
+# time for plans there, so the time-indexed bound runs for K <= 2 only
+MAX_AGENTS = 2
+
+
+@dataclass(frozen=True)
+class TimeBound:
+    bound: int  # the least horizon not refuted (every smaller one proven infeasible)
+    proofs: list[str]  # how each step was proven: "lp" or "milp"
+    stopped: str  # why it stopped: "feasible", "time", "incumbent", "too large"
+    wall_s: float
+    plan: Plan | None = None  # the plan of the MILP's point where it stopped ("feasible")
+
+
+@dataclass
+class _Model:
+    """Sparse rows ``lo <= A x <= hi`` built column by column; ``x >= 0``, upper ``ub``."""
+
+    r: list[int] = field(default_factory=list)
+    c: list[int] = field(default_factory=list)
+    v: list[float] = field(default_factory=list)
+    lo: list[float] = field(default_factory=list)
+    hi: list[float] = field(default_factory=list)
+    ub: list[float] = field(default_factory=list)
+    rows: dict[tuple[object, ...], int] = field(default_factory=dict)
+    arcs: dict[int, tuple[int, int, int]] = field(default_factory=dict)  # col: src, dst, task
+    starts: dict[int, tuple[int, int]] = field(default_factory=dict)  # col of z: task, time
+    refills: set[int] = field(default_factory=set)  # rows of the U states
+
+    def row(self, key: tuple[object, ...], lo: float = 0.0, hi: float = 0.0) -> int:
+        if key not in self.rows:
+            self.rows[key] = len(self.lo)
+            self.lo.append(lo)
+            self.hi.append(hi)
+        return self.rows[key]
+
+    def new_row(self, lo: float, hi: float) -> int:
+        self.lo.append(lo)
+        self.hi.append(hi)
+        return len(self.lo) - 1
+
+    def entries(self, row: int, cols: list[int], val: float) -> None:
+        for col in cols:
+            self.r.append(row)
+            self.c.append(col)
+            self.v.append(val)
+
+    def col(self, ub: float, entries: list[tuple[int, float]]) -> int:
+        j = len(self.ub)
+        self.ub.append(ub)
+        for row, val in entries:
+            self.r.append(row)
+            self.c.append(j)
+            self.v.append(val)
+        return j
+
+    def arc(self, ub: float, src: int, dst: int, task: int = -1, more: int | None = None) -> int:
+        """A flow column ``src -> dst`` (serving ``task``; ``more``: one more row at +1)."""
+        extra = [] if more is None else [(more, 1.0)]
+        col = self.col(ub, [(src, -1.0), (dst, 1.0), *extra])
+        self.arcs[col] = (src, dst, task)
+        return col
+
+    def matrix(self) -> sp.csr_matrix:
+        shape = (len(self.lo), len(self.ub))
+        return sp.csr_matrix((self.v, (self.r, self.c)), shape=shape)
+
+
+@dataclass(frozen=True)
+class _Windows:
+    """Per task, for horizon H: processing starts ``[s0, s1]`` and departures ``[d0, d1]``."""
+
+    s0: list[int]
+    s1: list[int]
+    d0: list[int]
+    d1: list[int]
+
+
+def _windows(p: Prep, horizon: int) -> _Windows | None:
+    """The preparation's windows cut at ``horizon`` (None: some window is empty)."""
+    a = p.inst.arrays
+    n = p.n
+    lt = [min(a.deadline[m] + a.tau[m], horizon) for m in range(n)]
+    ls = [0] * n
+    for m in sorted(range(n), key=lambda m: (-a.mu[m], m)):  # downstream first
+        ls[m] = lt[m] - p.dd[m] - a.t_p[m]
+        if a.upstream[m] >= 0:
+            lt[a.upstream[m]] = min(lt[a.upstream[m]], ls[m])
+    s0 = list(p.est_s)
+    d0 = [p.est_t[m] - p.dd[m] for m in range(n)]
+    d1 = [lt[m] - p.dd[m] for m in range(n)]
+    if any(s0[m] > ls[m] or d0[m] > d1[m] for m in range(n)):
+        return None
+    return _Windows(s0, ls, d0, d1)
+
+
+def _stations(md: _Model, p: Prep, w: _Windows) -> dict[int, list[int]]:
+    """``z_{j,s}`` columns with the assignment and station-capacity rows; column ids by task."""
+    a = p.inst.arrays
+    z: dict[int, list[int]] = {}
+    for st, ms in p.stations.items():
+        for m in ms:
+            one = md.new_row(1.0, 1.0)
+            z[m] = []
+            for s in range(w.s0[m], w.s1[m] + 1):
+                busy = [(md.row(("cap", st, t), -np.inf, 1.0), 1.0) for t in range(s, s + a.t_p[m])]
+                z[m].append(md.col(1.0, [(one, 1.0), *busy]))
+                md.starts[z[m][-1]] = (m, s)
+    return z
+
+
+def _network(md: _Model, p: Prep, w: _Windows, horizon: int) -> dict[int, list[int]]:
+    """The fleet's flow (module docstring); returns the departure columns of each task (one per
+    departure time, linked to the task arcs of that time by an equality row)."""
+    inst, a, dist = p.inst, p.inst.arrays, p.inst.dist
+    cap, k_n = p.cap, p.k
+    flow = lambda *key: md.row(key)  # noqa: E731  (conservation: in - out = -supply)
+    by_pick: dict[int, list[int]] = {}
+    for m in range(p.n):
+        by_pick.setdefault(a.pickup[m], []).append(m)
+    # the wait chain of each (pickup, stock) over the departures its tasks allow
+    span: dict[tuple[int, int], tuple[int, int]] = {}
+    for pk, ms in by_pick.items():
+        for q in range(cap + 1):
+            ok = [m for m in ms if a.d_minus[m] <= q <= cap - a.d_plus[m]]
+            if ok:
+                span[pk, q] = (min(w.d0[m] for m in ok), max(w.d1[m] for m in ok))
+    for (pk, q), (t0, t1) in span.items():
+        for t in range(t0, t1):
+            md.arc(k_n, flow("P", pk, t, q), flow("P", pk, t + 1, q))
+
+    def to_pickup(src: int, pk: int, t: int, q: int) -> None:
+        t0, t1 = span.get((pk, q), (0, -1))
+        if t <= t1:
+            md.arc(k_n, src, flow("P", pk, max(t, t0), q))
+
+    dep: dict[int, list[int]] = {}
+    d_states: set[tuple[int, int, int]] = set()
+    for m in range(p.n):
+        dep[m] = []
+        once = md.new_row(1.0, 1.0)
+        for t in range(w.d0[m], w.d1[m] + 1):
+            link = md.new_row(0.0, 0.0)
+            dep[m].append(md.col(1.0, [(link, -1.0), (once, 1.0)]))
+            for q in range(a.d_minus[m], cap - a.d_plus[m] + 1):
+                end = (a.delivery[m], t + p.dd[m], q - a.d_minus[m])
+                d_states.add(end)
+                md.arc(1.0, flow("P", a.pickup[m], t, q), flow("D", *end), m, link)
+    for k in range(k_n):
+        d_states.add((inst.start_node(k), 0, p.stock[k]))
+        s = flow("D", inst.start_node(k), 0, p.stock[k])
+        md.lo[s] -= 1.0
+        md.hi[s] -= 1.0
+    sink = flow("sink")
+    md.lo[sink] = md.hi[sink] = float(k_n)
+    refill = inst.refill_time
+    u_states: set[tuple[int, int]] = set()
+    for v, t, q in d_states:
+        src = flow("D", v, t, q)
+        md.arc(k_n, src, sink)
+        for pk in by_pick:
+            to_pickup(src, pk, t + int(dist[v, pk]), q)
+        for u in range(inst.n_resupply):
+            tu = t + int(dist[v, inst.resupply_node(u)]) + refill
+            if tu <= horizon:
+                md.arc(k_n, src, flow("U", u, tu))
+                u_states.add((u, tu))
+                md.refills.add(flow("U", u, tu))
+    for u, tu in u_states:
+        src = flow("U", u, tu)
+        for pk, ms in by_pick.items():
+            for q in sorted({cap - a.d_plus[m] for m in ms}):
+                to_pickup(src, pk, tu + int(dist[inst.resupply_node(u), pk]), q)
+    return dep
+
+
+def _links(
+    md: _Model, p: Prep, w: _Windows, z: dict[int, list[int]], dep: dict[int, list[int]]
+) -> None:
+    """Departure by t needs processing started by ``t - t_j``; processing started by s needs
+    the upstream task delivered by s (departed by ``s - dd_u``). Each row sums the columns of
+    the times up to t (cumulative variables with two entries per row were tried: HiGHS took
+    5-7x longer on the same models)."""
+    a = p.inst.arrays
+    for m in range(p.n):
+        for i, t in enumerate(range(w.d0[m], w.d1[m] + 1)):
+            row = md.new_row(-np.inf, 0.0)
+            md.entries(row, dep[m][: i + 1], 1.0)
+            last = t - a.t_p[m] - w.s0[m]
+            md.entries(row, z[m][: max(0, last + 1)], -1.0)
+        u = a.upstream[m]
+        if u < 0:
+            continue
+        for i, s in enumerate(range(w.s0[m], w.s1[m] + 1)):
+            row = md.new_row(-np.inf, 0.0)
+            md.entries(row, z[m][: i + 1], 1.0)
+            last = s - p.dd[u] - w.d0[u]
+            md.entries(row, dep[u][: max(0, last + 1)], -1.0)
+
+
+def build(p: Prep, horizon: int) -> _Model | None:
+    """The model for ``horizon`` (None: a window is empty, so no schedule fits)."""
+    w = _windows(p, horizon)
+    if w is None:
+        return None
+    md = _Model()
+    z = _stations(md, p, w)
+    dep = _network(md, p, w, horizon)
+    _links(md, p, w, z, dep)
+    return md
+
+
+def predicted_columns(p: Prep, horizon: int) -> int:
+    """About how many columns :func:`build` makes (to skip it before building)."""
+    a = p.inst.arrays
+    n_v = len(set(a.delivery)) + p.k
+    n_p = len(set(a.pickup))
+    return (horizon + 1) * (p.cap + 1) * (
+        n_v * (n_p + p.inst.n_resupply + 1) + n_p
+    ) + p.n * horizon * 8
+
+
+def solve(md: _Model, time_s: float, integral: bool) -> tuple[bool | None, np.ndarray | None]:
+    """(True: no point, proven; False: a point exists; None: not settled in ``time_s``) and the
+    point found."""
+    if time_s <= 0:
+        return None, None
+    a = md.matrix()
+    n = a.shape[1]
+    zero = np.zeros(n)
+    res = milp(
+        zero,
+        constraints=LinearConstraint(a, np.array(md.lo), np.array(md.hi)),
+        integrality=np.full(n, 1 if integral else 0),
+        bounds=(zero, np.array(md.ub)),
+        options={"time_limit": time_s, "presolve": True, "disp": False},
+    )
+    verdict = {0: False, 2: True}.get(res.status)
+    return verdict, (res.x if verdict is False else None)
+
+
+def refute(md: _Model, time_s: float, integral: bool) -> bool | None:
+    """True: no point (proven); False: a point exists; None: not settled in ``time_s``."""
+    return solve(md, time_s, integral)[0]
+
+
+def plan_of(p: Prep, md: _Model, x: np.ndarray) -> Plan | None:
+    """The plan of an integral point: each AGV's path from its start (tasks in order, a refill
+    before a task reached through a U state) and the stations' orders by start time; None if
+    the paths do not cover every task."""
+    out: dict[int, list[int]] = {}
+    left: dict[int, int] = {}
+    for col, (src, _, _) in md.arcs.items():
+        if x[col] > 0.5:
+            out.setdefault(src, []).append(col)
+            left[col] = round(x[col])
+    seqs: list[list[int]] = []
+    resupplied: set[int] = set()
+    for k in range(p.k):
+        row = md.rows["D", p.inst.start_node(k), 0, p.stock[k]]
+        seq: list[int] = []
+        refill = False
+        for _ in range(len(left) + 1):  # every step uses up one unit of an arc
+            nxt = next((c for c in out.get(row, []) if left[c] > 0), None)
+            if nxt is None:
+                break
+            left[nxt] -= 1
+            _, row, task = md.arcs[nxt]
+            refill = refill or row in md.refills
+            if task >= 0:
+                seq.append(task)
+                if refill:
+                    resupplied.add(task)
+                refill = False
+        seqs.append(seq)
+    if sorted(m for seq in seqs for m in seq) != list(range(p.n)):
+        return None
+    start = {m: t for col, (m, t) in md.starts.items() if x[col] > 0.5}
+    orders = {st: sorted(ms, key=lambda m: (start.get(m, 0), m)) for st, ms in p.stations.items()}
+    return plan_from_decisions(p.inst, seqs, resupplied, orders)
+
+
+def time_indexed_bound(p: Prep, time_s: float, start: int | None = None) -> TimeBound:
+    """Destructive bounding from ``start`` (default ``p.lb``) within ``time_s`` seconds.
+
+    The LP's feasibility is monotone in the horizon (a larger one only widens the windows),
+    so a binary search finds the least horizon the LP cannot refute; from there the MILP
+    refutes one horizon after another. The first one it cannot refute may hold a plan."""
+    t0 = time.perf_counter()
+    left = lambda: time_s - (time.perf_counter() - t0)  # noqa: E731
+    wall = lambda: time.perf_counter() - t0  # noqa: E731
+    lo = p.lb if start is None else start
+    top = p.horizon if p.incumbent is not None else max(p.lst_t, default=0) + 1
+    proofs: list[str] = []
+    if predicted_columns(p, top) > MAX_COLUMNS:
+        return TimeBound(lo, proofs, "too large", wall())
+    hi = top  # the LP has a point at hi (a plan of makespan top is one)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        md = build(p, mid)
+        verdict = True if md is None else refute(md, left(), integral=False)
+        if verdict is None:
+            return TimeBound(lo, proofs, "time", wall())
+        if verdict:
+            proofs.append("windows" if md is None else "lp")
+            lo = mid + 1
+        else:
+            hi = mid
+    while lo < top:
+        md = build(p, lo)
+        if md is None:
+            proofs.append("windows")
+            lo += 1
+            continue
+        verdict, x = solve(md, left(), integral=True)
+        if verdict is None:
+            return TimeBound(lo, proofs, "time", wall())
+        if not verdict:
+            plan = plan_of(p, md, x) if x is not None else None
+            return TimeBound(lo, proofs, "feasible", wall(), plan)
+        proofs.append("milp")
+        lo += 1
+    return TimeBound(lo, proofs, "incumbent", wall())
+
+
+def tighten(
+    p: Prep, time_s: float, dl: Deadline, seconds_per_arc: float
+) -> tuple[Prep, dict[str, object]]:
+    """``p`` with the time-indexed bound folded into ``lb`` (part ``time``) and the MILP's plan
+    as the incumbent if it is better, for fleets of at most :data:`MAX_AGENTS` AGVs with
+    uniform capacity, within ``time_s`` seconds."""
+    if p.k > MAX_AGENTS or not p.uniform_cap or p.incumbent is None or time_s <= 0:
+        return p, {}
+    tb = time_indexed_bound(p, time_s)
+    stats: dict[str, object] = {
+        "time_steps": len(tb.proofs),
+        "time_stopped": tb.stopped,
+        "time_wall_s": round(tb.wall_s, 3),
+    }
+    if tb.plan is not None:
+        sched = evaluate(p.inst, tb.plan)
+        stats["time_plan_makespan"] = sched.makespan if sched.feasible else -1
+        if sched.feasible and sched.makespan < p.horizon:
+            old = p  # the new preparation recomputes the a-priori parts only: keep the others
+            p = prepare(p.inst, tb.plan, 0.0, dl, seconds_per_arc, route=p.lb_parts.get("route"))
+            if p.incumbent is not None and p.incumbent.source == "warm_start":
+                p = replace(p, incumbent=replace(p.incumbent, source="time-indexed"))
+            parts = {**old.lb_parts, **p.lb_parts}
+            p = replace(p, lb=min(max(p.lb, old.lb), p.horizon), lb_parts=parts)
+    if tb.bound <= p.lb:
+        return p, stats
+    bound = min(tb.bound, p.horizon)
+    return replace(p, lb=bound, lb_parts={**p.lb_parts, "time": tb.bound}), stats

@@ -1,0 +1,107 @@
+"""The time-indexed bound (models.timeidx): every horizon it refutes is below the makespan of
+every feasible plan (random, with early resupply visits, heuristic) and below the brute-force
+optimum; the plan's own makespan is never refuted, neither by the LP nor by the MILP."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from heuristics.sa import SAParams, solve_sa
+from instances.evaluate import evaluate
+from instances.greedy import solve_greedy
+from instances.model import Instance
+from instances.plan import Schedule
+from models import timeidx
+from models.common import Deadline, prepare
+from tests.models.conftest import small
+from tests.models.test_bruteforce import brute_force
+from tests.strategies import plans, small_instances, with_explicit_choices
+
+
+def _feasible_schedules(inst: Instance, data: st.DataObject) -> list[Schedule]:
+    out = [
+        r.schedule
+        for r in (
+            solve_greedy(inst),
+            solve_sa(inst, SAParams(iterations=1500), np.random.default_rng(0)),
+        )
+        if r.schedule is not None
+    ]
+    for _ in range(5):
+        plan = data.draw(plans(inst))
+        out.append(evaluate(inst, data.draw(with_explicit_choices(inst, plan))))
+    return [s for s in out if s.feasible]
+
+
+@settings(max_examples=15, deadline=None)
+@given(data=st.data())
+def test_a_feasible_plans_makespan_is_never_refuted(data: st.DataObject) -> None:
+    inst = data.draw(small_instances(max_agents=2, max_tasks=6))
+    prep = prepare(inst, None)
+    if prep.infeasible is not None or not prep.uniform_cap:
+        return
+    for sched in _feasible_schedules(inst, data):
+        md = timeidx.build(prep, sched.makespan)
+        assert md is not None
+        assert timeidx.refute(md, 30.0, integral=False) is False
+        assert timeidx.refute(md, 30.0, integral=True) is False
+        tb = timeidx.time_indexed_bound(prep, 30.0)
+        assert tb.bound <= sched.makespan
+
+
+def test_bound_at_most_the_brute_force_optimum_and_reaches_it(
+    tiny_instances: list[Instance],
+) -> None:
+    reached = 0
+    for inst in tiny_instances:
+        best = brute_force(inst)
+        assert best is not None
+        prep = prepare(inst, None)
+        tb = timeidx.time_indexed_bound(replace(prep, lb=0), 30.0)
+        assert tb.bound <= best
+        reached += tb.bound == best
+        md = timeidx.build(prep, best)
+        assert md is not None and timeidx.refute(md, 30.0, integral=True) is False
+    assert reached >= 1  # the bound is not vacuous: it proves some optimum on its own
+
+
+def test_raises_the_bound_where_the_other_parts_fall_short() -> None:
+    inst = small(2, 6, 1)  # K = 2, 12 tasks
+    prep = prepare(inst, None)
+    tb = timeidx.time_indexed_bound(prep, 60.0)
+    assert tb.bound > prep.lb or tb.stopped == "incumbent"
+    assert prep.incumbent is not None and tb.bound <= prep.incumbent.schedule.makespan
+
+
+def test_skips_itself() -> None:
+    inst = small(3, 3, 0)
+    prep = prepare(inst, None)
+    dl = Deadline.start(10.0)
+    assert timeidx.tighten(prep, 10.0, dl, 0.0) == (prep, {})  # K = 3: not run
+    two = prepare(small(2, 3, 0), None)
+    assert timeidx.tighten(two, 0.0, dl, 0.0) == (two, {})  # no time
+    big = replace(two, lb=10**6, horizon=10**6 + 5)
+    assert timeidx.time_indexed_bound(big, 10.0).stopped == "too large"
+
+
+def test_the_milps_point_is_a_plan_within_the_horizon(tiny_instances: list[Instance]) -> None:
+    plans_found = 0
+    for inst in tiny_instances:
+        best = brute_force(inst)
+        assert best is not None
+        prep = prepare(inst, None)
+        md = timeidx.build(prep, best)
+        assert md is not None
+        verdict, x = timeidx.solve(md, 30.0, integral=True)
+        assert verdict is False and x is not None
+        plan = timeidx.plan_of(prep, md, x)
+        assert plan is not None
+        sched = evaluate(inst, plan)
+        if sched.feasible:  # a refill may leave another task's stock (module docstring)
+            plans_found += 1
+            assert sched.makespan <= best
+    assert plans_found >= len(tiny_instances) // 2
