@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 import importlib
 
 import typer
+from typer.main import get_command
 
 from bench.cli.common import run_guarded
 
@@ -43,6 +45,15 @@ for _name in COMMAND_MODULES:
     importlib.import_module(_name).register(app)
 
 
+@functools.cache
+def command() -> typer.core.TyperGroup:
+    """The click group, built once: typer rebuilds it from every signature on each ``app()``
+    call (0.15 s), which the tests' thousand in-process calls paid each time."""
+    group = get_command(app)
+    assert isinstance(group, typer.core.TyperGroup)
+    return group
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: bad input becomes one line on stderr and exit code 2, never a traceback."""
-    return run_guarded(lambda: app(args=argv, standalone_mode=False))
+    return run_guarded(lambda: command().main(args=argv, standalone_mode=False))
