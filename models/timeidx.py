@@ -52,7 +52,10 @@ from instances.evaluate import evaluate
 from instances.plan import Plan
 from models.common import Deadline, Prep, plan_from_decisions, prepare
 
-MAX_COLUMNS = 400_000  # above this the model is not built (it would not solve in a useful time)
+# above this size (predicted_columns, an overestimate) the bound is not tried: on the medium
+# K = 2 instances the models of 45k-73k (16-24 tasks) refuted horizons within 90 s, those of
+# 96k-131k (32-40 tasks) did not solve their first LP in 90 s (2-core machine, loaded)
+MAX_COLUMNS = 90_000
 # with K >= 3 every medium instance's optimum met the relaxation bound: the search needs the
 # time for plans there, so the time-indexed bound runs for K <= 2 only
 MAX_AGENTS = 2

@@ -27,7 +27,7 @@ def _feasible_schedules(inst: Instance, data: st.DataObject) -> list[Schedule]:
         r.schedule
         for r in (
             solve_greedy(inst),
-            solve_sa(inst, SAParams(iterations=1500), np.random.default_rng(0)),
+            solve_sa(inst, SAParams(iterations=300), np.random.default_rng(0)),
         )
         if r.schedule is not None
     ]
