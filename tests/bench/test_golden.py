@@ -8,6 +8,7 @@ A change that is meant to alter results regenerates the file and says so in its 
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 from pathlib import Path
@@ -43,16 +44,33 @@ def _metrics(spec: RunSpec) -> dict[str, Any]:
     return {k: v for k, v in sorted(m.items()) if not k.endswith("_s")}
 
 
-def test_quick_sweep_metrics_match_the_golden_values() -> None:
-    golden = json.loads(GOLDEN.read_text())
-    specs = _planned(golden)
-    idents = [_ident(g["sweep"], g["point"], g["seed"]) for g in golden]
-    assert set(specs) == set(idents), "a sweep no longer plans these runs"
+GOLDEN_RUNS: list[dict[str, Any]] = json.loads(GOLDEN.read_text())
+IDENTS = [_ident(g["sweep"], g["point"], g["seed"]) for g in GOLDEN_RUNS]
+
+
+def test_the_quick_sweeps_still_plan_the_golden_runs() -> None:
+    assert set(_planned(GOLDEN_RUNS)) == set(IDENTS), "a sweep no longer plans these runs"
     if os.environ.get("AGVBENCH_GOLDEN") == "write":
-        for g, i in zip(golden, idents, strict=True):
+        specs = _planned(GOLDEN_RUNS)
+        for g, i in zip(GOLDEN_RUNS, IDENTS, strict=True):
             g["metrics"] = _metrics(specs[i])
-        GOLDEN.write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
+        GOLDEN.write_text(json.dumps(GOLDEN_RUNS, indent=1, sort_keys=True) + "\n")
         pytest.skip("golden values rewritten")
-    for g, i in zip(golden, idents, strict=True):
-        got = _metrics(specs[i])
-        assert got == g["metrics"], (g["sweep"], g["point"], g["seed"])
+
+
+@functools.cache
+def _all_planned() -> dict[str, RunSpec]:
+    return _planned(GOLDEN_RUNS)
+
+
+# one case per run, so that parallel workers share them out
+@pytest.mark.parametrize("index", range(len(GOLDEN_RUNS)), ids=lambda i: f"run{i}")
+def test_quick_sweep_metrics_match_the_golden_values(index: int) -> None:
+    if os.environ.get("AGVBENCH_GOLDEN") == "write":
+        pytest.skip("golden values being rewritten")
+    g = GOLDEN_RUNS[index]
+    assert _metrics(_all_planned()[IDENTS[index]]) == g["metrics"], (
+        g["sweep"],
+        g["point"],
+        g["seed"],
+    )

@@ -72,7 +72,7 @@ def test_infeasible_reported() -> None:
 
 
 def test_warm_start_passed_to_highs() -> None:
-    inst = small(2, 6, seed=1)
+    inst = small(2, 4, seed=1)  # 8 tasks: CP-SAT proves it in well under a second
     best = solve_cpsat(inst, ExactParams(time_limit=20))
     assert best.plan is not None
     res = solve_milp(inst, ExactParams(time_limit=5.0, warm_start=best.plan))
