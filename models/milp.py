@@ -352,9 +352,7 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
             build_s=round(build_s, 4),
         )
     opt.config.time_limit = dl.remaining()
-    res = opt.solve(m)
-    if res.termination_condition == TerminationCondition.error and dl.remaining() > 0.05:
-        res = _solve_without_presolve(opt, m, dl)
+    res = _solve(opt, m, dl)
     tc = res.termination_condition
     stats: dict[str, Any] = {
         "solver_status": str(tc.name),
@@ -377,20 +375,43 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
     bound = None if bound is None or not math.isfinite(bound) else float(bound)
     objective = res.best_feasible_objective
     plan = None
-    if objective is not None and math.isfinite(objective):
-        res.solution_loader.load_vars()
-        plan = _extract(m, p)
+    if _has_solution(res):
+        plan = _extract(m, p)  # _solve loaded it
     # optimality is settled in build_result: the evaluated makespan meets ceil(bound)
     return build_result(METHOD, p, dl, plan, False, objective, bound, stats)
 
 
-def _solve_without_presolve(opt: Highs, m: Any, dl: Deadline) -> Any:
-    """Solve again with presolve off, in the time that is left.
+def _has_solution(res: Any) -> bool:
+    objective = res.best_feasible_objective
+    return objective is not None and math.isfinite(objective)
 
-    HiGHS 1.16's presolve can reduce a tiny model to nothing and then fail its postsolve with a
-    bound violation ("Solve error"; seen on K = 1 instances of a few tasks). The same model
-    solves without presolve, so an error is retried once rather than reported as a timeout.
-    """
+
+def _solve(opt: Highs, m: Any, dl: Deadline) -> Any:
+    """Solve and load the solution; once more with presolve off where HiGHS's presolve failed.
+
+    HiGHS 1.16's presolve can reduce a tiny model to nothing and then fail its postsolve: with
+    a bound violation ("Solve error"; seen on K = 1 instances of a few tasks), or, with a MIP
+    start, by returning the start's values under the optimum's objective (seen on a 4-task
+    K = 2 instance: objective 26, the loaded C 27, the start's). Both solve correctly without
+    presolve."""
+    res = opt.solve(m)
+    if res.termination_condition == TerminationCondition.error and dl.remaining() > 0.05:
+        return _load(_solve_without_presolve(opt, m, dl), m)
+    _load(res, m)
+    stale = _has_solution(res) and abs(m.C.value - res.best_feasible_objective) > 0.5
+    if stale and dl.remaining() > 0.05:
+        return _load(_solve_without_presolve(opt, m, dl), m)
+    return res
+
+
+def _load(res: Any, m: Any) -> Any:
+    if _has_solution(res):
+        res.solution_loader.load_vars()
+    return res
+
+
+def _solve_without_presolve(opt: Highs, m: Any, dl: Deadline) -> Any:
+    """Solve again with presolve off, in the time that is left (see :func:`_solve`)."""
     h = getattr(opt, "_solver_model", None)
     if h is None:
         return opt.solve(m)

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from instances.generate import config_for, generate
+from instances.generate import GeneratorConfig, config_for, generate
 from models.cpsat import solve_cpsat
 from models.milp import solve_milp
 from models.params import ExactParams
@@ -154,3 +154,20 @@ def test_presolve_error_is_retried() -> None:
     res = solve_milp(inst, ExactParams(time_limit=30))
     ref = solve_cpsat(inst, ExactParams(time_limit=30))
     assert res.status == "optimal" and res.makespan == ref.makespan
+
+
+def test_a_stale_presolved_solution_is_solved_again() -> None:
+    """Found by hypothesis: HiGHS's presolve with the MIP start returned the start's values
+    (C = 27) under the optimum's objective (26); the brute-force optimum is 26."""
+    cfg = GeneratorConfig(
+        preset="small", seed=295, agents=2, width=7, height=5, lines=2, tasks_per_line=2,
+        batches=1, release_interval=0, stations_per_type=2, resupply_points=1, blocked=1,
+        t_p=(5, 10), d_plus=(5, 10), d_minus=(5, 10), tau=(5, 10), capacity=20,
+        initial_stock=(5, 10), refill_time=1, deadline_slack=1.5, deadline_ref_agents=2,
+    )  # fmt: skip
+    inst = generate(cfg)
+    tight = tuple(replace(t, tau=0, deadline=t.deadline * 2 // 3) for t in inst.tasks)
+    inst = replace(inst, tasks=tight)
+    res = solve_milp(inst, ExactParams(time_limit=30))
+    assert res.status == "optimal" and res.makespan == 26, res.summary()
+    check_result(inst, res)
