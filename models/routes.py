@@ -153,10 +153,21 @@ def route_bound(inst: Instance, visits: int, time_s: float) -> RouteBound | None
     return RouteBound(math.ceil(total / k_n - 1e-6), total, time.perf_counter() - t0)
 
 
-def _build(
-    inst: Instance, visits: int
-) -> tuple[np.ndarray, sp.csr_matrix, np.ndarray, sp.csr_matrix | None, np.ndarray | None] | None:
-    """The LP's arrays (``None`` if it has more than :data:`MAX_COLUMNS` columns)."""
+@dataclass
+class Core:
+    """The flow network without its supplies: the LP, its cover rows (one per task kind),
+    their demand, each task's kind (index into the cover rows) and the columns after a
+    resupply."""
+
+    lp: _Lp
+    cover: np.ndarray
+    demand: np.ndarray
+    kind: np.ndarray
+    after: np.ndarray
+
+
+def build_core(inst: Instance) -> Core | None:
+    """States, moves and task columns (``None`` if more than :data:`MAX_COLUMNS` columns)."""
     a = inst.arrays
     n, k_n = inst.n_tasks, inst.n_agents
     q_n = max(ag.capacity for ag in inst.agents) + 1
@@ -179,18 +190,31 @@ def _build(
     lp = _Lp(_Rows(), [], [], [], [])
     _moves(inst, lp, targets, v_nodes, q_n)
     _resupply_moves(inst, lp, v_nodes, feeds, q_n)
-    cover, demand, after = _tasks(inst, lp, lonely, q_n - 1)
-    rows = lp.rows
-    b_eq = np.zeros(len(rows.ids))
-    for k, s in enumerate(starts):
-        b_eq[rows("D", s, inst.agents[k].stock)] += 1.0
-    b_eq[rows("sink")] = -float(k_n)
-    b_eq[cover] = demand
-    shape = (len(rows.ids), lp.n_cols)
-    a_eq = sp.csr_matrix(
+    return Core(lp, *_tasks(inst, lp, lonely, q_n - 1))
+
+
+def matrix(lp: _Lp) -> sp.csr_matrix:
+    """The equality constraints' matrix (flow conservation and cover rows)."""
+    shape = (len(lp.rows.ids), lp.n_cols)
+    return sp.csr_matrix(
         (np.concatenate(lp.v), (np.concatenate(lp.r), np.concatenate(lp.c))), shape=shape
     )
-    cost = np.concatenate(lp.cost)
+
+
+def _build(
+    inst: Instance, visits: int
+) -> tuple[np.ndarray, sp.csr_matrix, np.ndarray, sp.csr_matrix | None, np.ndarray | None] | None:
+    """The LP's arrays (``None`` if it has more than :data:`MAX_COLUMNS` columns)."""
+    core = build_core(inst)
+    if core is None:
+        return None
+    lp, rows, k_n = core.lp, core.lp.rows, inst.n_agents
+    b_eq = np.zeros(len(rows.ids))
+    for k in range(k_n):
+        b_eq[rows("D", inst.start_node(k), inst.agents[k].stock)] += 1.0
+    b_eq[rows("sink")] = -float(k_n)
+    b_eq[core.cover] = core.demand
+    a_eq, cost, after = matrix(lp), np.concatenate(lp.cost), core.after
     if visits <= 0 or len(after) == 0:
         return cost, a_eq, b_eq, None, None
     one = np.zeros(len(after), dtype=np.int64)
@@ -238,12 +262,12 @@ def _resupply_moves(
 
 def _tasks(
     inst: Instance, lp: _Lp, lonely: set[int], cap: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Task columns ``P -> D`` (every stock level) and ``U -> D`` (after a resupply).
 
     Tasks alike in (pickup, delivery, d⁺, d⁻) are interchangeable here, so they share one
-    cover row whose right-hand side is their number. Returns the cover rows, their demand and
-    the columns after a resupply."""
+    cover row whose right-hand side is their number. Returns the cover rows, their demand,
+    each task's kind (index into the cover rows) and the columns after a resupply."""
     a, rows, dist = inst.arrays, lp.rows, inst.dist
     kinds: dict[tuple[object, ...], list[int]] = {}
     for j in range(inst.n_tasks):
@@ -251,6 +275,9 @@ def _tasks(
         key = ("J", j) if alone else (a.pickup[j], a.delivery[j], a.d_plus[j], a.d_minus[j])
         kinds.setdefault(key, []).append(j)
     reps = [js[0] for js in kinds.values()]
+    kind = np.zeros(inst.n_tasks, dtype=np.int64)
+    for i, js in enumerate(kinds.values()):
+        kind[js] = i
     cover = np.array([rows("T", j) for j in reps])
     demand = np.array([len(js) for js in kinds.values()], dtype=np.float64)
     for i, j in enumerate(reps):
@@ -272,4 +299,4 @@ def _tasks(
         src = np.array([rows("UJ", j, u) if a.delivery[j] in lonely else rows("U", u) for j in rep])
         cols = lp.add(np.array(cost), [(src, 1.0), (np.array(ends), -1.0), (cover[idx], 1.0)])
         after.append(cols)
-    return cover, demand, np.concatenate(after) if after else np.arange(0)
+    return cover, demand, kind, np.concatenate(after) if after else np.arange(0)

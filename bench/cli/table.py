@@ -1,4 +1,5 @@
-"""``agvbench table exact | sa | sa-sets | schemes | sa-floor | sim-gap | reference-gaps``:
+"""``agvbench table exact | sa | sa-sets | schemes | sa-floor | sim-gap | reference-gaps |
+bound-probes``:
 stand-alone markdown tables (the documents in docs/results/ quote them), computed directly
 rather than through the store."""
 
@@ -210,6 +211,27 @@ def reference_gaps(
     for m in chosen:
         method(m, "--methods")
     _write(reference_gap_tables(names, chosen, seed), output)
+
+
+@table_app.command("bound-probes")
+@one_line_errors
+def bound_probes(
+    sets: Annotated[str, typer.Option(help="Shipped sets with a references.json.")] = "paper",
+    min_agents: Annotated[int, typer.Option(min=1, help="Only instances with K >= this.")] = 1,
+    relax_time: Annotated[
+        float, typer.Option(min=0.5, help="Seconds for the relaxation of each instance.")
+    ] = 30.0,
+    step: Annotated[int, typer.Option(min=1, help="Grid of the energy windows (slots).")] = 10,
+    workers: Annotated[int, typer.Option(min=1, help="Worker processes.")] = 1,
+    output: OutputOpt = None,
+) -> None:
+    """Every unproven reference entry: the best plan's travel against the route LP, and the
+    largest window-energy excess of the relaxation's optimal schedule (docs/results/bounds.md)."""
+    check_output(output, "--output")
+    from bench.report.bound_probes import bound_probe_table
+
+    names = [n.strip() for n in sets.split(",") if n.strip()]
+    _write(bound_probe_table(names, min_agents, relax_time, step, workers), output)
 
 
 def register(app: typer.Typer) -> None:

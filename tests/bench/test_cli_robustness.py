@@ -141,6 +141,7 @@ def test_channel_plot_is_checked_first(cli: Runner, tmp_path: Path, target: str)
         ("table", "schemes", "-o", "{d}/nope/t.md"),
         ("table", "sim-gap", "-o", "{d}"),
         ("table", "reference-gaps", "-o", "{d}"),
+        ("table", "bound-probes", "-o", "{d}"),
     ],
 )
 def test_every_writer_refuses_a_bad_path_before_working(

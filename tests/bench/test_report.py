@@ -288,3 +288,27 @@ def test_table_reference_gaps_command(cli: Runner) -> None:
     assert any(row[5] != "0.0%" for row in body)
     bad = cli("table", "reference-gaps", "--sets", "small,nope")
     assert bad.code == 2 and "--sets" in bad.err and len(bad.err.strip().splitlines()) == 1
+
+
+def test_table_bound_probes_command(cli: Runner) -> None:
+    """``agvbench table bound-probes``: the small set is all optimal (an empty table); a bad
+    set name is a one-line error naming --sets."""
+    r = cli("table", "bound-probes", "--sets", "small")
+    assert r.code == 0, r.err
+    head, *body = md_rows(r.out)
+    assert head[:4] == ["instance", "K", "best", "bound"] and body == []
+    bad = cli("table", "bound-probes", "--sets", "nope")
+    assert bad.code == 2 and "--sets" in bad.err and len(bad.err.strip().splitlines()) == 1
+
+
+def test_bound_probe_row_of_a_travel_bound_entry() -> None:
+    """A K = 2 medium entry: the stored plan travels at least the route LP, and its makespan
+    is at least its travel / K."""
+    from bench.report.bound_probes import probe
+    from instances.build_sets import SETS_DIR
+
+    row = probe(str(SETS_DIR / "medium" / "medium-s1-k2-m16.json"), 1.0, 5)
+    name, k, best, bound, travel_k, lp_k, over = row[:7]
+    assert (name, k) == ("medium-s1-k2-m16", 2)
+    assert float(lp_k) <= float(travel_k) <= best and bound <= best
+    assert not over.startswith("-")
