@@ -29,7 +29,7 @@ HEAD = (
     "instance",
     "K",
     "best",
-    "bound",
+    "a-priori bound",
     "plan travel / K",
     "route LP / K",
     "travel over LP",
@@ -61,7 +61,9 @@ def probe(path: str, relax_s: float, step: int) -> list[Any]:
     if relax is None or relax.delivered is None:
         return [*row, "-", "-", "-"]
     name = f"{relax.bound} ({relax.status.lower()})"
-    if rb is not None and relax.bound < rb.bound:  # the fleet's travel decides, not time
+    # the relaxation's C is bounded below by the a-priori bound, route LP included: where the
+    # LP is that bound, the schedule is stretched to it and its windows say nothing
+    if rb is not None and rb.bound >= relax.bound:
         return [*row, name, "route LP binds", "-"]
     found = window_excess(inst, relax.delivered, step)
     if found is None:

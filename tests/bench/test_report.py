@@ -296,7 +296,7 @@ def test_table_bound_probes_command(cli: Runner) -> None:
     r = cli("table", "bound-probes", "--sets", "small")
     assert r.code == 0, r.err
     head, *body = md_rows(r.out)
-    assert head[:4] == ["instance", "K", "best", "bound"] and body == []
+    assert head[:4] == ["instance", "K", "best", "a-priori bound"] and body == []
     bad = cli("table", "bound-probes", "--sets", "nope")
     assert bad.code == 2 and "--sets" in bad.err and len(bad.err.strip().splitlines()) == 1
 
@@ -312,3 +312,4 @@ def test_bound_probe_row_of_a_travel_bound_entry() -> None:
     assert (name, k) == ("medium-s1-k2-m16", 2)
     assert float(lp_k) <= float(travel_k) <= best and bound <= best
     assert not over.startswith("-")
+    assert row[8] == "route LP binds" or row[8] == "-" or row[8][0] in "+-"
