@@ -7,6 +7,7 @@ import json
 import os
 import re
 import sys
+import sysconfig
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NoReturn, ParamSpec, TypeVar
@@ -98,7 +99,49 @@ def run_guarded(fn: Callable[[], Any]) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
+    except Exception as e:  # a bug: a plugin's (exit 2, its input) or ours (exit 70)
+        if os.environ.get("AGVBENCH_TRACEBACK"):
+            raise
+        line, ours = crash_line(e)
+        print(f"error: {line}", file=sys.stderr)
+        return INTERNAL_ERROR if ours else 2
     return int(result) if isinstance(result, int) else 0
+
+
+INTERNAL_ERROR = 70  # EX_SOFTWARE: never a valid outcome, so the CLI fuzz test catches it
+PROJECT = Path(__file__).resolve().parents[2]
+PACKAGES = ("instances", "models", "heuristics", "sim", "bench")
+STDLIB = Path(sysconfig.get_paths()["stdlib"]).resolve()
+
+
+def crash_line(exc: BaseException) -> tuple[str, bool]:
+    """One line for an unexpected exception, naming the file that raised it, and whether that
+    was the project's own code or a plugin's: the innermost frame outside the installed
+    libraries and the standard library decides."""
+    files = []
+    tb = exc.__traceback__
+    while tb is not None:
+        files.append(Path(tb.tb_frame.f_code.co_filename).resolve())
+        tb = tb.tb_next
+    code = [f for f in files if not _is_library(f)]
+    what = f"{type(exc).__name__}: {exc}"
+    hint = "AGVBENCH_TRACEBACK=1 shows the traceback"
+    if code and not _is_ours(code[-1]):
+        return f"a plugin raised {what} (in {code[-1]}); {hint}", False
+    at = f" (in {code[-1].relative_to(PROJECT)})" if code else ""
+    return f"internal error, please report it: {what}{at}; {hint}", True
+
+
+def _is_library(path: Path) -> bool:
+    return "site-packages" in path.parts or path.is_relative_to(STDLIB)
+
+
+def _is_ours(path: Path) -> bool:
+    try:
+        rel = path.relative_to(PROJECT)
+    except ValueError:
+        return False
+    return rel.parts[0] in PACKAGES if rel.parts else False
 
 
 def emit_json(obj: Any) -> None:

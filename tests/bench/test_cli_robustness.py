@@ -237,3 +237,31 @@ def test_simulate_refuses_channel_sizes_past_the_caps(
 def test_simulate_accepts_the_downlink_spelling_it_prints(cli: Runner, small_file: Path) -> None:
     r = cli("simulate", small_file, "--mrta", "greedy", "--channel", "C=60,downlink=uplink-ok")
     assert r.code == 0, r.err
+
+
+# ------------------------------------------------------------------ crashes
+def test_a_crashing_plugin_gets_one_line_naming_its_file(
+    cli: Runner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, small_file: Path
+) -> None:
+    (tmp_path / "crashing_mod.py").write_text(
+        "def solve(inst, params, rng):\n    raise ValueError('a bug in the plugin')\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    r = cli("solve", small_file, "--method", "crashing_mod:solve")
+    assert_one_line_error(r, "a plugin raised ValueError: a bug in the plugin", "crashing_mod.py")
+
+
+def test_an_internal_error_is_one_line_with_its_own_exit_code(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from bench.cli.common import INTERNAL_ERROR, run_guarded
+    from instances.evaluate import evaluate
+
+    assert run_guarded(lambda: evaluate(None, None)) == INTERNAL_ERROR  # type: ignore[arg-type]
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "internal error, please report it: AttributeError" in err
+    assert "instances/evaluate.py" in err
+    monkeypatch.setenv("AGVBENCH_TRACEBACK", "1")
+    with pytest.raises(AttributeError):
+        run_guarded(lambda: evaluate(None, None))  # type: ignore[arg-type]
