@@ -1,5 +1,6 @@
 """Timing of the exact machinery at realistic sizes (issue 10): the preparation at 4000 tasks,
-the relaxation bound and relax-and-cover proof at the paper preset, a medium-set proof.
+the relaxation bound and relax-and-cover proof at the paper preset, a medium-set proof, the
+time-indexed bound on a K = 2 medium instance.
 
 Run: ``.venv/bin/python -m pytest bench/timing/test_exact.py --benchmark-only -o addopts=''``
 Figures: ``docs/results/exact.md``; the frontier table: ``python -m bench.timing.frontier``.
@@ -64,3 +65,17 @@ def test_cpsat_medium_k3_m24(benchmark: Any) -> None:
     params = ExactParams(time_limit=60.0, threads=2)
     res = benchmark.pedantic(solve_cpsat, args=(inst, params), rounds=3, iterations=1)
     assert res.makespan is not None
+
+
+def test_time_indexed_bound_medium_s1_k2_m16(benchmark: Any) -> None:
+    # the time-indexed destructive bound (models.timeidx) from the stored best plan (49):
+    # LP binary search over 43..48, then the MILP refutes 48, so the plan is proven optimal
+    from instances.io import load_plan
+    from models.timeidx import time_indexed_bound
+
+    path = SETS_DIR / "medium" / "medium-s1-k2-m16.json"
+    inst = load_instance(path)
+    plan = load_plan(path.with_name("medium-s1-k2-m16.best.plan.json"), inst)
+    p = prepare(inst, plan)
+    tb = benchmark.pedantic(time_indexed_bound, args=(p, 120.0), rounds=3, iterations=1)
+    assert p.incumbent is not None and tb.bound <= p.incumbent.schedule.makespan
