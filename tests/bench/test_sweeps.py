@@ -173,7 +173,8 @@ def test_reference_stage_gaps_are_the_excess_over_best_and_bound() -> None:
     from bench.experiments.gap_sweep import compared_methods, reference_cases
     from bench.experiments.runs import gap_run
 
-    case = reference_cases("medium", quick=True)["medium-s1-k2-m16"]
+    # an open entry (the quick cases, 16 tasks, are all proven since the time-indexed bound)
+    case = reference_cases("medium", quick=False)["medium-s0-k2-m24"]
     best, bound = case["reference"]["best_makespan"], case["reference"]["lower_bound"]
     assert bound < best  # an open reference: the two gaps differ
     config = {"stage": "reference", "methods": compared_methods(("greedy", "sa"), True), **case}
