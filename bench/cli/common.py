@@ -151,6 +151,14 @@ def emit_json(obj: Any) -> None:
     print(json.dumps(obj, default=jsonable))
 
 
+def parse_names(text: str, flag: str) -> list[str]:
+    """``"a,b, c"`` -> ``["a", "b", "c"]``: stripped, empties dropped, at least one."""
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise InputError(f"expected NAME or NAME1,NAME2; got {text!r}", field=flag)
+    return names
+
+
 MAX_LIST_VALUES = 10_000  # values of one list flag: a table of more is not read by anyone
 
 

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 from rich.table import Table
 
-from bench.cli.common import check_output, console, emit_json, err_console, fail
+from bench.cli.common import check_output, console, emit_json, err_console, fail, parse_names
 from bench.experiments.store import DEFAULT_DB, DEFAULT_LEASE_S
 
 if TYPE_CHECKING:
@@ -140,7 +140,7 @@ def sweep(
         fail(f"--lease: must be a positive finite number of seconds, got {lease}")
     from bench.experiments.sweeps import get_sweep
 
-    chosen = None if methods is None else tuple(m.strip() for m in methods.split(",") if m)
+    chosen = None if methods is None else tuple(parse_names(methods, "--methods"))
     spec = get_sweep(
         name, quick=quick, mrta=mrta, physics=physics, methods=chosen, channel_spec=channel
     )

@@ -12,7 +12,7 @@ from typing import Annotated
 
 import typer
 
-from bench.cli.common import check_output, one_line_errors, parse_int_list
+from bench.cli.common import check_output, one_line_errors, parse_int_list, parse_names
 from instances.errors import InputError
 
 table_app = typer.Typer(
@@ -119,7 +119,7 @@ def schemes(
     check_output(output, "--output")
     from bench.report.schemes import SCHEME_VARIANTS, compare, schemes_markdown
 
-    names = [v.strip() for v in variants.split(",") if v.strip()]
+    names = parse_names(variants, "--variants")
     for v in names:
         if v not in SCHEME_VARIANTS:
             known = ", ".join(SCHEME_VARIANTS)
@@ -145,6 +145,9 @@ def sa_floor(
 ) -> None:
     """Does SA pay on the floor: paired comm episodes with SA/LNS vs greedy task assignment
     (paper preset), the makespan difference per K with a 95% t interval."""
+    check_output(output, "--output")  # before minutes of episodes, not after
+    if csv_out is not None:
+        check_output(csv_out, "--csv")
     from bench.report.sa_floor import episode_rows, summary, write_csv
 
     rows = episode_rows(_ints(agents, "--agents"), _ints(seeds, "--seeds", lo=0))
@@ -166,7 +169,7 @@ def sa_sets(
     check_output(output, "--output")
     from bench.report.sa_sets import sa_sets_tables
 
-    names = [n.strip() for n in sets.split(",") if n.strip()]
+    names = parse_names(sets, "--sets")
     _write(sa_sets_tables(names, _ints(seeds, "--seeds", lo=0), workers), output)
 
 
@@ -203,11 +206,11 @@ def reference_gaps(
     from bench.registry import method
     from bench.report.gaps import reference_gap_tables
 
-    names = [x.strip() for x in sets.split(",") if x.strip()]
+    names = parse_names(sets, "--sets")
     for name in names:
         if not reference_cases(name, quick=True):
             raise InputError(f"{name}: no shipped set with a references.json", field="--sets")
-    chosen = [m.strip() for m in methods.split(",") if m.strip()]
+    chosen = parse_names(methods, "--methods")
     for m in chosen:
         method(m, "--methods")
     _write(reference_gap_tables(names, chosen, seed), output)
@@ -230,7 +233,7 @@ def bound_probes(
     check_output(output, "--output")
     from bench.report.bound_probes import bound_probe_table
 
-    names = [n.strip() for n in sets.split(",") if n.strip()]
+    names = parse_names(sets, "--sets")
     _write(bound_probe_table(names, min_agents, relax_time, step, workers), output)
 
 

@@ -20,7 +20,7 @@ from instances.streams import Domain, stream
 from sim.channel import parse_channel_spec
 from sim.config import SimConfig
 from tests.bench.conftest import Runner, assert_one_line_error, example_dir
-from tests.sim.test_channel_models import CONFIGS, _old_build_trace, assert_same_trace
+from tests.sim.trace_reference import CONFIGS, assert_same_trace, old_build_trace
 
 GE = "my_channel:GilbertElliott"
 INST = "gen:small,agents=4,seed=2"
@@ -36,7 +36,7 @@ def plugin_dir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 def test_compose_draws_the_old_trace(fields: dict[str, object]) -> None:
     inst = generate(config_for("small", seed=1, agents=6))
     cfg = SimConfig(slot_cap=900, **fields)
-    old = _old_build_trace(inst.n_agents, cfg, stream(4, Domain.CHANNEL))
+    old = old_build_trace(inst.n_agents, cfg, stream(4, Domain.CHANNEL))
     assert_same_trace(channel_trace(inst, cfg, 4), old)
 
 

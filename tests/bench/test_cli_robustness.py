@@ -265,3 +265,13 @@ def test_an_internal_error_is_one_line_with_its_own_exit_code(
     monkeypatch.setenv("AGVBENCH_TRACEBACK", "1")
     with pytest.raises(AttributeError):
         run_guarded(lambda: evaluate(None, None))  # type: ignore[arg-type]
+
+
+def test_table_outputs_and_name_lists_are_checked_before_any_work(
+    cli: Runner, tmp_path: Path
+) -> None:
+    missing = tmp_path / "no" / "x.csv"
+    assert_one_line_error(cli("table", "sa-floor", "--csv", missing), "--csv", "does not exist")
+    assert_one_line_error(cli("table", "sa-floor", "-o", tmp_path), "--output")
+    for cmd, flag in (("sa-sets", "--sets"), ("reference-gaps", "--methods")):
+        assert_one_line_error(cli("table", cmd, flag, " , "), flag, "expected NAME")

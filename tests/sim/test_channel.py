@@ -55,9 +55,31 @@ def test_spec_round_trip() -> None:
         ("C=4,sigma=1.5", "sigma"),
         ("C=4,access=poisson", "access"),
         ("C=4,downlink=some", "downlink"),
+        # limits and readings (docs/channel.md)
+        ("C=99999999999999999999", "channels"),
+        ("C=1000000,S=2", "channels"),
+        ("C=100000", "channels"),
+        ("C=100,S=65", "select"),
+        ("C=4,D=2000000", "interval"),
+        ("C=4,senders=some", "senders"),
+        ("C=4,mode=csma", "mode"),
+        ("C=4,schedule=poisson", "schedule"),
+        # channel models and their parameters (sim.channel_models)
+        ("model=ideal,C=4", "channels"),
+        ("model=independent,D=2", "interval"),
+        ("model=independent,colour=red", "colour"),
+        ("C=4,colour=red", "colour"),
+        ("model=file", "path"),
+        ("model=file,path=x.npz,past_end=loop", "past_end"),
+        ("model=file,path=x.npz,speed=2", "speed"),
+        ("model=not a name", "model"),
+        ("model=tdma,mode=tdma", "mode"),
+        ("mode=mypkg:Chan", "mode"),
+        ("model=mypkg:Chan,C=3", "channels"),
     ],
 )
 def test_bad_spec_names_the_key(spec: str, field: str) -> None:
+    """Every bad spec: the grammar, the limits and readings, the models."""
     with pytest.raises(InputError) as e:
         parse_channel_spec(spec)
     assert e.value.field == field

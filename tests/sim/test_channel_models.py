@@ -17,48 +17,7 @@ from sim.config import SimConfig
 from sim.episode import build_trace
 from sim.trace import ArrayTrace, IdealTrace, generate_trace, independent_error_trace
 from sim.trace_io import save_trace
-
-# Configurations of every kind the sweeps and the CLI use (no channel, independent errors,
-# the ALOHA family with each reading).
-CONFIGS = [
-    {},
-    {"sigma": 0.3},
-    {"sigma": 0.1, "select": 2},
-    {"sigma": 0.5, "select": 100},  # beyond the ALOHA limit S <= 64: independent has none
-    {"channel": "C=60,S=2,D=2"},
-    {"channel": "C=4,S=2,D=3,sigma=0.2,schedule=fixed"},
-    {"channel": "C=3,S=1,D=2,senders=busy,sigma=0.1"},
-    {"channel": "mode=tdma,D=3"},
-    {"channel": "mode=silent"},
-]
-
-
-def _old_build_trace(k: int, cfg: SimConfig, rng: np.random.Generator) -> object:
-    """``sim.episode.build_trace`` before channel models (session 1), verbatim."""
-    slots = cfg.slot_cap + 1
-    if cfg.channel is not None:
-        return generate_trace(cfg.channel, k, slots, rng)
-    if cfg.sigma > 0:
-        return independent_error_trace(k, slots, cfg.sigma, cfg.select, rng)
-    return IdealTrace(k)
-
-
-def assert_same_trace(new: object, old: object) -> None:
-    assert type(new) is type(old)
-    if isinstance(old, IdealTrace):
-        assert new == old
-        return
-    assert isinstance(old, ArrayTrace) and isinstance(new, ArrayTrace)
-    assert np.array_equal(new.ok, old.ok)
-    assert (new.tx is None) == (old.tx is None)
-    if old.tx is not None:
-        assert np.array_equal(new.tx, old.tx)  # type: ignore[arg-type]
-    d_new, d_old = getattr(new, "draws", None), getattr(old, "draws", None)
-    assert (d_new is None) == (d_old is None)
-    if d_old is not None:
-        for name in ("start", "agent", "chans", "erased"):
-            a, b = getattr(d_new, name), getattr(d_old, name)
-            assert (a is None and b is None) or np.array_equal(a, b), name
+from tests.sim.trace_reference import CONFIGS, assert_same_trace, old_build_trace
 
 
 @pytest.mark.parametrize("fields", CONFIGS)
@@ -66,7 +25,7 @@ def assert_same_trace(new: object, old: object) -> None:
 def test_default_models_give_the_old_traces(fields: dict[str, object], seed: int) -> None:
     inst = generate(config_for("small", seed=3, agents=5))
     cfg = SimConfig(slot_cap=700, **fields)
-    old = _old_build_trace(inst.n_agents, cfg, stream(seed, Domain.CHANNEL))
+    old = old_build_trace(inst.n_agents, cfg, stream(seed, Domain.CHANNEL))
     assert_same_trace(build_trace(inst, cfg, stream(seed, Domain.CHANNEL)), old)
 
 
@@ -96,28 +55,6 @@ def test_the_file_model_replays_a_trace(tmp_path: Path) -> None:
     assert not tr.uplink(60).any()  # past_end=lost
     with pytest.raises(InputError, match="has 4 AGVs"):
         builtin_model(cfg).trace(3, 80, np.random.default_rng(9))
-
-
-@pytest.mark.parametrize(
-    ("spec", "field"),
-    [
-        ("model=ideal,C=4", "channels"),
-        ("model=independent,D=2", "interval"),
-        ("model=independent,colour=red", "colour"),
-        ("C=4,colour=red", "colour"),
-        ("model=file", "path"),
-        ("model=file,path=x.npz,past_end=loop", "past_end"),
-        ("model=file,path=x.npz,speed=2", "speed"),
-        ("model=not a name", "model"),
-        ("model=tdma,mode=tdma", "mode"),
-        ("mode=mypkg:Chan", "mode"),
-        ("model=mypkg:Chan,C=3", "channels"),
-    ],
-)
-def test_bad_model_specs_name_the_field(spec: str, field: str) -> None:
-    with pytest.raises(InputError) as e:
-        parse_channel_spec(spec)
-    assert e.value.field == field, str(e.value)
 
 
 def test_a_plugin_spec_keeps_its_parameters_and_round_trips() -> None:

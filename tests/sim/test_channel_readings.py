@@ -12,7 +12,6 @@ import pytest
 
 from bench.cli import main
 from bench.compose import simulate
-from instances.errors import InputError
 from instances.generate import config_for, generate
 from instances.streams import Domain, stream
 from sim.channel import ChannelConfig, generate_trace, p_success, parse_channel_spec
@@ -81,25 +80,6 @@ def test_spec_accepts_every_reading_and_round_trips() -> None:
     assert parse_channel_spec("mode=tdma,D=25").interval == 25
     assert SimConfig(downlink="uplink-ok").downlink == "uplink_ok"
     assert SimConfig(channel="C=4,downlink=uplink-ok").downlink == "uplink_ok"
-
-
-@pytest.mark.parametrize(
-    ("spec", "field"),
-    [
-        ("C=99999999999999999999", "channels"),
-        ("C=1000000,S=2", "channels"),
-        ("C=100000", "channels"),
-        ("C=100,S=65", "select"),
-        ("C=4,D=2000000", "interval"),
-        ("C=4,senders=some", "senders"),
-        ("C=4,mode=csma", "mode"),
-        ("C=4,schedule=poisson", "schedule"),
-    ],
-)
-def test_limits_and_bad_readings_name_the_field(spec: str, field: str) -> None:
-    with pytest.raises(InputError) as e:
-        parse_channel_spec(spec)
-    assert e.value.field == field
 
 
 def test_generation_cost_does_not_grow_with_c() -> None:
