@@ -280,6 +280,55 @@ def remove_critical(state: LNSState, rng: np.random.Generator) -> None:
     _remove(state, _biased_sample(state, tasks, rng))
 
 
+def critical_path(state: LNSState) -> list[int]:
+    """The tasks whose times fix the makespan, from the last delivery backwards.
+
+    A task's AGV leaves its pickup at ``max(arrival, ready)`` (delivery minus the leg). If it
+    waited for the product, the chain goes on at the station: to the upstream task when the
+    processing started as soon as the input arrived, else to the task the station finished
+    just before. Otherwise the AGV was late, so the chain goes to its previous task. It stops
+    at a task nothing earlier delays. Read from the state's times (true after a refresh).
+    """
+    a = state.inst.arrays
+    leg, ready, deliv = state.timer.leg, state.ready, state.deliv
+    ends = [deliv[s[-1]] if s else NEG for s in state.seqs]
+    if max(ends) == NEG:
+        return []
+    m = state.seqs[int(np.argmax(ends))][-1]
+    path: list[int] = []
+    while m >= 0 and m not in path:
+        path.append(m)
+        seq = state.seqs[state.agent[m]]
+        if deliv[m] - leg[m] > ready[m]:  # the AGV came after the product was ready
+            i = seq.index(m)
+            m = seq[i - 1] if i > 0 else -1
+            continue
+        start, u = ready[m] - a.t_p[m], a.upstream[m]
+        if start <= state.inp[m]:
+            m = u if u >= 0 and state.agent[u] >= 0 else -1
+        else:
+            jobs = state.jobs[a.pickup[m]]
+            m = next((j for _, j, _r in jobs if j != m and ready[j] == start), -1)
+    return path
+
+
+def remove_critical_path(state: LNSState, rng: np.random.Generator) -> None:
+    """Remove up to ``destroy_size`` tasks of the :func:`critical_path`, uniformly.
+
+    The critical AGV's tasks (:func:`remove_critical`) are only its end of the chain; on
+    tightly packed plans the makespan is set by a chain across AGVs and a station's order
+    (an input delivered late by one AGV holds up the station and the AGV collecting the
+    next product), and only moving a task of that chain can shorten it (the classic
+    critical-path neighbourhood of job-shop scheduling).
+    """
+    path = critical_path(state)
+    if not path:
+        return
+    size = destroy_size(state, rng, len(path))
+    picks = rng.choice(len(path), size=size, replace=False)
+    _remove(state, [path[int(i)] for i in picks])
+
+
 # --------------------------------------------------------------------------- repair
 def best_insertion(state: LNSState, rng: np.random.Generator) -> None:
     """The paper's repair: removed tasks sorted by mu (random ties), each at its best position.
@@ -678,7 +727,11 @@ def _between(lo: float, hi: float) -> float:
 
 
 Operator = Callable[[LNSState, np.random.Generator], None]
-DESTROY: dict[str, Operator] = {"mu": remove_by_mu, "critical": remove_critical}
+DESTROY: dict[str, Operator] = {
+    "mu": remove_by_mu,
+    "critical": remove_critical,
+    "critical_path": remove_critical_path,
+}
 REORDER: dict[str, Operator] = {
     "station": reorder_station,
     "station_best": reposition_best,

@@ -64,12 +64,14 @@ class SAParams(BaseModel):
         None,
         gt=0,
         description="Initial temperature; None fits it: a random walk of `probes` moves from the "
-        "greedy plan, T0 = median(worsening steps) / ln 2 (1 / ln 2 when none worsens).",
+        "greedy plan, T0 = median(worsening steps) / ln 2 (1 / ln 2 when none worsens); "
+        "a tiny_solve() starts at TINY_T0 = 1.5 without the walk.",
     )
     t_end: float | None = Field(
         None,
         gt=0,
-        description="Final temperature; None: T0 / 100 (919 levels at alpha = 0.995).",
+        description="Final temperature; None: T0 / 100 (919 levels at alpha = 0.995), "
+        "T0 / 5 in a tiny_solve() (322 levels).",
     )
     iterations: int | None = Field(None, ge=0, description="Iteration cap (None: no cap).")
     time_limit: float | None = Field(
@@ -83,7 +85,15 @@ class SAParams(BaseModel):
         0.5,
         ge=0,
         le=1,
-        description="Probability that a move destroys tasks of the AGV that finishes last.",
+        description="Probability that a move destroys tasks of the AGV that finishes last "
+        "(or of the critical path, see critical_destroy).",
+    )
+    critical_destroy: Literal["agv", "path"] | None = Field(
+        None,
+        description="What the critical destroy removes from: the AGV that finishes last "
+        "(agv, the compiled engine's) or the critical path across AGVs and stations (path, "
+        "reference path); None: path in the exact space of a tiny offline solve "
+        "(exact_space()), else agv.",
     )
     penalty: float = Field(
         10.0, ge=0, description="Weight of tardiness beyond tau in W (per slot)."
@@ -136,7 +146,8 @@ class SAParams(BaseModel):
     exact_polish: bool | None = Field(
         None,
         description="After the search, anneal once more in the exact models' space (station "
-        "orders, early resupply; reference path) from the best plan; None: polish_phase().",
+        "orders, early resupply; reference path) from the best plan; None: polish_phase() "
+        "unless tiny_solve().",
     )
     engine: Engine = Field(
         "array",
@@ -227,22 +238,45 @@ SMALL_TASKS = 16
 MEDIUM_TASKS = 60
 
 
-def default_effort(n_tasks: int, offline: bool = False) -> tuple[int, int]:
+def default_effort(n_tasks: int, offline: bool = False, exact: bool = False) -> tuple[int, int]:
     """``(moves per temperature level, cooling schedules)`` when :class:`SAParams` leaves
-    ``steps`` / ``restarts`` unset: ``(2, 2)`` for at most ``SMALL_TASKS`` = 16 tasks;
-    ``(4, 4)`` for an ``offline`` solve of a whole instance of at most ``MEDIUM_TASKS`` = 60
-    tasks; else ``(1, 1)``, the paper's single schedule of one move per level.
+    ``steps`` / ``restarts`` unset: ``TINY_EFFORT`` = ``(6, 8)`` for a :func:`tiny_solve`
+    (offline, at most ``SMALL_TASKS`` = 16 tasks, ``exact`` space); ``(2, 2)`` for other
+    searches of at most 16 tasks; ``(4, 4)`` for an ``offline`` solve of a whole instance of
+    at most ``MEDIUM_TASKS`` = 60 tasks; else ``(1, 1)``, the paper's single schedule.
 
-    A 12-task move costs ~0.17 ms, so the paper's 919 iterations use a fifth of a 1 s budget;
-    two moves per level and a second schedule reheated from the best plan (3676 iterations,
-    ~0.7 s) measurably close the gap to the optimum (docs/results/sa.md). At 17-60 tasks the
-    compiled FCFS search makes 14,704 moves in 0.1-0.6 s, which closes most of the gap the
-    single schedule leaves on the K = 2 medium instances. 240-task instances and the online
-    re-plans (60+ open tasks at a batch release) keep the paper's schedule.
+    A 12-task move costs ~0.17 ms, so the paper's 919 iterations use a fifth of a 1 s budget.
+    A tiny solve cools over the makespan's own scale (``TINY_T0``), 322 levels a schedule,
+    and its landscape is needle-like (a tightly packed optimum whose every neighbour is 1-5
+    slots worse), so it takes more moves per level and more reheats from the best plan,
+    15,456 iterations (1-4 s). At 17-60 tasks the compiled FCFS search makes 14,704 moves in
+    0.1-0.6 s, which closes most of the gap the single schedule leaves on the K = 2 medium
+    instances. 240-task instances and the online re-plans (60+ open tasks at a batch
+    release) keep the paper's schedule (docs/results/sa.md).
     """
+    if exact and offline and n_tasks <= SMALL_TASKS:
+        return TINY_EFFORT
     if n_tasks <= SMALL_TASKS:
         return (2, 2)
     return (4, 4) if polish_phase(n_tasks, offline) else (1, 1)
+
+
+TINY_EFFORT = (6, 8)  # moves per level, cooling schedules of a tiny_solve
+TINY_T0 = 1.5  # a tiny solve, in slots: a one-slot worsening accepted with p = 0.51
+TINY_END_RATIO = 5.0  # ... and with p = 0.036 at the end (T_end = T0 / 5 = 0.3)
+
+
+def tiny_solve(n_tasks: int, offline: bool, exact: bool) -> bool:
+    """An offline solve of a whole instance of at most ``SMALL_TASKS`` tasks in the exact
+    space (the small set, compared with exact optima). It anneals at fixed temperatures on
+    the makespan's scale, ``TINY_T0`` down to ``TINY_T0 / TINY_END_RATIO``, instead of the
+    fitted T0: the random walk from the greedy plan that fits T0 crosses tardiness penalties
+    (10 per slot) and gave T0 = 8-60 where good plans differ by 1-3 slots, so most of each
+    schedule was a random walk and it froze in whichever basin it was in. Its critical
+    destroy removes tasks of the critical path (``critical_destroy="path"``), and it has
+    no separate polish (it is in the exact space already; ``TINY_EFFORT`` has the reheats).
+    """
+    return exact and offline and n_tasks <= SMALL_TASKS
 
 
 def polish_phase(n_tasks: int, offline: bool) -> bool:
@@ -325,7 +359,8 @@ class _Moves:
         self.share = params.critical_share
         self.order_share = params.order_share if params.station_orders else 0.0
         self.resupply_share = params.resupply_share if params.early_resupply else 0.0
-        self.destroy = destroy or (DESTROY["mu"], DESTROY["critical"])
+        critical = "critical_path" if params.critical_destroy == "path" else "critical"
+        self.destroy = destroy or (DESTROY["mu"], DESTROY[critical])
         self.repair = repair or REPAIR["best"]
         self.small_share = params.small_share
         self.small = [SMALL[n] for n in params.small_moves]
@@ -437,6 +472,7 @@ def uses_array_engine(params: SAParams, custom: bool) -> bool:
         and not params.early_resupply
         and params.small_share == 0
         and params.confirm_top == 1
+        and params.critical_destroy != "path"
     )
 
 
@@ -469,10 +505,15 @@ def solve_sa(
         warm_kernels()  # before the clock: a time limit must not count numba's first compile
     t_start = time.perf_counter()
     deadline = t_start + (params.time_limit if params.time_limit is not None else math.inf)
-    exact = exact_space(inst.n_tasks if tasks is None else len(tasks), state, tasks)
+    n_todo = inst.n_tasks if tasks is None else len(tasks)
+    exact = exact_space(n_todo, state, tasks)
+    offline = state is None and tasks is None
+    orders = exact if params.station_orders is None else params.station_orders
+    tiny = tiny_solve(n_todo, offline, orders)
     params = params.with_(
-        station_orders=exact if params.station_orders is None else params.station_orders,
+        station_orders=orders,
         early_resupply=exact if params.early_resupply is None else params.early_resupply,
+        critical_destroy=params.critical_destroy or ("path" if tiny else "agv"),
     )
     if tasks is not None and state is None:
         state = initial_state(inst)
@@ -517,14 +558,16 @@ def solve_sa(
         )
     if params.t0 is not None:
         t0 = params.t0
+    elif tiny:
+        t0 = TINY_T0
     else:
         t0 = fit_t0(engine, w0, params.probes, rng, deadline)
         engine.restart_from_best()  # the walk only measures; the search starts at greedy
-    t_end = params.t_end if params.t_end is not None else t0 / END_RATIO
+    ratio = TINY_END_RATIO if tiny else END_RATIO
+    t_end = params.t_end if params.t_end is not None else t0 / ratio
     if t_end >= t0:
         raise InputError(f"t_end {t_end} must be below the fitted t0 {t0:.4g}", field="t_end")
-    offline = state is None and tasks is None
-    auto_steps, auto_schedules = default_effort(len(todo), offline)
+    auto_steps, auto_schedules = default_effort(len(todo), offline, tiny)
     steps = params.steps if params.steps is not None else auto_steps
     n_schedules = params.restarts if params.restarts is not None else auto_schedules
     run = _Run(t0, t_end, steps, n_schedules, (not times0.feasible, w0), t_start, deadline)
@@ -539,7 +582,7 @@ def solve_sa(
     polish = params.exact_polish
     if polish is None:
         custom = acceptance, stop, destroy, repair
-        polish = polish_phase(len(todo), offline) and custom == (None,) * 4
+        polish = polish_phase(len(todo), offline) and custom == (None,) * 4 and not tiny
     if polish and not math.isinf(run.best_rank[1]):
         best = _exact_polish(inst, params, rng, best, run, fast, limit, todo, stats)
     return _result(inst, best, stats, t_start, state)

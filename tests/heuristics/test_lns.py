@@ -14,9 +14,11 @@ from heuristics.lns import (
     LNSState,
     _remove,
     best_insertion,
+    critical_path,
     insert_best,
     remove_by_mu,
     remove_critical,
+    remove_critical_path,
 )
 from heuristics.sa import initial_state, objective, penalised, task_limits
 from instances.evaluate import EvalState, evaluate, evaluate_times
@@ -32,7 +34,9 @@ def _inst(seed: int, agents: int, lines: int, preset: str = "small") -> Instance
     return generate(config_for("paper", agents=agents, lines=lines, batches=2, seed=seed))
 
 
-def _state(inst: Instance, destroy_size: int = 4, bias: float = 1.0) -> LNSState:
+def _state(
+    inst: Instance, destroy_size: int = 4, bias: float = 1.0, exact: bool = False
+) -> LNSState:
     plan = greedy_plan(inst)
     todo = list(range(inst.n_tasks))
     times = evaluate_times(inst, plan, None)
@@ -45,6 +49,8 @@ def _state(inst: Instance, destroy_size: int = 4, bias: float = 1.0) -> LNSState
         penalty=10.0,
         destroy_size=destroy_size,
         removal_bias=bias,
+        station_orders=exact,
+        early_resupply=exact,
     )
 
 
@@ -84,7 +90,7 @@ def test_destroy_repair_never_deadlocks_and_keeps_tasks(
     cur = _state(inst)
     for r in range(rounds):
         cand = cur.copy()
-        (remove_by_mu if r % 2 else remove_critical)(cand, rng)
+        (remove_by_mu, remove_critical, remove_critical_path)[r % 3](cand, rng)
         assert cand.removed and not set(cand.removed) & set(cand.tasks())
         best_insertion(cand, rng)
         assert not cand.removed
@@ -94,6 +100,55 @@ def test_destroy_repair_never_deadlocks_and_keeps_tasks(
         assert not sched.deadlock
         cand.refresh(cand.plan().sequences, evaluate_times(inst, cand.plan(), None))
         _assert_keys_topological(cand)
+        cur = cand
+
+
+def _assert_critical_chain(inst: Instance, st_: LNSState) -> None:
+    """Each link of the critical path is a binding constraint of the true schedule."""
+    sched = evaluate(inst, st_.plan())
+    times = {t.task: t for t in sched.times}
+    path = critical_path(st_)
+    assert path and times[path[0]].delivered == sched.makespan
+    assert len(set(path)) == len(path)
+    a = inst.arrays
+    for m, j in pairwise(path):
+        t = times[m]
+        if t.arrive_pickup > t.ready:  # the AGV was late: its previous task
+            seq = next(q for q in st_.plan().sequences if m in q)
+            assert seq.index(j) == seq.index(m) - 1
+        elif j == a.upstream[m]:  # waited for the input
+            assert t.start_processing == times[j].delivered
+        else:  # waited for the station
+            assert a.pickup[j] == a.pickup[m] and times[j].ready == t.start_processing
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    agents=st.integers(1, 4),
+    lines=st.integers(1, 6),
+    exact=st.booleans(),
+)
+def test_critical_path_follows_binding_constraints(
+    seed: int, agents: int, lines: int, exact: bool
+) -> None:
+    """From the last delivery back, every link is the reason the later task is not earlier;
+    the destroy removes 1..destroy_size of its tasks and the repair puts them back."""
+    inst = _inst(seed, agents, lines)
+    rng = np.random.default_rng(seed)
+    cur = _state(inst, exact=exact)
+    for _ in range(4):
+        _assert_critical_chain(inst, cur)
+        path = critical_path(cur)
+        cand = cur.copy()
+        remove_critical_path(cand, rng)
+        assert 1 <= len(cand.removed) <= min(cand.destroy_size, len(path))
+        assert set(cand.removed) <= set(path)
+        best_insertion(cand, rng)
+        assert sorted(cand.tasks()) == list(range(inst.n_tasks))
+        plan = cand.plan()
+        assert not evaluate(inst, plan).deadlock
+        cand.refresh(plan.sequences, evaluate_times(inst, plan, None))
         cur = cand
 
 
