@@ -27,8 +27,11 @@ def canonical(obj: Any) -> str:
 # 3: issue 12's final trace generation (erasures drawn per collision-free copy again), and
 # the other result-changing landings of the same session (SA re-plan at releases, comm);
 # 4: offline SA/LNS of whole instances with <= 60 tasks gets more effort and the exact-space
-# polish (issue 11, session 2); online re-plans and the paper preset are unchanged.
-SEMANTICS_VERSION = 4
+# polish (issue 11, session 2); online re-plans and the paper preset are unchanged;
+# 5: offline SA/LNS of whole instances with <= 16 tasks (exact space) anneals at fixed
+# makespan-scale temperatures with the critical-path destroy, 6 x 8 effort, no polish
+# (issue 11, session 3); larger instances, online re-plans and the paper preset unchanged.
+SEMANTICS_VERSION = 5
 
 
 def run_key(kind: str, config: dict[str, Any], seed: int) -> str:

@@ -84,8 +84,8 @@ def test_sa_full_schedule_paper_k20(
 def test_sa_full_schedule_small(
     benchmark: Any, small_instance: Instance, make_rng: Callable[[int], np.random.Generator]
 ) -> None:
-    """The defaults on 12 tasks: exact space, 2 moves per level, 2 schedules, then the exact
-    polish's 2 x 2 (issue 11)."""
+    """The defaults on 12 tasks, a tiny solve: exact space, critical-path destroy, 6 moves
+    per level, 8 schedules of T 1.5 -> 0.3, no polish (issue 11, session 3)."""
     _run(benchmark, small_instance, NO_LIMIT, make_rng)
 
 
