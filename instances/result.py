@@ -42,12 +42,13 @@ class Result:
         cls, method: str, schedule: Schedule, runtime_s: float, stats: dict[str, Any] | None = None
     ) -> Result:
         """A heuristic's result: its plan as evaluated, no bound. An infeasible schedule
-        (deadlock, stock or tardiness violation) gives status ``infeasible`` with the reasons."""
+        (deadlock, stock or tardiness violation) gives status ``infeasible`` with the reasons;
+        a deadlocked one has no makespan (its last tasks are never delivered)."""
         reasons = (*schedule.deadlock, *schedule.violations)[:3]
         return cls(
             method=method,
             status="feasible" if schedule.feasible else "infeasible",
-            makespan=schedule.makespan,
+            makespan=None if schedule.deadlock else schedule.makespan,
             bound=None,
             runtime_s=runtime_s,
             plan=schedule.plan,

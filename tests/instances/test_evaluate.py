@@ -18,6 +18,7 @@ from instances.generate import config_for, generate
 from instances.greedy import greedy_plan
 from instances.model import UNREACHABLE, Instance
 from instances.plan import Plan, Schedule
+from instances.result import Result
 from instances.validate import validate_schedule
 from tests.instances.conftest import T
 from tests.strategies import (
@@ -198,6 +199,12 @@ def test_deadlock_self_cycle(chain: Instance) -> None:
     assert "AGV 0 waits: task 1 needs task 0 delivered (held by AGV 0)" in msg
     assert estimated_makespan(chain, Plan.of([[1, 0]]))[1] is False
     assert any("deadlock" in v for v in validate_schedule(chain, s))
+
+
+def test_a_deadlocked_result_has_no_makespan(chain: Instance) -> None:
+    res = Result.of_schedule("mine", evaluate(chain, Plan.of([[1, 0]])), 0.1)
+    assert res.status == "infeasible" and res.makespan is None and res.cost() == float("inf")
+    assert "AGV 0 waits" in res.message
 
 
 def test_deadlock_two_agv_cycle(two_lines: Instance) -> None:
