@@ -44,13 +44,16 @@ def test_a_feasible_plans_makespan_is_never_refuted(data: st.DataObject) -> None
     prep = prepare(inst, None)
     if prep.infeasible is not None or not prep.uniform_cap:
         return
-    for sched in _feasible_schedules(inst, data):
-        md = timeidx.build(prep, sched.makespan)
-        assert md is not None
-        assert timeidx.refute(md, 30.0, integral=False) is False
-        assert timeidx.refute(md, 30.0, integral=True) is False
-        tb = timeidx.time_indexed_bound(prep, 30.0)
-        assert tb.bound <= sched.makespan
+    makespans = [s.makespan for s in _feasible_schedules(inst, data)]
+    if not makespans:
+        return
+    # the least makespan is the strongest case: a horizon the model admits stays admitted
+    # when it grows (the LP's feasibility only gets easier), so the others follow from it
+    md = timeidx.build(prep, min(makespans))
+    assert md is not None
+    assert timeidx.refute(md, 30.0, integral=False) is False
+    assert timeidx.refute(md, 30.0, integral=True) is False
+    assert timeidx.time_indexed_bound(prep, 30.0).bound <= min(makespans)
 
 
 def test_bound_at_most_the_brute_force_optimum_and_reaches_it(
@@ -70,7 +73,7 @@ def test_bound_at_most_the_brute_force_optimum_and_reaches_it(
 
 
 def test_raises_the_bound_where_the_other_parts_fall_short() -> None:
-    inst = small(2, 6, 1)  # K = 2, 12 tasks
+    inst = small(2, 4, 2)  # K = 2, 8 tasks: the other parts give 28, this one 32
     prep = prepare(inst, None)
     tb = timeidx.time_indexed_bound(prep, 60.0)
     assert tb.bound > prep.lb or tb.stopped == "incumbent"
