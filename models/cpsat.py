@@ -10,7 +10,7 @@ NoOverlap over fixed-size intervals, so the model picks the processing order.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from ortools.sat.python import cp_model
@@ -46,6 +46,10 @@ SECONDS_PER_ARC = 4e-5
 # proves "C <= lb" infeasible and raises lb one step at a time (medium-s1-k2-m16: 43 -> 45 in
 # 30 s, 47 in 300 s). One thread stays with the LNS workers: with two full workers on two
 # threads the LNS starved (medium-s0-k2-m24 stayed at SA's 75 instead of 72).
+# For K <= 2 CP-SAT first searches alone for this share of the time left, before the
+# time-indexed bound: most such instances up to about 12 tasks are proven in well under a
+# second there (small-s1-k2-m12: 0.4 s), where the bound's binary search took 42 s first.
+PROBE_SHARE = 0.1
 PORTFOLIO = ("objective_lb_search", "default_lp", "max_lp", "core", "quick_restart", "no_lp")
 
 
@@ -268,15 +272,30 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
     if p.infeasible is not None:
         return infeasible_result(METHOD, p.infeasible, dl, {"proof": "time windows"})
     p, extra = strengthen(p, params, dl, SECONDS_PER_ARC)
-    if not solved(p):
+    if not solved(p) and p.arcs_listed and params.time_share > 0 and timeidx.applies(p):
+        probe = _search(p, params, dl, PROBE_SHARE * dl.remaining(), dict(extra))
+        if probe.status in ("optimal", "infeasible"):
+            return probe
+        if probe.plan is not None:
+            p = timeidx.adopt(p, probe.plan, dl, SECONDS_PER_ARC, "probe")
+        if probe.bound is not None and probe.bound > p.lb:
+            p = replace(p, lb=min(int(probe.bound), p.horizon))
         p, ti = timeidx.tighten(p, params.time_share * dl.remaining(), dl, SECONDS_PER_ARC)
-        extra.update(ti)
+        extra.update(ti, probe_wall_s=round(probe.runtime_s, 3))
     if solved(p):
         return build_result(
             METHOD, p, dl, None, False, None, None, {"build": "not needed", **extra}
         )
     if not p.arcs_listed:
         return too_large_result(METHOD, p, dl, SECONDS_PER_ARC)
+    return _search(p, params, dl, dl.remaining(), extra)
+
+
+def _search(
+    p: Prep, params: ExactParams, dl: Deadline, budget: float, extra: dict[str, Any]
+) -> Result:
+    """Build the model, search it for ``budget`` seconds from the incumbent, and settle the
+    result."""
     model = cp_model.CpModel()
     try:
         v = _build(model, p, dl)
@@ -286,7 +305,7 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
     model.minimize(v.C)
     solver = cp_model.CpSolver()
     prm = solver.parameters
-    prm.max_time_in_seconds = max(0.05, dl.remaining())
+    prm.max_time_in_seconds = max(0.05, min(budget, dl.remaining()))
     _portfolio(prm, params.threads)
     prm.log_search_progress = params.log
     prm.log_to_stdout = params.log

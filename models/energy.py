@@ -39,6 +39,9 @@ import numpy as np
 
 from instances.model import Instance
 from models import routes
+from models.highs_threads import use_threads
+
+THREADS = 1  # one window LP at a time; HiGHS needs the count stated (models.highs_threads)
 
 
 @dataclass(frozen=True)
@@ -98,6 +101,7 @@ class WindowLp:
         rows = cover.astype(np.int32)
         self.h.changeRowsBounds(len(cover), rows, counts, counts)  # type: ignore[attr-defined]
         self.h.setOptionValue("time_limit", max(0.05, time_s))
+        use_threads(THREADS)
         self.h.run()
         if self.h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
             return None
@@ -133,6 +137,7 @@ def _highs(a: Any, cost: np.ndarray, b: np.ndarray) -> highspy.Highs:
     with _quiet():
         h = highspy.Highs()
     h.setOptionValue("output_flag", False)
+    h.setOptionValue("threads", THREADS)
     h.passModel(lp)
     return h
 

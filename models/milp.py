@@ -13,7 +13,6 @@ import itertools
 import math
 from typing import Any
 
-import highspy
 import pyomo.environ as pyo
 from pyomo.contrib.appsi.base import TerminationCondition
 from pyomo.contrib.appsi.solvers import Highs
@@ -34,6 +33,7 @@ from models.common import (
     schedule_values,
     too_large_result,
 )
+from models.highs_threads import use_threads
 from models.params import ExactParams
 
 METHOD = "milp"
@@ -279,16 +279,6 @@ def _extract(m: pyo.ConcreteModel, p: Prep) -> Any:
     return plan_from_decisions(p.inst, seqs, resupplied, orders)
 
 
-_SCHEDULER_THREADS: list[int] = []
-
-
-def _use_threads(threads: int) -> None:
-    """HiGHS keeps one thread pool per process: rebuild it when the thread count changes."""
-    if _SCHEDULER_THREADS and _SCHEDULER_THREADS[-1] != threads:
-        highspy.Highs.resetGlobalScheduler(True)
-    _SCHEDULER_THREADS[:] = [threads]
-
-
 def _solver(params: ExactParams, warm: bool) -> Highs:
     opt = Highs()
     for flag in (
@@ -340,7 +330,7 @@ def solve_milp(inst: Instance, params: ExactParams) -> Result:
             "time limit too short to pass the model to HiGHS",
             build_s=round(build_s, 4),
         )
-    _use_threads(params.threads)
+    use_threads(params.threads)
     opt = _solver(params, warm)
     opt.set_instance(m)  # Pyomo -> HiGHS now, so that HiGHS gets only the time that is left
     if dl.remaining() <= 0.05:

@@ -381,6 +381,27 @@ def time_indexed_bound(p: Prep, time_s: float, start: int | None = None) -> Time
     return TimeBound(lo, proofs, "incumbent", wall())
 
 
+def applies(p: Prep) -> bool:
+    """Whether :func:`tighten` would build the model for ``p`` at all."""
+    if p.k > MAX_AGENTS or not p.uniform_cap or p.incumbent is None:
+        return False
+    return predicted_columns(p, p.horizon) <= MAX_COLUMNS
+
+
+def adopt(p: Prep, plan: Plan, dl: Deadline, seconds_per_arc: float, source: str) -> Prep:
+    """``p`` with ``plan`` as the incumbent if it is feasible and better (``source`` names it);
+    the a-priori bound parts are recomputed, the others kept."""
+    sched = evaluate(p.inst, plan)
+    if not sched.feasible or sched.makespan >= p.horizon:
+        return p
+    old = p
+    p = prepare(p.inst, plan, 0.0, dl, seconds_per_arc, route=p.lb_parts.get("route"))
+    if p.incumbent is not None and p.incumbent.source == "warm_start":
+        p = replace(p, incumbent=replace(p.incumbent, source=source))
+    parts = {**old.lb_parts, **p.lb_parts}
+    return replace(p, lb=min(max(p.lb, old.lb), p.horizon), lb_parts=parts)
+
+
 def tighten(
     p: Prep, time_s: float, dl: Deadline, seconds_per_arc: float
 ) -> tuple[Prep, dict[str, object]]:
@@ -398,13 +419,7 @@ def tighten(
     if tb.plan is not None:
         sched = evaluate(p.inst, tb.plan)
         stats["time_plan_makespan"] = sched.makespan if sched.feasible else -1
-        if sched.feasible and sched.makespan < p.horizon:
-            old = p  # the new preparation recomputes the a-priori parts only: keep the others
-            p = prepare(p.inst, tb.plan, 0.0, dl, seconds_per_arc, route=p.lb_parts.get("route"))
-            if p.incumbent is not None and p.incumbent.source == "warm_start":
-                p = replace(p, incumbent=replace(p.incumbent, source="time-indexed"))
-            parts = {**old.lb_parts, **p.lb_parts}
-            p = replace(p, lb=min(max(p.lb, old.lb), p.horizon), lb_parts=parts)
+        p = adopt(p, tb.plan, dl, seconds_per_arc, "time-indexed")
     if tb.bound <= p.lb:
         return p, stats
     bound = min(tb.bound, p.horizon)

@@ -171,3 +171,30 @@ def test_a_stale_presolved_solution_is_solved_again() -> None:
     res = solve_milp(inst, ExactParams(time_limit=30))
     assert res.status == "optimal" and res.makespan == 26, res.summary()
     check_result(inst, res)
+
+
+def test_solves_after_another_highs_user_started_the_thread_pool() -> None:
+    """In a fresh process the window-energy LP runs first (HiGHS starts its pool with its
+    thread count); the MILP asking for another count then came back unsolved ('unknown')."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = (
+        "from tests.models.conftest import small\n"
+        "from models.energy import window_excess\n"
+        "from models.common import prepare\n"
+        "from models.milp import solve_milp\n"
+        "from models.params import ExactParams\n"
+        "inst = small(2, 2, 0)\n"
+        "one = inst.with_agents(inst.agents[:1])\n"
+        "window_excess(one, prepare(one, None).est_t, step=1)\n"
+        "for threads in (1, 2):\n"
+        "    r = solve_milp(inst, ExactParams(time_limit=10, threads=threads))\n"
+        "    print(r.status, r.stats['solver_status'])\n"
+    )
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert out == ["optimal", "optimal", "optimal", "optimal"], out
