@@ -276,8 +276,8 @@ def solve_cpsat(inst: Instance, params: ExactParams) -> Result:
         probe = _search(p, params, dl, PROBE_SHARE * dl.remaining(), dict(extra))
         if probe.status in ("optimal", "infeasible"):
             return probe
-        if probe.plan is not None:
-            p = timeidx.adopt(p, probe.plan, dl, SECONDS_PER_ARC, "probe")
+        if probe.schedule is not None:  # the evaluator's schedule of the probe's plan
+            p = timeidx.adopt(p, probe.schedule, dl, SECONDS_PER_ARC, "probe")
         if probe.bound is not None and probe.bound > p.lb:
             p = replace(p, lb=min(int(probe.bound), p.horizon))
         p, ti = timeidx.tighten(p, params.time_share * dl.remaining(), dl, SECONDS_PER_ARC)

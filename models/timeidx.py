@@ -49,7 +49,7 @@ import scipy.sparse as sp
 from scipy.optimize import LinearConstraint, milp
 
 from instances.evaluate import evaluate
-from instances.plan import Plan
+from instances.plan import Plan, Schedule
 from models.common import Deadline, Prep, plan_from_decisions, prepare
 
 # above this size (predicted_columns, an overestimate) the bound is not tried: on the medium
@@ -388,14 +388,14 @@ def applies(p: Prep) -> bool:
     return predicted_columns(p, p.horizon) <= MAX_COLUMNS
 
 
-def adopt(p: Prep, plan: Plan, dl: Deadline, seconds_per_arc: float, source: str) -> Prep:
-    """``p`` with ``plan`` as the incumbent if it is feasible and better (``source`` names it);
-    the a-priori bound parts are recomputed, the others kept."""
-    sched = evaluate(p.inst, plan)
+def adopt(p: Prep, sched: Schedule, dl: Deadline, seconds_per_arc: float, source: str) -> Prep:
+    """``p`` with the plan of ``sched`` (its evaluated schedule) as the incumbent if it is
+    feasible and better (``source`` names it); the a-priori bound parts are recomputed, the
+    others kept."""
     if not sched.feasible or sched.makespan >= p.horizon:
         return p
     old = p
-    p = prepare(p.inst, plan, 0.0, dl, seconds_per_arc, route=p.lb_parts.get("route"))
+    p = prepare(p.inst, sched.plan, 0.0, dl, seconds_per_arc, route=p.lb_parts.get("route"))
     if p.incumbent is not None and p.incumbent.source == "warm_start":
         p = replace(p, incumbent=replace(p.incumbent, source=source))
     parts = {**old.lb_parts, **p.lb_parts}
@@ -419,7 +419,7 @@ def tighten(
     if tb.plan is not None:
         sched = evaluate(p.inst, tb.plan)
         stats["time_plan_makespan"] = sched.makespan if sched.feasible else -1
-        p = adopt(p, tb.plan, dl, seconds_per_arc, "time-indexed")
+        p = adopt(p, sched, dl, seconds_per_arc, "time-indexed")
     if tb.bound <= p.lb:
         return p, stats
     bound = min(tb.bound, p.horizon)

@@ -4,21 +4,39 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
 import pytest
 from hypothesis import strategies as st
 
+from heuristics.sa import SAParams, solve_sa
 from instances.evaluate import evaluate
 from instances.generate import config_for, generate
 from instances.greedy import solve_greedy
 from instances.model import Instance
+from instances.plan import Schedule
 from instances.result import Result
 from instances.validate import validate_schedule
-from tests.strategies import plans
+from tests.strategies import plans, with_explicit_choices
 
 
 def small(agents: int, lines: int, seed: int) -> Instance:
     """The ``small`` preset as the shipped set builds it (2 tasks per line)."""
     return generate(config_for("small", agents=agents, lines=lines, seed=seed))
+
+
+def feasible_schedules(inst: Instance, data: st.DataObject, n_random: int) -> list[Schedule]:
+    """The feasible ones among greedy's, SA/LNS's (300 iterations, no clock: deterministic)
+    and ``n_random`` random plans' schedules with random explicit resupply visits and station
+    orders: the plans a bound must never exceed."""
+    heuristic = (
+        solve_greedy(inst),
+        solve_sa(inst, SAParams(iterations=300), np.random.default_rng(0)),
+    )
+    out = [r.schedule for r in heuristic if r.schedule is not None]
+    for _ in range(n_random):
+        plan = data.draw(plans(inst))
+        out.append(evaluate(inst, data.draw(with_explicit_choices(inst, plan))))
+    return [s for s in out if s.feasible]
 
 
 def check_result(inst: Instance, res: Result) -> None:

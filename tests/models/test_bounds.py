@@ -5,18 +5,15 @@ from __future__ import annotations
 
 import itertools
 
-import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from heuristics.sa import SAParams, solve_sa
-from instances.evaluate import evaluate
-from instances.greedy import solve_greedy
 from models.bounds import jackson_preemptive
 from models.common import prepare
 from models.cover import cover_plan
 from models.relax import relaxation_bound
-from tests.strategies import plans, small_instances
+from tests.models.conftest import feasible_schedules
+from tests.strategies import small_instances
 
 
 def _subset_bound(head: list[int], proc: list[int], tail: list[int]) -> int:
@@ -51,17 +48,7 @@ def test_every_bound_below_random_and_heuristic_plans(data: st.DataObject) -> No
     bounds = {**prep.lb_parts, "lb": prep.lb}
     if relax is not None:
         bounds["relax"] = relax.bound
-    makespans = [
-        solve_greedy(inst),
-        solve_sa(
-            inst, SAParams(iterations=300), np.random.default_rng(0)
-        ),  # no clock: deterministic
-    ]
-    spans = [r.makespan for r in makespans if r.is_feasible() and r.makespan is not None]
-    for _ in range(5):
-        sched = evaluate(inst, data.draw(plans(inst)))
-        if sched.feasible:
-            spans.append(sched.makespan)
+    spans = [s.makespan for s in feasible_schedules(inst, data, 5)]
     for span in spans:
         for name, b in bounds.items():
             assert b <= span, (name, b, span)

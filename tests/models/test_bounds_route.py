@@ -9,20 +9,17 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from heuristics.sa import SAParams, solve_sa
-from instances.evaluate import evaluate
-from instances.greedy import solve_greedy
 from instances.io import load_instance
 from instances.model import Instance
 from models import bounds
 from models.common import prepare
 from models.routes import route_bound, travel
+from tests.models.conftest import feasible_schedules
 from tests.models.test_bruteforce import brute_force
-from tests.strategies import plans, small_instances, with_explicit_choices
+from tests.strategies import small_instances
 
 PAPER = Path(__file__).resolve().parents[2] / "instances" / "sets" / "paper"
 
@@ -40,22 +37,7 @@ def test_route_bound_below_the_travel_and_makespan_of_feasible_plans(data: st.Da
     rb = route_bound(inst, _visits(inst), 10.0)
     if rb is None:  # no plan can serve the demand (no resupply point, too little stock)
         return
-    scheds = [
-        r.schedule
-        for r in (
-            solve_greedy(inst),
-            solve_sa(
-                inst, SAParams(iterations=300), np.random.default_rng(0)
-            ),  # no clock: deterministic
-        )
-        if r.schedule is not None
-    ]
-    for _ in range(6):
-        plan = data.draw(plans(inst))
-        scheds.append(evaluate(inst, data.draw(with_explicit_choices(inst, plan))))
-    for sched in scheds:
-        if not sched.feasible:
-            continue
+    for sched in feasible_schedules(inst, data, 6):
         assert rb.total <= travel(inst, sched) + 1e-6
         assert rb.bound <= sched.makespan
 

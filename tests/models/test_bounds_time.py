@@ -6,35 +6,16 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from heuristics.sa import SAParams, solve_sa
 from instances.evaluate import evaluate
-from instances.greedy import solve_greedy
 from instances.model import Instance
-from instances.plan import Schedule
 from models import timeidx
 from models.common import Deadline, prepare
-from tests.models.conftest import small
+from tests.models.conftest import feasible_schedules, small
 from tests.models.test_bruteforce import brute_force
-from tests.strategies import plans, small_instances, with_explicit_choices
-
-
-def _feasible_schedules(inst: Instance, data: st.DataObject) -> list[Schedule]:
-    out = [
-        r.schedule
-        for r in (
-            solve_greedy(inst),
-            solve_sa(inst, SAParams(iterations=300), np.random.default_rng(0)),
-        )
-        if r.schedule is not None
-    ]
-    for _ in range(5):
-        plan = data.draw(plans(inst))
-        out.append(evaluate(inst, data.draw(with_explicit_choices(inst, plan))))
-    return [s for s in out if s.feasible]
+from tests.strategies import small_instances
 
 
 @settings(max_examples=15, deadline=None)
@@ -44,7 +25,7 @@ def test_a_feasible_plans_makespan_is_never_refuted(data: st.DataObject) -> None
     prep = prepare(inst, None)
     if prep.infeasible is not None or not prep.uniform_cap:
         return
-    makespans = [s.makespan for s in _feasible_schedules(inst, data)]
+    makespans = [s.makespan for s in feasible_schedules(inst, data, 5)]
     if not makespans:
         return
     # the least makespan is the strongest case: a horizon the model admits stays admitted

@@ -3,17 +3,15 @@ plan's part inside the window, so a feasible schedule never breaks a window cut.
 
 from __future__ import annotations
 
-import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from heuristics.sa import SAParams, solve_sa
-from instances.evaluate import evaluate
 from instances.model import Instance
 from instances.plan import Schedule
 from models.common import prepare
 from models.energy import WindowLp, window_excess
-from tests.strategies import plans, small_instances, with_explicit_choices
+from tests.models.conftest import feasible_schedules
+from tests.strategies import small_instances
 
 
 def _window_travel(inst: Instance, sched: Schedule, lo: int, hi: int) -> tuple[list[int], int]:
@@ -40,21 +38,12 @@ def _window_travel(inst: Instance, sched: Schedule, lo: int, hi: int) -> tuple[l
     return tasks, total
 
 
-def _feasible(inst: Instance, data: st.DataObject) -> list[Schedule]:
-    res = solve_sa(inst, SAParams(iterations=800), np.random.default_rng(0))
-    out = [res.schedule] if res.schedule is not None else []
-    for _ in range(4):
-        plan = data.draw(plans(inst))
-        out.append(evaluate(inst, data.draw(with_explicit_choices(inst, plan))))
-    return [s for s in out if s.feasible]
-
-
 @settings(max_examples=20, deadline=None)
 @given(data=st.data())
 def test_window_lp_below_the_travel_inside_the_window(data: st.DataObject) -> None:
     inst = data.draw(small_instances(max_agents=3, max_tasks=10))
     lp = WindowLp(inst)
-    for sched in _feasible(inst, data):
+    for sched in feasible_schedules(inst, data, 4):
         top = sched.makespan
         for _ in range(3):
             lo = data.draw(st.integers(0, max(0, top)))
@@ -72,7 +61,7 @@ def test_window_lp_below_the_travel_inside_the_window(data: st.DataObject) -> No
 @given(data=st.data())
 def test_a_feasible_schedule_breaks_no_window_cut(data: st.DataObject) -> None:
     inst = data.draw(small_instances(max_agents=3, max_tasks=10))
-    for sched in _feasible(inst, data):
+    for sched in feasible_schedules(inst, data, 4):
         delivered = [t.delivered for t in sched.times]
         found = window_excess(inst, delivered, step=data.draw(st.integers(1, 5)))
         assert found is not None and found.complete
