@@ -37,25 +37,35 @@ the incumbent, prove "no point with horizon H" (LP first, then the MILP within t
 left); each proof raises the bound to H + 1. It stops at the first H it cannot refute, or
 when the clock runs out. Used for small fleets only (a network per AGV state is
 ``O(|V| |P| H Q)`` columns); it skips itself when the model would be too large.
+
+**Solvers.** Most nonzeros are in the link rows ("departed by t", "started by s"): summed
+slot by slot they are ``O(W^2)`` per task for a window of W slots (80% of the 345k nonzeros
+of ``medium-s0-k2-m32`` at H = 99). The LP steps use running-sum columns instead (two entries
+per row, 95k nonzeros there) and HiGHS' interior point method: 3-6 s per LP at 32 tasks and
+6-18 s at 40, where the per-slot rows with HiGHS' default LP took 29 s (interior point on the
+per-slot rows: 6-26 s). The MILP steps keep the per-slot rows: with running sums HiGHS' branch
+and bound took 5-8x longer on ``medium-s1-k2-m16`` (docs/model.md, "Tried and left off").
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import LinearConstraint, milp
+from scipy.optimize import LinearConstraint, linprog, milp
 
 from instances.evaluate import evaluate
 from instances.plan import Plan, Schedule
 from models.common import Deadline, Prep, plan_from_decisions, prepare
 
-# above this size (predicted_columns, an overestimate) the bound is not tried: on the medium
-# K = 2 instances the models of 45k-73k (16-24 tasks) refuted horizons within 90 s, those of
-# 96k-131k (32-40 tasks) did not solve their first LP in 90 s (2-core machine, loaded)
-MAX_COLUMNS = 90_000
+# above this size (predicted_columns, an overestimate: the networks built have a third to a
+# quarter of it) the bound is not tried. The medium K = 2 instances with 16-40 tasks predict
+# 48k-144k; their LPs (interior point, running-sum links) take 3-18 s at 32-40 tasks on the
+# loaded 2-core machine. Those with 60 tasks predict 230k (1.7M nonzeros with per-slot sums)
+MAX_COLUMNS = 160_000
 # with K >= 3 every medium instance's optimum met the relaxation bound: the search needs the
 # time for plans there, so the time-indexed bound runs for K <= 2 only
 MAX_AGENTS = 2
@@ -233,38 +243,68 @@ def _network(md: _Model, p: Prep, w: _Windows, horizon: int) -> dict[int, list[i
 
 
 def _links(
-    md: _Model, p: Prep, w: _Windows, z: dict[int, list[int]], dep: dict[int, list[int]]
+    md: _Model,
+    p: Prep,
+    w: _Windows,
+    z: dict[int, list[int]],
+    dep: dict[int, list[int]],
+    cumulative: bool,
 ) -> None:
     """Departure by t needs processing started by ``t - t_j``; processing started by s needs
-    the upstream task delivered by s (departed by ``s - dd_u``). Each row sums the columns of
-    the times up to t (cumulative variables with two entries per row were tried: HiGHS took
-    5-7x longer on the same models)."""
+    the upstream task delivered by s (departed by ``s - dd_u``). Either each row sums the
+    columns of the times up to t (``O(W^2)`` entries per task for a window of W slots), or
+    (``cumulative``) each "by t" sum is a column of its own, chained ``c_t = c_{t-1} + x_t``,
+    and each row has two entries. The two are the same polytope projected on the original
+    columns; which is faster depends on the solver (module docstring, "Solvers")."""
     a = p.inst.arrays
+    by_t: Callable[[int, int], list[tuple[int, float]]]
+    if cumulative:
+        zc = {m: _running_sums(md, z[m]) for m in range(p.n)}
+        dc = {m: _running_sums(md, dep[m]) for m in range(p.n)}
+        pick = lambda cols, i: [] if i < 0 else [(cols[min(i, len(cols) - 1)], 1.0)]  # noqa: E731
+        by_t = lambda m, i: pick(dc[m], i)  # noqa: E731
+        started = lambda m, i: pick(zc[m], i)  # noqa: E731
+    else:
+        by_t = lambda m, i: [(c, 1.0) for c in dep[m][: max(0, i + 1)]]  # noqa: E731
+        started = lambda m, i: [(c, 1.0) for c in z[m][: max(0, i + 1)]]  # noqa: E731
     for m in range(p.n):
         for i, t in enumerate(range(w.d0[m], w.d1[m] + 1)):
-            row = md.new_row(-np.inf, 0.0)
-            md.entries(row, dep[m][: i + 1], 1.0)
-            last = t - a.t_p[m] - w.s0[m]
-            md.entries(row, z[m][: max(0, last + 1)], -1.0)
+            _at_most(md, by_t(m, i), started(m, t - a.t_p[m] - w.s0[m]))
         u = a.upstream[m]
         if u < 0:
             continue
         for i, s in enumerate(range(w.s0[m], w.s1[m] + 1)):
-            row = md.new_row(-np.inf, 0.0)
-            md.entries(row, z[m][: i + 1], 1.0)
-            last = s - p.dd[u] - w.d0[u]
-            md.entries(row, dep[u][: max(0, last + 1)], -1.0)
+            _at_most(md, started(m, i), by_t(u, s - p.dd[u] - w.d0[u]))
 
 
-def build(p: Prep, horizon: int) -> _Model | None:
-    """The model for ``horizon`` (None: a window is empty, so no schedule fits)."""
+def _running_sums(md: _Model, cols: list[int]) -> list[int]:
+    """Columns ``c_i = x_0 + ... + x_i`` of the columns ``x`` (one equality row each)."""
+    out: list[int] = []
+    for col in cols:
+        row = md.new_row(0.0, 0.0)
+        md.entries(row, [col, *out[-1:]], -1.0)
+        out.append(md.col(1.0, [(row, 1.0)]))
+    return out
+
+
+def _at_most(md: _Model, lhs: list[tuple[int, float]], rhs: list[tuple[int, float]]) -> None:
+    """The row ``sum lhs <= sum rhs``."""
+    row = md.new_row(-np.inf, 0.0)
+    md.r.extend([row] * (len(lhs) + len(rhs)))
+    md.c.extend(col for col, _ in [*lhs, *rhs])
+    md.v.extend([*(val for _, val in lhs), *(-val for _, val in rhs)])
+
+
+def build(p: Prep, horizon: int, cumulative: bool = False) -> _Model | None:
+    """The model for ``horizon`` (None: a window is empty, so no schedule fits);
+    ``cumulative``: the link rows of :func:`_links` through running-sum columns."""
     w = _windows(p, horizon)
     if w is None:
         return None
     md = _Model()
     z = _stations(md, p, w)
     dep = _network(md, p, w, horizon)
-    _links(md, p, w, z, dep)
+    _links(md, p, w, z, dep, cumulative)
     return md
 
 
@@ -280,21 +320,55 @@ def predicted_columns(p: Prep, horizon: int) -> int:
 
 def solve(md: _Model, time_s: float, integral: bool) -> tuple[bool | None, np.ndarray | None]:
     """(True: no point, proven; False: a point exists; None: not settled in ``time_s``) and the
-    point found."""
+    point found (integral only). The LP goes to HiGHS' interior point method, the MILP to its
+    branch and bound (module docstring, "Solvers")."""
     if time_s <= 0:
         return None, None
     a = md.matrix()
     n = a.shape[1]
     zero = np.zeros(n)
+    lo, hi = np.array(md.lo), np.array(md.hi)
+    if not integral:
+        return _lp(a, lo, hi, np.array(md.ub), time_s), None
     res = milp(
         zero,
-        constraints=LinearConstraint(a, np.array(md.lo), np.array(md.hi)),
-        integrality=np.full(n, 1 if integral else 0),
+        constraints=LinearConstraint(a, lo, hi),
+        integrality=np.ones(n),
         bounds=(zero, np.array(md.ub)),
         options={"time_limit": time_s, "presolve": True, "disp": False},
     )
     verdict = {0: False, 2: True}.get(res.status)
     return verdict, (res.x if verdict is False else None)
+
+
+def _lp(
+    a: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray, ub: np.ndarray, time_s: float
+) -> bool | None:
+    """Whether the LP has no point (None: not settled): HiGHS' interior point method, and its
+    dual simplex if that fails (a solve error, seen once on a tiny infeasible model)."""
+    t0 = time.perf_counter()
+    eq = lo == hi
+    assert np.all(np.isneginf(lo[~eq]))  # every other row is "<= hi"
+    zero = np.zeros(a.shape[1])
+    for method in ("highs-ipm", "highs-ds"):
+        left = time_s - (time.perf_counter() - t0)
+        if left <= 0:
+            return None
+        res = linprog(
+            zero,
+            A_ub=a[~eq],
+            b_ub=hi[~eq],
+            A_eq=a[eq],
+            b_eq=hi[eq],
+            bounds=np.c_[zero, ub],
+            method=method,
+            options={"time_limit": left, "presolve": True, "disp": False},
+        )
+        if res.status in (0, 2):
+            return bool(res.status == 2)
+        if res.status == 1:  # the time limit
+            return None
+    return None
 
 
 def refute(md: _Model, time_s: float, integral: bool) -> bool | None:
@@ -355,7 +429,7 @@ def time_indexed_bound(p: Prep, time_s: float, start: int | None = None) -> Time
     hi = top  # the LP has a point at hi (a plan of makespan top is one)
     while lo < hi:
         mid = (lo + hi) // 2
-        md = build(p, mid)
+        md = build(p, mid, cumulative=True)
         verdict = True if md is None else refute(md, left(), integral=False)
         if verdict is None:
             return TimeBound(lo, proofs, "time", wall())

@@ -31,10 +31,32 @@ def test_a_feasible_plans_makespan_is_never_refuted(data: st.DataObject) -> None
     # the least makespan is the strongest case: a horizon the model admits stays admitted
     # when it grows (the LP's feasibility only gets easier), so the others follow from it
     md = timeidx.build(prep, min(makespans))
-    assert md is not None
+    sums = timeidx.build(prep, min(makespans), cumulative=True)
+    assert md is not None and sums is not None
     assert timeidx.refute(md, 30.0, integral=False) is False
+    assert timeidx.refute(sums, 30.0, integral=False) is False
     assert timeidx.refute(md, 30.0, integral=True) is False
     assert timeidx.time_indexed_bound(prep, 30.0).bound <= min(makespans)
+
+
+def test_running_sum_links_give_the_same_lp(tiny_instances: list[Instance]) -> None:
+    # the two link forms are one polytope on the original columns: same verdict at every
+    # horizon from the a-priori bound to the optimum, refuted ones included
+    refuted = 0
+    for inst in tiny_instances:
+        best = brute_force(inst)
+        assert best is not None
+        prep = prepare(inst, None)
+        for h in range(max(0, prep.lb - 3), best + 1):
+            per_slot, sums = timeidx.build(prep, h), timeidx.build(prep, h, cumulative=True)
+            if per_slot is None or sums is None:
+                assert per_slot is None and sums is None
+                continue
+            verdict = timeidx.refute(per_slot, 30.0, integral=False)
+            assert verdict is not None
+            assert timeidx.refute(sums, 30.0, integral=False) is verdict
+            refuted += verdict
+    assert refuted >= 1  # some horizon is refuted, so the comparison covers both verdicts
 
 
 def test_bound_at_most_the_brute_force_optimum_and_reaches_it(
