@@ -21,6 +21,18 @@ from instances.model import Instance
 from instances.plan import Plan
 
 
+def read_only(a: np.ndarray) -> np.ndarray:
+    """A read-only C-contiguous int64 view of ``a`` (a copy only if its layout differs).
+
+    numba compiles one specialization per argument type, and read-only is part of the type:
+    ``inst.dist`` is read-only while ``via_resupply`` is writable without resupply points, so
+    passing them as they come compiled every kernel twice or three times on a cold cache
+    (about 20 s of CPU each time). One flag for every instance: one compile."""
+    out = np.ascontiguousarray(a, dtype=np.int64).view()
+    out.setflags(write=False)
+    return out
+
+
 @dataclass(frozen=True)
 class Problem:
     """The constant arrays of one planning problem (instance, start state, task set)."""
@@ -67,8 +79,8 @@ class Problem:
         return cls(
             ti=np.asfortranarray(ti),  # task-major: one task's constants share a cache line
             ag=ag,
-            dist=np.ascontiguousarray(inst.dist, dtype=np.int64),
-            via=np.ascontiguousarray(inst.via_resupply[0], dtype=np.int64),
+            dist=read_only(inst.dist),
+            via=read_only(inst.via_resupply[0]),
             rows0=np.asarray(rows, dtype=np.int64),
             vrows0=np.asarray(vrows, dtype=np.int64),
             free0=free0,

@@ -5,11 +5,13 @@ from __future__ import annotations
 import threading
 from typing import Any
 
+import numpy as np
 import pytest
 
 from heuristics import kernels as kn
 from heuristics import sa
 from heuristics.kernel_cache import compile_lock, lock_path
+from instances.generate import config_for, generate
 
 
 def test_lock_path_names_source_and_version() -> None:
@@ -59,3 +61,23 @@ def test_warm_up_reaches_the_loop_kernel_even_when_the_clock_runs_out(
     monkeypatch.setattr(sa, "_WARMED", [False])
     sa.warm_kernels()
     assert calls
+
+
+@pytest.mark.skipif(not kn.COMPILED, reason="numba is not installed: nothing to compile")
+def test_one_specialization_per_kernel_with_and_without_resupply_points() -> None:
+    """Read-only is part of numba's argument type: ``inst.dist`` is read-only and the resupply
+    detours are writable when there is no resupply point, so these two solves used to compile
+    (on a cold cache) every kernel a second time, about 20 s of CPU."""
+    params = sa.SAParams(
+        iterations=30, time_limit=None, station_orders=False, early_resupply=False
+    )  # the array engine's plan space
+    for points in (0, 1):
+        cfg = config_for(
+            "small", seed=1, resupply_points=points, capacity=40, initial_stock=(30, 30)
+        )
+        inst = generate(cfg)
+        assert inst.n_resupply == points
+        assert sa.solve_sa(inst, params, np.random.default_rng(0)).stats["engine"] == "array"
+    # repair and destroy are reached through move only here (linked, not dispatched)
+    assert [len(k.signatures) for k in (kn.evaluate_fcfs, kn.move, kn.anneal)] == [1, 1, 1]
+    assert all(len(k.signatures) <= 1 for k in (kn.repair, kn.destroy, kn.refresh))
