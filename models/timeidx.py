@@ -416,8 +416,12 @@ def time_indexed_bound(p: Prep, time_s: float, start: int | None = None) -> Time
     """Destructive bounding from ``start`` (default ``p.lb``) within ``time_s`` seconds.
 
     The LP's feasibility is monotone in the horizon (a larger one only widens the windows),
-    so a binary search finds the least horizon the LP cannot refute; from there the MILP
-    refutes one horizon after another. The first one it cannot refute may hold a plan."""
+    so an exponential search finds the least horizon the LP cannot refute: ``lo``, ``lo + 2``,
+    ``lo + 6``, ``lo + 14``... while refuted, then bisection below the first point. It climbs
+    from below because a refutation is kept even when the clock stops the search, and refuted
+    LPs are the cheap ones (on ``medium-s0-k2-m40`` 6 s at 113, 14 s for the point at 116;
+    bisecting 112..125 from the middle proved nothing in 35 s). From there the MILP refutes one
+    horizon after another. The first one it cannot refute may hold a plan."""
     t0 = time.perf_counter()
     left = lambda: time_s - (time.perf_counter() - t0)  # noqa: E731
     wall = lambda: time.perf_counter() - t0  # noqa: E731
@@ -427,17 +431,18 @@ def time_indexed_bound(p: Prep, time_s: float, start: int | None = None) -> Time
     if predicted_columns(p, top) > MAX_COLUMNS:
         return TimeBound(lo, proofs, "too large", wall())
     hi = top  # the LP has a point at hi (a plan of makespan top is one)
+    step = 1  # 0 once a point is found: bisection
     while lo < hi:
-        mid = (lo + hi) // 2
+        mid = min(lo + step - 1, hi - 1) if step else (lo + hi) // 2
         md = build(p, mid, cumulative=True)
         verdict = True if md is None else refute(md, left(), integral=False)
         if verdict is None:
             return TimeBound(lo, proofs, "time", wall())
         if verdict:
             proofs.append("windows" if md is None else "lp")
-            lo = mid + 1
+            lo, step = mid + 1, 2 * step
         else:
-            hi = mid
+            hi, step = mid, 0
     while lo < top:
         md = build(p, lo)
         if md is None:
