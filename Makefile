@@ -17,11 +17,16 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/agvbench demo
 
+# uv installs no bytecode, so with PYTHONDONTWRITEBYTECODE set (as in the reference sandbox)
+# every test process (workers, the kernel warm-up, CLI and sweep subprocesses) compiled the
+# same ~2900 library modules from source again: 24 s of CPU on a clean clone. The test run
+# writes them once (into .venv and the gitignored __pycache__ folders); the install step
+# does not compile all 10,000 files (uv --compile-bytecode: 25 s more, mostly never imported)
 test: $(STAMP)
-	$(PY) -m pytest
+	PYTHONDONTWRITEBYTECODE= $(PY) -m pytest
 
 test-all: $(STAMP)
-	$(PY) -m pytest -m ''
+	PYTHONDONTWRITEBYTECODE= $(PY) -m pytest -m ''
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -87,22 +87,14 @@ def _wait_for_runs(log: Path, by: Callable[[int], bool], n: int) -> None:
     pytest.fail("a sweep never ran a run")
 
 
-def test_two_sweeps_share_the_work(tmp_path: Path) -> None:
-    db, log = tmp_path / "s.sqlite", tmp_path / "runs.log"
-    procs = [_sweep(db, log, workers=1) for _ in range(2)]
-    summaries = [_finish(p) for p in procs]
-    assert all(s["planned"] == s["done"] == N_RUNS and s["failed"] == 0 for s in summaries)
-    assert sum(s["new"] for s in summaries) == N_RUNS
-    executions = Counter(run for run, _ in _log(log))
-    assert len(executions) == N_RUNS and set(executions.values()) == {1}
-    stored, claims = _store(db)
-    assert len(stored) == N_RUNS and claims == 0
-
-
 def test_four_sweeps_one_killed_each_run_once(tmp_path: Path) -> None:
     """Three sweeps in-process and one with a 2-process pool, killed (group, SIGKILL) after its
     first runs. Each run is executed once by the survivors; the only repeats allowed are runs
-    the killed sweep finished but had not committed (at most its 4 in-flight slots)."""
+    the killed sweep finished but had not committed (at most its 4 in-flight slots). The
+    survivors share the work: their new results and the victim's committed ones add up to the
+    sweep. (This test also holds what a test of two sweeps without a kill checked: each live
+    sweep sees every run done, none failed, no run executed by two live sweeps, the new counts
+    add up, no claim left; one set of sweep processes checks both.)"""
     db, log = tmp_path / "s.sqlite", tmp_path / "runs.log"
     # the victim starts first and is killed once all four have run something: a pool starts
     # slower than an in-process sweep, and on a cold clone three in-process sweeps could
@@ -128,5 +120,7 @@ def test_four_sweeps_one_killed_each_run_once(tmp_path: Path) -> None:
     assert len(repeats) <= 4 and all(n == 2 for n in executions.values() if n > 1)
     stored, claims = _store(db)
     assert len(stored) == N_RUNS and claims == 0
+    by_victim = sum(pid not in survivor_pids for pid in stored.values())  # its pool's pids
+    assert sum(s["new"] for s in summaries) + by_victim == N_RUNS
     ran = set(entries)
     assert all((run, pid) in ran for run, pid in stored.items())  # each stored result ran

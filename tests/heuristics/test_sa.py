@@ -94,6 +94,9 @@ def test_never_above_greedy_and_always_valid(seed: int, agents: int, lines: int)
 
 
 def test_never_below_cpsat_optimum() -> None:
+    """SA/LNS never reports a makespan below the proven optimum. Capped at 2000 iterations
+    (the tiny solve's full effort here is 15,456, about 3 s of CPU each): both runs reach the
+    optimum within the cap, so the check is still made where it can fail, at the optimum."""
     from instances.io import load_instance
     from models.cpsat import solve_cpsat
     from models.params import ExactParams
@@ -102,7 +105,7 @@ def test_never_below_cpsat_optimum() -> None:
         inst = load_instance(SMALL_SET / f"{name}.json")
         opt = solve_cpsat(inst, ExactParams(time_limit=20.0))
         lower = opt.makespan if opt.status == "optimal" else opt.bound  # bound if not proven
-        res = solve_sa(inst, FAST, np.random.default_rng(0))
+        res = solve_sa(inst, FAST.with_(iterations=2000), np.random.default_rng(0))
         assert lower is not None and res.makespan is not None and res.makespan >= lower
 
 

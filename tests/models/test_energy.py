@@ -40,7 +40,11 @@ def _window_travel(inst: Instance, sched: Schedule, lo: int, hi: int) -> tuple[l
 
 @settings(max_examples=20, deadline=None)
 @given(data=st.data())
-def test_window_lp_below_the_travel_inside_the_window(data: st.DataObject) -> None:
+def test_window_lp_below_the_travel_and_no_window_cut_broken(data: st.DataObject) -> None:
+    """Two properties of the same feasible schedules (drawing them, an SA/LNS run each, is
+    the cost; one test draws them for both): the window LP is at most the travel inside
+    each window, and a feasible schedule breaks no window cut (checked over 20 instances,
+    formerly 15 in a test of its own)."""
     inst = data.draw(small_instances(max_agents=3, max_tasks=10))
     lp = WindowLp(inst)
     for sched in feasible_schedules(inst, data, 4):
@@ -55,13 +59,6 @@ def test_window_lp_below_the_travel_inside_the_window(data: st.DataObject) -> No
             assert value is not None
             assert value <= used + 1e-6
             assert used <= inst.n_agents * (hi - lo)
-
-
-@settings(max_examples=15, deadline=None)
-@given(data=st.data())
-def test_a_feasible_schedule_breaks_no_window_cut(data: st.DataObject) -> None:
-    inst = data.draw(small_instances(max_agents=3, max_tasks=10))
-    for sched in feasible_schedules(inst, data, 4):
         delivered = [t.delivered for t in sched.times]
         found = window_excess(inst, delivered, step=data.draw(st.integers(1, 5)))
         assert found is not None and found.complete
