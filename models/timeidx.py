@@ -34,9 +34,10 @@ at the same pickup), so a feasible point proves nothing: the search stops there.
 
 **Destructive bounding** (:func:`time_indexed_bound`): for H = LB, LB + 1, ... while below
 the incumbent, prove "no point with horizon H" (LP first, then the MILP within the time
-left); each proof raises the bound to H + 1. It stops at the first H it cannot refute, or
-when the clock runs out. Used for small fleets only (a network per AGV state is
-``O(|V| |P| H Q)`` columns); it skips itself when the model would be too large.
+left; the LP steps skip ahead, see the function); each proof raises the bound to H + 1. It
+stops at the first H it cannot refute, or when the clock runs out. Used for small fleets
+only (a network per AGV state is ``O(|V| |P| H Q)`` columns); it skips itself when the
+model would be too large.
 
 **Solvers.** Most nonzeros are in the link rows ("departed by t", "started by s"): summed
 slot by slot they are ``O(W^2)`` per task for a window of W slots (80% of the 345k nonzeros

@@ -1,6 +1,6 @@
 """Timing of the exact machinery at realistic sizes (issue 10): the preparation at 4000 tasks,
 the relaxation bound and relax-and-cover proof at the paper preset, a medium-set proof, the
-time-indexed bound on a K = 2 medium instance.
+time-indexed bound on a K = 2 medium instance, and one of its LPs in both link forms.
 
 Run: ``.venv/bin/python -m pytest bench/timing/test_exact.py --benchmark-only -o addopts=''``
 Figures: ``docs/results/exact.md``; the frontier table: ``python -m bench.timing.frontier``.
@@ -69,7 +69,7 @@ def test_cpsat_medium_k3_m24(benchmark: Any) -> None:
 
 def test_time_indexed_bound_medium_s1_k2_m16(benchmark: Any) -> None:
     # the time-indexed destructive bound (models.timeidx) from the stored best plan (49):
-    # LP binary search over 43..48, then the MILP refutes 48, so the plan is proven optimal
+    # LP search over 43..48, then the MILP refutes 48, so the plan is proven optimal
     from instances.io import load_plan
     from models.timeidx import time_indexed_bound
 
@@ -79,3 +79,19 @@ def test_time_indexed_bound_medium_s1_k2_m16(benchmark: Any) -> None:
     p = prepare(inst, plan)
     tb = benchmark.pedantic(time_indexed_bound, args=(p, 120.0), rounds=3, iterations=1)
     assert p.incumbent is not None and tb.bound <= p.incumbent.schedule.makespan
+
+
+@pytest.mark.parametrize("cumulative", [False, True], ids=["per-slot", "running-sums"])
+def test_time_indexed_lp_medium_s1_k2_m32(benchmark: Any, cumulative: bool) -> None:
+    # one LP step of the time-indexed bound: H = 91 on medium-s1-k2-m32, refuted (bound 92),
+    # with the link rows as per-slot sums or through running-sum columns (models.timeidx)
+    from instances.io import load_plan
+    from models.timeidx import build, refute
+
+    path = SETS_DIR / "medium" / "medium-s1-k2-m32.json"
+    inst = load_instance(path)
+    p = prepare(inst, load_plan(path.with_name("medium-s1-k2-m32.best.plan.json"), inst))
+    md = build(p, 91, cumulative=cumulative)
+    assert md is not None
+    verdict = benchmark.pedantic(refute, args=(md, 120.0, False), rounds=3, iterations=1)
+    assert verdict is True
