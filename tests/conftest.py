@@ -6,7 +6,8 @@ longer local run: ``HYPOTHESIS_PROFILE=thorough python -m pytest``.
 With xdist workers, the controller compiles the numba kernels in a background process while
 the workers collect: each worker's first SA call then waits on the machine-wide compile lock
 (``heuristics.kernel_cache``) and loads the cache, instead of every worker compiling the same
-kernels at once on a fresh clone (about 20 s of CPU each).
+kernels at once on a fresh clone (about 20 s of CPU each). Meanwhile the workers run the
+tests that do not reach the kernels: those modules are collected first (below).
 """
 
 from __future__ import annotations
@@ -28,6 +29,35 @@ settings.register_profile(
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 WARM = "from heuristics.sa import warm_kernels; warm_kernels()"
+
+# Test modules that call the SA/LNS kernels (solve_sa, or a sweep or CLI command running it);
+# measured: 74 of 1,125 default tests, 45 of 110 s of test CPU. xdist hands each worker a
+# contiguous share of the collection order, and on a cold cache a kernel test waits until
+# the warm-up has compiled (~21 s of CPU): with these modules first in the file order, a
+# worker waited up to 20 s idle on a clean clone. Collected last, both workers spend the
+# compile on the other ~65 s of tests. Ordering only: a module missing here waits, no more.
+KERNEL_MODULES = frozenset(
+    {
+        "test_bounds",
+        "test_bounds_route",
+        "test_bounds_time",
+        "test_energy",
+        "test_hybrid",
+        "test_kernels",
+        "test_kernel_cache",
+        "test_sa",
+        "test_assigners",
+        "test_cli_fuzz",
+        "test_cli_solve",
+        "test_examples",
+        "test_golden",
+        "test_golden_episodes",
+        "test_sweeps",
+        "test_runner",
+        "test_episode",
+        "test_channel_integration",
+    }
+)
 _warming: list[subprocess.Popen[bytes]] = []
 
 
@@ -43,6 +73,11 @@ def pytest_configure(config: pytest.Config) -> None:
             stderr=subprocess.DEVNULL,
         )
     )
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    # a stable sort: file order kept within each group, a module's tests stay together
+    items.sort(key=lambda item: item.path.stem in KERNEL_MODULES)
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
