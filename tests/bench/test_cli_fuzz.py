@@ -193,9 +193,11 @@ def test_every_command_survives_hostile_arguments(
     # numba compiles the SA/LNS kernels on their first call in a process (about 20 s on a
     # loaded 2-core machine, then cached on disk): compile them outside the per-case budget,
     # which an interrupted compilation would also leave broken for the rest of the process
+    # (the first SA call compiles all of them, so 5 iterations do: the full tiny solve of
+    # this 4-task instance is ~2.4 s of CPU spent on nothing the fuzz checks)
     for warm in (
         ["simulate", str(paths["small"])],
-        ["solve", str(paths["small"]), "--method", "sa"],
+        ["solve", str(paths["small"]), "--method", "sa", "--iterations", "5"],
     ):
         assert main(warm) == 0
 
