@@ -31,7 +31,10 @@ def canonical(obj: Any) -> str:
 # 5: offline SA/LNS of whole instances with <= 16 tasks (exact space) anneals at fixed
 # makespan-scale temperatures with the critical-path destroy, 6 x 8 effort, no polish
 # (issue 11, session 3); larger instances, online re-plans and the paper preset unchanged.
-SEMANTICS_VERSION = 5
+# 6: CP-SAT for K <= 2: the probe search and the time-indexed bound (issue 10, session 3),
+# its faster LP (running sums, interior point, climbing search; session 4): other bounds
+# and plans within the same time limit; heuristics and the simulator unchanged.
+SEMANTICS_VERSION = 6
 
 
 def run_key(kind: str, config: dict[str, Any], seed: int) -> str:
