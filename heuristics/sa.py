@@ -254,7 +254,7 @@ def default_effort(n_tasks: int, offline: bool = False, exact: bool = False) -> 
     instances. 240-task instances and the online re-plans (60+ open tasks at a batch
     release) keep the paper's schedule (docs/results/sa.md).
     """
-    if exact and offline and n_tasks <= SMALL_TASKS:
+    if tiny_solve(n_tasks, offline, exact):
         return TINY_EFFORT
     if n_tasks <= SMALL_TASKS:
         return (2, 2)

@@ -460,9 +460,7 @@ def _lower_bound(
     if inst.n_tasks == 0:
         return 0, {"chain": 0, "station": 0, "work": 0}
     tail = bounds.tails(a.mu, a.downstream, a.t_p, dd)
-    stock = [ag.stock for ag in inst.agents]
-    cap = max(ag.capacity for ag in inst.agents)
-    visits = bounds.least_resupplies(a.d_minus, a.d_plus, stock, cap) if detour is not None else 0
+    visits = routes.least_visits(inst)
     parts = {
         "chain": max(w.est_t),
         "station": bounds.station_bound(stations, w.est_s, a.t_p, tail),

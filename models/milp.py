@@ -385,13 +385,13 @@ def _solve(opt: Highs, m: Any, dl: Deadline) -> Any:
     K = 2 instance: objective 26, the loaded C 27, the start's). Both solve correctly without
     presolve."""
     res = opt.solve(m)
-    if res.termination_condition == TerminationCondition.error and dl.remaining() > 0.05:
-        return _load(_solve_without_presolve(opt, m, dl), m)
-    _load(res, m)
-    stale = _has_solution(res) and abs(m.C.value - res.best_feasible_objective) > 0.5
-    if stale and dl.remaining() > 0.05:
-        return _load(_solve_without_presolve(opt, m, dl), m)
-    return res
+    if res.termination_condition != TerminationCondition.error:
+        _load(res, m)
+        if not (_has_solution(res) and abs(m.C.value - res.best_feasible_objective) > 0.5):
+            return res  # solved, and the loaded values are the solution's
+    if dl.remaining() <= 0.05:
+        return res
+    return _load(_solve_without_presolve(opt, m, dl), m)
 
 
 def _load(res: Any, m: Any) -> Any:

@@ -60,6 +60,7 @@ from scipy.optimize import linprog
 
 from instances.model import Instance
 from instances.plan import Schedule
+from models.bounds import least_resupplies
 
 MAX_COLUMNS = 2_000_000  # above this the LP is not built (it would not solve in a useful time)
 
@@ -121,6 +122,15 @@ def travel(inst: Instance, sched: Schedule) -> int:
             total += int(d[a.pickup[m], a.delivery[m]])
             prev = a.delivery[m]
     return total
+
+
+def least_visits(inst: Instance) -> int:
+    """The ``R`` of the resupply cut: :func:`models.bounds.least_resupplies` of the fleet
+    (0 without resupply points, where the fleet's stock covers the demand)."""
+    if inst.n_resupply == 0:
+        return 0
+    a, cap = inst.arrays, max(ag.capacity for ag in inst.agents)
+    return least_resupplies(a.d_minus, a.d_plus, [ag.stock for ag in inst.agents], cap)
 
 
 def route_bound(inst: Instance, visits: int, time_s: float) -> RouteBound | None:

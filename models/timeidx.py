@@ -109,10 +109,9 @@ class _Model:
         return len(self.lo) - 1
 
     def entries(self, row: int, cols: list[int], val: float) -> None:
-        for col in cols:
-            self.r.append(row)
-            self.c.append(col)
-            self.v.append(val)
+        self.r.extend([row] * len(cols))
+        self.c.extend(cols)
+        self.v.extend([val] * len(cols))
 
     def col(self, ub: float, entries: list[tuple[int, float]]) -> int:
         j = len(self.ub)
@@ -258,16 +257,16 @@ def _links(
     and each row has two entries. The two are the same polytope projected on the original
     columns; which is faster depends on the solver (module docstring, "Solvers")."""
     a = p.inst.arrays
-    by_t: Callable[[int, int], list[tuple[int, float]]]
+    by_t: Callable[[int, int], list[int]]  # the columns whose sum is "departed by slot i"
     if cumulative:
         zc = {m: _running_sums(md, z[m]) for m in range(p.n)}
         dc = {m: _running_sums(md, dep[m]) for m in range(p.n)}
-        pick = lambda cols, i: [] if i < 0 else [(cols[min(i, len(cols) - 1)], 1.0)]  # noqa: E731
+        pick = lambda cols, i: [] if i < 0 else [cols[min(i, len(cols) - 1)]]  # noqa: E731
         by_t = lambda m, i: pick(dc[m], i)  # noqa: E731
         started = lambda m, i: pick(zc[m], i)  # noqa: E731
     else:
-        by_t = lambda m, i: [(c, 1.0) for c in dep[m][: max(0, i + 1)]]  # noqa: E731
-        started = lambda m, i: [(c, 1.0) for c in z[m][: max(0, i + 1)]]  # noqa: E731
+        by_t = lambda m, i: dep[m][: max(0, i + 1)]  # noqa: E731
+        started = lambda m, i: z[m][: max(0, i + 1)]  # noqa: E731
     for m in range(p.n):
         for i, t in enumerate(range(w.d0[m], w.d1[m] + 1)):
             _at_most(md, by_t(m, i), started(m, t - a.t_p[m] - w.s0[m]))
@@ -288,12 +287,11 @@ def _running_sums(md: _Model, cols: list[int]) -> list[int]:
     return out
 
 
-def _at_most(md: _Model, lhs: list[tuple[int, float]], rhs: list[tuple[int, float]]) -> None:
-    """The row ``sum lhs <= sum rhs``."""
+def _at_most(md: _Model, lhs: list[int], rhs: list[int]) -> None:
+    """The row ``sum of the lhs columns <= sum of the rhs columns``."""
     row = md.new_row(-np.inf, 0.0)
-    md.r.extend([row] * (len(lhs) + len(rhs)))
-    md.c.extend(col for col, _ in [*lhs, *rhs])
-    md.v.extend([*(val for _, val in lhs), *(-val for _, val in rhs)])
+    md.entries(row, lhs, 1.0)
+    md.entries(row, rhs, -1.0)
 
 
 def build(p: Prep, horizon: int, cumulative: bool = False) -> _Model | None:
@@ -461,11 +459,15 @@ def time_indexed_bound(p: Prep, time_s: float, start: int | None = None) -> Time
     return TimeBound(lo, proofs, "incumbent", wall())
 
 
+def _fleet_fits(p: Prep) -> bool:
+    """A fleet :func:`tighten` runs for: at most :data:`MAX_AGENTS`, one capacity, and an
+    incumbent (its makespan is the horizon)."""
+    return p.k <= MAX_AGENTS and p.uniform_cap and p.incumbent is not None
+
+
 def applies(p: Prep) -> bool:
     """Whether :func:`tighten` would build the model for ``p`` at all."""
-    if p.k > MAX_AGENTS or not p.uniform_cap or p.incumbent is None:
-        return False
-    return predicted_columns(p, p.horizon) <= MAX_COLUMNS
+    return _fleet_fits(p) and predicted_columns(p, p.horizon) <= MAX_COLUMNS
 
 
 def adopt(p: Prep, sched: Schedule, dl: Deadline, seconds_per_arc: float, source: str) -> Prep:
@@ -488,7 +490,7 @@ def tighten(
     """``p`` with the time-indexed bound folded into ``lb`` (part ``time``) and the MILP's plan
     as the incumbent if it is better, for fleets of at most :data:`MAX_AGENTS` AGVs with
     uniform capacity, within ``time_s`` seconds."""
-    if p.k > MAX_AGENTS or not p.uniform_cap or p.incumbent is None or time_s <= 0:
+    if not _fleet_fits(p) or time_s <= 0:
         return p, {}
     tb = time_indexed_bound(p, time_s)
     stats: dict[str, object] = {

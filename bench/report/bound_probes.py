@@ -41,19 +41,17 @@ HEAD = (
 
 def probe(path: str, relax_s: float, step: int) -> list[Any]:
     """One row of the table for the instance file ``path``."""
-    from models.bounds import least_resupplies
     from models.common import prepare
     from models.energy import window_excess
     from models.relax import relaxation_bound
-    from models.routes import route_bound, travel
+    from models.routes import least_visits, route_bound, travel
 
     inst = load_instance(path)
     plan = load_plan(plan_path(Path(path).parent, inst.name), inst)
     sched = evaluate(inst, plan)
     p = prepare(inst, plan)
-    a, k = inst.arrays, inst.n_agents
-    visits = least_resupplies(a.d_minus, a.d_plus, p.stock, p.cap) if inst.n_resupply else 0
-    rb = route_bound(inst, visits, 60.0)
+    k = inst.n_agents
+    rb = route_bound(inst, least_visits(inst), 60.0)
     trav = travel(inst, sched)
     row: list[Any] = [inst.name, k, sched.makespan, p.lb, f"{trav / k:.1f}"]
     row += ["-", "-"] if rb is None else [f"{rb.total / k:.1f}", f"{trav / rb.total - 1:.1%}"]

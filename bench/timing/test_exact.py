@@ -13,6 +13,7 @@ from typing import Any
 
 import pytest
 
+from bench.timing.timeidx_lp import prepared
 from instances.build_sets import SETS_DIR
 from instances.generate import config_for, generate
 from instances.io import load_instance
@@ -70,13 +71,9 @@ def test_cpsat_medium_k3_m24(benchmark: Any) -> None:
 def test_time_indexed_bound_medium_s1_k2_m16(benchmark: Any) -> None:
     # the time-indexed destructive bound (models.timeidx) from the stored best plan (49):
     # LP search over 43..48, then the MILP refutes 48, so the plan is proven optimal
-    from instances.io import load_plan
     from models.timeidx import time_indexed_bound
 
-    path = SETS_DIR / "medium" / "medium-s1-k2-m16.json"
-    inst = load_instance(path)
-    plan = load_plan(path.with_name("medium-s1-k2-m16.best.plan.json"), inst)
-    p = prepare(inst, plan)
+    p = prepared("medium-s1-k2-m16")
     tb = benchmark.pedantic(time_indexed_bound, args=(p, 120.0), rounds=3, iterations=1)
     assert p.incumbent is not None and tb.bound <= p.incumbent.schedule.makespan
 
@@ -85,12 +82,9 @@ def test_time_indexed_bound_medium_s1_k2_m16(benchmark: Any) -> None:
 def test_time_indexed_lp_medium_s1_k2_m32(benchmark: Any, cumulative: bool) -> None:
     # one LP step of the time-indexed bound: H = 91 on medium-s1-k2-m32, refuted (bound 92),
     # with the link rows as per-slot sums or through running-sum columns (models.timeidx)
-    from instances.io import load_plan
     from models.timeidx import build, refute
 
-    path = SETS_DIR / "medium" / "medium-s1-k2-m32.json"
-    inst = load_instance(path)
-    p = prepare(inst, load_plan(path.with_name("medium-s1-k2-m32.best.plan.json"), inst))
+    p = prepared("medium-s1-k2-m32")
     md = build(p, 91, cumulative=cumulative)
     assert md is not None
     verdict = benchmark.pedantic(refute, args=(md, 120.0, False), rounds=3, iterations=1)

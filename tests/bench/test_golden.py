@@ -49,9 +49,9 @@ IDENTS = [_ident(g["sweep"], g["point"], g["seed"]) for g in GOLDEN_RUNS]
 
 
 def test_the_quick_sweeps_still_plan_the_golden_runs() -> None:
-    assert set(_planned(GOLDEN_RUNS)) == set(IDENTS), "a sweep no longer plans these runs"
+    specs = _all_planned()
+    assert set(specs) == set(IDENTS), "a sweep no longer plans these runs"
     if os.environ.get("AGVBENCH_GOLDEN") == "write":
-        specs = _planned(GOLDEN_RUNS)
         for g, i in zip(GOLDEN_RUNS, IDENTS, strict=True):
             g["metrics"] = _metrics(specs[i])
         GOLDEN.write_text(json.dumps(GOLDEN_RUNS, indent=1, sort_keys=True) + "\n")

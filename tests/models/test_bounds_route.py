@@ -14,9 +14,8 @@ from hypothesis import strategies as st
 
 from instances.io import load_instance
 from instances.model import Instance
-from models import bounds
 from models.common import prepare
-from models.routes import route_bound, travel
+from models.routes import least_visits, route_bound, travel
 from tests.models.conftest import feasible_schedules
 from tests.models.test_bruteforce import brute_force
 from tests.strategies import small_instances
@@ -24,17 +23,11 @@ from tests.strategies import small_instances
 PAPER = Path(__file__).resolve().parents[2] / "instances" / "sets" / "paper"
 
 
-def _visits(inst: Instance) -> int:
-    a = inst.arrays
-    cap = max(ag.capacity for ag in inst.agents)
-    return bounds.least_resupplies(a.d_minus, a.d_plus, [ag.stock for ag in inst.agents], cap)
-
-
 @settings(max_examples=20, deadline=None)
 @given(data=st.data())
 def test_route_bound_below_the_travel_and_makespan_of_feasible_plans(data: st.DataObject) -> None:
     inst = data.draw(small_instances(max_agents=3, max_tasks=10))
-    rb = route_bound(inst, _visits(inst), 10.0)
+    rb = route_bound(inst, least_visits(inst), 10.0)
     if rb is None:  # no plan can serve the demand (no resupply point, too little stock)
         return
     for sched in feasible_schedules(inst, data, 6):
@@ -45,7 +38,7 @@ def test_route_bound_below_the_travel_and_makespan_of_feasible_plans(data: st.Da
 @settings(max_examples=25, deadline=None)
 @given(inst=small_instances(max_agents=3, max_tasks=12))
 def test_route_bound_at_least_the_work_bound(inst: Instance) -> None:
-    rb = route_bound(inst, _visits(inst), 10.0)
+    rb = route_bound(inst, least_visits(inst), 10.0)
     if rb is not None:
         assert rb.bound >= prepare(inst, None).lb_parts["work"]
 
@@ -56,14 +49,14 @@ def test_route_bound_at_least_the_work_bound_with_mixed_capacities(
     for inst in tiny_instances:
         ags = tuple(replace(ag, capacity=30) if ag.id == 0 else ag for ag in inst.agents)
         mixed = inst.with_agents(ags)
-        rb = route_bound(mixed, _visits(mixed), 10.0)
+        rb = route_bound(mixed, least_visits(mixed), 10.0)
         assert rb is not None and rb.bound >= prepare(mixed, None).lb_parts["work"]
 
 
 def test_route_bound_below_the_brute_force_optimum(tiny_instances: list[Instance]) -> None:
     for inst in tiny_instances:
         best = brute_force(inst)
-        rb = route_bound(inst, _visits(inst), 10.0)
+        rb = route_bound(inst, least_visits(inst), 10.0)
         assert rb is not None
         if best is not None:
             assert rb.bound <= best

@@ -6,13 +6,14 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from instances.evaluate import evaluate
 from instances.model import Instance
 from models import timeidx
-from models.common import Deadline, prepare
+from models.common import Deadline, Prep, prepare
 from tests.models.conftest import feasible_schedules, small
 from tests.models.test_bruteforce import brute_force
 from tests.strategies import small_instances
@@ -39,14 +40,22 @@ def test_a_feasible_plans_makespan_is_never_refuted(data: st.DataObject) -> None
     assert timeidx.time_indexed_bound(prep, 30.0).bound <= min(makespans)
 
 
-def test_running_sum_links_give_the_same_lp(tiny_instances: list[Instance]) -> None:
-    # the two link forms are one polytope on the original columns: same verdict at every
-    # horizon from the a-priori bound to the optimum, refuted ones included
-    refuted = 0
+@pytest.fixture(scope="module")
+def optima(tiny_instances: list[Instance]) -> list[tuple[Instance, int, Prep]]:
+    """Each tiny instance with its brute-force optimum and its preparation."""
+    out = []
     for inst in tiny_instances:
         best = brute_force(inst)
         assert best is not None
-        prep = prepare(inst, None)
+        out.append((inst, best, prepare(inst, None)))
+    return out
+
+
+def test_running_sum_links_give_the_same_lp(optima: list[tuple[Instance, int, Prep]]) -> None:
+    # the two link forms are one polytope on the original columns: same verdict at every
+    # horizon from the a-priori bound to the optimum, refuted ones included
+    refuted = 0
+    for _, best, prep in optima:
         for h in range(max(0, prep.lb - 3), best + 1):
             per_slot, sums = timeidx.build(prep, h), timeidx.build(prep, h, cumulative=True)
             if per_slot is None or sums is None:
@@ -60,13 +69,10 @@ def test_running_sum_links_give_the_same_lp(tiny_instances: list[Instance]) -> N
 
 
 def test_bound_at_most_the_brute_force_optimum_and_reaches_it(
-    tiny_instances: list[Instance],
+    optima: list[tuple[Instance, int, Prep]],
 ) -> None:
     reached = 0
-    for inst in tiny_instances:
-        best = brute_force(inst)
-        assert best is not None
-        prep = prepare(inst, None)
+    for _, best, prep in optima:
         tb = timeidx.time_indexed_bound(replace(prep, lb=0), 30.0)
         assert tb.bound <= best
         reached += tb.bound == best
@@ -94,12 +100,11 @@ def test_skips_itself() -> None:
     assert timeidx.time_indexed_bound(big, 10.0).stopped == "too large"
 
 
-def test_the_milps_point_is_a_plan_within_the_horizon(tiny_instances: list[Instance]) -> None:
+def test_the_milps_point_is_a_plan_within_the_horizon(
+    optima: list[tuple[Instance, int, Prep]],
+) -> None:
     plans_found = 0
-    for inst in tiny_instances:
-        best = brute_force(inst)
-        assert best is not None
-        prep = prepare(inst, None)
+    for inst, best, prep in optima:
         md = timeidx.build(prep, best)
         assert md is not None
         verdict, x = timeidx.solve(md, 30.0, integral=True)
@@ -110,4 +115,4 @@ def test_the_milps_point_is_a_plan_within_the_horizon(tiny_instances: list[Insta
         if sched.feasible:  # a refill may leave another task's stock (module docstring)
             plans_found += 1
             assert sched.makespan <= best
-    assert plans_found >= len(tiny_instances) // 2
+    assert plans_found >= len(optima) // 2
