@@ -7,11 +7,16 @@ STAMP := $(VENV)/.installed
 EXTRAS := .[dev,distributed,marl]
 
 # uv installs the same resolution in about a sixth of pip's time (12 s against 50-90 s on the
-# reference machine); pip is the fallback where uv cannot be fetched or cannot resolve.
+# reference machine). The venv is made without pip (ensurepip alone takes 4 s): the system pip
+# puts uv into it (pip >= 22.3's --python), and uv adds pip with the project for later use.
+# Fallbacks: pip inside the venv fetches uv; where uv cannot be had or cannot resolve, pip
+# installs the project.
 $(STAMP): pyproject.toml
-	test -x $(PY) || python3 -m venv $(VENV)
-	( $(PY) -m pip install -q uv && $(VENV)/bin/uv pip install -q --python $(PY) -e '$(EXTRAS)' ) \
-	  || ( $(PY) -m pip install -q --upgrade pip && $(PY) -m pip install -q -e '$(EXTRAS)' )
+	test -x $(PY) || python3 -m venv --without-pip $(VENV)
+	( ( python3 -m pip --python $(PY) install -q uv || ( $(PY) -m ensurepip >/dev/null && $(PY) -m pip install -q uv ) ) \
+	  && $(VENV)/bin/uv pip install -q --python $(PY) -e '$(EXTRAS)' pip ) \
+	  || ( ( $(PY) -m pip --version >/dev/null 2>&1 || $(PY) -m ensurepip >/dev/null ) \
+	       && $(PY) -m pip install -q --upgrade pip && $(PY) -m pip install -q -e '$(EXTRAS)' )
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -36,6 +36,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 try:
     from numba import njit as _njit
+    from numba.np.random.random_methods import buffered_bounded_lemire_uint32, random_interval
 
     def jit(fn: F) -> F:
         return _njit(cache=True, nogil=True)(fn)  # type: ignore[return-value]
@@ -45,6 +46,27 @@ try:
         # update per array, which in the hot loops cost more than the work
         return _njit(cache=True, nogil=True, inline="always")(fn)  # type: ignore[return-value]
 
+    @inline
+    def permutation(rng: np.random.Generator, n: int) -> np.ndarray:
+        """``rng.permutation(n)``, the same draws: numpy's Fisher-Yates of ``arange(n)`` (swap
+        ``i`` with ``random_interval(i)``, ``i = n - 1 .. 1``). numba's own method goes
+        through the n-d shuffle (swapaxes, transpose, hashing): 3.8 s of the cold compile."""
+        out = np.arange(n)
+        for i in range(n - 1, 0, -1):
+            j = np.intp(random_interval(rng.bit_generator, i))
+            out[i], out[j] = out[j], out[i]
+        return out
+
+    @inline
+    def integer(rng: np.random.Generator, low: int, high: int) -> int:
+        """``rng.integers(low, high)`` for ``0 < high - low <= 2**32``, the same draws
+        (numpy's 32-bit Lemire rejection; none for a single value), without the checks and
+        array fill of numba's method (1.2 s of the cold compile)."""
+        span = high - 1 - low
+        if span == 0:
+            return low
+        return low + int(buffered_bounded_lemire_uint32(rng.bit_generator, span))
+
     COMPILED = True
 except ImportError:  # pragma: no cover - numba is a dependency; kept for a broken install
 
@@ -53,10 +75,42 @@ except ImportError:  # pragma: no cover - numba is a dependency; kept for a brok
 
     inline = jit
 
+    def permutation(rng: np.random.Generator, n: int) -> np.ndarray:
+        return rng.permutation(n)
+
+    def integer(rng: np.random.Generator, low: int, high: int) -> int:
+        return int(rng.integers(low, high))
+
     COMPILED = False
 
 NEG = -np.inf
 POS = np.inf
+
+
+# Element loops instead of slice assignment (``a[:] = b``): numba's array setitem compiles a
+# broadcasting check whose error message (string formatting) took 2.9 s of the cold compile,
+# and the three row copies of refresh 2 s more.
+@inline
+def copy1(dst: np.ndarray, src: np.ndarray) -> None:
+    """``dst[:] = src`` for 1-d arrays of one length."""
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
+@inline
+def copy2(dst: np.ndarray, src: np.ndarray) -> None:
+    """``dst[:, :] = src`` for 2-d arrays of one shape."""
+    for i in range(dst.shape[0]):
+        for j in range(dst.shape[1]):
+            dst[i, j] = src[i, j]
+
+
+@inline
+def fill1(dst: np.ndarray, value: int) -> None:
+    """``dst[:] = value``."""
+    for i in range(dst.shape[0]):
+        dst[i] = value
+
 
 # rows of ti
 T_PICK, T_DELIV, T_TP, T_DPLUS, T_DMINUS, T_UP, T_DOWN = 0, 1, 2, 3, 4, 5, 6
@@ -130,7 +184,7 @@ def evaluate_fcfs(
     n = ti.shape[1]
     n_agents = offs.shape[0] - 1
     for r in range(N_E):
-        e[r, :] = -1
+        fill1(e[r], -1)
     inplan = e[E_INPLAN]
     for i in range(offs[n_agents]):
         inplan[flat[i]] = 1
@@ -406,9 +460,9 @@ def refresh(
 ) -> None:
     """Reset the estimates to the evaluator's times ``e`` (LNSState.refresh)."""
     n1 = ti.shape[1] + 1
-    x[X_READY, :] = e[E_READY]
-    x[X_DELIV, :] = e[E_DELIV]
-    x[X_QAFTER, :] = e[E_QAFTER]
+    copy1(x[X_READY], e[E_READY])
+    copy1(x[X_DELIV], e[E_DELIV])
+    copy1(x[X_QAFTER], e[E_QAFTER])
     flat = x[X_FLAT]
     for k in range(offs.shape[0] - 1):
         for pos in range(offs[k + 1] - offs[k]):
@@ -496,7 +550,7 @@ def destroy(
                 flat[w] = m
                 w += 1
     new_offs[n_agents] = w
-    offs[:] = new_offs
+    copy1(offs, new_offs)
     for o in range(n_order):
         k = order[o]
         retime(k, first[k], x, offs, ti, ag, dist, via, rows0, vrows0)
@@ -657,21 +711,26 @@ def move(
 ) -> tuple[float, bool, int]:
     """Candidate ``(x, key, offs)`` = the current plan after one destroy/repair move, and its
     ``(W, feasible, makespan)``; the draws are the reference's (sa._Moves), in its order."""
-    x[:, :] = cur_x
-    key[:] = cur_key
-    offs[:] = cur_offs
+    copy2(x, cur_x)
+    copy1(key, cur_key)
+    copy1(offs, cur_offs)
     if share > 0 and rng.random() < share:
         k = critical_agent(x, offs)
         lo, hi = offs[k], offs[k + 1]
     else:
         lo, hi = 0, offs[offs.shape[0] - 1]
     if hi > lo:
-        size = rng.integers(1, min(destroy_size, hi - lo) + 1)
-        u = rng.random(hi - lo)
+        size = integer(rng, 1, min(destroy_size, hi - lo) + 1)
+        u = np.empty(hi - lo)
+        for i in range(hi - lo):  # rng.random(n): n draws of one double
+            u[i] = rng.random()
         victims = destroy(lo, hi, size, u, mu_pow, x, offs, ti, ag, dist, via, rows0, vrows0)
     else:
         victims = np.empty(0, dtype=np.int64)
-    order = victims[rng.permutation(victims.shape[0])]
+    perm = permutation(rng, victims.shape[0])
+    order = np.empty_like(victims)  # victims[perm], without fancy indexing's compile
+    for i in range(perm.shape[0]):
+        order[i] = victims[perm[i]]
     for i in range(1, order.shape[0]):  # stable insertion sort by mu
         m = order[i]
         j = i - 1
@@ -745,9 +804,9 @@ def anneal(
             if sched >= n_sched:
                 finished = True
                 break
-            cur_x[:, :] = best_x  # reheat: the next schedule starts from the best plan
-            cur_key[:] = best_key
-            cur_offs[:] = best_offs
+            copy2(cur_x, best_x)  # reheat: the next schedule starts from the best plan
+            copy1(cur_key, best_key)
+            copy1(cur_offs, best_offs)
             w, temp, sched = ls[L_BEST_W], cfg[S_T0], sched + 1
         w_new, feasible, _ = move(rng, share, dsize, penalty, cur_x, cur_key, cur_offs, x, key,
                                   offs, ti, ag, dist, via, rows0, vrows0, free0, st_offs,
@@ -761,17 +820,17 @@ def anneal(
             ok = rng.random() < math.exp(-delta / temp)
         if ok:
             refresh(x, key, offs, ti, e)
-            cur_x[:, :] = x
-            cur_key[:] = key
-            cur_offs[:] = offs
+            copy2(cur_x, x)
+            copy1(cur_key, key)
+            copy1(cur_offs, offs)
             w = w_new
             ls[L_ACC] += 1
             bad = 0.0 if feasible else 1.0
             if bad < ls[L_BEST_BAD] or (bad == ls[L_BEST_BAD] and w_new < ls[L_BEST_W]):
                 ls[L_BEST_BAD], ls[L_BEST_W] = bad, w_new
-                best_x[:, :] = x
-                best_key[:] = key
-                best_offs[:] = offs
+                copy2(best_x, x)
+                copy1(best_key, key)
+                copy1(best_offs, offs)
                 ls[L_IMP] += 1
         hist_cur[done] = w
         hist_best[done] = ls[L_BEST_W]

@@ -146,3 +146,15 @@ def test_evaluator_kernel_equals_evaluate_times(
         assert eng.e[kn.E_DELIV, m] == ref.delivered[m]
         assert eng.e[kn.E_QAFTER, m] == ref.stock_after[m]
         assert eng.e[kn.E_START, m] == ref.start[m]
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 3, 7, 31, 60])
+def test_kernel_draws_are_numpys(n: int) -> None:
+    """The kernels' permutation and bounded integer take numpy's draws, in numpy's order: the
+    same values and the generator left at the same point of its stream."""
+    for seed in range(4):
+        ours, numpys = np.random.default_rng(seed), np.random.default_rng(seed)
+        assert np.array_equal(kn.permutation(ours, n), numpys.permutation(n))
+        for high in range(2, n + 3):
+            assert kn.integer(ours, 1, high) == numpys.integers(1, high)
+        assert ours.random() == numpys.random()
