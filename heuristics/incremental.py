@@ -21,7 +21,8 @@ station: ``ready_m = max(input_m, ready of the last job whose input arrives befo
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
+from typing import NamedTuple
 
 from instances.evaluate import EvalState, EvalTimes, evaluate_times, origin_rows
 from instances.model import Instance
@@ -31,6 +32,10 @@ NEG = float("-inf")
 POS = float("inf")
 
 
+PlanKey = tuple[object, ...]
+MEMO_SIZE = 256  # plans; a tiny solve re-times the same plan 35-70% of the time, mostly recent
+
+
 class FastEvaluator:
     """Times plans from one starting point with the one evaluator pass (no ``Schedule``).
 
@@ -38,10 +43,20 @@ class FastEvaluator:
     is not in the plan, so that a partial plan can be timed; it needs a state. The same
     state object is passed on every call, so the evaluator's memo of the AGVs' origin rows
     (keyed on the state object) is hit.
+
+    The pass is a pure function of the plan, so the times of the last ``memo_size`` plans
+    are kept (default ``MEMO_SIZE``; 0: none): a search proposes a plan it has timed before
+    (a repair that puts the tasks back where they were, a station order tried again) 35-70%
+    of the time in a tiny solve. The times returned are then the kept object itself:
+    callers read them, never write.
     """
 
-    def __init__(self, inst: Instance, state: EvalState | None) -> None:
+    def __init__(
+        self, inst: Instance, state: EvalState | None, memo_size: int | None = None
+    ) -> None:
         self.inst, self.state = inst, state
+        self.memo_size = MEMO_SIZE if memo_size is None else memo_size
+        self._memo: dict[PlanKey, EvalTimes] = {}
 
     def __call__(self, plan: Plan, inputs: dict[int, int] | None = None) -> EvalTimes:
         state = self.state
@@ -49,7 +64,28 @@ class FastEvaluator:
             if state is None:
                 raise ValueError("timing a partial plan needs a state")
             state = replace(state, input_time={**state.input_time, **inputs})
-        return evaluate_times(self.inst, plan, state)
+            return evaluate_times(self.inst, plan, state)
+        memo, key = self._memo, plan_key(plan)
+        times = memo.pop(key, None)
+        if times is None:
+            times = evaluate_times(self.inst, plan, state)
+            if len(memo) >= self.memo_size:
+                if not memo:
+                    return times  # memo_size 0: no memo
+                del memo[next(iter(memo))]  # the least recently used (dicts keep order)
+        memo[key] = times
+        return times
+
+
+def plan_key(plan: Plan) -> PlanKey:
+    """What the evaluator reads of a plan, hashable. Equal keys mean equal plans; dicts
+    filled in another order give another key (a memo miss, never a wrong hit)."""
+    res, orders = plan.resupply, plan.station_orders
+    return (
+        plan.sequences,
+        None if res is None else tuple(res.items()),
+        None if orders is None else tuple(orders.items()),
+    )
 
 
 class SeqTimer:
@@ -61,7 +97,7 @@ class SeqTimer:
         self.d_plus, self.d_minus = a.d_plus, a.d_minus
         self.dist, self.via_cost = a.dist, a.via_cost
         self.limit = [a.deadline[m] + a.tau[m] for m in range(inst.n_tasks)]
-        self.leg = [a.dist[a.pickup[m]][a.delivery[m]] for m in range(inst.n_tasks)]
+        self.leg = a.leg
         self.t_p = a.t_p
         self.caps = [ag.capacity for ag in inst.agents]
         rows, vrows, prows = origin_rows(inst, state)
@@ -108,6 +144,7 @@ class SeqTimer:
             self.d_minus,
             self.leg,
         )
+        dist, via_cost = self.dist, self.via_cost
         for j in seq[i:]:
             p = pickup[j]
             if force[j] or q + dp[j] > cap or q < dm[j]:
@@ -120,21 +157,23 @@ class SeqTimer:
             q -= dm[j]
             deliv[j], qafter[j] = t, q
             dl = delivery[j]
-            row, vrow = self.dist[dl], self.via_cost[dl]
+            row, vrow = dist[dl], via_cost[dl]
 
     def resupply_map(self, seqs: list[list[int]], forced: list[bool]) -> dict[int, int]:
         """Explicit resupply visits: before every task that is ``forced`` or needs one, at
         the point of least detour (the evaluator's own choice when it resupplies by need)."""
         out: dict[int, int] = {}
-        dp, dm = self.d_plus, self.d_minus
+        dp, dm, pickup, delivery, via_point = (
+            self.d_plus, self.d_minus, self.pickup, self.delivery, self.via_point,
+        )  # fmt: skip
         for k, seq in enumerate(seqs):
             q, cap, prow = self.q0[k], self.caps[k], self.prows[k]
             for j in seq:
                 if forced[j] or q + dp[j] > cap or q < dm[j]:
-                    out[j] = prow[self.pickup[j]]
+                    out[j] = prow[pickup[j]]
                     q = cap - dp[j]
                 q -= dm[j]
-                prow = self.via_point[self.delivery[j]]
+                prow = via_point[delivery[j]]
         return out
 
     def try_insert(
@@ -164,7 +203,9 @@ class SeqTimer:
         t, q, row, vrow = self.prefix(k, seq, i, deliv, qafter)
         cap = self.caps[k]
         pickup, delivery, dp, dm = self.pickup, self.delivery, self.d_plus, self.d_minus
-        leg, limit, t_p = self.leg, self.limit, self.t_p
+        leg, limit, t_p, dist, via_cost = self.leg, self.limit, self.t_p, self.dist, self.via_cost
+        prune = bound is not None
+        b0, b1 = bound if bound is not None else (0.0, 0)
         p = pickup[m]
         if force[m] or q + dp[m] > cap or q < dm[m]:
             t += vrow[p]
@@ -179,10 +220,12 @@ class SeqTimer:
         old_end = deliv[seq[-1]] if seq else 0
         floor = others if others > old_end else old_end
         end = t
-        if bound is not None and ((t if t > floor else floor) + penalty * excess, t_m) >= bound:
-            return None
+        if prune:
+            c = (t if t > floor else floor) + penalty * excess
+            if c > b0 or (c == b0 and t_m >= b1):  # (c, t_m) >= bound
+                return None
         dl = delivery[m]
-        row, vrow = self.dist[dl], self.via_cost[dl]
+        row, vrow = dist[dl], via_cost[dl]
         for pos in range(i, len(seq)):
             j = seq[pos]
             pj = pickup[j]
@@ -204,23 +247,18 @@ class SeqTimer:
                 end = old_end
                 break
             end = t
-            if (
-                bound is not None
-                and (
-                    (t if t > floor else floor) + penalty * excess,
-                    t_m + shift,
-                )
-                >= bound
-            ):
-                return None
+            if prune:
+                c = (t if t > floor else floor) + penalty * excess
+                if c > b0 or (c == b0 and t_m + shift >= b1):
+                    return None
             dl = delivery[j]
-            row, vrow = self.dist[dl], self.via_cost[dl]
+            row, vrow = dist[dl], via_cost[dl]
         return (end if end > others else others) + penalty * excess, t_m + shift, t_m
 
 
-@dataclass(frozen=True, slots=True)
-class Estimates:
-    """The per-task estimate lists :meth:`SeqTimer.try_insert` reads."""
+class Estimates(NamedTuple):
+    """The per-task estimate lists :meth:`SeqTimer.try_insert` reads (a tuple: it is built
+    for every insertion)."""
 
     ready: list[int]
     deliv: list[int]

@@ -142,10 +142,11 @@ class LNSState:
             for pos, m in enumerate(seq):
                 agent[m] = k
                 key[m] = deliv[m] + pos / n1
+        inp, jobs, ready, input_of = self.inp, self.jobs, self.ready, self.input_of
         for seq in self.seqs:
             for m in seq:
-                self.inp[m] = self.input_of(m)
-                self.jobs[pickup[m]].append((self.inp[m], m, self.ready[m]))
+                inp[m] = i = input_of(m)
+                jobs[pickup[m]].append((i, m, ready[m]))
 
     def input_of(self, m: int) -> int:
         """m's input arrival: its placed upstream's (estimated) delivery, else fixed."""
@@ -155,34 +156,21 @@ class LNSState:
         return self.fixed_input[m]
 
     def copy(self) -> LNSState:
-        new = LNSState(
-            inst=self.inst,
-            timer=self.timer,
-            penalty=self.penalty,
-            destroy_size=self.destroy_size,
-            removal_bias=self.removal_bias,
-            planned=self.planned,
-            seqs=[list(s) for s in self.seqs],
-            agent=self.agent.copy(),
-            ready=self.ready.copy(),
-            deliv=self.deliv.copy(),
-            qafter=self.qafter.copy(),
-            inp=self.inp.copy(),
-            key=self.key.copy(),
-            jobs=[list(j) for j in self.jobs],
-            fixed_input=self.fixed_input,
-            removed=list(self.removed),
-            orders=None if self.orders is None else [list(o) for o in self.orders],
-            forced=None if self.forced is None else self.forced.copy(),
-            score=self.score,
-            timed=self.timed,
-            confirm_top=self.confirm_top,
-            optimistic_share=self.optimistic_share,
-        )
+        """An independent copy (the per-instance parts shared), ``optimistic`` reset."""
+        new = object.__new__(LNSState)  # a move copies the state: skip the 22-field __init__
+        new.__dict__.update(self.__dict__)
+        new.seqs = list(map(list, self.seqs))
+        new.agent, new.ready, new.deliv = self.agent.copy(), self.ready.copy(), self.deliv.copy()
+        new.qafter, new.inp, new.key = self.qafter.copy(), self.inp.copy(), self.key.copy()
+        new.jobs = list(map(list, self.jobs))
+        new.removed = list(self.removed)
+        new.orders = None if self.orders is None else list(map(list, self.orders))
+        new.forced = None if self.forced is None else self.forced.copy()
+        new.optimistic = False
         return new
 
     def plan(self) -> Plan:
-        seqs = tuple(tuple(s) for s in self.seqs)
+        seqs = tuple(map(tuple, self.seqs))
         orders = None
         if self.orders is not None:
             orders = {s: tuple(o) for s, o in enumerate(self.orders) if o}
@@ -273,7 +261,7 @@ def remove_critical(state: LNSState, rng: np.random.Generator) -> None:
     A makespan only drops if the last AGV's work shrinks, so this focuses the search there.
     """
     ends = [state.deliv[s[-1]] if s else NEG for s in state.seqs]
-    k = int(np.argmax(ends))
+    k = _argmax(ends)
     tasks = state.seqs[k]
     if not tasks:
         return
@@ -294,7 +282,7 @@ def critical_path(state: LNSState) -> list[int]:
     ends = [deliv[s[-1]] if s else NEG for s in state.seqs]
     if max(ends) == NEG:
         return []
-    m = state.seqs[int(np.argmax(ends))][-1]
+    m = state.seqs[_argmax(ends)][-1]
     path: list[int] = []
     while m >= 0 and m not in path:
         path.append(m)
@@ -355,63 +343,72 @@ def insert_best(state: LNSState, m: int, pending: list[int] | None = None) -> No
     still out; their placed downstream tasks get the pending task's last delivery estimate as
     input) and the best of them by the true objective wins.
     """
+    slot = _slot(state, m)
     if state.confirm_top > 1 and state.timed is not None:
-        k, i = _confirmed_position(state, m, pending or [])
+        k, i = _confirmed_position(state, m, pending or [], slot)
     else:
-        k, i = _estimated_position(state, m)
-    _place(state, m, k, i)
+        k, i = _estimated_position(state, m, slot)
+    _place(state, m, k, i, slot)
 
 
-def _estimated_position(state: LNSState, m: int) -> tuple[int, int]:
-    """The best deadlock-safe position of m by the relaxed estimate (pruned scan)."""
-    a = state.inst.arrays
-    timer, seqs, key = state.timer, state.seqs, state.key
-    ready, deliv, qafter, up = state.ready, state.deliv, state.qafter, a.upstream
-    u = up[m]
-    k_u = key[u] if u >= 0 and state.agent[u] >= 0 else NEG
-    k_d = _descendant_key(state, m)
+Slot = tuple[float, float, int, int]
+
+
+def _slot(state: LNSState, m: int) -> Slot:
+    """What bounds m's insertion: ``(k_u, k_d, input, ready estimate)``, the keys of its
+    placed upstream task (NEG if none) and nearest placed descendant (POS if none)."""
+    u = state.inst.arrays.upstream[m]
+    k_u = state.key[u] if u >= 0 and state.agent[u] >= 0 else NEG
     inp = state.input_of(m)
-    ready_m = _ready_estimate(state, m, inp)
+    return k_u, _descendant_key(state, m), inp, _ready_estimate(state, m, inp)
+
+
+def _estimated_position(state: LNSState, m: int, slot: Slot) -> tuple[int, int]:
+    """The best deadlock-safe position of m by the relaxed estimate (pruned scan)."""
+    k_u, k_d, _, ready_m = slot
+    timer, seqs, key, deliv = state.timer, state.seqs, state.key, state.deliv
     top, first, second = _two_latest([deliv[s[-1]] if s else 0 for s in seqs])
     pen = state.penalty
-    est = Estimates(ready, deliv, qafter, up, state.forced)
-    t0, lead = timer.t0, ready_m + timer.leg[m]
-    best: tuple[float, int, int, int] | None = None
+    est = Estimates(state.ready, deliv, state.qafter, state.inst.arrays.upstream, state.forced)
+    t0, leg_m, try_insert = timer.t0, timer.leg[m], timer.try_insert
+    lead = ready_m + leg_m
+    found, b0, b1, bk, bi = False, 0.0, 0, -1, -1  # the best (cost, tie) and its place
     for k, seq in enumerate(seqs):
         others = second if k == top else first
-        old_end = deliv[seq[-1]] if seq else 0
+        n_seq = len(seq)
+        old_end = deliv[seq[-1]] if n_seq else 0
         floor = others if others > old_end else old_end
         prev_key = NEG
-        for i in range(len(seq) + 1):
-            if best is not None:
+        for i in range(n_seq + 1):
+            if found:
                 # m is delivered no earlier than lb; both cost terms grow with lb along seq
                 t_prev = deliv[seq[i - 1]] if i else t0[k]
-                lb = (t_prev + timer.leg[m]) if t_prev > ready_m else lead
-                if (lb if lb > floor else floor, lb) >= (best[0], best[1]):
+                lb = (t_prev + leg_m) if t_prev > ready_m else lead
+                c = lb if lb > floor else floor
+                if c > b0 or (c == b0 and lb >= b1):  # (c, lb) >= (b0, b1)
                     break
             lo = prev_key if prev_key > k_u else k_u
-            nxt_key = key[seq[i]] if i < len(seq) else POS
+            nxt_key = key[seq[i]] if i < n_seq else POS
             hi = nxt_key if nxt_key < k_d else k_d
             prev_key = nxt_key
             if lo >= hi:
                 if hi == k_d:
                     break  # lo only grows along the sequence: no later position is safe
                 continue
-            bound = None if best is None else (best[0], best[1])
-            res = timer.try_insert(k, seq, i, m, ready_m, est, others, pen, bound)
-            if res is not None and (bound is None or res[:2] < bound):
-                best = (res[0], res[1], k, i)
-    if best is None:  # cannot happen: right after u in u's sequence (or position 0) is safe
+            res = try_insert(k, seq, i, m, ready_m, est, others, pen, (b0, b1) if found else None)
+            if res is not None:
+                cost, tie = res[0], res[1]
+                if not found or cost < b0 or (cost == b0 and tie < b1):  # (cost, tie) < best
+                    found, b0, b1, bk, bi = True, cost, tie, k, i
+    if not found:  # cannot happen: right after u in u's sequence (or position 0) is safe
         raise RuntimeError(f"no deadlock-safe position for task {m}")
-    return best[2], best[3]
+    return bk, bi
 
 
-def _safe_positions(state: LNSState, m: int) -> list[tuple[int, int]]:
+def _safe_positions(state: LNSState, m: int, slot: Slot) -> list[tuple[int, int]]:
     """Every deadlock-safe ``(agent, position)`` for m (see the module docstring)."""
     seqs, key = state.seqs, state.key
-    u = state.inst.arrays.upstream[m]
-    k_u = key[u] if u >= 0 and state.agent[u] >= 0 else NEG
-    k_d = _descendant_key(state, m)
+    k_u, k_d = slot[0], slot[1]
     out = []
     for k, seq in enumerate(seqs):
         prev_key = NEG
@@ -427,15 +424,14 @@ def _safe_positions(state: LNSState, m: int) -> list[tuple[int, int]]:
     return out
 
 
-def _confirmed_position(state: LNSState, m: int, pending: list[int]) -> tuple[int, int]:
+def _confirmed_position(state: LNSState, m: int, pending: list[int], slot: Slot) -> tuple[int, int]:
     """The best of the ``confirm_top`` best-estimated positions by the true objective."""
     a = state.inst.arrays
-    inp = state.input_of(m)
-    ready_m = _ready_estimate(state, m, inp)
+    ready_m = slot[3]
     top, first, second = _two_latest([state.deliv[s[-1]] if s else 0 for s in state.seqs])
     est = Estimates(state.ready, state.deliv, state.qafter, a.upstream, state.forced)
     ranked = []
-    for k, i in _safe_positions(state, m):
+    for k, i in _safe_positions(state, m, slot):
         others = second if k == top else first
         res = state.timer.try_insert(
             k, state.seqs[k], i, m, ready_m, est, others, state.penalty, None
@@ -473,27 +469,21 @@ def _confirmed_position(state: LNSState, m: int, pending: list[int]) -> tuple[in
     return best[1], best[2]
 
 
-def _place(state: LNSState, m: int, k: int, i: int) -> None:
+def _place(state: LNSState, m: int, k: int, i: int, slot: Slot) -> None:
     """Insert m before position ``i`` of AGV k and update the estimates and station lists."""
-    a = state.inst.arrays
-    timer, seqs, key = state.timer, state.seqs, state.key
-    ready, deliv, qafter = state.ready, state.deliv, state.qafter
-    u = a.upstream[m]
-    k_u = key[u] if u >= 0 and state.agent[u] >= 0 else NEG
-    k_d = _descendant_key(state, m)
-    inp = state.input_of(m)
-    ready_m = _ready_estimate(state, m, inp)
-    seq = seqs[k]
-    lo = max(key[seq[i - 1]] if i > 0 else NEG, k_u)
-    hi = min(key[seq[i]] if i < len(seq) else POS, k_d)
-    key[m] = _between(lo, hi)
+    k_u, k_d, inp, ready_m = slot
+    key, seq = state.key, state.seqs[k]
+    lo = key[seq[i - 1]] if i > 0 else NEG
+    hi = key[seq[i]] if i < len(seq) else POS
+    key[m] = _between(k_u if k_u > lo else lo, k_d if k_d < hi else hi)  # max(), min()
     seq.insert(i, m)
     state.agent[m] = k
-    ready[m], state.inp[m] = ready_m, inp
-    timer.retime(k, seq, i, ready, deliv, qafter, state.forced)
-    state.jobs[a.pickup[m]].append((inp, m, ready_m))
+    state.ready[m], state.inp[m] = ready_m, inp
+    state.timer.retime(k, seq, i, state.ready, state.deliv, state.qafter, state.forced)
+    s = state.inst.arrays.pickup[m]
+    state.jobs[s].append((inp, m, ready_m))
     if state.orders is not None:
-        _order_insert(state.orders[a.pickup[m]], m, state)
+        _order_insert(state.orders[s], m, state)
 
 
 def toggle_resupply(state: LNSState, rng: np.random.Generator) -> None:
@@ -688,6 +678,12 @@ def _ready_estimate(state: LNSState, m: int, inp: int) -> int:
     if state.optimistic:
         return inp + t_p
     return fcfs_ready(state.jobs[state.inst.arrays.pickup[m]], inp, m, t_p)
+
+
+def _argmax(values: list[float]) -> int:
+    """The first index of the largest value (``np.argmax`` of a short list, without numpy's
+    per-call overhead)."""
+    return max(range(len(values)), key=values.__getitem__)
 
 
 def _two_latest(ends: list[int]) -> tuple[int, int, int]:

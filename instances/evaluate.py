@@ -146,7 +146,7 @@ def estimated_makespan(
 
 
 Rows = list[list[int]]
-_ORIGIN_MEMO: list[tuple[Instance, EvalState, tuple[Rows, Rows, Rows]]] = []
+_ORIGIN_MEMO: list[tuple[Instance, EvalState | None, tuple[Rows, Rows, Rows]]] = []
 _ORIGIN_MEMO_SIZE = 8
 
 
@@ -199,25 +199,28 @@ def origin_rows(inst: Instance, state: EvalState | None) -> tuple[Rows, Rows, Ro
     targets n (stations, resupply points); columns of AGV start nodes are UNREACHABLE (nothing
     travels to a start, and filling them would cost one BFS per AGV),
     ``via[n] = min_u d[u] + refill + dist[u, n]`` over resupply nodes u (first argmin is the
-    point). Results for the last few (inst, state) objects are memoised, since a search
-    evaluates thousands of plans from one state; callers get fresh outer lists.
+    point). Without a state the rows are the start nodes'. Results for the last few (inst,
+    state) objects are memoised (the instance's start included), since a search evaluates
+    thousands of plans from one state; callers get fresh outer lists.
     """
-    a = inst.arrays
-    if state is None:
-        nodes = [inst.start_node(k) for k in range(inst.n_agents)]
-        return (
-            [a.dist[n] for n in nodes],
-            [a.via_cost[n] for n in nodes],
-            [a.via_point[n] for n in nodes],
-        )
     for m_inst, m_state, rows in _ORIGIN_MEMO:
         if m_inst is inst and m_state is state:
             return list(rows[0]), list(rows[1]), list(rows[2])
-    rows = _state_rows(inst, state)
+    rows = _start_rows(inst) if state is None else _state_rows(inst, state)
     _ORIGIN_MEMO.append((inst, state, rows))
     if len(_ORIGIN_MEMO) > _ORIGIN_MEMO_SIZE:
         del _ORIGIN_MEMO[0]
     return list(rows[0]), list(rows[1]), list(rows[2])
+
+
+def _start_rows(inst: Instance) -> tuple[Rows, Rows, Rows]:
+    a = inst.arrays
+    nodes = [inst.start_node(k) for k in range(inst.n_agents)]
+    return (
+        [a.dist[n] for n in nodes],
+        [a.via_cost[n] for n in nodes],
+        [a.via_point[n] for n in nodes],
+    )
 
 
 def _state_rows(inst: Instance, state: EvalState) -> tuple[Rows, Rows, Rows]:
@@ -240,7 +243,7 @@ def evaluate_times(inst: Instance, plan: Plan, state: EvalState | None = None) -
     """The event pass behind :func:`evaluate`; the plan is not checked."""
     a = inst.arrays
     n = inst.n_tasks
-    pickup, delivery, t_p = a.pickup, a.delivery, a.t_p
+    pickup, delivery, t_p, leg = a.pickup, a.delivery, a.t_p, a.leg
     d_plus, d_minus, dist = a.d_plus, a.d_minus, a.dist
     via_cost, via_point, downstream = a.via_cost, a.via_point, a.downstream
     r0 = inst.n_stations
@@ -268,16 +271,125 @@ def evaluate_times(inst: Instance, plan: Plan, state: EvalState | None = None) -
     idx = [0] * n_agents
     waiting: dict[int, int] = {}
     input_time = [-1] * n
-    order_pos = {m: i for o in orders.values() for i, m in enumerate(o)}
     order_next = dict.fromkeys(orders, 0)
-
-    events: list[tuple[int, int]] = []
     in_plan = [False] * n
     for seq in seqs:
         for m in seq:
             in_plan[m] = True
+    events = _first_events(inst, seqs, in_plan, state)
+    push, pop = heapq.heappush, heapq.heappop
+
+    def advance(k: int) -> None:
+        seq = seqs[k]
+        i, n_seq = idx[k], len(seq)
+        t, q, cap = t_agent[k], stock[k], caps[k]
+        row, vrow, prow = rows[k], vrows[k], prows[k]
+        while i < n_seq:
+            m = seq[i]
+            dp, dm = d_plus[m], d_minus[m]
+            if arrive[m] < 0:
+                p = pickup[m]
+                if explicit_resupply is not None:
+                    r = explicit_resupply.get(m, -1)
+                    travel = row[r0 + r] + refill + dist[r0 + r][p] if r >= 0 else row[p]
+                elif q + dp > cap or q < dm:
+                    r = prow[p]
+                    travel = vrow[p]
+                else:
+                    r, travel = -1, row[p]
+                if r >= 0:
+                    q = cap - dp
+                resupply[m] = r
+                arrive[m] = t + travel
+                q_before[m] = q
+                if q + dp > cap or q < dm:
+                    violations.append(
+                        f"AGV {k} task {m}: stock {q} cannot serve it "
+                        f"(d_plus {dp}, d_minus {dm}, cap {cap})"
+                    )
+            at, rd = arrive[m], ready[m]
+            if rd < 0:
+                waiting[m] = k
+                break
+            dep = at if at > rd else rd
+            depart[m] = dep
+            t = dep + leg[m]
+            delivered[m] = t
+            q -= dm
+            q_after[m] = q
+            nxt = downstream[m]
+            if nxt >= 0 and in_plan[nxt]:
+                push(events, (t, nxt))
+            dl = delivery[m]
+            row, vrow, prow = dist[dl], via_cost[dl], via_point[dl]
+            i += 1
+        idx[k], t_agent[k], stock[k] = i, t, q
+        rows[k], vrows[k], prows[k] = row, vrow, prow
+
+    def process(m: int) -> None:
+        s = pickup[m]
+        f, inp = free[s], input_time[m]
+        st = f if f > inp else inp
+        start[m] = st
+        ready[m] = free[s] = st + t_p[m]
+        k = waiting.pop(m, -1)
+        if k >= 0:
+            advance(k)
+
+    for k in range(n_agents):
+        advance(k)
+    while events:
+        t, m = pop(events)
+        input_time[m] = t
+        s = pickup[m]
+        order = orders.get(s)
+        if order is None:
+            process(m)
+            continue
+        nxt_i, n_order = order_next[s], len(order)
+        while nxt_i < n_order and input_time[order[nxt_i]] >= 0:
+            order_next[s] = nxt_i + 1
+            process(order[nxt_i])
+            nxt_i += 1
+
+    if any(i < len(seq) for i, seq in zip(idx, seqs, strict=True)):
+        deadlock = _describe_deadlock(inst, plan, idx, waiting, input_time, orders, order_next)
+    else:
+        deadlock = []
+    makespan = -1  # the latest delivery of the plan's tasks (-1: none delivered)
+    deadline, tau = a.deadline, a.tau
+    for seq in seqs:
+        for m in seq:
+            dm = delivered[m]
+            if dm > makespan:
+                makespan = dm
+            if dm >= 0 and dm - deadline[m] > tau[m]:
+                violations.append(f"task {m}: tardiness {dm - deadline[m]} > tau {tau[m]}")
+    if not any(seqs):
+        makespan = 0
+    return EvalTimes(
+        arrive,
+        start,
+        ready,
+        depart,
+        delivered,
+        resupply,
+        q_before,
+        q_after,
+        violations,
+        deadlock,
+        makespan,
+    )
+
+
+def _first_events(
+    inst: Instance, seqs: tuple[tuple[int, ...], ...], in_plan: list[bool], state: EvalState | None
+) -> list[tuple[int, int]]:
+    """The heap of the input arrivals known before the pass: ``(time, task)``."""
+    a = inst.arrays
+    events: list[tuple[int, int]] = []
     if state is None:
-        for m in range(n):
+        for m in range(inst.n_tasks):
             if a.upstream[m] < 0:
                 events.append((a.release[m], m))
     else:
@@ -300,99 +412,7 @@ def evaluate_times(inst: Instance, plan: Plan, state: EvalState | None = None) -
                         field="state.input_time",
                     )
     heapq.heapify(events)
-
-    def advance(k: int) -> None:
-        seq = seqs[k]
-        i = idx[k]
-        t, q = t_agent[k], stock[k]
-        row, vrow, prow = rows[k], vrows[k], prows[k]
-        while i < len(seq):
-            m = seq[i]
-            if arrive[m] < 0:
-                p = pickup[m]
-                if explicit_resupply is not None:
-                    r = explicit_resupply.get(m, -1)
-                    travel = row[r0 + r] + refill + dist[r0 + r][p] if r >= 0 else row[p]
-                elif q + d_plus[m] > caps[k] or q < d_minus[m]:
-                    r = prow[p]
-                    travel = vrow[p]
-                else:
-                    r, travel = -1, row[p]
-                if r >= 0:
-                    q = caps[k] - d_plus[m]
-                resupply[m] = r
-                arrive[m] = t + travel
-                q_before[m] = q
-                if q + d_plus[m] > caps[k] or q < d_minus[m]:
-                    violations.append(
-                        f"AGV {k} task {m}: stock {q} cannot serve it "
-                        f"(d_plus {d_plus[m]}, d_minus {d_minus[m]}, cap {caps[k]})"
-                    )
-            if ready[m] < 0:
-                waiting[m] = k
-                break
-            dep = arrive[m] if arrive[m] > ready[m] else ready[m]
-            depart[m] = dep
-            t = dep + dist[pickup[m]][delivery[m]]
-            delivered[m] = t
-            q -= d_minus[m]
-            q_after[m] = q
-            nxt = downstream[m]
-            if nxt >= 0 and in_plan[nxt]:
-                heapq.heappush(events, (t, nxt))
-            row, vrow, prow = dist[delivery[m]], via_cost[delivery[m]], via_point[delivery[m]]
-            i += 1
-        idx[k], t_agent[k], stock[k] = i, t, q
-        rows[k], vrows[k], prows[k] = row, vrow, prow
-
-    def process(m: int) -> None:
-        s = pickup[m]
-        st = free[s] if free[s] > input_time[m] else input_time[m]
-        start[m] = st
-        ready[m] = free[s] = st + t_p[m]
-        k = waiting.pop(m, -1)
-        if k >= 0:
-            advance(k)
-
-    for k in range(n_agents):
-        advance(k)
-    while events:
-        t, m = heapq.heappop(events)
-        input_time[m] = t
-        s = pickup[m]
-        if s not in orders:
-            process(m)
-            continue
-        order = orders[s]
-        while order_next[s] < len(order) and input_time[order[order_next[s]]] >= 0:
-            j = order[order_next[s]]
-            order_next[s] += 1
-            process(j)
-    del order_pos
-
-    deadlock = _describe_deadlock(inst, plan, idx, waiting, input_time, orders, order_next)
-    makespan = max((delivered[m] for seq in seqs for m in seq), default=0)
-    if state is not None and not any(seqs):
-        makespan = 0
-    for seq in seqs:
-        for m in seq:
-            if delivered[m] >= 0 and delivered[m] - a.deadline[m] > a.tau[m]:
-                violations.append(
-                    f"task {m}: tardiness {delivered[m] - a.deadline[m]} > tau {a.tau[m]}"
-                )
-    return EvalTimes(
-        arrive,
-        start,
-        ready,
-        depart,
-        delivered,
-        resupply,
-        q_before,
-        q_after,
-        violations,
-        deadlock,
-        makespan,
-    )
+    return events
 
 
 def _describe_deadlock(

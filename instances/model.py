@@ -365,6 +365,8 @@ class TaskArrays:
     dist: list[list[int]]
     via_cost: list[list[int]]
     via_point: list[list[int]]
+    #: ``dist[pickup][delivery]``: the loaded leg of each task
+    leg: list[int]
 
     @classmethod
     def of(cls, inst: Instance) -> TaskArrays:
@@ -385,6 +387,7 @@ class TaskArrays:
             dist=inst.dist.tolist(),
             via_cost=cost.tolist(),
             via_point=point.tolist(),
+            leg=[int(inst.dist[t.pickup, t.delivery]) for t in ts],
         )
 
 
