@@ -156,17 +156,30 @@ class LNSState:
         return self.fixed_input[m]
 
     def copy(self) -> LNSState:
-        """An independent copy (the per-instance parts shared), ``optimistic`` reset."""
-        new = object.__new__(LNSState)  # a move copies the state: skip the 22-field __init__
-        new.__dict__.update(self.__dict__)
-        new.seqs = list(map(list, self.seqs))
-        new.agent, new.ready, new.deliv = self.agent.copy(), self.ready.copy(), self.deliv.copy()
-        new.qafter, new.inp, new.key = self.qafter.copy(), self.inp.copy(), self.key.copy()
-        new.jobs = list(map(list, self.jobs))
-        new.removed = list(self.removed)
-        new.orders = None if self.orders is None else list(map(list, self.orders))
-        new.forced = None if self.forced is None else self.forced.copy()
-        new.optimistic = False
+        new = LNSState(
+            inst=self.inst,
+            timer=self.timer,
+            penalty=self.penalty,
+            destroy_size=self.destroy_size,
+            removal_bias=self.removal_bias,
+            planned=self.planned,
+            seqs=[list(s) for s in self.seqs],
+            agent=self.agent.copy(),
+            ready=self.ready.copy(),
+            deliv=self.deliv.copy(),
+            qafter=self.qafter.copy(),
+            inp=self.inp.copy(),
+            key=self.key.copy(),
+            jobs=[list(j) for j in self.jobs],
+            fixed_input=self.fixed_input,
+            removed=list(self.removed),
+            orders=None if self.orders is None else [list(o) for o in self.orders],
+            forced=None if self.forced is None else self.forced.copy(),
+            score=self.score,
+            timed=self.timed,
+            confirm_top=self.confirm_top,
+            optimistic_share=self.optimistic_share,
+        )
         return new
 
     def plan(self) -> Plan:
@@ -314,7 +327,7 @@ def remove_critical_path(state: LNSState, rng: np.random.Generator) -> None:
         return
     size = destroy_size(state, rng, len(path))
     picks = rng.choice(len(path), size=size, replace=False)
-    _remove(state, [path[int(i)] for i in picks])
+    _remove(state, [path[i] for i in picks.tolist()])
 
 
 # --------------------------------------------------------------------------- repair
@@ -328,8 +341,9 @@ def best_insertion(state: LNSState, rng: np.random.Generator) -> None:
     mu = state.inst.arrays.mu
     if state.orders is not None and state.optimistic_share > 0:
         state.optimistic = bool(rng.random() < state.optimistic_share)
-    order = [state.removed[int(i)] for i in rng.permutation(len(state.removed))]
-    order.sort(key=lambda m: mu[m])
+    removed = state.removed
+    order = [removed[i] for i in rng.permutation(len(removed)).tolist()]
+    order.sort(key=mu.__getitem__)
     state.removed = []
     for n, m in enumerate(order):
         insert_best(state, m, order[n + 1 :])
@@ -508,10 +522,11 @@ def _order_insert(order: list[int], m: int, state: LNSState) -> None:
     station serve the task its AGV comes for first (the exact models' advantage over FCFS).
     """
     deliv, leg = state.deliv, state.timer.leg
-    mine = (deliv[m] - leg[m], m)
+    dep = deliv[m] - leg[m]
     pos = 0
     for i, j in enumerate(order):
-        if (deliv[j] - leg[j], j) < mine:
+        dep_j = deliv[j] - leg[j]
+        if dep_j < dep or (dep_j == dep and j < m):  # (dep_j, j) < (dep, m)
             pos = i + 1
     order.insert(pos, m)
 
@@ -542,15 +557,19 @@ def reposition_best(state: LNSState, rng: np.random.Generator) -> None:
     if state.score is None:
         reorder_station(state, rng)
         return
-    busy = [o for o in state.orders if len(o) >= 2]
+    busy = [s for s, o in enumerate(state.orders) if len(o) >= 2]
     if not busy:
         return
-    order = busy[int(rng.integers(len(busy)))]
+    s = busy[int(rng.integers(len(busy)))]
+    order = state.orders[s]
     m = order.pop(int(rng.integers(len(order))))
+    base = state.plan()  # only station s's order changes below
+    assert base.station_orders is not None
     best: tuple[float, int] | None = None
     for pos in range(len(order) + 1):
         order.insert(pos, m)
-        w = state.score(state.plan())
+        orders = {**base.station_orders, s: tuple(order)}
+        w = state.score(Plan(base.sequences, resupply=base.resupply, station_orders=orders))
         order.pop(pos)
         if best is None or w < best[0]:
             best = (w, pos)
