@@ -27,7 +27,7 @@ def read_only(a: np.ndarray) -> np.ndarray:
     numba compiles one specialization per argument type, and read-only is part of the type:
     ``inst.dist`` is read-only while ``via_resupply`` is writable without resupply points, so
     passing them as they come compiled every kernel twice or three times on a cold cache
-    (about 20 s of CPU each time). One flag for every instance: one compile."""
+    (about 13 s of CPU each time). One flag for every instance: one compile."""
     out = np.ascontiguousarray(a, dtype=np.int64).view()
     out.setflags(write=False)
     return out

@@ -1,7 +1,7 @@
 """One compile of the numba kernels per machine, not per process.
 
 Numba caches compiled kernels on disk, but processes that start together on a cold cache (a
-sweep's pool workers, pytest-xdist workers) each compile the same kernels at once: about 20 s
+sweep's pool workers, pytest-xdist workers) each compile the same kernels at once: about 13 s
 of CPU each on the reference machine. :func:`compile_lock` is an exclusive lock on a file
 in the temporary directory, named for the kernels' source and the numba version: the first
 process compiles and writes the cache while the others wait, then load the cache in under a

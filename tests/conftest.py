@@ -6,7 +6,7 @@ longer local run: ``HYPOTHESIS_PROFILE=thorough python -m pytest``.
 With xdist workers, the controller compiles the numba kernels in a background process while
 the workers collect: each worker's first SA call then waits on the machine-wide compile lock
 (``heuristics.kernel_cache``) and loads the cache, instead of every worker compiling the same
-kernels at once on a fresh clone (about 20 s of CPU each). Meanwhile the workers run the
+kernels at once on a fresh clone (about 13 s of CPU each). Meanwhile the workers run the
 tests that do not reach the kernels: those modules are collected first (below).
 """
 
@@ -33,9 +33,9 @@ WARM = "from heuristics.sa import warm_kernels; warm_kernels()"
 # Test modules that call the SA/LNS kernels (solve_sa, or a sweep or CLI command running it);
 # measured: 74 of 1,125 default tests, 45 of 110 s of test CPU. xdist hands each worker a
 # contiguous share of the collection order, and on a cold cache a kernel test waits until
-# the warm-up has compiled (~21 s of CPU): with these modules first in the file order, a
-# worker waited up to 20 s idle on a clean clone. Collected last, both workers spend the
-# compile on the other ~65 s of tests. Ordering only: a module missing here waits, no more.
+# the warm-up has compiled (~21 s of CPU then, 13 s now): with these modules first in the
+# file order, a worker waited up to 20 s idle on a clean clone. Collected last, both workers
+# spend the compile on the other ~65 s of tests. Ordering only: a module missing here waits.
 KERNEL_MODULES = frozenset(
     {
         "test_bounds",

@@ -26,7 +26,7 @@ from hypothesis import strategies as st
 from tests.bench.conftest import SETS
 
 CASE_BUDGET_S = 120  # a hang detector: the slowest valid case takes ~2 s, but a first call with new
-# argument types makes numba compile SA kernels (~20 s on a loaded 2-core machine)
+# argument types makes numba compile SA kernels (~13-20 s on a loaded 2-core machine)
 # Minutes of default work (``demo``, ``table``, ``channel repro``, ``mapd``, ``references``),
 # or writing into the shipped sets (``generate-set``): left out, see the module docstring.
 LONG_RUNNING = {
@@ -190,7 +190,7 @@ def test_every_command_survives_hostile_arguments(
     monkeypatch.chdir(root)  # default outputs (results/...) land in the scratch folder
     monkeypatch.setenv("MPLBACKEND", "Agg")
     seen: list[list[str]] = []
-    # numba compiles the SA/LNS kernels on their first call in a process (about 20 s on a
+    # numba compiles the SA/LNS kernels on their first call in a process (13-20 s on a
     # loaded 2-core machine, then cached on disk): compile them outside the per-case budget,
     # which an interrupted compilation would also leave broken for the rest of the process
     # (the first SA call compiles all of them, so 5 iterations do: the full tiny solve of

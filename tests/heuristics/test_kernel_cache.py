@@ -67,7 +67,7 @@ def test_warm_up_reaches_the_loop_kernel_even_when_the_clock_runs_out(
 def test_one_specialization_per_kernel_with_and_without_resupply_points() -> None:
     """Read-only is part of numba's argument type: ``inst.dist`` is read-only and the resupply
     detours are writable when there is no resupply point, so these two solves used to compile
-    (on a cold cache) every kernel a second time, about 20 s of CPU."""
+    (on a cold cache) every kernel a second time, about 13 s of CPU."""
     params = sa.SAParams(
         iterations=30, time_limit=None, station_orders=False, early_resupply=False
     )  # the array engine's plan space
