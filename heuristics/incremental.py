@@ -198,8 +198,8 @@ class SeqTimer:
         lower bound unless an insertion makes a later task earlier, which only a changed
         resupply can do, so this pruning is part of the heuristic.
         """
-        ready, deliv, qafter, upstream = est.ready, est.deliv, est.qafter, est.upstream
-        force = est.forced if est.forced is not None else self.no_force
+        ready, deliv, qafter, upstream, forced = est
+        force = forced if forced is not None else self.no_force
         t, q, row, vrow = self.prefix(k, seq, i, deliv, qafter)
         cap = self.caps[k]
         pickup, delivery, dp, dm = self.pickup, self.delivery, self.d_plus, self.d_minus
