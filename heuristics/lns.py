@@ -308,9 +308,16 @@ def critical_path(state: LNSState) -> list[int]:
         if start <= state.inp[m]:
             m = u if u >= 0 and state.agent[u] >= 0 else -1
         else:
-            jobs = state.jobs[a.pickup[m]]
-            m = next((j for _, j, _r in jobs if j != m and ready[j] == start), -1)
+            m = _finished_at(state.jobs[a.pickup[m]], m, start, ready)
     return path
+
+
+def _finished_at(jobs: list[tuple[int, int, int]], m: int, t: int, ready: list[int]) -> int:
+    """The first job of a station other than m whose product was ready at t, else -1."""
+    for _, j, _r in jobs:
+        if j != m and ready[j] == t:
+            return j
+    return -1
 
 
 def remove_critical_path(state: LNSState, rng: np.random.Generator) -> None:
