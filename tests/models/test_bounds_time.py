@@ -4,6 +4,7 @@ optimum; the plan's own makespan is never refuted, neither by the LP nor by the 
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 
 import pytest
@@ -11,12 +12,37 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from instances.evaluate import evaluate
+from instances.io import instance_to_dict
 from instances.model import Instance
 from models import timeidx
 from models.common import Deadline, Prep, prepare
 from tests.models.conftest import feasible_schedules, small
 from tests.models.test_bruteforce import brute_force
 from tests.strategies import small_instances
+
+# Hypothesis draws the same instance again and again with other schedules (one seed drew an
+# instance five times, 4 s of MILPs each); the results depend only on the instance and the
+# horizon, so each is computed once
+_SOLVED: dict[str, tuple[int, dict[int, tuple[bool | None, ...]]]] = {}
+
+
+def _solved(inst: Instance, prep: Prep, horizon: int) -> tuple[int, tuple[bool | None, ...]]:
+    """The time-indexed bound, and the LP (per-slot and running-sum rows) and MILP verdicts
+    at ``horizon``."""
+    key = json.dumps(instance_to_dict(inst), sort_keys=True)
+    if key not in _SOLVED:
+        _SOLVED[key] = (timeidx.time_indexed_bound(prep, 30.0).bound, {})
+    bound, verdicts = _SOLVED[key]
+    if horizon not in verdicts:
+        md = timeidx.build(prep, horizon)
+        sums = timeidx.build(prep, horizon, cumulative=True)
+        assert md is not None and sums is not None
+        verdicts[horizon] = (
+            timeidx.refute(md, 30.0, integral=False),
+            timeidx.refute(sums, 30.0, integral=False),
+            timeidx.refute(md, 30.0, integral=True),
+        )
+    return bound, verdicts[horizon]
 
 
 @settings(max_examples=15, deadline=None)
@@ -31,13 +57,9 @@ def test_a_feasible_plans_makespan_is_never_refuted(data: st.DataObject) -> None
         return
     # the least makespan is the strongest case: a horizon the model admits stays admitted
     # when it grows (the LP's feasibility only gets easier), so the others follow from it
-    md = timeidx.build(prep, min(makespans))
-    sums = timeidx.build(prep, min(makespans), cumulative=True)
-    assert md is not None and sums is not None
-    assert timeidx.refute(md, 30.0, integral=False) is False
-    assert timeidx.refute(sums, 30.0, integral=False) is False
-    assert timeidx.refute(md, 30.0, integral=True) is False
-    assert timeidx.time_indexed_bound(prep, 30.0).bound <= min(makespans)
+    bound, verdicts = _solved(inst, prep, min(makespans))
+    assert verdicts == (False, False, False)
+    assert bound <= min(makespans)
 
 
 @pytest.fixture(scope="module")
