@@ -1,0 +1,25 @@
+"""bench.timing.kernel_compile: the compile events of a module's functions, nesting included."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from bench.timing.kernel_compile import compile_events
+
+
+@njit(cache=False)
+def _inner(a: np.ndarray) -> int:
+    return int(a.sum())
+
+
+@njit(cache=False)
+def _outer(a: np.ndarray) -> int:
+    return _inner(a) + 1
+
+
+def test_events_name_each_compile_of_the_module_with_its_depth() -> None:
+    events = compile_events(lambda: _outer(np.arange(4)), __name__)
+    assert [(name, depth) for name, _, depth in events] == [("_inner", 1), ("_outer", 0)]
+    assert all(seconds > 0 for _, seconds, _ in events)
+    assert compile_events(lambda: _outer(np.arange(4)), __name__) == []  # compiled already
