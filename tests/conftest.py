@@ -28,7 +28,13 @@ settings.register_profile(
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
-WARM = "from heuristics.sa import warm_kernels; warm_kernels()"
+# the kernels, and the two draw helpers that only test_kernels calls from Python (the kernels
+# inline them): compiled once here rather than by each worker at once on a fresh clone
+WARM = (
+    "from heuristics.sa import warm_kernels; warm_kernels(); import numpy as np; "
+    "from heuristics import kernels as kn; rng = np.random.default_rng(0); "
+    "kn.permutation(rng, 3); kn.integer(rng, 1, 3)"
+)
 
 # Test modules that call the SA/LNS kernels (solve_sa, or a sweep or CLI command running it);
 # measured: 74 of 1,125 default tests, 45 of 110 s of test CPU. xdist hands each worker a
