@@ -36,7 +36,6 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 try:
     from numba import njit as _njit
-    from numba.np.random.random_methods import buffered_bounded_lemire_uint32, random_interval
 
     def jit(fn: F) -> F:
         return _njit(cache=True, nogil=True)(fn)  # type: ignore[return-value]
@@ -45,6 +44,19 @@ try:
         # inlined into the caller: a call with many array arguments costs a reference-count
         # update per array, which in the hot loops cost more than the work
         return _njit(cache=True, nogil=True, inline="always")(fn)  # type: ignore[return-value]
+
+    COMPILED = True
+except ImportError:  # pragma: no cover - numba is a dependency; kept for a broken install
+
+    def jit(fn: F) -> F:
+        return fn
+
+    inline = jit
+
+    COMPILED = False
+
+try:  # numba's own draw routines (not its public API), as its Generator methods call them
+    from numba.np.random.random_methods import buffered_bounded_lemire_uint32, random_interval
 
     @inline
     def permutation(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -67,21 +79,16 @@ try:
             return low
         return low + int(buffered_bounded_lemire_uint32(rng.bit_generator, span))
 
-    COMPILED = True
-except ImportError:  # pragma: no cover - numba is a dependency; kept for a broken install
+except ImportError:  # pragma: no cover - no numba, or one that moved them: the methods
 
-    def jit(fn: F) -> F:
-        return fn
-
-    inline = jit
-
+    @inline
     def permutation(rng: np.random.Generator, n: int) -> np.ndarray:
         return rng.permutation(n)
 
+    @inline
     def integer(rng: np.random.Generator, low: int, high: int) -> int:
         return int(rng.integers(low, high))
 
-    COMPILED = False
 
 NEG = -np.inf
 POS = np.inf
