@@ -64,14 +64,13 @@ class FastEvaluator:
             if state is None:
                 raise ValueError("timing a partial plan needs a state")
             state = replace(state, input_time={**state.input_time, **inputs})
+        if inputs or self.memo_size == 0:  # a one-off state, or no memo
             return evaluate_times(self.inst, plan, state)
         memo, key = self._memo, plan_key(plan)
         times = memo.pop(key, None)
         if times is None:
             times = evaluate_times(self.inst, plan, state)
             if len(memo) >= self.memo_size:
-                if not memo:
-                    return times  # memo_size 0: no memo
                 del memo[next(iter(memo))]  # the least recently used (dicts keep order)
         memo[key] = times
         return times

@@ -4,7 +4,6 @@ optimum; the plan's own makespan is never refuted, neither by the LP nor by the 
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 
 import pytest
@@ -12,7 +11,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from instances.evaluate import evaluate
-from instances.io import instance_to_dict
 from instances.model import Instance
 from models import timeidx
 from models.common import Deadline, Prep, prepare
@@ -23,16 +21,15 @@ from tests.strategies import small_instances
 # Hypothesis draws the same instance again and again with other schedules (one seed drew an
 # instance five times, 4 s of MILPs each); the results depend only on the instance and the
 # horizon, so each is computed once
-_SOLVED: dict[str, tuple[int, dict[int, tuple[bool | None, ...]]]] = {}
+_SOLVED: dict[Instance, tuple[int, dict[int, tuple[bool | None, ...]]]] = {}
 
 
 def _solved(inst: Instance, prep: Prep, horizon: int) -> tuple[int, tuple[bool | None, ...]]:
     """The time-indexed bound, and the LP (per-slot and running-sum rows) and MILP verdicts
     at ``horizon``."""
-    key = json.dumps(instance_to_dict(inst), sort_keys=True)
-    if key not in _SOLVED:
-        _SOLVED[key] = (timeidx.time_indexed_bound(prep, 30.0).bound, {})
-    bound, verdicts = _SOLVED[key]
+    if inst not in _SOLVED:  # instances are frozen: equal drawn instances are one key
+        _SOLVED[inst] = (timeidx.time_indexed_bound(prep, 30.0).bound, {})
+    bound, verdicts = _SOLVED[inst]
     if horizon not in verdicts:
         md = timeidx.build(prep, horizon)
         sums = timeidx.build(prep, horizon, cumulative=True)
