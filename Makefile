@@ -48,15 +48,15 @@ lint: $(STAMP)
 BENCH_OPTS := --benchmark-only --benchmark-timer=time.process_time -p no:cacheprovider -o addopts=''
 
 bench: $(STAMP)
-	$(PY) -m pytest bench/timing $(BENCH_OPTS) --benchmark-autosave
+	$(PY) -m pytest benchmarks $(BENCH_OPTS) --benchmark-autosave
 
 BENCH_CURRENT ?= results/bench-current.json
 
-# minima normalised by the calibration benchmark of the same session (bench/timing/compare.py)
+# minima normalised by the calibration benchmark of the same session (benchmarks/compare.py)
 bench-compare: $(STAMP)
 	mkdir -p $(dir $(BENCH_CURRENT))
-	$(PY) -m pytest bench/timing $(BENCH_OPTS) --benchmark-json=$(BENCH_CURRENT)
-	$(PY) -m bench.timing.compare $(BENCH_CURRENT)
+	$(PY) -m pytest benchmarks $(BENCH_OPTS) --benchmark-json=$(BENCH_CURRENT)
+	$(PY) -m benchmarks.compare $(BENCH_CURRENT)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

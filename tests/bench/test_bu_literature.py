@@ -8,7 +8,7 @@ import json
 import pytest
 
 from bench.references import load_references
-from bench.timing.bu_proofs import PUBLISHED, originals
+from benchmarks.bu_proofs import PUBLISHED, originals
 from tests.bench.conftest import SETS
 
 BU = SETS / "bu"

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from bench.references import load_references
-from bench.timing.bu_proofs import originals, table
+from benchmarks.bu_proofs import originals, table
 from instances.build_sets import SETS_DIR
 
 

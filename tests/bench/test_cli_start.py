@@ -1,6 +1,6 @@
 """The CLI's start: ``--version``, shell completion, a help listing that imports no command
 module, and the fast commands loading none of the heavy libraries (speed itself is measured
-by ``python -m bench.timing.cli_start``, never asserted)."""
+by ``python -m benchmarks.cli_start``, never asserted)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The per-test CPU plugin (bench.timing.cpu_per_test): one line per test, and its summary."""
+"""The per-test CPU plugin (benchmarks.cpu_per_test): one line per test, and its summary."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from bench.timing.cpu_per_test import ENV, summary
+from benchmarks.cpu_per_test import ENV, summary
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -18,7 +18,7 @@ def test_plugin_writes_one_line_per_test_and_the_summary_adds_them(tmp_path: Pat
     out = tmp_path / "cpu"
     env = {**os.environ, ENV: str(out), "PYTHONPATH": str(ROOT)}
     cmd = [sys.executable, "-m", "pytest", "-c", os.devnull, "-q", "-p", "no:cacheprovider"]
-    cmd += ["-p", "bench.timing.cpu_per_test", str(suite)]
+    cmd += ["-p", "benchmarks.cpu_per_test", str(suite)]
     subprocess.run(cmd, cwd=tmp_path, env=env, check=True, capture_output=True)
     lines = [line for f in out.glob("cpu-*.jsonl") for line in f.read_text().splitlines()]
     assert len(lines) == 2

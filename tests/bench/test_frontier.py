@@ -1,4 +1,4 @@
-"""The exact frontier table (bench.timing.frontier): cells from entries and from a store."""
+"""The exact frontier table (benchmarks.frontier): cells from entries and from a store."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from pathlib import Path
 
 from bench.experiments.store import Outcome, Store
 from bench.references import KIND
-from bench.timing.frontier import run_entries, table
+from benchmarks.frontier import run_entries, table
 
 
 def _entry(best: int, lb: int, runtime: float) -> dict[str, object]:

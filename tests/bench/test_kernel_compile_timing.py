@@ -1,11 +1,11 @@
-"""bench.timing.kernel_compile: the compile events of a module's functions, nesting included."""
+"""benchmarks.kernel_compile: the compile events of a module's functions, nesting included."""
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-from bench.timing.kernel_compile import compile_events
+from benchmarks.kernel_compile import compile_events
 
 
 @njit(cache=False)

@@ -1,8 +1,8 @@
-"""bench.timing.tiny_solve: fingerprints equal for equal solves, different otherwise."""
+"""benchmarks.tiny_solve: fingerprints equal for equal solves, different otherwise."""
 
 from __future__ import annotations
 
-from bench.timing.tiny_solve import run
+from benchmarks.tiny_solve import run
 from heuristics.sa import SAParams
 
 FEW = SAParams(iterations=150, time_limit=None)

@@ -196,7 +196,7 @@ def test_shipped_small_set_proven(path: str) -> None:
 
 @pytest.mark.slow
 def test_capped_at_4000_tasks() -> None:
-    """The wall time of the cap is measured by bench.timing.wall_cap, not asserted here."""
+    """Its wall time is timed by benchmarks/test_exact.py (4000 tasks), not asserted here."""
     inst = generate(config_for("paper", agents=60, lines=1000, seed=0))
     res = solve_cpsat(inst, ExactParams(time_limit=5))
     assert res.status in ("feasible", "optimal") and res.bound is not None

@@ -4,7 +4,7 @@
 greedy MRTA (so the assigner does not dominate), each scheme.
 
 Run (from the repository root):
-``pytest bench/timing/test_sim_k20.py --benchmark-only -o addopts=''``
+``pytest benchmarks/test_sim_k20.py --benchmark-only -o addopts=''``
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Timing of whole simulator episodes (paper preset, greedy MRTA so the assigner does not
 dominate) and of the hot parts: one floor slot, the comm scheme's map build.
 
-Run: ``.venv/bin/python -m pytest bench/timing/test_sim.py --benchmark-only -o addopts=''``
+Run: ``.venv/bin/python -m pytest benchmarks/test_sim.py --benchmark-only -o addopts=''``
 Targets (docs/results/simulator.md): a K=60 comm episode <= 2 s of runtime_s, K=100 <= 5 s.
 The K=60 greedy comm episode and one edge-server slot are the "Per-slot bookkeeping" figures
 of docs/results/sa.md.

@@ -1,6 +1,6 @@
 """Timing of the evaluator on the paper preset, K = 60 (240 tasks); target <= 2 ms a call.
 
-Run: ``.venv/bin/python -m pytest bench/timing/test_evaluate.py --benchmark-only -o addopts=''``
+Run: ``.venv/bin/python -m pytest benchmarks/test_evaluate.py --benchmark-only -o addopts=''``
 Figures: ``docs/results/evaluator.md``.
 """
 

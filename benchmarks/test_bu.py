@@ -2,8 +2,8 @@
 ``agvbench solve EX.json --method cpsat --threads 2 --time-limit 60`` runs it (no SA start:
 the instances have final operations), on instances of each kind the set has.
 
-Run: ``.venv/bin/python -m pytest bench/timing/test_bu.py --benchmark-only -o addopts=''``
-The whole table (instance -> time to proof): ``python -m bench.timing.bu_proofs``;
+Run: ``.venv/bin/python -m pytest benchmarks/test_bu.py --benchmark-only -o addopts=''``
+The whole table (instance -> time to proof): ``python -m benchmarks.bu_proofs``;
 figures in ``docs/benchmarks.md`` ("Bilge-Ulusoy").
 """
 

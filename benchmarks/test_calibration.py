@@ -1,6 +1,6 @@
 """Calibration benchmark: a fixed workload independent of the project's code.
 
-``bench.timing.compare`` divides every benchmark's min-time ratio by this one's, so a machine
+``benchmarks.compare`` divides every benchmark's min-time ratio by this one's, so a machine
 that is uniformly slower during one run (load on the other core, a lower clock) does not
 read as a regression. The mix (Python loops over lists and dicts, a heap, small numpy
 calls) resembles what the suite times.

@@ -1,6 +1,6 @@
 """Timing of one exact solve per model on a small instance (K = 3, 12 tasks, proven optimal).
 
-Run: ``.venv/bin/python -m pytest bench/timing/test_models.py --benchmark-only -o addopts=''``
+Run: ``.venv/bin/python -m pytest benchmarks/test_models.py --benchmark-only -o addopts=''``
 Figures: ``docs/results/exact.md``.
 """
 

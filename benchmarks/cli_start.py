@@ -1,7 +1,7 @@
 """CPU time and peak memory of short ``agvbench`` commands, each in a fresh process, to compare
 checkouts side by side (docs/results/reproduction.md, "CLI start-up")::
 
-    python -m bench.timing.cli_start --rounds 5 --checkout /path/to/old --checkout .
+    python -m benchmarks.cli_start --rounds 5 --checkout /path/to/old --checkout .
 
 Each round runs every command once per checkout, alternating, as ``python -m bench.cli ARGS``
 with the checkout as the working directory (``-m`` puts it first on ``sys.path``, so its own

@@ -5,7 +5,7 @@ the paper preset's (K = 60, seed 0: stations in columns), the congestion map is 
 random shortest-path routes, queries are random free-cell pairs (all seeded).
 
 Run (from the repository root):
-``pytest bench/timing/test_astar_paper_floor.py --benchmark-only -o addopts=''``
+``pytest benchmarks/test_astar_paper_floor.py --benchmark-only -o addopts=''``
 """
 
 from __future__ import annotations

@@ -6,8 +6,8 @@ commit with the same interpreter, alternating, and compare the CPU seconds; the 
 (plan, schedule, statistics with the histories, the generator's final state) must be equal
 if a change is to leave every result alone::
 
-    cd /path/to/old && python -m bench.timing.tiny_solve
-    cd /path/to/new && python -m bench.timing.tiny_solve
+    cd /path/to/old && python -m benchmarks.tiny_solve
+    cd /path/to/new && python -m benchmarks.tiny_solve
 
 It prints one JSON object: the total CPU seconds and, per ``instance/seed``, the seconds, the
 fingerprint, the makespan and the iterations. The compiled kernels are warmed first.
@@ -27,7 +27,7 @@ from heuristics.sa import SAParams, solve_sa, warm_kernels
 from instances.io import load_instance
 from instances.result import Result
 
-SMALL = Path(__file__).resolve().parents[2] / "instances" / "sets" / "small"
+SMALL = Path(__file__).resolve().parents[1] / "instances" / "sets" / "small"
 INSTANCES = ("small-s0-k2-m12", "small-s0-k3-m12", "small-s1-k4-m12", "small-s1-k3-m8")
 
 

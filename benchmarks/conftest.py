@@ -1,4 +1,4 @@
-"""Shared fixtures of the timing-regression suite (``bench/timing/test_<area>.py``).
+"""Shared fixtures of the timing-regression suite (``benchmarks/test_<area>.py``).
 
 The suite runs only through ``make bench`` / ``make bench-compare`` (see README.md here);
 ``make test`` never collects it (``testpaths = ["tests"]``, and ``--benchmark-skip``).
@@ -21,7 +21,7 @@ import pytest
 from instances.generate import config_for, generate
 from instances.model import Instance
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="session")

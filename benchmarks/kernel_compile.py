@@ -6,8 +6,8 @@ is new and empty (``NUMBA_CACHE_DIR``), so every kernel compiles and neither the
 cache nor anybody else's is touched. Run it from a checkout of each commit with the same
 interpreter, alternating::
 
-    cd /path/to/old && python -m bench.timing.kernel_compile --rounds 2
-    cd /path/to/new && python -m bench.timing.kernel_compile --rounds 2
+    cd /path/to/old && python -m benchmarks.kernel_compile --rounds 2
+    cd /path/to/new && python -m benchmarks.kernel_compile --rounds 2
 
 It prints one JSON object per round: the child's CPU seconds for the imports and for the
 warm-up, and the wall seconds of each kernel's compile as numba's compile events report
@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> None:
         with tempfile.TemporaryDirectory(prefix="agvbench-numba-") as cache:
             env = {**os.environ, "NUMBA_CACHE_DIR": cache}
             out = subprocess.run(
-                [sys.executable, "-m", "bench.timing.kernel_compile", "--child", *extra],
+                [sys.executable, "-m", "benchmarks.kernel_compile", "--child", *extra],
                 env=env,
                 check=True,
                 capture_output=True,

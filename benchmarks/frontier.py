@@ -7,7 +7,7 @@ The reference file keeps the best of every run, so a cell may come from an older
 ``--db STORE`` the cells are the latest runs of ``agvbench references SET --db STORE`` instead
 (what the code of that run reached on its own).
 
-    python -m bench.timing.frontier --set medium [--db results/ref-medium.sqlite]
+    python -m benchmarks.frontier --set medium [--db results/ref-medium.sqlite]
 """
 
 from __future__ import annotations
@@ -71,7 +71,7 @@ def table(
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m bench.timing.frontier", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.frontier", description=__doc__)
     ap.add_argument("--set", default="medium")
     ap.add_argument("--db", type=Path, default=None, help="cells from this store's runs")
     args = ap.parse_args(argv)

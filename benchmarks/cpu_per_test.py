@@ -4,8 +4,8 @@ The figures of docs/results/reproduction.md, "Test-suite time", come from it. Wa
 shared 2-core machine says little about one test; the CPU time of the test's process and of
 the subprocesses it waited for does not depend on the load as much.
 
-    AGVBENCH_TEST_CPU=results/test-cpu .venv/bin/python -m pytest -p bench.timing.cpu_per_test
-    .venv/bin/python -m bench.timing.cpu_per_test results/test-cpu [--top 30]
+    AGVBENCH_TEST_CPU=results/test-cpu .venv/bin/python -m pytest -p benchmarks.cpu_per_test
+    .venv/bin/python -m benchmarks.cpu_per_test results/test-cpu [--top 30]
 
 Each xdist worker appends ``[nodeid, cpu_seconds]`` lines to its own file in the folder;
 without the variable the plugin measures nothing.

@@ -1,7 +1,7 @@
 """Timing of the MAPD benchmark: one whole run on pibt2's warehouse (50 agents, 500 tasks,
 frequency 1, seed 0) per method, and one reserved space-time A* query.
 
-Run: ``.venv/bin/python -m pytest bench/timing/test_mapd.py --benchmark-only -o addopts=''``
+Run: ``.venv/bin/python -m pytest benchmarks/test_mapd.py --benchmark-only -o addopts=''``
 Target (docs/results/mapd.md): 10 seeds x 500 tasks within minutes on 2 shared cores.
 """
 

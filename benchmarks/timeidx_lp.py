@@ -1,7 +1,7 @@
 """One LP step of the time-indexed bound, timed: the figures of docs/results/exact.md,
 "Session 4", table "One LP, three ways" (the interior-point columns).
 
-    python -m bench.timing.timeidx_lp medium-s1-k2-m32 91 [--per-slot]
+    python -m benchmarks.timeidx_lp medium-s1-k2-m32 91 [--per-slot]
 
 The instance is a shipped medium one, prepared with its stored best plan as the incumbent (as
 ``agvbench references`` leaves it); the LP at horizon H is built with running-sum link

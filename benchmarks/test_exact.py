@@ -2,8 +2,8 @@
 the relaxation bound and relax-and-cover proof at the paper preset, a medium-set proof, the
 time-indexed bound on a K = 2 medium instance, and one of its LPs in both link forms.
 
-Run: ``.venv/bin/python -m pytest bench/timing/test_exact.py --benchmark-only -o addopts=''``
-Figures: ``docs/results/exact.md``; the frontier table: ``python -m bench.timing.frontier``.
+Run: ``.venv/bin/python -m pytest benchmarks/test_exact.py --benchmark-only -o addopts=''``
+Figures: ``docs/results/exact.md``; the frontier table: ``python -m benchmarks.frontier``.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 
-from bench.timing.timeidx_lp import prepared
+from benchmarks.timeidx_lp import prepared
 from instances.build_sets import SETS_DIR
 from instances.generate import config_for, generate
 from instances.io import load_instance

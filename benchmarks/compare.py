@@ -1,6 +1,6 @@
 """Compare two pytest-benchmark runs so that machine load does not read as a regression.
 
-``python -m bench.timing.compare CURRENT.json [BASELINE.json] [--fail 1.5]`` (baseline: the newest
+``python -m benchmarks.compare CURRENT.json [BASELINE.json] [--fail 1.5]`` (baseline: the newest
 run ``make bench`` saved under ``.benchmarks/``)
 
 Per benchmark the ratio is ``min(current) / min(baseline)``, divided by the same ratio of
@@ -28,10 +28,17 @@ from typing import Any
 CALIBRATION = "test_calibration"
 
 
+def key(fullname: str) -> str:
+    """``test_x.py::test_y[...]``: the fullname without its folder, so runs saved before the
+    suite moved from ``bench/timing/`` to ``benchmarks/`` still pair with today's."""
+    file, sep, rest = fullname.partition("::")
+    return f"{Path(file).name}{sep}{rest}"
+
+
 def minima(path: Path) -> dict[str, float]:
-    """``fullname -> min seconds`` of a saved pytest-benchmark JSON."""
+    """``test_x.py::name -> min seconds`` of a saved pytest-benchmark JSON."""
     data: dict[str, Any] = json.loads(path.read_text())
-    return {b["fullname"]: float(b["stats"]["min"]) for b in data["benchmarks"]}
+    return {key(b["fullname"]): float(b["stats"]["min"]) for b in data["benchmarks"]}
 
 
 def _calibration(mins: dict[str, float], path: Path) -> float:

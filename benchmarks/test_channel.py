@@ -1,6 +1,6 @@
 """Channel timing: trace generation (goal: K=100, 10^5 slots in <= 1 s) and the closed form.
 
-Run: ``.venv/bin/python -m pytest bench/timing/test_channel.py --benchmark-only -o addopts=''``
+Run: ``.venv/bin/python -m pytest benchmarks/test_channel.py --benchmark-only -o addopts=''``
 """
 
 from __future__ import annotations

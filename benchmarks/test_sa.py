@@ -2,7 +2,7 @@
 ratio; goal >= 8x at K=60), and a K=60 comm episode with SA against greedy task assignment
 (goal: SA <= 1.5x greedy).
 
-Run: ``.venv/bin/python -m pytest bench/timing/test_sa.py --benchmark-only -o addopts=''``
+Run: ``.venv/bin/python -m pytest benchmarks/test_sa.py --benchmark-only -o addopts=''``
 
 Each benchmark also records the makespans in ``extra_info`` so a speed-up that costs quality
 is visible in the saved JSON.

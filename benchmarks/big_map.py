@@ -1,8 +1,8 @@
 """Big-map scaling: generation and one K-AGV space-time-A* episode on a MovingAI map, with
 wall time and peak memory, each case in a fresh process (so peaks do not mix).
 
-    python -m bench.timing.big_map                      # the table of docs/benchmarks.md
-    python -m bench.timing.big_map --maps warehouse-20-40-10-2-2.map --agents 100
+    python -m benchmarks.big_map                      # the table of docs/benchmarks.md
+    python -m benchmarks.big_map --maps warehouse-20-40-10-2-2.map --agents 100
 
 Peak memory is the child's peak RSS (``ru_maxrss``) and its growth over the RSS after the
 imports (``delta``: what the instance, the distance fields, the episode and its A* hold).
@@ -66,7 +66,7 @@ def measure(
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(prog="python -m bench.timing.big_map", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.big_map", description=__doc__)
     ap.add_argument("--maps", default=",".join(DEFAULT_MAPS))
     ap.add_argument("--agents", default=",".join(map(str, DEFAULT_AGENTS)))
     ap.add_argument("--scheme", default="comm", choices=["uncontrolled", "local", "comm"])
@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> None:
         for sg in a.sigma.split(",")
     ]
     for m, k, sg in cases:
-        cmd = [sys.executable, "-m", "bench.timing.big_map", "--one", "--maps", m]
+        cmd = [sys.executable, "-m", "benchmarks.big_map", "--one", "--maps", m]
         cmd += ["--agents", k, "--scheme", a.scheme, "--seed", str(a.seed), "--sigma", sg]
         out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
         rows.append(json.loads(out.strip().splitlines()[-1]))

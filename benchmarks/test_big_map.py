@@ -1,8 +1,8 @@
 """Timing of the big MovingAI floor (warehouse-20-40-10-2-2, 340 x 164, 38,736 free cells
 after stations): generation at K = 100, and one K = 100 comm episode with space-time A*
-(greedy MRTA). Peak memory of the same cases: ``python -m bench.timing.big_map``.
+(greedy MRTA). Peak memory of the same cases: ``python -m benchmarks.big_map``.
 
-Run: ``.venv/bin/python -m pytest bench/timing/test_big_map.py --benchmark-only -o addopts=''``
+Run: ``.venv/bin/python -m pytest benchmarks/test_big_map.py --benchmark-only -o addopts=''``
 """
 
 from __future__ import annotations

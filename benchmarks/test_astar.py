@@ -6,9 +6,9 @@ cells, starting at random slots 0..10); states where the others' load reaches 2 
 3 with the planning AGV) are penalised ("congested"), or, as a stress case, every state
 another AGV is predicted in ("dense": load >= 1). Queries are random start/goal pairs.
 
-Run: ``.venv/bin/python -m pytest bench/timing/test_astar.py --benchmark-only -o addopts=''``
+Run: ``.venv/bin/python -m pytest benchmarks/test_astar.py --benchmark-only -o addopts=''``
 Side by side in one process (the table in docs/results/simulator.md):
-``.venv/bin/python bench/timing/test_astar.py``
+``.venv/bin/python benchmarks/test_astar.py``
 """
 
 from __future__ import annotations

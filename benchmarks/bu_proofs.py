@@ -1,13 +1,13 @@
 """The table of docs/benchmarks.md ("Bilge-Ulusoy"): per original instance, our optimum or
 bounds and the time to proof, CP-SAT and the MILP, beside the published values.
 
-    python -m bench.timing.bu_proofs --solve cpsat --time-limit 60 --threads 2 > cpsat.json
-    python -m bench.timing.bu_proofs --solve milp --time-limit 60 --threads 1 > milp.json
-    python -m bench.timing.bu_proofs --table cpsat.json milp.json
-    python -m bench.timing.bu_proofs --table instances/sets/bu/references.json milp.json
+    python -m benchmarks.bu_proofs --solve cpsat --time-limit 60 --threads 2 > cpsat.json
+    python -m benchmarks.bu_proofs --solve milp --time-limit 60 --threads 1 > milp.json
+    python -m benchmarks.bu_proofs --table cpsat.json milp.json
+    python -m benchmarks.bu_proofs --table instances/sets/bu/references.json milp.json
 
-    python -m bench.timing.bu_proofs --heuristics --iterations 3000 > heur.json
-    python -m bench.timing.bu_proofs --gaps heur.json
+    python -m benchmarks.bu_proofs --heuristics --iterations 3000 > heur.json
+    python -m benchmarks.bu_proofs --gaps heur.json
 
 ``--solve`` runs the 40 originals one after another (the ``agvbench solve --method ... ``
 path without its process start-up) and prints one JSON line per instance; ``--table``
@@ -169,7 +169,7 @@ def table(cpsat: str, milp: str | None) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m bench.timing.bu_proofs", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bu_proofs", description=__doc__)
     ap.add_argument("--solve", choices=["cpsat", "milp"])
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--threads", type=int, default=2)

@@ -2,8 +2,8 @@
 whether every output is the same once the timing fields are left out (docs/model.md,
 "Budgets"). Each call is a fresh process, measured from outside::
 
-    python -m bench.timing.repeat FILE --calls 5 -- --method cpsat
-    python -m bench.timing.repeat FILE --calls 20 --within 15 -- --method cpsat \\
+    python -m benchmarks.repeat FILE --calls 5 -- --method cpsat
+    python -m benchmarks.repeat FILE --calls 20 --within 15 -- --method cpsat \\
         --time-limit 10 --threads 1
 
 It prints one line per call (wall seconds, status, makespan, bound, stopped_by), then
