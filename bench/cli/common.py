@@ -20,6 +20,7 @@ try:  # typer >= 0.20 vendors click
 except ImportError:  # pragma: no cover
     from click import exceptions as click_exc  # type: ignore[no-redef]
 
+from bench.config_file import one_line
 from bench.experiments.progress import is_terminal
 from instances.errors import InfeasiblePlanError, InputError
 
@@ -61,12 +62,7 @@ err_console = LazyConsole(stderr=True)
 
 def pydantic_one_line(exc: ValidationError, source: str | None = None) -> str:
     """First error of a pydantic ValidationError as ``source: field.path: message``."""
-    e = exc.errors()[0]
-    loc = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in e["loc"]).replace(
-        ".[", "["
-    )
-    msg = e["msg"].replace("\n", " ").removeprefix("Value error, ")
-    return ": ".join(x for x in (source, loc or None, msg) if x)
+    return one_line(exc, source)
 
 
 def one_line_errors(fn: Callable[P, R]) -> Callable[P, R]:
