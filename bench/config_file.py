@@ -121,23 +121,42 @@ def merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any
     return out
 
 
-def one_line(exc: ValidationError, source: str | None = None, prefix: str = "") -> str:
-    """The first error of ``exc`` as ``source: dotted.key: message``."""
+def where(exc: ValidationError) -> tuple[str, str]:
+    """The first error of ``exc``: its dotted key (``planner.radius``, ``seeds[2]``) and
+    message."""
     e = exc.errors()[0]
     loc = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in e["loc"])
-    loc = (prefix + loc.replace(".[", "[")).rstrip(".")
-    msg = e["msg"].replace("\n", " ").removeprefix("Value error, ")
+    return loc.replace(".[", "["), e["msg"].replace("\n", " ").removeprefix("Value error, ")
+
+
+def one_line(exc: ValidationError, source: str | None = None) -> str:
+    """The first error of ``exc`` as ``source: dotted.key: message``."""
+    loc, msg = where(exc)
     return ": ".join(x for x in (source, loc or None, msg) if x)
 
 
 def validate(model: type[M], tree: Mapping[str, Any], source: str | None = None) -> M:
-    """``model(**tree)``; an error is one :class:`InputError` naming ``source`` (the file or
-    the flags) and the dotted key."""
+    """``model(**tree)``; an error is one :class:`InputError` naming ``source`` (the file)
+    and the dotted key as its field."""
     try:
         return model(**tree)
     except ValidationError as e:
-        raise InputError(one_line(e, source)) from None
+        loc, msg = where(e)
+        raise InputError(msg, field=loc or None, source=source) from None
     except InputError as e:  # a model that raises its own (SAParams, ChannelConfig)
         if source and not e.source:
             e.source = source
         raise
+
+
+def from_file(e: InputError, file: Path | str | None, tree: Mapping[str, Any]) -> InputError:
+    """``e`` naming ``file`` as its source when its key came from the file's ``tree`` (and
+    not from a flag that overrode it)."""
+    if file is None or e.source or not e.field:
+        return e
+    keys = flatten(tree)
+    if any(
+        e.field == k or e.field.startswith(k + ".") or k.startswith(e.field + ".") for k in keys
+    ):
+        e.source = str(file)
+    return e

@@ -112,5 +112,16 @@ def test_validate_names_the_source_and_dotted_key() -> None:
     with pytest.raises(InputError) as e:
         cf.validate(Outer, {"planner": {"radius": 99}}, "c.toml")
     assert e.value.one_line().startswith("c.toml: planner.radius: ")
-    with pytest.raises(InputError, match=r"c\.toml: planner\.radios: Extra inputs"):
+    with pytest.raises(InputError) as e:
         cf.validate(Outer, {"planner": {"radios": 1}}, "c.toml")
+    assert e.value.one_line().startswith("c.toml: planner.radios: Extra inputs")
+    assert e.value.field == "planner.radios"
+
+
+def test_an_error_names_the_file_only_for_a_key_of_the_file() -> None:
+    err = cf.from_file(
+        InputError("bad", field="planner.radius"), "c.toml", {"planner": {"radius": 9}}
+    )
+    assert err.one_line() == "c.toml: planner.radius: bad"
+    err = cf.from_file(InputError("bad", field="seed"), "c.toml", {"planner": {"radius": 9}})
+    assert err.one_line() == "seed: bad"
