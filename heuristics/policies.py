@@ -306,6 +306,12 @@ class CommPolicy(_Planned):
         self.slots = 0
         self.age_sum = 0
         self.age_n = 0
+        # the paper's fallback (fallback=local): the local scheme's safety stay after a
+        # yield made with a stale map, and stale routes uncertain in the conflict check
+        self.fallback = cfg.uplink.fallback == "local"
+        self.stale_after = cfg.uplink.stale_after
+        self.stay_left = np.zeros(n_agents, dtype=np.int64)
+        self.safety_slots = 0
 
     def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]:
         pos, last = floor.pos, floor.last_action
@@ -315,6 +321,8 @@ class CommPolicy(_Planned):
         pred = [grid.apply(p, a) for p, a in zip(pos, last, strict=True)]
         intent = self._intend(t, floor, goals, sense, pred)
         self._communicate(t, floor, goals, intent)
+        if self.fallback:
+            return self._resolve_fallback(t, pos, intent, near, sense, pred)
         return self._resolve(t, pos, intent, near, pred)
 
     def _intend(
@@ -338,9 +346,13 @@ class CommPolicy(_Planned):
             goal = goals[k]
             if frozen[k] > 0 or not _active(goal, p):
                 continue
-            moving.append(k)
             if memory:
                 self._remember(k, t, p, within[p], stand, pred)
+            if self.stay_left[k] > 0:  # fallback=local: a safety stay (it uploads a stay)
+                self.stay_left[k] -= 1
+                self.safety_slots += 1
+                continue
+            moving.append(k)
             if not self._on_plan(k, t, p, goal):
                 pen = self._merged(k, t, local_keys(sense[k], pos, pred, t, n, thr, hold, horizon))
                 if memory:
@@ -382,10 +394,11 @@ class CommPolicy(_Planned):
         (waiting for a product or refilling) stays, as far as it knows."""
         paths, moving = self.paths, self.moving[senders]
         start = t - paths.t0[senders]
+        held = np.maximum(frozen, self.stay_left[senders])  # frozen, or in a safety stay
         left = np.where(
             moving,
             paths.length[senders] - start,
-            np.where(frozen > 0, frozen + 1, self.cfg.map_horizon),
+            np.where(held > 0, held + 1, self.cfg.map_horizon),
         )
         stay = np.where(moving, -1, cell)
         self.server.receive_rows(t, senders, paths.cells, senders, start, left, stay)
@@ -405,6 +418,53 @@ class CommPolicy(_Planned):
                 self.yields += 1
                 desired[k] = p
         return desired
+
+    def _stale(self, age: int) -> bool:
+        """fallback=local: at the conflict check, information ``age`` slots old (0: this
+        slot's broadcast, or a route received this slot) is stale."""
+        return age > self.stale_after
+
+    def _resolve_fallback(
+        self,
+        t: int,
+        pos: list[int],
+        intent: list[int],
+        near: NeighbourIndex,
+        sense: NeighbourIndex,
+        pred: list[int],
+    ) -> list[int]:
+        """The conflict check with the paper's fallback (paper physics). A neighbour whose
+        route is stale (received more than ``stale_after`` slots ago, or never) is
+        uncertain: the mover yields if it conflicts with the neighbour's route or with its
+        last action. An AGV whose map is stale reasons as the local scheme: it checks the
+        neighbours it senses and, when it yields, stays ``safety_stay`` more slots. With no
+        map ever received this is the local scheme's check, move for move."""
+        desired = list(intent)
+        beliefs = _Beliefs(t, pos, pred)
+        for k, p in enumerate(pos):
+            nxt = intent[k]
+            if nxt == p:
+                continue
+            snap = self.snap[k]
+            stale = snap is None or self._stale(t - snap.t)
+            around = sense[k] if stale else near[k]
+            routed = beliefs.next_cells(snap)
+            unsure = around if stale else self._unsure(snap, t, around)
+            if self._must_yield(k, p, nxt, around, pos, routed) or (
+                unsure and self._must_yield(k, p, nxt, unsure, pos, pred)
+            ):
+                self.yields += 1
+                desired[k] = p
+                if stale:
+                    self.stay_left[k] = self.cfg.safety_stay
+        return desired
+
+    def _unsure(self, snap: Snapshot | None, t: int, around: list[int]) -> list[int]:
+        """The AGVs of ``around`` whose route in ``snap`` is stale or missing."""
+        if snap is None:
+            return around
+        got = snap.received
+        return [j for j in around if got[j] < 0 or self._stale(t - int(got[j]))]
 
     def _sensed(
         self, k: int, pos: list[int], near: NeighbourIndex, beliefs: _Beliefs
@@ -480,6 +540,7 @@ class CommPolicy(_Planned):
             "uplink_success_rate": round(float(rates.mean()), 6) if rates.size else None,
             "uplink_success_rate_min": round(float(rates.min()), 6) if rates.size else None,
             "mean_info_age": round(self.age_sum / self.age_n, 6) if self.age_n else None,
+            **({"safety_slots": self.safety_slots} if self.fallback else {}),
         }
 
     def per_agent(self) -> dict[str, list[float]]:

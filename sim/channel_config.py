@@ -24,6 +24,8 @@ Schedule = Literal["random", "fixed"]
 Downlink = Literal["uplink_ok", "all"]
 Senders = Literal["all", "busy"]
 Mode = Literal["contention", "tdma", "silent"]
+#: the comm scheme with a stale map (docs/simulator.md "The paper's fallback")
+Fallback = Literal["none", "local"]
 #: built-in channel models (bench.registry registers each; anything else is a plugin)
 BuiltinModel = Literal["contention", "tdma", "silent", "independent", "ideal", "file"]
 ParamValue = str | int | float | bool
@@ -46,6 +48,7 @@ _PLUGIN_NAME = re.compile(r"[A-Za-z_][\w.\-]*(:[A-Za-z_][\w.]*)?")
 MAX_CHANNELS = 10_000
 MAX_SELECT = 64
 MAX_INTERVAL = 1_000_000
+MAX_STALE = 10_000  # slots; a map horizon's order (sim.config.MAX_LOOKAHEAD)
 
 # Positional order of the constructor (kept from the dataclass this model replaced).
 _POSITIONAL = ("channels", "select", "interval", "sigma", "schedule", "downlink")
@@ -59,6 +62,8 @@ _READS: dict[str, tuple[str, ...]] = {
     "file": ("params",),
 }
 _FILE_PARAMS = ("path", "past_end")
+#: fields every model reads: the downlink, the senders and the comm scheme's fallback
+EVERY_MODEL = ("model", "downlink", "senders", "fallback", "stale_after")
 
 
 class ChannelConfig(BaseModel):
@@ -97,6 +102,19 @@ class ChannelConfig(BaseModel):
         default="all",
         description="all: every AGV transmits on its schedule; busy: only AGVs holding a task "
         "(an idle AGV stays silent and takes no channel).",
+    )
+    fallback: Fallback = Field(
+        default="none",
+        description="The comm scheme with a stale map: none (plans and checks on it as on a "
+        "fresh one) or local (the paper's 'reverts to a local reasoning mode': the local "
+        "scheme's safety stay, stale routes uncertain in the conflict check).",
+    )
+    stale_after: int = Field(
+        default=0,
+        ge=0,
+        le=MAX_STALE,
+        description="With fallback=local: a map or a route older than this many slots is "
+        "stale (0: any but this slot's broadcast, the paper's 'no new map').",
     )
     params: dict[str, ParamValue] = Field(
         default_factory=dict,
@@ -139,7 +157,7 @@ class ChannelConfig(BaseModel):
             raise ValueError(f"must be one of {', '.join(BUILTIN_MODELS)} or package.module:attr")
         return value
 
-    @field_validator("channels", "select", "interval", mode="before")
+    @field_validator("channels", "select", "interval", "stale_after", mode="before")
     @classmethod
     def _integer(cls, value: Any) -> Any:
         if isinstance(value, bool) or not isinstance(value, int | np.integer):
@@ -157,7 +175,7 @@ class ChannelConfig(BaseModel):
     def _fits_the_model(self) -> ChannelConfig:
         reads = self.reads()
         for name, info in type(self).model_fields.items():
-            unused = name not in (*reads, "model", "downlink", "senders")
+            unused = name not in (*reads, *EVERY_MODEL)
             if unused and getattr(self, name) != info.get_default(call_default_factory=True):
                 raise InputError(f"model {self.model} does not use {name}", field=name)
         if self.is_aloha and self.select > MAX_SELECT:  # the closed form's cost; not independent
@@ -206,6 +224,8 @@ class ChannelConfig(BaseModel):
                 text = f"{value:g}" if name == "sigma" else str(value)
                 parts.append(f"{_SHORT.get(name, name)}={text}")
         parts += [f"downlink={self.downlink}", f"senders={self.senders}"]
+        if self.fallback != "none" or self.stale_after:  # spec strings stay as before
+            parts += [f"fallback={self.fallback}", f"stale_after={self.stale_after}"]
         parts += [f"{k}={v}" for k, v in self.params.items()]
         return ",".join(parts)
 
@@ -288,13 +308,16 @@ _SPEC_KEYS = {
     "senders": "senders",
     "mode": "mode",
     "model": "model",
+    "fallback": "fallback",
+    "stale_after": "stale_after",
 }
-_KNOWN = "model, C, S, D, sigma, schedule, downlink, senders"
+_KNOWN = "model, C, S, D, sigma, schedule, downlink, senders, fallback, stale_after"
 
 
 def parse_channel_spec(spec: str) -> ChannelConfig:
     """Parse ``"C=60,S=2,D=2[,sigma=0.1][,schedule=fixed][,downlink=all][,senders=busy]
-    [,model=tdma]"``, or ``"model=package.module:attr[,key=value...]"`` for a plugin.
+    [,fallback=local][,stale_after=N][,model=tdma]"``, or
+    ``"model=package.module:attr[,key=value...]"`` for a plugin.
 
     Keys are case-insensitive; long names ``channels``, ``select``, ``interval`` work too,
     ``access=bernoulli|periodic`` is the old spelling of ``schedule=random|fixed`` and
@@ -323,7 +346,7 @@ def parse_channel_spec(spec: str) -> ChannelConfig:
 
 
 def _parse_value(name: str, key: str, text: str) -> Any:
-    if name in ("channels", "select", "interval"):
+    if name in ("channels", "select", "interval", "stale_after"):
         try:
             return int(text)
         except ValueError:

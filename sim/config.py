@@ -21,7 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from pydantic.fields import FieldInfo
 
 from sim.channel import ChannelConfig, parse_channel_spec
-from sim.channel_config import MAX_SELECT
+from sim.channel_config import MAX_SELECT, MAX_STALE, Fallback
 
 Scheme = Literal["uncontrolled", "local", "comm"]
 Downlink = Literal["uplink_ok", "all"]
@@ -190,6 +190,19 @@ class UplinkConfig(BaseModel):
         description="Map broadcast reaches: AGVs whose uplink got through, or all.",
     )
 
+    fallback: Fallback = Field(
+        default="none",
+        description="comm with a stale map: none (plan on it as on a fresh one) or local (the "
+        "paper's fallback: the local scheme's safety stay, stale routes uncertain).",
+    )
+    stale_after: int = Field(
+        default=0,
+        ge=0,
+        le=MAX_STALE,
+        description="With fallback=local: a map or route older than this many slots is stale "
+        "(0: any but this slot's broadcast).",
+    )
+
     @field_validator("downlink", mode="before")
     @classmethod
     def _downlink_spelling(cls, value: Any) -> Any:
@@ -204,6 +217,20 @@ _PARTS: dict[str, type[BaseModel]] = {
 }
 #: flat field name -> the part that holds it
 _FLAT = {name: part for part, model in _PARTS.items() for name in model.model_fields}
+
+
+#: readings of the comm scheme a channel spec may set (``downlink=``, ``fallback=``, ...)
+SCHEME_READINGS = ("downlink", "fallback", "stale_after")
+
+
+def _one_source(uplink: dict[str, Any], name: str, value: Any) -> None:
+    """The channel spec's ``name`` sets the uplink part's; a different explicit value there
+    is an error (one source of truth)."""
+    said = uplink.get(name, value)
+    said = str(said).replace("-", "_") if isinstance(value, str) else said
+    if said != value:
+        raise ValueError(f"{name}: the channel spec says {value}, {name} says {said}")
+    uplink[name] = value
 
 
 def scaled_slot_cap(inst: Instance) -> int:
@@ -267,6 +294,8 @@ class SimConfig(BaseModel):
         sigma: ClassVar[float]
         select: ClassVar[int]
         downlink: ClassVar[Downlink]
+        fallback: ClassVar[Fallback]
+        stale_after: ClassVar[int]
 
     def __init__(self, **data: Any) -> None:
         """Parts, or their fields flat (``SimConfig(scheme="local", radius=3)``)."""
@@ -303,20 +332,18 @@ class SimConfig(BaseModel):
             chan = out["channel"] = parse_channel_spec(chan)
         elif isinstance(chan, dict):
             chan = out["channel"] = ChannelConfig(**chan)
-        if isinstance(chan, ChannelConfig) and "downlink" in chan.model_fields_set:
-            uplink = out.setdefault("uplink", {})
-            said = str(uplink.get("downlink", chan.downlink)).replace("-", "_")
-            if said != chan.downlink:
-                raise ValueError(
-                    f"downlink: the channel spec says {chan.downlink}, downlink says {said}"
-                )
-            uplink["downlink"] = chan.downlink
+        if isinstance(chan, ChannelConfig):
+            for name in SCHEME_READINGS:
+                if name in chan.model_fields_set:
+                    _one_source(out.setdefault("uplink", {}), name, getattr(chan, name))
         return out
 
     @model_validator(mode="after")
     def _consistent(self) -> SimConfig:
         if self.channel is not None and self.uplink.sigma > 0:
             raise ValueError("sigma: give the error inside the channel spec, not both")
+        if self.uplink.fallback != "none" and self.floor.physics == "strict":
+            raise ValueError("fallback: the local fallback is defined for paper physics only")
         return self
 
     @property

@@ -122,6 +122,8 @@ def simulate_cmd(
     local_memory: Annotated[int | None, typer.Option(help=_h("local_memory"))] = None,
     slot_cap: Annotated[int | None, typer.Option(help=_h("slot_cap"))] = None,
     downlink: Annotated[str | None, typer.Option(help=_h("downlink"))] = None,
+    fallback: Annotated[str | None, typer.Option(help=_h("fallback"))] = None,
+    stale_after: Annotated[int | None, typer.Option(help=_h("stale_after"))] = None,
     map_horizon: Annotated[int | None, typer.Option(help=_h("map_horizon"))] = None,
     hold_slots: Annotated[int | None, typer.Option(help=_h("hold_slots"))] = None,
     astar_slack: Annotated[int | None, typer.Option(help=_h("astar_slack"))] = None,
@@ -183,7 +185,9 @@ def _run(
     if plan is None:
         online_method(mrta, "--mrta")
     channel_flags = {"--sigma": sigma, "--select": select, "--channel": channel}
-    _check_channel_flags(scheme, {**channel_flags, "--trace": trace, "--downlink": downlink})
+    readings = {"--downlink": downlink, "--fallback": physics.get("fallback")}
+    readings["--stale-after"] = physics.get("stale_after")
+    _check_channel_flags(scheme, {**channel_flags, "--trace": trace, **readings})
     if plan is not None and (mrta_time_limit is not None or mrta_iterations is not None):
         fail("--mrta-time-limit/--mrta-iterations: --plan replaces the task assigner")
     fields: dict[str, Any] = dict(

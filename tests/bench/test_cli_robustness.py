@@ -280,3 +280,21 @@ def test_table_outputs_and_name_lists_are_checked_before_any_work(
     assert_one_line_error(cli("table", "sa-floor", "-o", tmp_path), "--output")
     for cmd, flag in (("sa-sets", "--sets"), ("reference-gaps", "--methods")):
         assert_one_line_error(cli("table", cmd, flag, " , "), flag, "expected NAME")
+
+
+def test_simulate_takes_the_fallback_in_the_spec_or_as_flags(cli: Runner, small_file: Path) -> None:
+    """``fallback=local`` in the channel spec and ``--fallback local`` give the same episode
+    (with its safety stays reported); a bad value or a contradiction is one line, exit 2."""
+    base = ("simulate", small_file, "--mrta", "greedy", "--json")
+    spec = cli(*base, "--channel", "model=silent,fallback=local,stale_after=2")
+    flags = cli(*base, "--channel", "model=silent", "--fallback", "local", "--stale-after", "2")
+    assert spec.code == flags.code == 0, spec.err + flags.err
+    drop = ("runtime_s", "planner_cpu_s", "assign_cpu_s")
+    a, b = ({k: v for k, v in r.json().items() if k not in drop} for r in (spec, flags))
+    assert a == b and "safety_slots" in a
+    bad = cli(*base, "--channel", "C=1,fallback=remote")
+    assert_one_line_error(bad, "fallback")
+    both = cli(*base, "--channel", "C=1,fallback=local", "--fallback", "none")
+    assert_one_line_error(both, "--fallback", "the channel spec says local")
+    local = cli(*base, "--scheme", "local", "--fallback", "local")
+    assert_one_line_error(local, "--fallback", "applies to --scheme comm")

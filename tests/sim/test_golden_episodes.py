@@ -42,6 +42,7 @@ CASES: list[tuple[str, int, int, dict[str, Any]]] = [
     ("k20-comm-contention", 20, 4, {"scheme": "comm", **CONTENTION}),
     ("k20-comm-strict", 20, 0, {"scheme": "comm", "physics": "strict", "slot_cap": 300, **LOSSY}),
     ("k20-comm-memoryless", 20, 5, {"scheme": "comm", "local_memory": 0}),
+    ("k20-comm-fallback", 20, 7, {"scheme": "comm", "channel": "C=1,S=1,D=25,fallback=local"}),
     ("k20-local", 20, 0, {"scheme": "local"}),
     ("k20-local-r1", 20, 1, {"scheme": "local", "radius": 1}),
     ("k20-local-strict", 20, 2, {"scheme": "local", "physics": "strict", "slot_cap": 300}),
