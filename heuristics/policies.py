@@ -304,8 +304,10 @@ class CommPolicy(_Planned):
         self.moving = np.zeros(n_agents, dtype=bool)  # this slot: active, planned in _intend
         self.uplink_ok = np.zeros(n_agents, dtype=np.int64)
         self.slots = 0
-        self.age_sum = 0
+        self.age_sum = 0  # ages of the maps planned with (mean_map_age)
         self.age_n = 0
+        self.info_sum = 0  # ages of the other AGVs' routes in them (mean_info_age)
+        self.info_n = 0
         # the paper's fallback (fallback=local): the local scheme's safety stay after a
         # yield made with a stale map, and stale routes uncertain in the conflict check
         self.fallback = cfg.uplink.fallback == "local"
@@ -365,12 +367,16 @@ class CommPolicy(_Planned):
 
     def _merged(self, k: int, t: int, local: frozenset[int]) -> frozenset[int]:
         """The element-wise max of AGV k's last received M_global (without its own route)
-        and its local map, as penalised keys; counts the received map's age."""
+        and its local map, as penalised keys; counts the received map's age and the ages of
+        the routes it carries (0: the previous slot's, the freshest a plan at t can use)."""
         snap = self.snap[k]
         if snap is None:
             return local
         self.age_sum += t - 1 - snap.t
         self.age_n += 1
+        total, n = snap.route_ages(k, t - 1)
+        self.info_sum += total
+        self.info_n += n
         pen = snap.penalised_for(k)
         return pen | local if local else pen
 
@@ -539,7 +545,8 @@ class CommPolicy(_Planned):
             **self.base_stats(),
             "uplink_success_rate": round(float(rates.mean()), 6) if rates.size else None,
             "uplink_success_rate_min": round(float(rates.min()), 6) if rates.size else None,
-            "mean_info_age": round(self.age_sum / self.age_n, 6) if self.age_n else None,
+            "mean_info_age": round(self.info_sum / self.info_n, 6) if self.info_n else None,
+            "mean_map_age": round(self.age_sum / self.age_n, 6) if self.age_n else None,
             **({"safety_slots": self.safety_slots} if self.fallback else {}),
         }
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -96,6 +97,22 @@ class Snapshot:
     @property
     def received_at(self) -> tuple[int, ...]:
         return tuple(self.received.tolist())
+
+    @cached_property
+    def received_sum(self) -> tuple[int, int]:
+        """(sum of the reception slots, number of routes) over the routes ever received:
+        with them a planner counts the age of the routes it plans with in O(1)."""
+        got = self.received[self.received >= 0]
+        return int(got.sum()), int(got.size)
+
+    def route_ages(self, k: int, t: int) -> tuple[int, int]:
+        """(total age at slot ``t``, count) of the other AGVs' routes this snapshot carries
+        (the age of a route received at slot s is ``t - s``)."""
+        total, n = self.received_sum
+        own = int(self.received[k])
+        if own >= 0:
+            total, n = total - own, n - 1
+        return n * t - total, n
 
     @property
     def counts(self) -> np.ndarray:

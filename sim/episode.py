@@ -40,6 +40,7 @@ METRIC_NAMES: tuple[str, ...] = (
     "failed",
     "uplink_success_rate",
     "mean_info_age",
+    "mean_map_age",
 )
 
 
@@ -271,6 +272,7 @@ class EpisodeRun:
             metrics.update(policy.stats())
         metrics.setdefault("uplink_success_rate", None)
         metrics.setdefault("mean_info_age", None)
+        metrics.setdefault("mean_map_age", None)
         metrics["runtime_s"] = round(time.perf_counter() - self.wall0, 6)
         per_agent: dict[str, list[Any]] = {"final_stock": list(self.prod.stock)}
         extra = getattr(policy, "per_agent", None)

@@ -39,7 +39,10 @@ def canonical(obj: Any) -> str:
 # bound by its work units; time_limit is a wall-clock cap only. Exact results move.
 # 8: the tiny solve's effort by size, (6, 2) up to 12 tasks (issue 24):
 # offline SA/LNS plans of the small set move; 13-16 tasks, larger instances and online keep.
-SEMANTICS_VERSION = 8
+# 9: the comm metric mean_info_age is the age of the routes an AGV plans with (it was the
+# age of the map carrying them, 0 under downlink=all although the routes were ~150 slots
+# old; that one is now mean_map_age), issue 25. Trajectories and makespans unchanged.
+SEMANTICS_VERSION = 9
 
 
 def run_key(kind: str, config: dict[str, Any], seed: int) -> str:

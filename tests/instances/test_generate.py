@@ -131,3 +131,23 @@ def test_build_writes_the_same_set_elsewhere(
     assert build_sets.check("small", tmp_path) == []
     (tmp_path / "small" / few[0].file).write_text("{}")
     assert any("differs" in p for p in build_sets.check("small", tmp_path))
+
+
+@pytest.mark.parametrize("agents", [77, 78, 79, 80, 100, 160])
+def test_start_cells_beyond_the_free_cells_wrap(agents: int) -> None:
+    """The start-cell rule past the free cells (issue 25; docs/model.md section 9): the paper
+    floor has 78 free non-resupply cells; the first 78 AGVs take distinct ones (every one of
+    them), AGV k >= 78 starts on the cell of AGV k - 78, so a cell holds floor(K / 78) or
+    ceil(K / 78) AGVs and the fleet of K stays nested in the fleet of K + 1."""
+    inst = generate(config_for("paper", agents=agents, seed=4))
+    busy = {s.cell for s in inst.stations} | set(inst.resupply) | set(inst.blocked)
+    free = {(x, y) for x in range(10) for y in range(10)} - busy
+    assert len(free) == 78
+    starts = [a.start for a in inst.agents]
+    assert set(starts[:78]) == (free if agents >= 78 else set(starts))
+    assert len(set(starts[:78])) == min(agents, 78)
+    assert all(starts[k] == starts[k - 78] for k in range(78, agents))
+    per_cell = [starts.count(c) for c in set(starts)]
+    assert min(per_cell) >= agents // 78 and max(per_cell) == -(-agents // 78)
+    bigger = generate(config_for("paper", agents=agents + 1, seed=4))
+    assert [a.start for a in bigger.agents[:agents]] == starts

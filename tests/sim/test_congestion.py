@@ -82,3 +82,25 @@ def test_receive_all_equals_one_receive_per_agent(sends: list[tuple[int, list[in
             assert np.array_equal(one.counts(s), batch.counts(s))
         assert one.routes == batch.routes and one.received_at == batch.received_at
         assert one.snapshot(t).pen == batch.snapshot(t).pen
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    sends=st.lists(st.tuples(st.integers(0, 4), st.integers(0, 30)), max_size=12),
+    k=st.integers(0, 4),
+    later=st.integers(0, 20),
+)
+def test_route_ages_against_brute_force(sends: list[tuple[int, int]], k: int, later: int) -> None:
+    """The age of the other AGVs' routes in a snapshot: sum and count over every route ever
+    received but AGV k's own, each ``t - reception slot`` (issue 25: under downlink=all the
+    map is fresh but these ages are not)."""
+    srv = EdgeServer(n_agents=5, n_cells=N, horizon=4, hold=1, threshold=2)
+    last: dict[int, int] = {}
+    for agv, slot in sorted(sends, key=lambda s: s[1]):
+        srv.receive(agv, slot, slot, [agv])
+        last[agv] = slot
+    now = max(last.values(), default=0)
+    snap = srv.snapshot(now)
+    t = now + later
+    ages = [t - s for j, s in last.items() if j != k]
+    assert snap.route_ages(k, t) == (sum(ages), len(ages))

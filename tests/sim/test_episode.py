@@ -136,6 +136,7 @@ def test_comm_uplink_metrics(paper12: Instance) -> None:
     assert m["mean_info_age"] is not None and m["mean_info_age"] > 0.5
     ideal = simulate(paper12, cfg(scheme="comm", record_events=False), 0).metrics
     assert ideal["uplink_success_rate"] == 1.0 and ideal["mean_info_age"] == 0.0
+    assert ideal["mean_map_age"] == 0.0
     assert len(res.per_agent["uplink_success_rate"]) == paper12.n_agents
 
 
@@ -185,4 +186,52 @@ def test_downlink_all_keeps_maps_fresher(paper12: Instance) -> None:
     ok = simulate(paper12, cfg(**base), seed=2).metrics
     every = simulate(paper12, cfg(**base, downlink="all"), seed=2).metrics
     assert ok["uplink_success_rate"] == pytest.approx(every["uplink_success_rate"], abs=0.03)
-    assert every["mean_info_age"] == 0.0 < ok["mean_info_age"]
+    assert every["mean_map_age"] == 0.0 < ok["mean_map_age"]
+    # the map is fresh under downlink=all, the routes it carries are not (issue 25)
+    assert every["mean_info_age"] > 0.5 and ok["mean_info_age"] >= ok["mean_map_age"]
+
+
+@settings(max_examples=8, deadline=None)
+@given(
+    inst=small_instances(max_agents=4, max_tasks=8),
+    p=st.sampled_from([0.2, 0.5]),
+    gap=st.integers(1, 4),
+    downlink=st.sampled_from(["uplink_ok", "all"]),
+    seed=st.integers(0, 20),
+)
+def test_info_age_is_the_age_of_the_routes(
+    inst: Instance, p: float, gap: int, downlink: str, seed: int
+) -> None:
+    """``mean_info_age`` is the age of the routes an AGV planned with, ``mean_map_age`` that of
+    the map carrying them. Every AGV gets through in slot 0 (so every map carries every
+    route) and then at random: a route in a map is never younger than the map, so the mean
+    route age is at least the mean map age; with every uplink through in every ``gap``-th
+    slot only, no information is older than gap - 1 slots."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    ok = rng.random((501, inst.n_agents)) < p
+    ok[0] = True
+    run = cfg(scheme="comm", downlink=downlink, slot_cap=500, record_events=False)
+    m = simulate(inst, run, seed, trace=ArrayTrace(ok)).metrics
+    if m["mean_info_age"] is not None:
+        assert m["mean_info_age"] >= m["mean_map_age"] - 1e-6
+    periodic = np.zeros((501, inst.n_agents), dtype=bool)
+    periodic[::gap] = True
+    m = simulate(inst, run, seed, trace=ArrayTrace(periodic)).metrics
+    for name in ("mean_info_age", "mean_map_age"):
+        assert m[name] is None or 0 <= m[name] <= gap - 1
+    if downlink == "all":
+        assert m["mean_map_age"] in (None, 0.0)
+
+
+def test_downlink_all_info_age_follows_the_uplink_gap(paper12: Instance) -> None:
+    """Under downlink=all the map is this slot's, the routes in it as old as the uplink
+    pattern makes them: every AGV through once every 6 slots gives route ages 0..5."""
+    import numpy as np
+
+    ok = np.zeros((4000, paper12.n_agents), dtype=bool)
+    ok[::6] = True
+    run = cfg(scheme="comm", downlink="all", record_events=False)
+    m = simulate(paper12, run, 0, trace=ArrayTrace(ok)).metrics
+    assert m["mean_map_age"] == 0.0 and 1.0 < m["mean_info_age"] <= 5.0
