@@ -304,8 +304,16 @@ class CommPolicy(_Planned):
         self.moving = np.zeros(n_agents, dtype=bool)  # this slot: active, planned in _intend
         self.uplink_ok = np.zeros(n_agents, dtype=np.int64)
         self.slots = 0
-        self.age_sum = 0
+        self.age_sum = 0  # ages of the maps planned with (mean_map_age)
         self.age_n = 0
+        self.info_sum = 0  # ages of the other AGVs' routes in them (mean_info_age)
+        self.info_n = 0
+        # the paper's fallback (fallback=local): the local scheme's safety stay after a
+        # yield made with a stale map, and stale routes uncertain in the conflict check
+        self.fallback = cfg.uplink.fallback == "local"
+        self.stale_after = cfg.uplink.stale_after
+        self.stay_left = np.zeros(n_agents, dtype=np.int64)
+        self.safety_slots = 0
 
     def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]:
         pos, last = floor.pos, floor.last_action
@@ -315,6 +323,8 @@ class CommPolicy(_Planned):
         pred = [grid.apply(p, a) for p, a in zip(pos, last, strict=True)]
         intent = self._intend(t, floor, goals, sense, pred)
         self._communicate(t, floor, goals, intent)
+        if self.fallback:
+            return self._resolve_fallback(t, pos, intent, near, sense, pred)
         return self._resolve(t, pos, intent, near, pred)
 
     def _intend(
@@ -338,9 +348,13 @@ class CommPolicy(_Planned):
             goal = goals[k]
             if frozen[k] > 0 or not _active(goal, p):
                 continue
-            moving.append(k)
             if memory:
                 self._remember(k, t, p, within[p], stand, pred)
+            if self.stay_left[k] > 0:  # fallback=local: a safety stay (it uploads a stay)
+                self.stay_left[k] -= 1
+                self.safety_slots += 1
+                continue
+            moving.append(k)
             if not self._on_plan(k, t, p, goal):
                 pen = self._merged(k, t, local_keys(sense[k], pos, pred, t, n, thr, hold, horizon))
                 if memory:
@@ -353,12 +367,16 @@ class CommPolicy(_Planned):
 
     def _merged(self, k: int, t: int, local: frozenset[int]) -> frozenset[int]:
         """The element-wise max of AGV k's last received M_global (without its own route)
-        and its local map, as penalised keys; counts the received map's age."""
+        and its local map, as penalised keys; counts the received map's age and the ages of
+        the routes it carries (0: the previous slot's, the freshest a plan at t can use)."""
         snap = self.snap[k]
         if snap is None:
             return local
         self.age_sum += t - 1 - snap.t
         self.age_n += 1
+        total, n = snap.route_ages(k, t - 1)
+        self.info_sum += total
+        self.info_n += n
         pen = snap.penalised_for(k)
         return pen | local if local else pen
 
@@ -382,10 +400,11 @@ class CommPolicy(_Planned):
         (waiting for a product or refilling) stays, as far as it knows."""
         paths, moving = self.paths, self.moving[senders]
         start = t - paths.t0[senders]
+        held = np.maximum(frozen, self.stay_left[senders])  # frozen, or in a safety stay
         left = np.where(
             moving,
             paths.length[senders] - start,
-            np.where(frozen > 0, frozen + 1, self.cfg.map_horizon),
+            np.where(held > 0, held + 1, self.cfg.map_horizon),
         )
         stay = np.where(moving, -1, cell)
         self.server.receive_rows(t, senders, paths.cells, senders, start, left, stay)
@@ -405,6 +424,53 @@ class CommPolicy(_Planned):
                 self.yields += 1
                 desired[k] = p
         return desired
+
+    def _stale(self, age: int) -> bool:
+        """fallback=local: at the conflict check, information ``age`` slots old (0: this
+        slot's broadcast, or a route received this slot) is stale."""
+        return age > self.stale_after
+
+    def _resolve_fallback(
+        self,
+        t: int,
+        pos: list[int],
+        intent: list[int],
+        near: NeighbourIndex,
+        sense: NeighbourIndex,
+        pred: list[int],
+    ) -> list[int]:
+        """The conflict check with the paper's fallback (paper physics). A neighbour whose
+        route is stale (received more than ``stale_after`` slots ago, or never) is
+        uncertain: the mover yields if it conflicts with the neighbour's route or with its
+        last action. An AGV whose map is stale reasons as the local scheme: it checks the
+        neighbours it senses and, when it yields, stays ``safety_stay`` more slots. With no
+        map ever received this is the local scheme's check, move for move."""
+        desired = list(intent)
+        beliefs = _Beliefs(t, pos, pred)
+        for k, p in enumerate(pos):
+            nxt = intent[k]
+            if nxt == p:
+                continue
+            snap = self.snap[k]
+            stale = snap is None or self._stale(t - snap.t)
+            around = sense[k] if stale else near[k]
+            routed = beliefs.next_cells(snap)
+            unsure = around if stale else self._unsure(snap, t, around)
+            if self._must_yield(k, p, nxt, around, pos, routed) or (
+                unsure and self._must_yield(k, p, nxt, unsure, pos, pred)
+            ):
+                self.yields += 1
+                desired[k] = p
+                if stale:
+                    self.stay_left[k] = self.cfg.safety_stay
+        return desired
+
+    def _unsure(self, snap: Snapshot | None, t: int, around: list[int]) -> list[int]:
+        """The AGVs of ``around`` whose route in ``snap`` is stale or missing."""
+        if snap is None:
+            return around
+        got = snap.received
+        return [j for j in around if got[j] < 0 or self._stale(t - int(got[j]))]
 
     def _sensed(
         self, k: int, pos: list[int], near: NeighbourIndex, beliefs: _Beliefs
@@ -479,7 +545,9 @@ class CommPolicy(_Planned):
             **self.base_stats(),
             "uplink_success_rate": round(float(rates.mean()), 6) if rates.size else None,
             "uplink_success_rate_min": round(float(rates.min()), 6) if rates.size else None,
-            "mean_info_age": round(self.age_sum / self.age_n, 6) if self.age_n else None,
+            "mean_info_age": round(self.info_sum / self.info_n, 6) if self.info_n else None,
+            "mean_map_age": round(self.age_sum / self.age_n, 6) if self.age_n else None,
+            **({"safety_slots": self.safety_slots} if self.fallback else {}),
         }
 
     def per_agent(self) -> dict[str, list[float]]:
