@@ -1,8 +1,8 @@
 """Build (or check) the shipped instance sets under ``instances/sets/``.
 
-    python -m instances.build_sets                 # rebuild every set and its manifest
-    python -m instances.build_sets --set small     # one set
-    python -m instances.build_sets --check         # regenerate in memory, compare sha256
+    agvbench generate-set                 # rebuild every set and its manifest
+    agvbench generate-set --set small     # one set
+    agvbench generate-set --check         # regenerate in memory, compare sha256
 
 Everything is deterministic: the same code gives byte-identical files and manifests (the
 manifest holds no timestamps), so a rebuild leaves ``git status`` clean.
@@ -10,7 +10,6 @@ manifest holds no timestamps), so a rebuild leaves ``git status`` clean.
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import sys
 from dataclasses import dataclass, replace
@@ -25,7 +24,7 @@ SETS_DIR = Path(__file__).parent / "sets"
 MANIFEST = "manifest.json"
 REFERENCES = "references.json"  # written by ``agvbench references`` (bench/references.py)
 PLAN_SUFFIX = ".plan.json"  # the reference plans beside it
-BUILD_COMMAND = "python -m instances.build_sets --set {name}"
+BUILD_COMMAND = "agvbench generate-set --set {name}"
 PAPER_AGENTS = (2, 5, 10, 20, 30, 40, 50, 60, 80, 100)
 SMALL_AGENTS = (2, 3, 4)
 SMALL_TASKS = (4, 8, 12)  # 2 tasks per line -> 2, 4, 6 lines
@@ -200,28 +199,24 @@ def check(name: str, root: Path = SETS_DIR) -> list[str]:
     return problems
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m instances.build_sets",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    ap.add_argument("--set", choices=[*SETS, "all"], default="all", help="which set")
-    ap.add_argument("--root", type=Path, default=SETS_DIR, help="where the sets live")
-    ap.add_argument("--check", action="store_true", help="verify instead of writing")
-    args = ap.parse_args(argv)
-    names = list(SETS) if args.set == "all" else [args.set]
-    if args.check:
-        problems = [p for n in names for p in check(n, args.root)]
+def build_or_check(names: list[str], root: Path, verify: bool) -> int:
+    """Build the named sets under ``root`` (or, with ``verify``, report on stderr how they
+    differ from a fresh generation); the exit code of ``agvbench generate-set``."""
+    if verify:
+        problems = [p for n in names for p in check(n, root)]
         for p in problems:
             print(p, file=sys.stderr)
         print(f"{len(problems)} problem(s) in {', '.join(names)}")
         return 1 if problems else 0
     for n in names:
-        rows = build(n, args.root)
-        print(f"{n}: {len(rows)} files -> {args.root / n}")
+        rows = build(n, root)
+        print(f"{n}: {len(rows)} files -> {root / n}")
     return 0
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+if __name__ == "__main__":  # the old spelling (until issue 26): one line, no second parser
+    print(
+        "python -m instances.build_sets: use agvbench generate-set [--set S] [--check]",
+        file=sys.stderr,
+    )
+    sys.exit(2)

@@ -199,13 +199,8 @@ def generate_set_cmd(
         fail(f"--set: unknown set {which!r} (choose {', '.join(build_sets.SETS)} or all)")
     if root is not None and check and not root.is_dir():  # nothing to check: not a failed check
         fail(f"--root: {root}: no such directory")
-    argv = [
-        "--set",
-        which,
-        *(["--root", str(root)] if root else []),
-        *(["--check"] if check else []),
-    ]
-    return build_sets.main(argv)
+    names = list(build_sets.SETS) if which == "all" else [which]
+    return build_sets.build_or_check(names, root or build_sets.SETS_DIR, verify=check)
 
 
 def floor_size(inst: Instance) -> str:

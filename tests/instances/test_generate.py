@@ -86,7 +86,7 @@ def test_reference_fleet_meets_every_deadline() -> None:
 def test_manifest_lists_every_file_with_its_hash(name: str, count: int, preset: str) -> None:
     man = _manifest(name)
     assert man["format"] == "agvbench-set-manifest" and man["set"] == name
-    assert man["command"] == f"python -m instances.build_sets --set {name}"
+    assert man["command"] == f"agvbench generate-set --set {name}"
     rows = man["files"]
     on_disk = [p.name for p in build_sets.instance_files(SETS / name)]
     assert sorted(r["file"] for r in rows) == on_disk
