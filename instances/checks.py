@@ -6,7 +6,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from instances.model import UNREACHABLE, CellKind, require
+from instances.cells import UNREACHABLE, CellKind
+from instances.errors import require
 
 if TYPE_CHECKING:
     from instances.model import Instance

@@ -24,3 +24,9 @@ class InputError(ValueError):
 
 class InfeasiblePlanError(ValueError):
     """A plan that cannot be executed (deadlock, stock violation); the message names why."""
+
+
+def require(cond: bool, field_name: str, message: str) -> None:
+    """Raise :class:`InputError` on ``field_name`` unless ``cond``."""
+    if not cond:
+        raise InputError(message, field=field_name)

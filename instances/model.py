@@ -13,21 +13,13 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from enum import IntEnum
 from functools import cached_property
 
 import numpy as np
 
-from instances.errors import InputError
-
-Cell = tuple[int, int]
-UNREACHABLE = np.iinfo(np.int32).max // 4
-
-
-class CellKind(IntEnum):
-    FREE = 0
-    STATION = 1
-    BLOCKED = 2
+from instances.cells import UNREACHABLE, Cell, CellKind
+from instances.checks import check_instance
+from instances.errors import require
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,8 +110,6 @@ class Instance:
 
     def check(self) -> None:
         """Raise :class:`InputError` naming the field of the first inconsistency found."""
-        from instances.checks import check_instance
-
         check_instance(self)
 
     # ----------------------------------------------------------------- sizes
@@ -439,8 +429,3 @@ class TaskArrays:
             leg=[int(inst.dist[t.pickup, t.delivery]) for t in ts],
             t_final=[t.t_final for t in ts],
         )
-
-
-def require(cond: bool, field_name: str, message: str) -> None:
-    if not cond:
-        raise InputError(message, field=field_name)
