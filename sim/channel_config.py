@@ -62,6 +62,7 @@ _READS: dict[str, tuple[str, ...]] = {
     "file": ("params",),
 }
 _FILE_PARAMS = ("path", "past_end")
+PAST_END_RULES = ("wrap", "lost", "error")  # model=file past_end: sim.trace PastEnd
 #: fields every model reads: the downlink, the senders and the comm scheme's fallback
 EVERY_MODEL = ("model", "downlink", "senders", "fallback", "stale_after")
 
@@ -253,8 +254,6 @@ def _rename(data: dict[str, Any], old: str, new: str, values: dict[str, str]) ->
 
 
 def _check_file_params(params: dict[str, ParamValue]) -> None:
-    from sim.trace_io import PAST_END_RULES
-
     for key in params:
         if key not in _FILE_PARAMS:
             raise InputError(f"model file takes path and past_end, not {key!r}", field=key)

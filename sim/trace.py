@@ -11,12 +11,11 @@ floor, so the channel's randomness is still the same under every scheduler.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from sim.channel_config import ChannelConfig
+from sim.channel_config import ChannelConfig, check_int
 
 PastEnd = Literal["wrap", "lost", "error"]
 
@@ -211,8 +210,6 @@ def generate_trace(
     the first slots of a longer one (slots are made in whole chunks of a size fixed by cfg
     and n_agents; the last chunk is cut), so changing an episode's slot cap does not change
     its channel."""
-    from sim.channel_config import check_int
-
     check_int(n_agents, "agents", 1)
     check_int(n_slots, "slots", 1)
     phases = schedule_phases(cfg, n_agents, rng)

@@ -37,12 +37,12 @@ import pandas as pd
 from instances.errors import InputError
 from instances.writers import atomic_path
 from sim.channel import ChannelConfig
+from sim.channel_config import PAST_END_RULES
 from sim.trace import ArrayTrace, PastEnd
 
 FORMAT = "agvbench-trace"
 VERSION = 1
 CSV_COLUMNS = ("slot", "agv", "uplink_ok")
-PAST_END_RULES = ("wrap", "lost", "error")
 
 _TRUE = {"1", "true", "t", "yes"}
 _FALSE = {"0", "false", "f", "no"}
