@@ -20,7 +20,7 @@ import pandas as pd
 
 from bench.experiments.gap_sweep import REFERENCE_SETS
 from bench.report.aggregate import SweepData
-from bench.report.tables import fmt, md_table
+from bench.report.markdown import fmt, md_table
 
 EXACT_COLS = (  # header, metric, kind (n: number, p: percent, w: W* or its interval)
     ("K", "n_agents", "n"),
