@@ -7,7 +7,8 @@ In the style of the best-known-solution files of CVRPLIB: one entry per instance
 ``threads``, ``versions`` of the run that found it; :data:`PROVENANCE`), so a bound-only
 improvement keeps the plan's. The plan of ``best_makespan`` is ``<instance>.best.plan.json``
 beside it (with the evaluator's times). A release is built from a clean tree:
-:func:`build_references` refuses a ``-dirty`` code version unless told otherwise.
+:func:`bench.reference_sets.build_references` refuses a ``-dirty`` code version unless told
+otherwise (:func:`clean_version`).
 
 ``build_references`` runs :func:`reference_run` (SA/LNS, then CP-SAT warm-started from it,
 :mod:`bench.hybrid`) on every instance of the set through the results store, so an
@@ -20,10 +21,10 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from bench.experiments.runs import ROOT, file_sha256, load_case
-from bench.experiments.store import Store, code_version
+from bench.experiments.cases import ROOT, load_case
+from bench.experiments.store import code_version
 from instances.build_sets import MANIFEST, PLAN_SUFFIX, REFERENCES, SETS_DIR
 from instances.errors import InputError
 from instances.io import dumps, load_plan, plan_from_dict, plan_to_dict, read_json, write_atomic
@@ -198,90 +199,6 @@ def migrate_entry(entry: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def specs(
-    set_dir: Path,
-    time_limit: float,
-    threads: int,
-    polish: dict[str, Any] | None = None,
-    work: float | None = None,
-    regenerate: bool = False,
-) -> list[Any]:
-    """One run per instance whose entry is not optimal yet (an optimal one cannot improve;
-    with ``regenerate`` every instance).
-    A ``polish`` run's key holds the stored best plan's hash: a new best plan is a new run."""
-    from bench.experiments.sweeps import RunSpec
-
-    refs = load_references(set_dir)
-    out = []
-    for path in set_files(set_dir):
-        if refs.get(path.stem, {}).get("status") == "optimal" and not regenerate:
-            continue
-        rel = path.resolve().relative_to(ROOT).as_posix()
-        cfg: dict[str, Any] = {
-            "instance": {"file": rel, "sha256": file_sha256(path)},
-            "time_limit": time_limit,
-            "threads": threads,
-            "machinery": MACHINERY,
-        }
-        if work is not None:
-            cfg["work"] = work
-        if polish:
-            best = plan_path(set_dir, path.stem)
-            cfg["polish"] = {**polish, "start": file_sha256(best) if best.is_file() else None}
-        out.append(RunSpec(KIND, cfg, 0, {"instance": path.stem}))
-    return out
-
-
-if TYPE_CHECKING:
-    from bench.experiments.runner import Summary
-
-
-def build_references(
-    set_name: str,
-    store: Store,
-    time_limit: float = 60.0,
-    threads: int = 2,
-    workers: int = 1,
-    progress: bool = True,
-    root: Path = SETS_DIR,
-    polish: dict[str, Any] | None = None,
-    work: float | None = None,
-    allow_dirty: bool = False,
-    regenerate: bool = False,
-) -> tuple[list[str], Summary]:
-    """Run (or reuse) every instance of the set not yet optimal and improve its reference
-    file (``polish``: see :func:`_polish`; ``work``: CP-SAT's deterministic budget, else its
-    default; ``regenerate``: rerun every instance and record the provenance of each run that
-    matches a side, :func:`merge`). Refuses a tree with uncommitted changes unless
-    ``allow_dirty``: a reference names the code that made it. Returns the changed entries
-    and the runs' summary (its ``failed`` runs improved nothing)."""
-    from bench.experiments.runner import run_specs
-
-    set_dir = root / set_name
-    if not (set_dir / MANIFEST).is_file():
-        raise InputError(f"no shipped set {set_name!r} under {root}", field="SET")
-    version = clean_version(allow_dirty)  # of the code that runs, read before the runs
-    planned = specs(set_dir, time_limit, threads, polish, work, regenerate)
-    summary = run_specs(planned, store, workers, None, progress, f"references {set_name}")
-    done = {r.key: r for r in store.rows() if r.status == "done"}
-    refs = {n: migrate_entry(e) for n, e in load_references(set_dir).items()}
-    lines = []
-    for spec in planned:
-        row = done.get(spec.key)
-        if row is None:
-            continue
-        name = row.metrics["instance"]
-        entry, changed = merge(refs.get(name), row.metrics, row.version or version, regenerate)
-        if changed:
-            plan = row.metrics["plan"]
-            if plan is not None and "best_makespan" in changed[0]:
-                write_atomic(plan_path(set_dir, name), dumps(json.loads(plan), split=frozenset()))
-            lines.append(f"{name}: {', '.join(changed)} ({entry['status']})")
-        refs[name] = entry
-    _write(set_dir, set_name, refs)
-    return lines, summary
-
-
 def clean_version(allow_dirty: bool) -> str:
     """The code version, refused when the tree has uncommitted changes (``-dirty``) unless
     ``allow_dirty``: a reference must name the code that made it."""
@@ -295,7 +212,7 @@ def clean_version(allow_dirty: bool) -> str:
     return version
 
 
-def _write(set_dir: Path, set_name: str, refs: dict[str, dict[str, Any]]) -> None:
+def write_references(set_dir: Path, set_name: str, refs: dict[str, dict[str, Any]]) -> None:
     order = [p.stem for p in set_files(set_dir)]
     entries = [refs[n] for n in order if n in refs]
     doc = {"format": FORMAT, "version": VERSION, "set": set_name, "entries": entries}
@@ -310,7 +227,7 @@ def migrate_references(set_name: str, root: Path = SETS_DIR, allow_dirty: bool =
     if not (set_dir / MANIFEST).is_file():
         raise InputError(f"no shipped set {set_name!r} under {root}", field="SET")
     refs = {n: migrate_entry(e) for n, e in load_references(set_dir).items()}
-    _write(set_dir, set_name, refs)
+    write_references(set_dir, set_name, refs)
     return len(refs)
 
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from bench.compose import simulate
-from bench.experiments.runs import ROOT
+from bench.experiments.cases import ROOT
 from heuristics.incremental import FastEvaluator
 from heuristics.lns import LNSState, best_insertion, remove_by_mu
 from heuristics.sa import SAParams, initial_state, solve_sa

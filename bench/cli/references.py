@@ -57,7 +57,8 @@ def references_cmd(
     """Solve every instance of SET (resumable through the results store) and improve
     instances/sets/SET/references.json and its plans; print the entries that changed."""
     from bench.experiments.store import Store
-    from bench.references import build_references, migrate_references
+    from bench.reference_sets import build_references
+    from bench.references import migrate_references
 
     if migrate:
         n = migrate_references(set_name, allow_dirty=allow_dirty)

@@ -22,14 +22,13 @@ from typing import Any, Protocol
 
 from bench.experiments.lease import pid_alive
 from bench.experiments.records import Outcome
+from bench.experiments.runs import run
 
 Job = tuple[str, str, dict[str, Any], int]  # key, kind, config, seed
 
 
 def execute_one(key: str, kind: str, config: dict[str, Any], seed: int) -> Outcome:
     """Run one job in a worker; never raises (a failure becomes a ``failed`` outcome)."""
-    from bench.experiments.runs import run
-
     started = time.time()
     host = f"{socket.gethostname()}:{os.getpid()}"
     try:

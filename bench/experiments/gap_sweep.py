@@ -18,8 +18,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from bench.experiments.cases import ROOT, file_sha256
 from bench.experiments.plan import SEEDS, Axis, Block, Sweep
-from bench.experiments.runs import ROOT, file_sha256
+from bench.references import load_references
 from instances.build_sets import instance_files
 
 GAP_METHODS = ("greedy", "sa")
@@ -56,8 +57,6 @@ def small_set(quick: bool) -> list[dict[str, Any]]:
 
 def small_references() -> dict[str, dict[str, Any]]:
     """The small set's reference entries by instance (best, bound, status), {} without."""
-    from bench.references import load_references
-
     folder = ROOT / "instances" / "sets" / "small"
     refs = load_references(folder) if folder.is_dir() else {}
     keep = ("best_makespan", "lower_bound", "status")
@@ -80,8 +79,6 @@ def reference_cases(set_name: str, quick: bool) -> dict[str, dict[str, Any]]:
     """``{instance: {"instance": spec, "reference": entry}}`` for the referenced instances of a
     shipped set ({} when it has no reference file). The entry's best makespan, bound and status
     are part of the run's config: an improved reference file makes new runs."""
-    from bench.references import load_references
-
     folder = ROOT / "instances" / "sets" / set_name
     refs = load_references(folder) if folder.is_dir() else {}
     files = [p for p in instance_files(folder) if p.stem in refs] if refs else []

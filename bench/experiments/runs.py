@@ -21,51 +21,22 @@ worker only pays for what it runs, and a module that is missing fails only its r
 
 from __future__ import annotations
 
-import hashlib
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+# ROOT, file_sha256 and resolve_path lived here until issue 26: re-exported for old importers
+from bench.experiments.cases import ROOT as ROOT
+from bench.experiments.cases import file_sha256 as file_sha256
+from bench.experiments.cases import load_case
+from bench.experiments.cases import resolve_path as resolve_path
 from instances.errors import InputError
 from instances.model import Instance
 
 Metrics = dict[str, Any]
 RunFn = Callable[[dict[str, Any], int], Metrics]
-ROOT = Path(__file__).resolve().parents[2]
-
-
-# ---------------------------------------------------------------------- instances
-def file_sha256(path: str | Path) -> str:
-    return hashlib.sha256(resolve_path(path).read_bytes()).hexdigest()
-
-
-def resolve_path(path: str | Path) -> Path:
-    """A relative path is taken from the current directory, else from the source tree."""
-    p = Path(path)
-    if p.is_absolute() or p.exists():
-        return p
-    return ROOT / p
-
-
-def load_case(spec: dict[str, Any], seed: int) -> Instance:
-    """The instance a spec names (see the module docstring)."""
-    if "file" in spec:
-        from instances.io import load_instance
-
-        path = resolve_path(spec["file"])
-        want = spec.get("sha256")
-        if want and file_sha256(path) != want:
-            raise InputError(f"{path} changed since the sweep was planned", field="instance.file")
-        inst: Instance = load_instance(path)
-        return inst
-    from instances.generate import config_for, generate
-
-    overrides = {k: v for k, v in spec.items() if k not in ("preset", "seed")}
-    gen_seed = int(spec.get("seed", seed))
-    return generate(config_for(spec.get("preset", "paper"), seed=gen_seed, **overrides))
 
 
 def _scalars(d: dict[str, Any], prefix: str = "") -> Metrics:

@@ -96,11 +96,12 @@ def test_regenerate_replaces_the_provenance_of_a_matching_side() -> None:
 def test_build_refuses_a_dirty_tree(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     import bench.references as refs
     from bench.experiments.store import Store
+    from bench.reference_sets import build_references
     from instances.errors import InputError
 
     monkeypatch.setattr(refs, "code_version", lambda: "abc1234-dirty")
     with Store(tmp_path / "r.sqlite") as store, pytest.raises(InputError) as err:
-        refs.build_references("small", store, progress=False)
+        build_references("small", store, progress=False)
     assert err.value.field == "--allow-dirty"
 
 
@@ -112,7 +113,7 @@ def test_references_cli_rejects_bad_input(cli: Runner, tmp_path: Path) -> None:
 
 
 def test_specs_skip_optimal_entries_and_key_the_polish_start() -> None:
-    from bench.references import specs
+    from bench.reference_sets import specs
     from instances.io import read_json
 
     set_dir = SETS / "paper"
