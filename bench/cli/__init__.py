@@ -21,6 +21,7 @@ except ImportError:  # pragma: no cover
     import click  # type: ignore[no-redef]
 
 from bench.cli.common import run_guarded, terminate_as_exit
+from bench.cli.watchdog import command_started
 
 # command -> (module that registers it, the first paragraph of its help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -259,6 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point: bad input becomes one line on stderr and exit code 2, never a traceback.
     As the ``agvbench`` program (no ``argv``), SIGTERM unwinds like Ctrl-C, so every writer's
     temporary file is removed (instances.writers)."""
+    command_started(program=argv is None)
     if argv is None:
         terminate_as_exit()
     return run_guarded(lambda: command().main(args=argv, standalone_mode=False))

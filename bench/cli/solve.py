@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import importlib
 import sys
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -14,10 +16,19 @@ from rich.table import Table
 
 from bench.cli.common import check_output, console, emit_json, fail, one_line_errors, wrote
 from bench.cli.instances import say
+from bench.cli.watchdog import (
+    Watchdog,
+    command_age,
+    exit_margin,
+    fast_exit,
+    is_program,
+    solver_margin,
+)
 from bench.methods import Method
 from bench.registry import method as get_method
 from instances.errors import InputError
 from instances.evaluate import evaluate
+from instances.greedy import solve_greedy
 from instances.io import load_instance, load_plan, save_plan
 from instances.model import Instance
 from instances.result import Result
@@ -78,6 +89,7 @@ def _misused(method: Method, opts: SolveOptions) -> None:
         fail(f"--seed: must be >= 0, got {opts.seed}")
 
 
+Finish = Callable[[Result], int]
 BUILTINS = ("greedy", "cpsat", "milp", "sa")
 # what a built-in imports when it runs (lazily, inside Method.run): imported before the
 # command's --time-limit is turned into the solver's cap, so that the cap counts them
@@ -85,16 +97,26 @@ _HYBRID = ("bench.hybrid", "heuristics.sa", "models.cpsat", "models.timeidx")
 PRELOAD = {"cpsat": _HYBRID, "milp": (*_HYBRID, "models.milp"), "sa": ("heuristics.sa",)}
 
 
+def checked(name: str, opts: SolveOptions) -> Method:
+    """The registered method (or plugin) ``name``, with the flags it would ignore refused."""
+    try:
+        method = get_method(name)
+    except ImportError as e:
+        fail(f"method {name} is not available: {e}")
+    _misused(method, opts)
+    return method
+
+
 def run_method(inst: Instance, name: str, opts: SolveOptions) -> Result:
     """Solve with a registered method (or a plugin); its modules are imported only now."""
-    method = get_method(name)
+    method = checked(name, opts)
     try:
-        _misused(method, opts)
         values = opts.given()
         if "time_limit" in values:  # the cap is the command's: what start-up used is gone
+            cap = values["time_limit"]
             for mod in PRELOAD.get(name, ()):  # the solver's own (lazy) imports count too
                 importlib.import_module(mod)
-            values["time_limit"] = max(0.05, values["time_limit"] - since_start())
+            values["time_limit"] = max(0.05, cap - command_age() - solver_margin(cap))
         if "warm_start" in values:
             values["warm_start"] = load_plan(values["warm_start"], inst)
         try:
@@ -106,19 +128,17 @@ def run_method(inst: Instance, name: str, opts: SolveOptions) -> Result:
         raise AssertionError("unreachable") from None
 
 
-def since_start() -> float:
-    """Seconds since this process started (imports and loading the instance included): the
-    age from /proc (Linux), else 0 (the cap then counts from the solve's start)."""
-    import os
-
-    try:
-        with open("/proc/self/stat") as f:
-            ticks = int(f.read().rpartition(")")[2].split()[19])  # field 22: starttime
-        with open("/proc/uptime") as f:
-            uptime = float(f.read().split()[0])
-        return max(0.0, uptime - ticks / os.sysconf("SC_CLK_TCK"))
-    except (OSError, ValueError, IndexError):
-        return 0.0
+def guard(inst: Instance, name: str, opts: SolveOptions, finish: Finish) -> Watchdog | None:
+    """As the program with ``--time-limit``: the watchdog that holds the cap, its fallback
+    the greedy plan (bench/cli/watchdog.py)."""
+    if opts.time_limit is None or not is_program():
+        return None
+    checked(name, opts)  # bad flags fail before anything runs
+    cap = opts.time_limit
+    at = time.monotonic() + cap - command_age() - exit_margin(cap)
+    dog = Watchdog(at, finish).start()
+    dog.offer(solve_greedy(inst), name)
+    return dog
 
 
 def _as_flag(e: InputError) -> InputError:
@@ -235,7 +255,20 @@ def solve_cmd(
         iterations=iterations,
         sa_start=sa_start,
     )
+
+    def finish(res: Result) -> int:
+        return report(inst, res, output, as_json)
+
+    dog = guard(inst, method, opts, finish)
     res = run_method(inst, method, opts)
+    if dog is None:
+        return finish(res)
+    fast_exit(dog.finish(res))  # as the program: no teardown (seconds under load)
+    raise AssertionError("unreachable")
+
+
+def report(inst: Instance, res: Result, output: Path | None, as_json: bool) -> int:
+    """Write the plan (``-o``), print the result; the exit code: 0 with a plan, else 1."""
     produced = res.status in ("optimal", "feasible")
     if output is not None and produced:
         assert res.plan is not None  # Result guarantees a plan for these statuses
