@@ -9,6 +9,7 @@ machine state.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
@@ -77,9 +78,11 @@ def run_one(
     seed: int,
     max_timesteps: int = 3000,
     on_slot: Callable[[int, int], None] | None = None,
+    time_limit: float | None = None,
 ) -> dict[str, Any]:
     """One method on seed ``seed``'s task stream; flat metrics."""
-    _, res = run_episode(problem, method, agents, n_tasks, frequency, seed, max_timesteps, on_slot)
+    _, res = run_episode(problem, method, agents, n_tasks, frequency, seed, max_timesteps,
+                         on_slot, time_limit=time_limit)  # fmt: skip
     return {"method": method, "seed": seed, "agents": agents, **res.metrics}
 
 
@@ -93,14 +96,18 @@ def run_episode(
     max_timesteps: int = 3000,
     on_slot: Callable[[int, int], None] | None = None,
     record: bool = False,
+    time_limit: float | None = None,
 ) -> tuple[list[Task], MapdResult]:
     """One method on seed ``seed``'s task stream: the tasks and the whole result (with every
-    agent's cell per timestep when ``record``)."""
+    agent's cell per timestep when ``record``). ``time_limit``: a wall-clock safety cap (s)
+    of the run, counted from here (the controller's set-up included)."""
+    deadline = None if time_limit is None else time.perf_counter() + time_limit
     tasks = task_stream(problem, n_tasks, frequency, stream(seed, Domain.MAPD_TASKS))
     starts = start_cells(problem, agents, stream(seed, Domain.MAPD_STARTS))
     controller = make_controller(method, problem, starts, seed)
     floor_rng = stream(seed, Domain.JITTER)
-    res = run_mapd(problem, tasks, starts, controller, floor_rng, max_timesteps, on_slot, record)
+    res = run_mapd(problem, tasks, starts, controller, floor_rng, max_timesteps, on_slot, record,
+                   deadline)  # fmt: skip
     return tasks, res
 
 

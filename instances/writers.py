@@ -14,6 +14,7 @@ it) or that is one of the command's own inputs.
 from __future__ import annotations
 
 import os
+import shutil
 import stat
 import tempfile
 from collections.abc import Iterable, Iterator
@@ -63,6 +64,52 @@ def atomic_path(path: PathLike) -> Iterator[Path]:
         os.replace(tmp, target)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+@contextmanager
+def atomic_dir(path: PathLike) -> Iterator[Path]:
+    """A temporary directory beside ``path`` to fill (a site of many files); on a clean exit
+    its files move into ``path`` (the whole directory is renamed when ``path`` is new), on
+    any other exit it is removed with the parent directories it created: a failed command
+    leaves nothing behind."""
+    target = Path(path)
+    made = _missing_parents(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=temp_name(target), suffix=TEMP_SUFFIX, dir=target.parent))
+    done = False
+    try:
+        yield tmp
+        os.chmod(tmp, 0o777 & ~_umask())
+        if target.exists():
+            _merge_into(tmp, target)
+        else:
+            os.replace(tmp, target)
+        done = True
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if not done:
+            for d in made:  # deepest first
+                try:
+                    d.rmdir()
+                except OSError:
+                    break
+
+
+def _missing_parents(target: Path) -> list[Path]:
+    out, p = [], target.parent
+    while not p.exists() and p != p.parent:
+        out.append(p)
+        p = p.parent
+    return out
+
+
+def _merge_into(src: Path, dst: Path) -> None:
+    """Move every file of ``src`` to the same place under ``dst`` (each one a rename)."""
+    for folder, _dirs, files in os.walk(src):
+        rel = Path(folder).relative_to(src)
+        (dst / rel).mkdir(parents=True, exist_ok=True)
+        for f in files:
+            os.replace(Path(folder) / f, dst / rel / f)
 
 
 def write_atomic(path: PathLike, data: str | bytes) -> None:

@@ -142,12 +142,15 @@ def run_mapd(
     max_timesteps: int = 3000,
     on_slot: Callable[[int, int], None] | None = None,
     record: bool = False,
+    deadline: float | None = None,
 ) -> MapdResult:
     """Run until every task is delivered or ``max_timesteps`` (``failed``).
 
     ``rng`` only feeds the floor (whose fault recovery draws nothing here: no jitter);
     ``on_slot(t, delivered)`` is called once per slot (progress bars); ``record`` keeps
-    every agent's cell at every timestep (``agvbench mapd --paths``).
+    every agent's cell at every timestep (``agvbench mapd --paths``). ``deadline``: a
+    ``time.perf_counter()`` reading past which the run stops, ``failed`` with the reason in
+    ``stop_reason`` (a wall-clock safety cap: the only result that depends on the clock).
     """
     wall0 = time.perf_counter()
     floor = Floor(problem.grid, starts, 0, 0, 2, rng, 0, physics="strict")
@@ -159,7 +162,11 @@ def run_mapd(
     positions = [list(floor.pos)] if record else None
     conflicts = done = 0
     t = 0
+    stop: str | None = None
     while done < len(tasks) and t < max_timesteps:
+        if deadline is not None and time.perf_counter() >= deadline:
+            stop = f"wall-clock limit reached at timestep {t}"
+            break
         view.t = t
         while len(view.tasks) < len(tasks) and tasks[len(view.tasks)].appear <= t:
             view.open.append(len(view.tasks))
@@ -176,6 +183,9 @@ def run_mapd(
         if on_slot is not None:
             on_slot(t, done)
     metrics = _metrics(tasks, delivered_at, conflicts, t, wall0, controller)
+    if stop is None and metrics["failed"]:
+        stop = f"timestep cap {max_timesteps} reached"
+    metrics["stop_reason"] = stop
     return MapdResult(metrics, picked_at, delivered_at, agent_of, positions)
 
 

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from sim.mapd import MapdProblem
 
 LONG_RUN_TASKS = 200  # a progress bar from this many task deliveries to wait for
+MAX_RECORDED_CELLS = 2 * 10**7  # --paths keeps agents x timesteps cells (and writes them)
 
 
 def register(app: typer.Typer) -> None:
@@ -52,6 +53,13 @@ def mapd_cmd(
         typer.Option(help=f"Method (repeatable; ratios are to the first): {', '.join(METHODS)}."),
     ] = None,
     max_timesteps: Annotated[int, typer.Option(help="Timesteps before a run fails.")] = 3000,
+    time_limit: Annotated[
+        float | None,
+        typer.Option(
+            help="Wall-clock safety cap of each run (s): a cut run is failed and its "
+            "stop_reason says so."
+        ),
+    ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the results as JSON.")] = False,
     progress: Annotated[bool, typer.Option(help="Progress bar on long runs (stderr).")] = True,
     paths: Annotated[
@@ -82,11 +90,17 @@ def mapd_cmd(
     _check(agents, tasks, frequency, seed, runs, max_timesteps, methods)
     if paths is not None and (runs != 1 or len(methods) != 1):
         raise InputError("writes one run of one method: use --runs 1 and one --method", "--paths")
+    if paths is not None and agents * max_timesteps > MAX_RECORDED_CELLS:
+        raise InputError(
+            f"records agents x timesteps cells: {agents:,} x {max_timesteps:,} exceeds "
+            f"{MAX_RECORDED_CELLS:,}; lower --agents or --max-timesteps",
+            "--paths",
+        )
     check_output(paths, "--paths", (".json",))
     problem = load_problem(map_file, pd)
     if paths is not None:
         return _run_with_paths(problem, map_file, methods[0], agents, tasks, frequency, seed,
-                               max_timesteps, paths, json_out)  # fmt: skip
+                               max_timesteps, paths, json_out, time_limit)  # fmt: skip
     total = tasks * runs * len(methods)
     rows: list[dict[str, Any]] = []
     bar = progress_bar(total, progress)
@@ -100,11 +114,22 @@ def mapd_cmd(
                 def on_slot(_t: int, done: int, base: int = base) -> None:
                     bar.update(job, completed=base + done)
 
-                rows.append(
-                    run_one(problem, m, agents, tasks, frequency, s, max_timesteps, on_slot)
-                )
+                row = run_one(problem, m, agents, tasks, frequency, s, max_timesteps, on_slot,
+                              time_limit=time_limit)  # fmt: skip
+                rows.append(row)
     _report(rows, runs, methods, json_out)
+    _note_stops(rows)
     return 0
+
+
+def _note_stops(rows: list[dict[str, Any]]) -> None:
+    """One stderr line per run the wall clock cut (its result is partial, and says so)."""
+    for r in rows:
+        reason = r.get("stop_reason") or ""
+        if reason.startswith("wall-clock"):
+            done = f"{r['tasks_done']} of {r['n_tasks']} tasks delivered"
+            print(f"note: {r['method']} seed {r['seed']}: run stopped: {reason} ({done})",
+                  file=sys.stderr)  # fmt: skip
 
 
 def _run_with_paths(
@@ -118,6 +143,7 @@ def _run_with_paths(
     cap: int,
     out: Path,
     json_out: bool,
+    time_limit: float | None = None,
 ) -> int:
     """One run, recorded, written to ``out`` and checked by the independent checker."""
     from bench.mapd_paths import document, dumps
@@ -127,15 +153,16 @@ def _run_with_paths(
         job = bar.add_task(method, total=n_tasks)
         t_list, res = run_episode(
             problem, method, agents, n_tasks, frequency, seed, cap,
-            lambda _t, done: bar.update(job, completed=done), record=True,
+            lambda _t, done: bar.update(job, completed=done), record=True, time_limit=time_limit,
         )  # fmt: skip
     assert res.positions is not None
     doc = document(map_name, problem.grid.width, t_list, res.positions, res.agent_of,
                    res.picked_at, res.delivered_at)  # fmt: skip
     write_atomic(out, dumps(doc))
     wrote(out, f"{agents} agents x {len(res.positions)} timesteps, {n_tasks} tasks")
-    _report([{"method": method, "seed": seed, "agents": agents, **res.metrics}], 1, [method],
-            json_out)  # fmt: skip
+    row = {"method": method, "seed": seed, "agents": agents, **res.metrics}
+    _report([row], 1, [method], json_out)
+    _note_stops([row])
     return 0
 
 

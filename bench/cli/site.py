@@ -35,8 +35,11 @@ def site_cmd(
     from bench.site import build_site
     from instances.build_sets import MANIFEST, SETS_DIR
     from instances.io import read_json
+    from instances.writers import atomic_dir
 
     base = root or SETS_DIR
+    if not base.is_dir():
+        raise InputError(f"{base}: no such directory of sets", field="--root")
     known = (
         sorted(p.name for p in base.iterdir() if (p / MANIFEST).is_file()) if base.is_dir() else []
     )
@@ -44,15 +47,29 @@ def site_cmd(
     for name in chosen:
         if name not in known:
             raise InputError(f"unknown set {name!r} (choose {', '.join(known)})", field="--sets")
-    if store is not None and not store.is_file():
-        raise InputError(f"{store}: no such results file", field="--store")
+    if store is not None:
+        _check_store(store)
     check_output(out, "--out", directory=True, make_parents=True)
     total = sum(len(read_json(base / n / MANIFEST)["files"]) for n in chosen)
-    with _progress() as bar:
+    # built beside --out and moved in at the end: a failure leaves no half site (nor folders)
+    with _progress() as bar, atomic_dir(out) as tmp:
         job = bar.add_task("site", total=total)
-        files = build_site(out, chosen, base, store, pictures=pictures,
+        files = build_site(tmp, chosen, base, store, pictures=pictures,
                            on_page=lambda _p: bar.update(job, advance=1))  # fmt: skip
     wrote(out / "index.html", f"site: {len(files)} files under {out}")
+
+
+def _check_store(store: Path) -> None:
+    """Before any work: ``--store`` must be a results store this version reads."""
+    from bench.experiments.store import Store
+
+    if not store.is_file():
+        raise InputError(f"{store}: no such results file", field="--store")
+    try:
+        with Store(store, readonly=True):
+            pass
+    except InputError as e:
+        raise InputError(str(e), field="--store", source=e.source) from None
 
 
 def _progress() -> Any:

@@ -99,7 +99,7 @@ def test_long_runs_report_progress(monkeypatch: pytest.MonkeyPatch, cli: Runner)
             seen.append(done)
             on_slot(t, done)
 
-        return real(*a[:-1], record)  # type: ignore[arg-type]
+        return real(*a[:-1], record, **kw)  # type: ignore[arg-type]
 
     monkeypatch.setattr(cli_mapd, "run_one", spy)
     assert cli(*WAREHOUSE, "--agents", "10", "--tasks", "30", "--json").code == 0
@@ -110,3 +110,30 @@ def test_long_runs_report_progress(monkeypatch: pytest.MonkeyPatch, cli: Runner)
     assert isinstance(cli_mapd.progress_bar(500, True), LineProgress)
     for short_or_off in (cli_mapd.progress_bar(50, True), cli_mapd.progress_bar(500, False)):
         assert not isinstance(short_or_off, LineProgress) and short_or_off.disable
+
+
+def test_a_tiny_wall_clock_cap_stops_a_big_run_and_says_so(cli: Runner) -> None:
+    """Issue 28: 352 agents x 5000 tasks ran for minutes with no result. The cap (1 us) is
+    past before the first timestep, so the run stops at once, whatever the machine."""
+    r = cli(*WAREHOUSE, "--agents", "352", "--tasks", "5000", "--time-limit", "1e-6", "--json")
+    assert r.code == 0, r.err
+    doc = r.json()
+    assert doc["failed"] is True and doc["tasks_done"] == 0
+    assert doc["stop_reason"] == "wall-clock limit reached at timestep 0"
+    assert "run stopped: wall-clock limit" in r.err
+
+
+def test_a_run_within_its_caps_has_no_stop_reason_and_a_capped_one_names_its_cap(
+    cli: Runner,
+) -> None:
+    args = (*WAREHOUSE, "--agents", "10", "--tasks", "20", "--json")
+    assert cli(*args, "--time-limit", "1e6").json()["stop_reason"] is None
+    short = cli(*args, "--max-timesteps", "3").json()
+    assert short["failed"] is True and short["stop_reason"] == "timestep cap 3 reached"
+
+
+def test_paths_refuses_a_recording_past_its_size_before_work(cli: Runner, tmp_path: Path) -> None:
+    out = tmp_path / "p.json"
+    r = cli(*WAREHOUSE, "--agents", "10000", "--max-timesteps", "10000000", "--paths", str(out))
+    assert_one_line_error(r, "--paths", "exceeds")
+    assert not out.exists()

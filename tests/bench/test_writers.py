@@ -238,3 +238,55 @@ def test_reproduction_between_markers_keeps_the_rest(cli: Runner, tmp_path: Path
     new = tmp_path / "new.md"  # a new file gets the markers, so the next report finds them
     assert cli("report", "--db", db, "--out", tmp_path / "rep", "--reproduction", new).code == 0
     assert BEGIN in new.read_text() and END in new.read_text()
+
+
+def _tree(root: Path) -> list[str]:
+    return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
+
+
+@pytest.mark.parametrize(
+    ("extra", "field"),
+    [
+        (("--store", "foreign.json"), "--store"),  # refused up front (was: after the pages)
+        (("--root", "missing"), "--root"),  # was: an empty site, exit 0
+    ],
+)
+def test_a_failed_site_writes_nothing_not_even_its_folders(
+    cli: Runner,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    extra: tuple[str, ...],
+    field: str,
+) -> None:
+    """A fuzz draw (``site --out missing/empty.json``, a foreign --store) left a half site and
+    the ``missing/`` folder behind."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "foreign.json").write_text("{}")
+    before = _tree(tmp_path)
+    r = cli("site", "--out", "missing/empty.json", "--sets", "small", "--no-pictures", *extra)
+    assert_one_line_error(r, field)
+    assert _tree(tmp_path) == before
+
+
+def test_a_site_failing_mid_build_leaves_nothing(
+    cli: Runner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import bench.site
+
+    def broken(*_a: object, **_k: object) -> str:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(bench.site, "_index", broken)
+    monkeypatch.chdir(tmp_path)
+    r = cli("site", "--out", "a/b", "--sets", "small", "--no-pictures")
+    assert r.code != 0 and "Traceback" not in r.err
+    assert _tree(tmp_path) == []
+
+
+def test_a_site_over_an_old_one_keeps_its_other_files(cli: Runner, tmp_path: Path) -> None:
+    out = tmp_path / "site"
+    out.mkdir()
+    (out / "mine.txt").write_text("kept")
+    assert cli("site", "--out", out, "--sets", "small", "--no-pictures").code == 0
+    assert (out / "mine.txt").read_text() == "kept" and (out / "index.html").is_file()
+    assert [p.name for p in tmp_path.iterdir()] == ["site"]  # no temporary folder left
