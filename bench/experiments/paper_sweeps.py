@@ -7,6 +7,7 @@ Each function returns the quick or full :class:`~bench.experiments.plan.Sweep` o
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 from typing import Any
 
 from bench.experiments.plan import QUICK_SEEDS, SEEDS, Axis, Block, Sweep, Value
@@ -54,6 +55,40 @@ SILENT: dict[str, Value] = {"sim.scheme": "comm", "sim.channel": {"mode": "silen
 # A block whose point has EXTRA is a variant beside the figure's grid (another reading of
 # the paper); the report shows it as its own table or reference line.
 EXTRA = "extra"
+
+# The verdict rows (bench/report/claims*.py) are paired tests over VERDICT_SEEDS at the
+# points below; the rest of each figure's grid keeps SEEDS (it draws the figure only). A
+# claim uses the points with the most seeds, so the quick versions (QUICK_SEEDS everywhere)
+# are judged the same way.
+VERDICT_SEEDS = tuple(range(20))
+VERDICT_K5 = (2, 10, 20, 40, 60)  # Fig. 5, every scheme
+VERDICT_D6 = (2, 5, 10, 25, 60, 150)  # Fig. 6, contention, tdma and fallback=local
+VERDICT_K7 = (2, 10, 20, 60)  # Fig. 7, every S
+VERDICT_C8, VERDICT_K8 = (1, 8, 60), (20, 40, 60)  # Fig. 8 within the paper's C <= 60
+# The paper's literal A* (docs/simulator.md): Manhattan h, penalty at M >= kappa_star.
+LITERAL_ASTAR: dict[str, Value] = {"sim.astar_heuristic": "manhattan", "sim.count_self": False}
+LITERAL = "literal A*"
+# The paper's fallback (sim.channel_config, fallback=local): a stale map makes an AGV reason
+# as the local scheme.
+FALLBACK = "fallback=local"
+
+
+def has_fallback() -> bool:
+    """Whether the channel model knows ``fallback`` (the option of issue 25 part B)."""
+    from sim.channel_config import ChannelConfig
+
+    return "fallback" in ChannelConfig.model_fields
+
+
+def at(block: Block, seeds: tuple[int, ...], **values: tuple[Value, ...]) -> Block:
+    """``block`` over ``seeds`` with the named axes cut to ``values`` (the verdict points);
+    runs it shares with the grid are computed once (same config and seed, same point)."""
+    axes = tuple(replace(a, values=values.get(a.name, a.values)) for a in block.axes)
+    return replace(block, axes=axes, seeds=seeds)
+
+
+def verdict_seeds(quick: bool) -> tuple[int, ...]:
+    return QUICK_SEEDS if quick else VERDICT_SEEDS
 
 
 def _sim(quick: bool, mrta: str, **fields: Value) -> dict[str, Any]:
@@ -115,21 +150,30 @@ def fig4(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
 
 def fig5(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     ks = (2, 5, 10, 20, 30, 40, 60, 100) if quick else FIG5_K
-    schemes = tuple(SCHEMES)
+    base = {"instance": _paper(quick), "sim": _sim(quick, mrta)}
+    k_axis = Axis("K", ks, paths=("instance.agents",))
+    grid = Block(
+        "episode",
+        base,
+        (Axis("scheme", tuple(SCHEMES), variants=SCHEMES), k_axis),
+        seeds=QUICK_SEEDS if quick else SEEDS,
+    )
+    literal = {s: {**SCHEMES[s], **LITERAL_ASTAR} for s in ("local", "comm ideal")}
+    paper_astar = Block(
+        "episode",
+        base,
+        (Axis("scheme", tuple(literal), variants=literal), k_axis),
+        point={EXTRA: LITERAL},
+    )
+    vs = verdict_seeds(quick)
     return Sweep(
         name="fig5",
         title="Fig. 5: makespan vs number of AGVs K",
         figure="fig5",
         blocks=(
-            Block(
-                "episode",
-                {"instance": _paper(quick), "sim": _sim(quick, mrta)},
-                (
-                    Axis("scheme", schemes, variants=SCHEMES),
-                    Axis("K", ks, paths=("instance.agents",)),
-                ),
-                seeds=QUICK_SEEDS if quick else SEEDS,
-            ),
+            grid,
+            at(grid, vs, K=VERDICT_K5),
+            at(paper_astar, vs, K=(60,) if quick else (40, 60)),
         ),
         metrics=("makespan", "failed", "collisions", "congestion_events", "replans", "runtime_s"),
     )
@@ -143,7 +187,7 @@ def _comm_channel(quick: bool, mrta: str, c: int, s: int, d: int) -> dict[str, A
 
 
 def fig6(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
-    ds = (1, 5, 10, 25, 50) if quick else (1, 2, 5, 10, 15, 20, 25, 30, 40, 50)
+    ds = (1, 5, 10, 25, 50) if quick else (1, 2, 5, 10, 20, 25, 40, 50, 60, 80, 100, 150)
     seeds = QUICK_SEEDS if quick else SEEDS
     base = _comm_channel(quick, mrta, 1, 1, 1)
     base["instance"]["agents"] = 60
@@ -152,59 +196,84 @@ def fig6(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     ref = {"instance": {**_paper(quick), "agents": 60}, "sim": _sim(quick, mrta)}
     d_axis = Axis("D", ds, paths=("sim.channel.D",))
     refs = {**{k: SCHEMES[k] for k in ("local", "comm ideal")}, "comm silent": SILENT}
+    curves = [
+        Block("episode", base, (d_axis,), seeds, point={"scheme": "comm"}),
+        Block("episode", tdma, (d_axis,), seeds, point={"scheme": "comm tdma"}),
+    ]
+    if has_fallback():
+        back = copy.deepcopy(base)
+        back["sim"]["channel"]["fallback"] = "local"
+        curves.append(Block("episode", back, (d_axis,), seeds, point={"scheme": f"comm {FALLBACK}"}))
+    local = Block("episode", ref, (Axis("scheme", ("local",), variants=refs),))
+    vs, vd = verdict_seeds(quick), VERDICT_D6 if not quick else (5, 25)
     return Sweep(
         name="fig6",
         title="Fig. 6: makespan vs communication interval D (K=60, C=S=1)",
         figure="fig6",
         blocks=(
-            Block("episode", base, (d_axis,), seeds, point={"scheme": "comm"}),
-            Block("episode", tdma, (d_axis,), seeds, point={"scheme": "comm tdma"}),
+            *curves,
             Block("episode", ref, (Axis("scheme", tuple(refs), variants=refs),), seeds),
+            *(at(b, vs, D=vd) for b in curves),
+            at(local, vs),
         ),
         metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age", "collisions"),
     )
 
 
 def _channel_by_k(
-    name: str, title: str, axis: Axis, base: dict[str, Any], quick: bool, *extras: Block
+    name: str, title: str, axis: Axis, base: dict[str, Any], quick: bool, *verdict: Block
 ) -> Sweep:
-    """Fig. 7 and Fig. 8: comm over a contention channel, one channel parameter x K."""
+    """Fig. 7 and Fig. 8: comm over a contention channel, one channel parameter x K, and the
+    blocks ``verdict(grid)`` adds (verdict points, variants beside the grid)."""
     ks = (10, 30, 60) if quick else PAPER_K
+    grid = Block(
+        "episode",
+        base,
+        (axis, Axis("K", ks, paths=("instance.agents",))),
+        seeds=QUICK_SEEDS if quick else SEEDS,
+        point={"scheme": "comm"},
+    )
     return Sweep(
         name=name,
         title=title,
         figure=name,
-        blocks=(
-            Block(
-                "episode",
-                base,
-                (axis, Axis("K", ks, paths=("instance.agents",))),
-                seeds=QUICK_SEEDS if quick else SEEDS,
-                point={"scheme": "comm"},
-            ),
-            *extras,
-        ),
+        blocks=(grid, *verdict),
         metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age"),
     )
+
+
+def _variant(block: Block, label: str, sim: dict[str, Any], **values: tuple[Value, ...]) -> Block:
+    """``block`` with ``sim`` merged into its episodes' sim config, labelled EXTRA = label."""
+    base = copy.deepcopy(block.base)
+    for key, value in sim.items():
+        if isinstance(value, dict):
+            base["sim"][key] = {**base["sim"].get(key, {}), **value}
+        else:
+            base["sim"][key] = value
+    return at(replace(block, base=base, point={**block.point, EXTRA: label}), block.seeds, **values)
 
 
 def fig7(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     ss = (1, 2, 10) if quick else (1, 2, 5, 10, 20, 30)
     s_axis = Axis("S", ss, paths=("sim.channel.S",))
     base = _comm_channel(quick, mrta, 60, 1, 2)
+    vs = verdict_seeds(quick)
+    k_axis = Axis("K", (10, 60), paths=("instance.agents",))
+    one = Block("episode", base, (s_axis, k_axis), vs, point={"scheme": "comm"})
     # The broadcast-to-all reading of the downlink ("AP broadcasts the current congestion
-    # map"), at the two K the garbled sentence can mean.
-    everyone = copy.deepcopy(base)
-    everyone["sim"]["channel"]["downlink"] = "all"
-    broadcast = Block(
-        "episode",
-        everyone,
-        (s_axis, Axis("K", (10, 60), paths=("instance.agents",))),
-        seeds=QUICK_SEEDS if quick else SEEDS,
-        point={"scheme": "comm", EXTRA: "downlink=all"},
-    )
+    # map"), at the two K the garbled sentence can mean; the paper's fallback; the literal
+    # A* around S = 10 at K = 60.
+    variants = [_variant(one, "downlink=all", {"channel": {"downlink": "all"}})]
+    if has_fallback():
+        variants.append(_variant(one, FALLBACK, {"channel": {"fallback": "local"}}))
+    literal = {k.removeprefix("sim."): v for k, v in LITERAL_ASTAR.items()}
+    near10 = tuple(s for s in ss if 2 <= s <= 20) if not quick else ss
+    variants.append(_variant(one, LITERAL, literal, S=near10, K=(60,)))
     title = "Fig. 7: makespan vs selected channels S and K (C=60, D=2)"
-    return _channel_by_k("fig7", title, s_axis, base, quick, broadcast)
+    sweep = _channel_by_k("fig7", title, s_axis, base, quick, *variants)
+    grid = sweep.blocks[0]
+    vk = VERDICT_K7 if not quick else (10, 60)
+    return replace(sweep, blocks=(grid, at(grid, vs, K=vk), *variants))
 
 
 # Fig. 8's no-contention row: C at the documented maximum, so that with K <= 60 AGVs
@@ -214,10 +283,13 @@ NO_CONTENTION_C = 10_000
 
 def fig8(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     cs = (1, 10, 60, 240) if quick else (1, 2, 4, 6, 8, 10, 20, 40, 60, 120, 240)
-    return _channel_by_k(
+    sweep = _channel_by_k(
         "fig8",
         "Fig. 8: makespan vs available channels C and K (S=1, D=2)",
         Axis("C", (*cs, NO_CONTENTION_C), paths=("sim.channel.C",)),
         _comm_channel(quick, mrta, 1, 1, 2),
         quick,
     )
+    grid = sweep.blocks[0]
+    vc, vk = (VERDICT_C8, VERDICT_K8) if not quick else ((1, 10, 60), (30, 60))
+    return replace(sweep, blocks=(grid, at(grid, verdict_seeds(quick), C=vc, K=vk)))

@@ -44,6 +44,12 @@ __all__ = [  # the data model and the figure sweeps' labels, importable from her
 ]
 
 
+def _sensitivity(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
+    from bench.experiments.sensitivity import sensitivity  # it builds on the figure sweeps
+
+    return sensitivity(quick, mrta)
+
+
 def smoke(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     """Greedy on generated paper instances: checks the machinery in seconds."""
     ks = (2, 10, 30) if quick else (2, 5, 10, 20, 30, 40, 50, 60)
@@ -93,6 +99,10 @@ SWEEPS: dict[str, tuple[str, Callable[[bool, str], Sweep]]] = {
     "fig6": ("makespan vs interval D, K=60, C=S=1, with tdma and silent bands (Fig. 6)", fig6),
     "fig7": ("makespan for S x K, C=60, D=2, plus downlink=all (Fig. 7)", fig7),
     "fig8": ("makespan for C x K, C up to 240 and a no-contention row (Fig. 8)", fig8),
+    "sensitivity": (
+        "the verdict points of Figs. 5-8 under each open parameter moved (the extended part)",
+        _sensitivity,
+    ),
     "channel": (
         "makespan vs K over one channel model (--channel), local and ideal beside",
         channel,
@@ -101,6 +111,7 @@ SWEEPS: dict[str, tuple[str, Callable[[bool, str], Sweep]]] = {
     "load": ("probe runs: the runner and store at 10,000 runs and under concurrent sweeps", load),
 }
 REPRODUCTION = ("gap", "fig4", "fig5", "fig6", "fig7", "fig8")
+EXTENDED = ("sensitivity",)  # the reproduction's extended part (docs/benchmarks.md)
 
 
 def get_sweep(

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from bench.experiments.keys import canonical
 from bench.experiments.plan import Axis, Block, Sweep, expand, set_path
 from bench.experiments.runner import unique
-from bench.experiments.sweeps import SWEEPS, get_sweep
+from bench.experiments.sweeps import SCHEMES, SWEEPS, get_sweep
 from instances.build_sets import SETS_DIR as SETS
 from instances.errors import InputError
 
@@ -93,7 +95,8 @@ def test_paper_grids() -> None:
         "comm sigma=0.3 S=2",
     }
     assert all(
-        len([s for s in expand(fig5) if s.point == p]) == 5 for p in [{"scheme": "local", "K": 60}]
+        len({s.seed for s in expand(fig5) if s.point == p}) == 20
+        for p in [{"scheme": "local", "K": 60}]
     )
     fig8 = get_sweep("fig8")
     grid = {(s.point["C"], s.point["K"]) for s in expand(fig8)}
@@ -103,14 +106,15 @@ def test_paper_grids() -> None:
     fig7 = expand(get_sweep("fig7"))
     assert {s.point["K"] for s in fig7} == {2, 5, 10, 20, 30, 40, 50, 60}
     assert {s.point["K"] for s in fig7 if "extra" in s.point} == {10, 60}
-    assert all(s.config["sim"]["channel"]["downlink"] == "all" for s in fig7 if "extra" in s.point)
+    broadcast = [s for s in fig7 if s.point.get("extra") == "downlink=all"]
+    assert broadcast and all(s.config["sim"]["channel"]["downlink"] == "all" for s in broadcast)
     assert all(
         s.config["sim"]["channel"]["C"] == 60 and s.config["sim"]["channel"]["D"] == 2 for s in fig7
     )
     fig6 = expand(get_sweep("fig6"))
     assert all(s.config["instance"]["agents"] == 60 for s in fig6)
     contention = [s for s in fig6 if s.point.get("scheme") == "comm"]
-    assert len(contention) == 50
+    assert len({(s.point["D"], s.seed) for s in contention}) == 12 * 5 + 6 * 15
     assert all(
         s.config["sim"]["channel"]["C"] == s.config["sim"]["channel"]["S"] == 1 for s in contention
     )
@@ -123,15 +127,69 @@ def test_identical_runs_are_shared_between_sweeps() -> None:
         s.key for s in expand(get_sweep("fig5")) if s.point == {"scheme": "local", "K": 60}
     }
     fig6_local = {s.key for s in expand(get_sweep("fig6")) if s.point == {"scheme": "local"}}
-    assert len(fig5_local60) == 5 and fig5_local60 == fig6_local
+    assert len(fig5_local60) == 20 and fig5_local60 == fig6_local
 
 
 @pytest.mark.parametrize("name", ["fig4", "fig5", "fig6", "fig7", "fig8"])
-def test_full_figures_have_five_seeds_per_point(name: str) -> None:
+def test_full_figures_have_five_seeds_per_point_and_twenty_at_verdict_points(name: str) -> None:
+    from bench.experiments.paper_sweeps import VERDICT_SEEDS
+
     seeds: dict[str, set[int]] = {}
     for spec in expand(get_sweep(name)):
         seeds.setdefault(canonical(spec.point), set()).add(spec.seed)
-    assert seeds and all(v == {0, 1, 2, 3, 4} for v in seeds.values())
+    assert seeds and all(v in ({0, 1, 2, 3, 4}, set(VERDICT_SEEDS)) for v in seeds.values())
+    assert len(VERDICT_SEEDS) >= 20
+    if name != "fig4":  # closed form: no verdict points
+        assert any(v == set(VERDICT_SEEDS) for v in seeds.values())
+
+
+def test_verdict_points_and_variants_of_the_figure_sweeps() -> None:
+    from bench.experiments.paper_sweeps import (
+        LITERAL,
+        VERDICT_D6,
+        VERDICT_K5,
+        VERDICT_SEEDS,
+    )
+
+    def twenty(name: str) -> list[dict[str, object]]:
+        got: dict[str, set[int]] = {}
+        for spec in expand(get_sweep(name)):
+            got.setdefault(canonical(spec.point), set()).add(spec.seed)
+        return [json.loads(p) for p, v in got.items() if v == set(VERDICT_SEEDS)]
+
+    fig5 = twenty("fig5")
+    assert {(p["scheme"], p["K"]) for p in fig5 if "extra" not in p} == {
+        (s, k) for s in SCHEMES for k in VERDICT_K5
+    }
+    assert {(p["scheme"], p["K"]) for p in fig5 if p.get("extra") == LITERAL} == {
+        ("local", 40), ("local", 60), ("comm ideal", 40), ("comm ideal", 60)
+    }
+    literal = [s for s in expand(get_sweep("fig5")) if s.point.get("extra") == LITERAL]
+    assert all(
+        s.config["sim"]["astar_heuristic"] == "manhattan" and s.config["sim"]["count_self"] is False
+        for s in literal
+    )
+    fig6 = twenty("fig6")
+    assert {p["D"] for p in fig6 if p["scheme"] == "comm"} == set(VERDICT_D6)
+    assert {60, 80, 100, 150} <= {s.point.get("D") for s in expand(get_sweep("fig6"))}
+    fig7 = twenty("fig7")
+    assert {(p["K"], p.get("extra")) for p in fig7 if p["S"] == 10} >= {
+        (10, None), (60, None), (10, "downlink=all"), (60, "downlink=all"), (60, LITERAL)
+    }
+
+
+def test_sensitivity_sweep_moves_one_parameter_per_setting() -> None:
+    from bench.experiments.sensitivity import SETTINGS
+
+    specs = expand(get_sweep("sensitivity"))
+    assert {s.point["setting"] for s in specs} == set(SETTINGS)
+    assert {s.point["figure"] for s in specs} == {"fig5", "fig6", "fig7", "fig8"}
+    for s in specs:
+        for field, value in SETTINGS[s.point["setting"]].items():
+            assert s.config["sim"][field] == value
+    assert {"collision_delay=1", "collision_jitter=0", "congestion_delay=6", "literal A*"} <= set(
+        SETTINGS
+    )
 
 
 def test_unknown_sweep_is_an_input_error() -> None:

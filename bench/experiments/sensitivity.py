@@ -1,0 +1,77 @@
+"""The sensitivity sweep: the verdict points of Figs. 5-8 rerun with each parameter the paper
+leaves open moved to an end of its plausible range (``agvbench sweep sensitivity``, the
+extended part of the reproduction).
+
+Each setting changes one choice of ours (docs/simulator.md): the collision freeze
+(``collision_delay``, default 3; 0 makes local livelock), its jitter (``collision_jitter``,
+default 2), the congestion stop (``congestion_delay``, default 3), and the A* settings (the
+paper's literal Manhattan h with the penalty at M >= kappa_star instead of our exact h with
+count_self). Every run is labelled with its ``figure`` and ``setting``; the report judges each
+claim on each setting's runs with the same code as the default physics
+(:mod:`bench.report.sensitivity`).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import replace
+
+from bench.experiments.paper_sweeps import DEFAULT_MRTA, EXTRA, LITERAL_ASTAR, fig5, fig6, fig7, fig8
+from bench.experiments.plan import QUICK_SEEDS, Block, Sweep, Value
+
+SENSITIVITY_SEEDS = tuple(range(10))
+SETTINGS: dict[str, dict[str, Value]] = {
+    "collision_delay=1": {"collision_delay": 1},
+    "collision_delay=6": {"collision_delay": 6},
+    "collision_jitter=0": {"collision_jitter": 0},
+    "collision_jitter=4": {"collision_jitter": 4},
+    "congestion_delay=1": {"congestion_delay": 1},
+    "congestion_delay=6": {"congestion_delay": 6},
+    "literal A*": {k.removeprefix("sim."): v for k, v in LITERAL_ASTAR.items()},
+}
+# The points per figure (axis -> values; a figure's other axes keep the verdict values).
+POINTS: dict[str, dict[str, tuple[Value, ...]]] = {
+    "fig5": {"K": (10, 60)},
+    "fig6": {"D": (5, 25, 60)},
+    "fig7": {"S": (1, 2, 5, 10, 20), "K": (10, 60)},
+    "fig8": {"C": (1, 8, 60), "K": (60,)},
+}
+_SWEEPS = {"fig5": fig5, "fig6": fig6, "fig7": fig7, "fig8": fig8}
+
+
+def _blocks(figure: str, quick: bool, mrta: str) -> list[Block]:
+    """The figure's verdict blocks of the main grid (no variant beside it), at POINTS."""
+    sweep = _SWEEPS[figure](quick, mrta)
+    out = []
+    for b in sweep.blocks:
+        if EXTRA in b.point:
+            continue
+        if len(b.seeds) == max(len(x.seeds) for x in sweep.blocks) or quick:
+            axes = tuple(replace(a, values=POINTS[figure].get(a.name, a.values)) for a in b.axes)
+            out.append(replace(b, axes=axes))
+    return out
+
+
+def _moved(block: Block, setting: str, figure: str, seeds: tuple[int, ...]) -> Block:
+    """``block`` with the setting in its sim config (a scheme axis sets other fields only)."""
+    base = copy.deepcopy(block.base)
+    base["sim"] = {**base["sim"], **SETTINGS[setting]}
+    point = {**block.point, "figure": figure, "setting": setting}
+    return replace(block, base=base, seeds=seeds, point=point)
+
+
+def sensitivity(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
+    """Every setting x the verdict points of Figs. 5-8 (quick: the first setting, 3 seeds)."""
+    seeds = QUICK_SEEDS if quick else SENSITIVITY_SEEDS
+    names = tuple(SETTINGS)[:1] if quick else tuple(SETTINGS)
+    blocks = tuple(
+        _moved(b, s, f, seeds) for s in names for f in POINTS for b in _blocks(f, quick, mrta)
+    )
+    return Sweep(
+        name="sensitivity",
+        title="Sensitivity: the verdict points under the parameters the paper leaves open",
+        figure="table",
+        blocks=blocks,
+        metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age"),
+    )
+
