@@ -203,7 +203,9 @@ def fig6(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     if has_fallback():
         back = copy.deepcopy(base)
         back["sim"]["channel"]["fallback"] = "local"
-        curves.append(Block("episode", back, (d_axis,), seeds, point={"scheme": f"comm {FALLBACK}"}))
+        curves.append(
+            Block("episode", back, (d_axis,), seeds, point={"scheme": f"comm {FALLBACK}"})
+        )
     local = Block("episode", ref, (Axis("scheme", ("local",), variants=refs),))
     vs, vd = verdict_seeds(quick), VERDICT_D6 if not quick else (5, 25)
     return Sweep(

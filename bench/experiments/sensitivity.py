@@ -4,7 +4,7 @@ extended part of the reproduction).
 
 Each setting changes one choice of ours (docs/simulator.md): the collision freeze
 (``collision_delay``, default 3; 0 makes local livelock), its jitter (``collision_jitter``,
-default 2), the congestion stop (``congestion_delay``, default 3), and the A* settings (the
+default 2; 0 only, as 4 would cost as much again), the congestion stop (``congestion_delay``, default 3), and the A* settings (the
 paper's literal Manhattan h with the penalty at M >= kappa_star instead of our exact h with
 count_self). Every run is labelled with its ``figure`` and ``setting``; the report judges each
 claim on each setting's runs with the same code as the default physics
@@ -16,7 +16,15 @@ from __future__ import annotations
 import copy
 from dataclasses import replace
 
-from bench.experiments.paper_sweeps import DEFAULT_MRTA, EXTRA, LITERAL_ASTAR, fig5, fig6, fig7, fig8
+from bench.experiments.paper_sweeps import (
+    DEFAULT_MRTA,
+    EXTRA,
+    LITERAL_ASTAR,
+    fig5,
+    fig6,
+    fig7,
+    fig8,
+)
 from bench.experiments.plan import QUICK_SEEDS, Block, Sweep, Value
 
 SENSITIVITY_SEEDS = tuple(range(10))
@@ -24,16 +32,15 @@ SETTINGS: dict[str, dict[str, Value]] = {
     "collision_delay=1": {"collision_delay": 1},
     "collision_delay=6": {"collision_delay": 6},
     "collision_jitter=0": {"collision_jitter": 0},
-    "collision_jitter=4": {"collision_jitter": 4},
     "congestion_delay=1": {"congestion_delay": 1},
     "congestion_delay=6": {"congestion_delay": 6},
     "literal A*": {k.removeprefix("sim."): v for k, v in LITERAL_ASTAR.items()},
 }
 # The points per figure (axis -> values; a figure's other axes keep the verdict values).
 POINTS: dict[str, dict[str, tuple[Value, ...]]] = {
-    "fig5": {"K": (10, 60)},
-    "fig6": {"D": (5, 25, 60)},
-    "fig7": {"S": (1, 2, 5, 10, 20), "K": (10, 60)},
+    "fig5": {"scheme": ("uncontrolled", "local", "comm ideal"), "K": (10, 60)},
+    "fig6": {"D": (5, 25)},
+    "fig7": {"S": (1, 2, 10, 20), "K": (10, 60)},
     "fig8": {"C": (1, 8, 60), "K": (60,)},
 }
 _SWEEPS = {"fig5": fig5, "fig6": fig6, "fig7": fig7, "fig8": fig8}
@@ -74,4 +81,3 @@ def sensitivity(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
         blocks=blocks,
         metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age"),
     )
-

@@ -1,174 +1,293 @@
-"""Claims of the channel figures (6, 7, 8) and the Fig. 4(c) readings table: judged from the
-runs with 95% CIs, each against the reference bands and readings of docs/channel.md."""
+"""Claims of the channel figures (6, 7, 8), the paper's key finding 3 (scheduling optimum vs
+throughput optimum), reservation vs contention, and the Fig. 4(c) readings table; each judged
+by a paired test on per-seed differences (:mod:`bench.report.verdicts`)."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
+import numpy as np
 import pandas as pd
 
-from bench.experiments.paper_sweeps import EXTRA, NO_CONTENTION_C
-from bench.report.aggregate import SweepData, select, values
+from bench.experiments.paper_sweeps import FALLBACK, LITERAL
 from bench.report.channel import approx_crossover_load, crossover_k
-from bench.report.claims import Claim, MeanCI, apart, mean_ci, pm
+from bench.report.paired import combine_all, combine_any, direction, locate, paired
 from bench.report.paper import PAPER
-from bench.report.tables import main_rows, md_table
+from bench.report.tables import md_table
+from bench.report.verdicts import (
+    Judge,
+    Outcome,
+    Row,
+    cube,
+    levels,
+    main_runs,
+    numeric,
+    series,
+    trend,
+    variant_runs,
+)
 from sim.channel import ChannelConfig, throughput
 
-
-def _curve(t: pd.DataFrame, scheme: str) -> list[tuple[float, MeanCI]]:
-    """(D, mean ± CI) of one scheme's D sweep, by D."""
-    rows = select(t, scheme=scheme)
-    out = [(float(dv), mean_ci(rows, D=dv)) for dv in values(rows[rows["D"].notna()], "D")]
-    return [(dv, x) for dv, x in out if x is not None]
+LOCAL = ("local", "-")  # Fig. 6's reference without a channel
 
 
-def claim_fig6(d: SweepData | None) -> Claim:
-    c = Claim.of("fig6", d)
-    if d is None or "D" not in d.table:
-        return c
-    n, t = PAPER["fig6"].numbers, main_rows(d.table)
-    local, silent = mean_ci(t, scheme="local"), mean_ci(t, scheme="comm silent")
-    comm, tdma = _curve(t, "comm"), _curve(t, "comm tdma")
-    if local is None or not comm:
-        return c
-
-    def gain(x: MeanCI) -> float:
-        return (local[0] - x[0]) / local[0]
-
-    d_near, w_near = min(comm, key=lambda dx: abs(dx[0] - n["D"]))
-    d_best = min(comm, key=lambda dx: dx[1][0])[0]
-    edge = d_best in (comm[0][0], comm[-1][0])
-    parts = [
-        f"contention: {100 * gain(w_near):.2f}% at D = {d_near:g} (W = {pm(w_near)} vs local "
-        f"{pm(local)}); D* = {d_best:g} ({'at the edge of the grid' if edge else 'interior'})"
-    ]
-    if silent is not None:
-        same = sum(abs(x[0] - silent[0]) < 1e-9 for _, x in comm)
-        parts.append(
-            f"silent band: {100 * gain(silent):.2f}% (the fallback alone; contention equals it "
-            f"at {same} of {len(comm)} D)"
-        )
-    if tdma:
-        at = dict(tdma).get(d_near)
-        enough = [dv for dv, x in tdma if 100 * gain(x) >= n["gain_pct"]]
-        need = (
-            f"{n['gain_pct']}% needs contention-free delivery every D <= {max(enough):g} slots"
-            if enough
-            else f"no swept D gives {n['gain_pct']}%, not even tdma at D = {tdma[0][0]:g}"
-        )
-        parts.append(
-            (f"tdma band: {100 * gain(at):.2f}% at D = {d_near:g}; " if at else "tdma band: ")
-            + need
-        )
-    c.ours = "; ".join(parts)
-    c.verdict = (
-        "reproduced" if abs(100 * gain(w_near) - n["gain_pct"]) <= n["tolerance_pp"] else "refuted"
-    )
-    return c
+# ---------------------------------------------------------------- Fig. 6
+def _fig6(runs: pd.DataFrame) -> pd.DataFrame:
+    return cube(runs, ["scheme", "D"])
 
 
-def _by_s(t: pd.DataFrame, k: object) -> list[tuple[float, MeanCI]]:
-    rows = select(t, K=k)
-    out = [(float(s), mean_ci(rows, S=s)) for s in values(rows, "S")]
-    return [(s, x) for s, x in out if x is not None]
+def _gains(c: pd.DataFrame, scheme: str, d: float) -> np.ndarray:
+    """Per seed: (W_local - W(D)) / W_local in %."""
+    w = series(c, LOCAL, (scheme, d))
+    return np.asarray(100 * (w[:, 0] - w[:, 1]) / w[:, 0]) if len(w) else np.empty(0)
 
 
-def _curve_text(curve: list[tuple[float, MeanCI]]) -> str:
-    return ", ".join(f"S={s:g}: {pm(x)}" for s, x in curve)
-
-
-def _reading_k60(c: Claim, t: pd.DataFrame) -> Claim:
-    n = PAPER["fig7_k60"].numbers
-    ks = [k for k in values(t, "K") if float(k) <= n["K"]]
-    curve = _by_s(t, ks[-1]) if ks else []
-    if not curve:
-        return c
-    s_best, w_best = min(curve, key=lambda sx: sx[1][0])
-    c.ours = f"S* = {s_best:g} at K = {ks[-1]} ({_curve_text(curve)})"
-    w10 = dict(curve).get(n["S"])
-    if s_best == n["S"]:
-        c.verdict = "reproduced"
-    elif w10 is not None:
-        c.verdict = "refuted" if apart(w_best, w10) else "unresolved"
-    return c
-
-
-def _reading_k10(c: Claim, t: pd.DataFrame) -> Claim:
-    k0 = PAPER["fig7_k10"].numbers["K"]
-    low, high = _by_s(t, int(k0)), _by_s(t, values(t, "K")[-1] if "K" in t else None)
-    if not low or not high:
-        return c
-    s_low, w_low = min(low, key=lambda sx: sx[1][0])
-    s_high = min(high, key=lambda sx: sx[1][0])[0]
-    one = dict(low).get(1.0)
-    others = [x for s, x in low if s != 1.0]
-    c.ours = (
-        f"S* = {s_low:g} at K = {int(k0)} ({_curve_text(low)}); S* = {s_high:g} at the largest K"
-    )
-    if one is None or not others:
-        return c
-    best_other = min(others, key=lambda x: x[0])
-    if s_low > 1 and apart(w_low, one) and s_high < s_low:
-        c.verdict = "reproduced"
-    elif s_low == 1 and apart(one, best_other):
-        c.verdict = "refuted"
-    else:
-        c.verdict = "unresolved"
-    return c
-
-
-def claim_fig7(d: SweepData | None) -> list[Claim]:
-    """Both readings of the garbled sentence, on the paper's downlink and on broadcast-to-all."""
+def _reaching(c: pd.DataFrame, target: float) -> list[str]:
+    """Every (curve, D) whose paired gain CI contains ``target``."""
     out = []
-    for label, rows in (("", main_rows), (" downlink=all", _broadcast)):
-        a, b = Claim.of("fig7_k60", d), Claim.of("fig7_k10", d)
-        a.figure, b.figure = a.figure.replace(")", f"{label})"), b.figure.replace(")", f"{label})")
-        if d is not None and "S" in d.table:
-            t = rows(d.table)
-            if len(t):
-                a, b = _reading_k60(a, t), _reading_k10(b, t)
-        out += [a, b]
+    for scheme in sorted({k[0] for k in c.columns} - {"local", "comm ideal", "comm silent"}):
+        for d in levels(c, scheme):
+            if locate(paired(_gains(c, scheme, d)), target)[0] == "reproduced":
+                out.append(f"{scheme} at D = {d:g}")
     return out
 
 
-def _broadcast(t: pd.DataFrame) -> pd.DataFrame:
-    return select(t, **{EXTRA: "downlink=all"})
+def gain_judge(scheme: str) -> Judge:
+    """Fig. 6's gain over local at the D nearest 25 for one curve; the row also lists every
+    swept reading whose CI contains the paper's 17.27%."""
+
+    def judge(runs: pd.DataFrame) -> Outcome | None:
+        n, c = PAPER["fig6"].numbers, _fig6(runs)
+        ds = levels(c, scheme)
+        if not ds or LOCAL not in c.columns:
+            return None
+        d0 = min(ds, key=lambda d: abs(d - n["D"]))
+        test = paired(_gains(c, scheme, d0))
+        verdict, far = numeric(test, n["gain_pct"], "%")
+        reach = _reaching(c, n["gain_pct"])
+        ours = f"{test.mean:.2f}% at D = {d0:g}; {far}; {n['gain_pct']}% inside the CI of: " + (
+            ", ".join(reach) if reach else "no swept curve and D"
+        )
+        return Outcome(verdict, ours, f"gain per seed {test.text(unit='%')}")
+
+    return judge
 
 
-def claim_fig8(d: SweepData | None) -> Claim:
-    c = Claim.of("fig8", d)
-    if d is None or "C" not in d.table:
-        return c
-    n, t = PAPER["fig8"].numbers, main_rows(d.table)
-    parts, helps, saturates = [], [], []
-    for k in values(t, "K"):
-        if float(k) < n["K_min"]:
+def judge_fig6_dstar(runs: pd.DataFrame) -> Outcome | None:
+    c = _fig6(runs)
+    got = trend(c, "comm", "contention", axis="D")
+    return None if got is None else Outcome(*got)
+
+
+def judge_kf3_d(runs: pd.DataFrame) -> Outcome | None:
+    """Fig. 6 against Fig. 4: the makespan-optimal D vs the throughput-optimal D (C = S = 1,
+    K = 60, closed form over the same D)."""
+    c = _fig6(runs)
+    ds = levels(c, "comm")
+    if len(ds) < 2:
+        return None
+    k = int(PAPER["kf3_d"].numbers["K"])
+    d_thr = max(ds, key=lambda d: throughput(ChannelConfig(1, 1, int(d)), k))
+    return _optimum_apart(c, "comm", ds, d_thr, "D")
+
+
+def _optimum_apart(c: pd.DataFrame, group: object, xs: list[float], x_thr: float, axis: str
+                   ) -> Outcome | None:  # fmt: skip
+    """The makespan-optimal x against the throughput-optimal ``x_thr``: reproduced if W at
+    ``x_thr`` is above W at the makespan optimum (paired); if the two coincide, refuted when
+    the runner-up is worse (paired), else unresolved."""
+    w = series(c, *[(group, x) for x in xs])
+    if not len(w):
+        return None
+    order = np.argsort(w.mean(axis=0))
+    best, i_thr = int(order[0]), xs.index(x_thr)
+    ours = f"{axis}* (makespan) = {xs[best]:g}, {axis} (throughput) = {x_thr:g}"
+    if best != i_thr:
+        test = paired(w[:, i_thr] - w[:, best])
+        return Outcome(
+            direction(test), ours, f"W({axis}={x_thr:g}) - W({axis}={xs[best]:g}) {test.text()}"
+        )
+    second = int(order[1])
+    test = paired(w[:, second] - w[:, best])
+    verdict = "refuted" if direction(test) == "reproduced" else "unresolved"
+    return Outcome(verdict, ours + " (they coincide)", f"runner-up worse by {test.text()}")
+
+
+def judge_reservation(runs: pd.DataFrame) -> Outcome | None:
+    """Reservation (tdma) vs contention at K/C = 60: per seed, the mean over the common D of
+    (W_contention - W_tdma) / W_contention."""
+    c = _fig6(runs)
+    ds = sorted(set(levels(c, "comm")) & set(levels(c, "comm tdma")))
+    w = series(c, *[("comm", d) for d in ds], *[("comm tdma", d) for d in ds])
+    if not ds or not len(w):
+        return None
+    a, b = w[:, : len(ds)], w[:, len(ds) :]
+    test = paired(100 * ((a - b) / a).mean(axis=1))
+    each = ", ".join(
+        f"D={d:g}: {x:.0f} vs {y:.0f}" for d, x, y in zip(ds, a.mean(0), b.mean(0), strict=True)
+    )
+    ours = f"contention vs tdma (K = 60, C = 1): {each}"
+    return Outcome(direction(test), ours, f"tdma shorter by {test.text(unit='%')}")
+
+
+# ---------------------------------------------------------------- Fig. 7
+def _fig7(runs: pd.DataFrame) -> pd.DataFrame:
+    return cube(runs, ["K", "S"])
+
+
+def _by_s(c: pd.DataFrame, k: float) -> tuple[list[float], np.ndarray]:
+    ss = levels(c, k)
+    return ss, series(c, *[(k, s) for s in ss])
+
+
+def _curve_text(ss: list[float], w: np.ndarray) -> str:
+    return ", ".join(f"S={s:g}: {m:.0f}" for s, m in zip(ss, w.mean(axis=0), strict=True))
+
+
+def judge_fig7_k60(runs: pd.DataFrame) -> Outcome | None:
+    """S* = 10 at K = 60: reproduced if W(10) is below both neighbours' (paired); if the
+    least mean is another S, refuted when W(10) is above it (paired), else unresolved."""
+    n, c = PAPER["fig7_k60"].numbers, _fig7(runs)
+    ss, w = _by_s(c, n["K"])
+    if n["S"] not in ss or not len(w):
+        return None
+    i10, best = ss.index(n["S"]), int(np.argmin(w.mean(axis=0)))
+    ours = f"S* = {ss[best]:g} at K = {n['K']:g} ({_curve_text(ss, w)})"
+    if best == i10:
+        near = [j for j in (i10 - 1, i10 + 1) if 0 <= j < len(ss)]
+        tests = [(ss[j], paired(w[:, j] - w[:, i10])) for j in near]
+        verdict = combine_all([direction(t) for _, t in tests])
+        text = "; ".join(f"W(S={s:g}) - W(S=10) {t.text(digits=0)}" for s, t in tests)
+        return Outcome(verdict, ours, text)
+    test = paired(w[:, i10] - w[:, best])
+    verdict = "refuted" if direction(test) == "reproduced" else "unresolved"
+    return Outcome(verdict, ours, f"W(S=10) - W(S={ss[best]:g}) {test.text(digits=0)}")
+
+
+def judge_fig7_k10(runs: pd.DataFrame) -> Outcome | None:
+    """S*(K=10) > 1 beats S = 1 (paired) and the largest K has a smaller S* (by the means):
+    reproduced; S = 1 best at K = 10 with the runner-up worse (paired): refuted."""
+    k0, c = PAPER["fig7_k10"].numbers["K"], _fig7(runs)
+    ks = [k for k in {key[0] for key in c.columns} if not isinstance(k, str)]
+    ss, w = _by_s(c, k0)
+    if 1.0 not in ss or len(ss) < 2 or not len(w) or not ks:
+        return None
+    hi_ss, hi_w = _by_s(c, max(ks))
+    best, one = int(np.argmin(w.mean(axis=0))), ss.index(1.0)
+    s_high = hi_ss[int(np.argmin(hi_w.mean(axis=0)))] if len(hi_w) else math.nan
+    ours = f"S* = {ss[best]:g} at K = {k0:g} ({_curve_text(ss, w)}); "
+    ours += f"S* = {s_high:g} at K = {max(ks):g}"
+    if best != one:
+        test = paired(w[:, one] - w[:, best])
+        verdict = direction(test)
+        if verdict == "reproduced" and not s_high < ss[best]:
+            verdict = "unresolved"
+        return Outcome(verdict, ours, f"W(S=1) - W(S={ss[best]:g}) {test.text(digits=0)}")
+    runner = int(np.argsort(w.mean(axis=0))[1])
+    test = paired(w[:, runner] - w[:, one])
+    verdict = "refuted" if direction(test) == "reproduced" else "unresolved"
+    return Outcome(verdict, ours, f"W(S={ss[runner]:g}) - W(S=1) {test.text(digits=0)}")
+
+
+def judge_kf3_s(runs: pd.DataFrame) -> Outcome | None:
+    """Fig. 7 against Fig. 4: at each K of the verdict points with every S, the makespan-
+    optimal S vs the throughput-optimal S (C = 60, D = 2, closed form); shown at one K
+    suffices (combine_any)."""
+    c = _fig7(runs)
+    outs = []
+    for k in sorted(k for k in {key[0] for key in c.columns} if not isinstance(k, str)):
+        ss = levels(c, k)
+        if k < 10 or len(ss) < 2:
             continue
-        rows = select(t, K=k)
-        curve = [(float(cv), mean_ci(rows, C=cv)) for cv in values(rows, "C")]
-        free = dict(curve).get(float(NO_CONTENTION_C))
-        finite = [(cv, x) for cv, x in curve if cv != NO_CONTENTION_C and x is not None]
-        if free is None or len(finite) < 2:
-            continue
-        w0 = finite[0][1]
-        helps.append(w0[0] > free[0] and apart(w0, free))
-        # C_sat: from here on, no finite C is distinguishable from no contention
-        sat = next((cv for i, (cv, _) in enumerate(finite)
-                    if not any(apart(x, free) for _, x in finite[i:])), None)  # fmt: skip
-        saturates.append(sat is not None and sat < finite[-1][0])
-        where = f"C_sat = {sat:g}" if sat is not None else "no C reaches it"
-        parts.append(f"K={k}: {pm(w0)} at C={finite[0][0]:g}, {pm(free)} no contention, {where}")
-    if not parts:
-        return c
-    c.ours = "; ".join(parts)
-    if not any(helps):
-        c.verdict = "unresolved"
-    elif all(s for s, h in zip(saturates, helps, strict=True) if h):
-        c.verdict = "reproduced"
-    else:
-        c.verdict = "refuted" if not any(saturates) else "unresolved"
-    return c
+        s_thr = max(ss, key=lambda s: throughput(ChannelConfig(60, int(s), 2), int(k)))
+        got = _optimum_apart(c, k, ss, s_thr, "S")
+        if got is not None:
+            outs.append((k, got))
+    if not outs:
+        return None
+    return Outcome(
+        combine_any([o.verdict for _, o in outs]),
+        "; ".join(f"K={k:g}: {o.ours}" for k, o in outs),
+        "; ".join(f"K={k:g}: {o.test}" for k, o in outs),
+    )
+
+
+def judge_s_influence(runs: pd.DataFrame) -> Outcome | None:
+    """The influence of S grows with K: per seed, the spread of W over S (std / mean across
+    the S values) at the largest K minus at K = 10."""
+    c = _fig7(runs)
+    ks = sorted(k for k in {key[0] for key in c.columns} if not isinstance(k, str) and k >= 10)
+    if len(ks) < 2:
+        return None
+    lo_k, hi_k = ks[0], ks[-1]
+    ss = sorted(set(levels(c, lo_k)) & set(levels(c, hi_k)))
+    w = series(c, *[(lo_k, s) for s in ss], *[(hi_k, s) for s in ss])
+    if len(ss) < 2 or not len(w):
+        return None
+    a, b = w[:, : len(ss)], w[:, len(ss) :]
+    spread_a = a.std(axis=1, ddof=1) / a.mean(axis=1)
+    spread_b = b.std(axis=1, ddof=1) / b.mean(axis=1)
+    test = paired(100 * (spread_b - spread_a))
+    ours = (
+        f"spread of W over S = {', '.join(f'{s:g}' for s in ss)}: {100 * spread_a.mean():.1f}% "
+        f"at K = {lo_k:g}, {100 * spread_b.mean():.1f}% at K = {hi_k:g}"
+    )
+    return Outcome(direction(test), ours, f"growth {test.text(unit=' pp')}")
+
+
+# ---------------------------------------------------------------- Fig. 8
+def judge_fig8(runs: pd.DataFrame) -> Outcome | None:
+    """Within the paper's C range (C <= 60: nine values), per seed over K >= 20: C helps if
+    W(C_min) > W(C_max); the benefit saturates if the gain of the upper half of the range (in
+    log C, C_mid to C_max) is below that of the lower half (C_min to C_mid)."""
+    n, c = PAPER["fig8"].numbers, cube(runs, ["K", "C"])
+    ks = sorted(k for k in {key[0] for key in c.columns} if not isinstance(k, str))
+    ks = [k for k in ks if k >= n["K_min"]]
+    if not ks:
+        return None
+    cs = sorted(set.intersection(*[{x for x in levels(c, k) if x <= n["C_max"]} for k in ks]))
+    if len(cs) < 3:
+        return None
+    lo, hi = cs[0], cs[-1]
+    mid = min(cs[1:-1], key=lambda x: abs(math.log(x) - 0.5 * math.log(lo * hi)))
+    w = series(c, *[(k, x) for k in ks for x in (lo, mid, hi)]).reshape(-1, len(ks), 3)
+    if not len(w):
+        return None
+    first = (w[:, :, 0] - w[:, :, 1]) / w[:, :, 0]
+    second = (w[:, :, 1] - w[:, :, 2]) / w[:, :, 0]
+    helps = paired(100 * (first + second).mean(axis=1))
+    sat = paired(100 * (first - second).mean(axis=1))
+    ours = (
+        f"K = {', '.join(f'{k:g}' for k in ks)}: C {lo:g} -> {mid:g} gains "
+        f"{100 * first.mean():.1f}%, C {mid:g} -> {hi:g} gains {100 * second.mean():.1f}%"
+    )
+    test = f"gain C {lo:g} -> {hi:g} {helps.text(unit='%')}; "
+    test += f"lower minus upper half {sat.text(unit=' pp')}"
+    return Outcome(combine_all([direction(helps), direction(sat)]), ours, test)
+
+
+FIG7_VARIANTS: tuple[tuple[str, Callable[[pd.DataFrame], pd.DataFrame]], ...] = (
+    ("", main_runs),
+    (" downlink=all", variant_runs("downlink=all")),
+    (f" {FALLBACK}", variant_runs(FALLBACK)),
+)
+CHANNEL_ROWS: tuple[Row, ...] = (
+    Row("fig6", "fig6", gain_judge("comm")),
+    Row("fig6", "fig6", gain_judge(f"comm {FALLBACK}"), label=f" {FALLBACK}"),
+    Row("fig6_dstar", "fig6", judge_fig6_dstar),
+    Row("kf3_d", "fig6", judge_kf3_d),
+    Row("reservation", "fig6", judge_reservation),
+    *(
+        Row(key, "fig7", judge, pick, label)
+        for label, pick in FIG7_VARIANTS
+        for key, judge in (("fig7_k60", judge_fig7_k60), ("fig7_k10", judge_fig7_k10))
+    ),
+    Row("fig7_k60", "fig7", judge_fig7_k60, variant_runs(LITERAL), " literal A*"),
+    Row("kf3_s", "fig7", judge_kf3_s),
+    Row("s_influence", "fig7", judge_s_influence),
+    Row("fig8", "fig8", judge_fig8),
+)
 
 
 # ---------------------------------------------------------------- Fig. 4(c) readings

@@ -52,15 +52,15 @@ class Paired:
             return f"{m}{unit} (n = {self.n}, no CI)"
         return (
             f"{m} ± {scale * self.half:.{digits}f}{unit} (paired t, n = {self.n}, "
-            f"p = {p_text(self.p_t)}; sign {self.wins}+/{self.losses}-, p = "
-            f"{p_text(self.p_sign)})"
+            f"{p_text(self.p_t)}; sign {self.wins}+/{self.losses}-, {p_text(self.p_sign)})"
         )
 
 
 def p_text(p: float) -> str:
+    """``p = 0.012``, ``p < 0.001``."""
     if math.isnan(p):
-        return "-"
-    return "< 0.001" if p < 0.001 else f"{p:.3f}"
+        return "p = -"
+    return "p < 0.001" if p < 0.001 else f"p = {p:.3f}"
 
 
 def sign_test(wins: int, losses: int) -> float:

@@ -9,14 +9,15 @@ import numpy as np
 import pandas as pd
 import pytest
 from PIL import Image
+from scipy import stats
 
 from bench.experiments.records import Outcome
 from bench.experiments.store import Store
-from bench.experiments.sweeps import expand, get_sweep
+from bench.experiments.sweeps import SCHEMES, expand, get_sweep
 from bench.report import write_report
 from bench.report.aggregate import ci95, sweep_data
-from bench.report.claims import claim_fig5
-from bench.report.claims_channel import claim_fig8
+from bench.report.claims import judge_fig5
+from bench.report.claims_channel import judge_fig8
 from tests.bench.conftest import Runner, md_rows
 
 
@@ -53,9 +54,9 @@ def test_report_writes_csv_markdown_png_with_ci(tmp_path: Path) -> None:
     assert [p.name for p in files.csv] == ["fig5.csv", "fig7.csv"]
     table = pd.read_csv(tmp_path / "out" / "fig5.csv")
     assert {"scheme", "K", "makespan_mean", "makespan_ci95", "makespan_n"} <= set(table.columns)
-    row = table[(table["scheme"] == "local") & (table["K"] == 60)].iloc[0]
-    # seeds 0..4 add 0..4: mean = 200 + 60 + 2, CI = t4 * sd / sqrt(5)
-    assert row["makespan_mean"] == pytest.approx(262.0)
+    row = table[(table["scheme"] == "local") & (table["K"] == 55)].iloc[0]
+    # a grid point: seeds 0..4 add 0..4: mean = 200 + 55 + 2, CI = t4 * sd / sqrt(5)
+    assert row["makespan_mean"] == pytest.approx(257.0)
     assert row["makespan_ci95"] == pytest.approx(
         2.776 * np.std(range(5), ddof=1) / math.sqrt(5), rel=1e-3
     )
@@ -63,7 +64,10 @@ def test_report_writes_csv_markdown_png_with_ci(tmp_path: Path) -> None:
     md = (tmp_path / "out" / "fig5.md").read_text()
     rows = md_rows(md)
     assert rows[0][:2] == ["scheme", "K"]
-    assert rows[[r[:2] for r in rows].index(["local", "60"])][:3] == ["local", "60", "262 ± 2"]
+    got = rows[[r[:2] for r in rows].index(["local", "55"])]
+    assert got[rows[0].index("makespan")] == "257 ± 2"
+    verdict = table[(table["scheme"] == "local") & (table["K"] == 60)].iloc[0]
+    assert verdict["makespan_n"] == 20  # a verdict point: 20 seeds, the grid's 5 among them
     for p in files.png:
         with Image.open(p) as im:
             assert im.format == "PNG" and im.size[0] > 300
@@ -75,25 +79,53 @@ def test_report_writes_csv_markdown_png_with_ci(tmp_path: Path) -> None:
     assert (tmp_path / "docs" / "repro.md").read_text() == want
 
 
-def test_fig5_claim_is_computed_from_the_runs(tmp_path: Path) -> None:
+def test_fig5_claim_is_a_paired_test_at_the_verdict_points(tmp_path: Path) -> None:
     with Store(tmp_path / "r.sqlite") as st:
         _fill(st, "fig5", {"local": 200.0, "comm ideal": 100.0}, quick=False)
-        claim = claim_fig5(sweep_data(st, "fig5"))
-    # K in {35..60}: gain = (W_local - W_comm) / W_local = 100 / (202 + K), averaged
-    ks = [35, 40, 45, 50, 55, 60]
-    want = float(np.mean([100 / (202 + k) for k in ks]))
-    assert claim.ours.startswith(f"{100 * want:.2f}%")
-    assert claim.verdict == ("reproduced" if abs(100 * want - 54.42) <= 10 else "refuted")
-    ratio = float(np.mean([(202 + k) / (102 + k) - 1 for k in ks]))
-    assert f"W_local / W_comm - 1 = {100 * ratio:.1f}%" in claim.ours
-    assert claim.command == "agvbench sweep fig5; agvbench report"
+        data = sweep_data(st, "fig5")
+    assert data is not None
+    out = judge_fig5(data.runs)
+    assert out is not None
+    # verdict K in (30, 60] with 20 seeds: 40 and 60; per seed gain = mean of 100 / (200+s+K)
+    gains = [100 * np.mean([100 / (200 + s + k) for k in (40, 60)]) for s in range(20)]
+    ref = stats.ttest_1samp(gains, 0.0).confidence_interval(0.95)
+    assert out.ours.startswith(f"{np.mean(gains):.2f}% at K = 40, 60")
+    assert out.verdict == "refuted" and f"lies {54.42 - ref.high:.2f} pp above our CI" in out.ours
+    assert "paired t, n = 20" in out.test and "sign 20+/0-" in out.test
+    ratio = float(np.mean([(200 + s + k) / (100 + s + k) - 1 for s in range(20) for k in (40, 60)]))
+    assert f"W_local / W_comm - 1 = {100 * ratio:.1f}%" in out.ours
+
+
+def _runs(rows: list[dict[str, object]]) -> pd.DataFrame:
+    return pd.DataFrame([{**r, "status": "done"} for r in rows])
+
+
+def test_fig5_gain_inside_the_ci_is_reproduced_and_pairing_matters() -> None:
+    rng = np.random.default_rng(3)
+    rows = []
+    for seed in range(20):
+        hard = 400 + 300 * rng.random()  # the instance: shared by both schemes at this seed
+        for k in (40, 60):
+            gain = 0.5442 + rng.normal(0, 0.02)
+            rows += [
+                {"scheme": "local", "K": k, "seed": seed, "makespan": hard},
+                {"scheme": "comm ideal", "K": k, "seed": seed, "makespan": hard * (1 - gain)},
+            ]
+    out = judge_fig5(_runs(rows))
+    assert out is not None and out.verdict == "reproduced" and "inside our CI" in out.ours
+    # 5 seeds (the grid) beside the 20 verdict seeds are left out of the test
+    grid = [{"scheme": s, "K": 45, "seed": i, "makespan": 1.0} for s in SCHEMES for i in range(5)]
+    assert judge_fig5(_runs(rows + grid)).test == out.test
 
 
 def test_fig5_claim_fails_when_comm_is_worse(tmp_path: Path) -> None:
     with Store(tmp_path / "r.sqlite") as st:
         _fill(st, "fig5", {"local": 100.0, "comm ideal": 150.0})
-        assert claim_fig5(sweep_data(st, "fig5")).verdict == "refuted"
-        assert claim_fig8(None).verdict == "not run"
+        data = sweep_data(st, "fig5")
+    assert data is not None
+    out = judge_fig5(data.runs)
+    assert out is not None and out.verdict == "refuted" and "above our CI" in out.ours
+    assert judge_fig8(pd.DataFrame()) is None
 
 
 def test_failed_runs_are_excluded_from_means(tmp_path: Path) -> None:
@@ -193,50 +225,92 @@ def test_gap_report_has_each_sets_reference_gaps_with_registry_columns(tmp_path:
 
 
 def test_turning_point_claim(tmp_path: Path) -> None:
-    from bench.report.claims import claim_trend
+    from bench.report.claims import trend_judge
 
     with Store(tmp_path / "t.sqlite") as st:
         _fill(st, "fig7", {})  # makespan = 100 + seed + K: rises with K from the start
-        rising = claim_trend(sweep_data(st, "fig7"), "Fig. 7", "S")
-    assert rising.verdict == "refuted" and "S=1: K*=10" in rising.ours
-    assert claim_trend(None, "Fig. 7", "S").verdict == "not run"
+        data = sweep_data(st, "fig7")
+    assert data is not None
+    rising = trend_judge("S", "S=")(data.runs)
+    assert rising is not None and rising.verdict == "refuted"
+    assert "S=1: K* = 10 (at the edge)" in rising.ours
+    rows = [
+        {"scheme": "x", "K": k, "seed": s, "makespan": (k - 20) ** 2 + s + 0.1 * (s * k % 7)}
+        for k in (2, 10, 20, 60)
+        for s in range(20)
+    ]
+    dip = trend_judge("scheme")(_runs(rows))
+    assert dip is not None and dip.verdict == "reproduced" and "x: K* = 20" in dip.ours
 
 
-def test_fig6_claim_has_both_bands_and_the_period_for_17(tmp_path: Path) -> None:
-    from bench.report.claims_channel import claim_fig6
+def test_fig6_claim_lists_the_readings_that_reach_17(tmp_path: Path) -> None:
+    from bench.report.claims_channel import gain_judge, judge_reservation
 
-    w = {"local": 200.0, "comm": 190.0, "comm tdma": 150.0, "comm silent": 190.0}
+    w = {"local": 200.0, "comm": 190.0, "comm tdma": 165.0, "comm silent": 190.0}
     with Store(tmp_path / "6.sqlite") as st:
         _fill(st, "fig6", w, quick=False)
-        c = claim_fig6(sweep_data(st, "fig6"))
-    # W = base + seed (mean +2): gains vs local 202 at D = 25
-    assert c.ours.startswith(f"contention: {100 * 10 / 202:.2f}% at D = 25")
-    assert f"silent band: {100 * 10 / 202:.2f}%" in c.ours and "at 10 of 10 D" in c.ours
-    assert f"tdma band: {100 * 50 / 202:.2f}% at D = 25" in c.ours
-    assert "every D <= 50 slots" in c.ours and c.verdict == "refuted"
+        data = sweep_data(st, "fig6")
+    assert data is not None
+    out = gain_judge("comm")(data.runs)
+    assert out is not None and out.verdict == "refuted"
+    # W = base + seed (seeds 0-19 at the verdict D): gains 10 / (200 + s) and 35 / (200 + s)
+    assert out.ours.startswith(f"{np.mean([1000 / (200 + s) for s in range(20)]):.2f}% at D = 25")
+    assert "inside the CI of: no swept curve and D" in out.ours
+    res = judge_reservation(data.runs)
+    assert res is not None and res.verdict == "reproduced" and "D=150" in res.ours
 
 
-def test_fig7_claims_both_readings_and_broadcast(tmp_path: Path) -> None:
-    from bench.report.claims_channel import claim_fig7
+def test_fig7_readings_on_the_paper_downlink_and_broadcast(tmp_path: Path) -> None:
+    from bench.report.claims import all_claims
 
     with Store(tmp_path / "7.sqlite") as st:
         _fill(st, "fig7", {})
-        claims = claim_fig7(sweep_data(st, "fig7"))
-    assert [c.figure for c in claims] == [
-        "Fig. 7 (reading K = 60)",
-        "Fig. 7 (reading K = 10)",
-        "Fig. 7 (reading K = 60 downlink=all)",
-        "Fig. 7 (reading K = 10 downlink=all)",
+        data = sweep_data(st, "fig7")
+    assert data is not None
+    claims = {c.figure: c for c in all_claims({"fig7": data})}
+    for name in ("Fig. 7 (reading K = 60)", "Fig. 7 (reading K = 60 downlink=all)"):
+        c = claims[name]  # W has no S: every difference is 0, nothing is shown
+        assert c.verdict == "unresolved" and "S=10: 1" in c.ours and "n = 3" in c.test
+        assert "agvbench sweep fig7 --quick" in c.command
+    assert claims["Fig. 7 (reading K = 10)"].verdict == "unresolved"
+
+
+def test_fig7_reading_k60_reproduced_when_10_beats_its_neighbours() -> None:
+    from bench.report.claims_channel import judge_fig7_k60
+
+    rng = np.random.default_rng(1)
+    rows = [
+        {
+            "scheme": "comm",
+            "K": 60,
+            "S": s,
+            "seed": i,
+            "makespan": 500 + abs(s - 10) * 5 + rng.normal(0, 3),
+        }
+        for s in (1, 2, 5, 10, 20, 30)
+        for i in range(20)
     ]
-    assert all(c.verdict != "not run" and "S=10: 1" in c.ours for c in claims)  # W has no S
-    assert claims[0].verdict == "unresolved" and "agvbench sweep fig7 --quick" in claims[0].command
+    out = judge_fig7_k60(_runs(rows))
+    assert out is not None and out.verdict == "reproduced" and out.ours.startswith("S* = 10")
 
 
 def test_quick_fig8_claim_is_judged_not_not_run(tmp_path: Path) -> None:
     with Store(tmp_path / "8.sqlite") as st:
         _fill(st, "fig8", {})  # W independent of C: C is never seen to help
-        c = claim_fig8(sweep_data(st, "fig8"))
-    assert c.verdict == "unresolved" and "K=30: 131 ± 2 at C=1, 131 ± 2 no contention" in c.ours
+        data = sweep_data(st, "fig8")
+    assert data is not None
+    c = judge_fig8(data.runs)
+    assert c is not None and c.verdict == "unresolved" and "C 1 -> 10 gains 0.0%" in c.ours
+
+
+def test_fig8_saturation_is_tested_within_the_papers_c_range() -> None:
+    rows = []
+    for i in range(20):
+        for k in (20, 40, 60):
+            for c, w in ((1, 900), (8, 850), (60, 700), (240, 690)):  # gains late: no saturation
+                rows.append({"scheme": "comm", "K": k, "C": c, "seed": i, "makespan": w + i})
+    out = judge_fig8(_runs(rows))
+    assert out is not None and out.verdict == "refuted" and "C 8 -> 60" in out.ours
 
 
 def test_report_shows_variants_bands_and_the_72_readings(tmp_path: Path) -> None:
@@ -245,12 +319,32 @@ def test_report_shows_variants_bands_and_the_72_readings(tmp_path: Path) -> None
     with Store(tmp_path / "m.sqlite") as st:
         _fill(st, "fig6", {})
         _fill(st, "fig7", {})
-        md = reproduction_markdown({n: d for n in ("fig6", "fig7") if (d := sweep_data(st, n))})
+        _fill(st, "sensitivity", {})
+        names = ("fig6", "fig7", "sensitivity")
+        md = reproduction_markdown({n: d for n in names if (d := sweep_data(st, n))})
     flat = " ".join(md.split())
     assert "Reference without a channel: comm silent = 101 ± 2" in flat
     assert "Variant downlink=all:" in md and "Variant nan" not in md
     assert "D \\ scheme | comm | comm tdma |" in flat
     assert "| S = 2 throughput peak read as the crossover | C=60, D=2 | K = 72 |" in flat
+    assert "n = 1," not in md  # a single seed never prints a CI (no '± 0')
+    assert "### Sensitivity: the verdict points" in md and "| collision_delay=1 |" in flat
+    assert "holds at 1 of 1 settings" in md or "flips at 1 of 1" in md
+
+
+def test_verdict_range_says_where_a_verdict_flips() -> None:
+    from bench.report.sensitivity import verdict_range
+    from bench.report.verdicts import Outcome
+
+    sens = {
+        "a": {"r": Outcome("refuted", "", "")},
+        "b": {"r": Outcome("unresolved", "", "")},
+        "c": {"r": None},
+    }
+    assert verdict_range("r", "refuted", sens) == "flips at 1 of 2: unresolved at b"
+    assert verdict_range("r", "unresolved", {"b": sens["b"]}) == "holds at 1 of 1 settings"
+    assert verdict_range("x", "refuted", sens) == "- (not in the sweep)"
+    assert verdict_range("r", "refuted", None).startswith("- (sensitivity sweep not")
 
 
 def test_figures_keep_modes_and_variants_apart(tmp_path: Path) -> None:

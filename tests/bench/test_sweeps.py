@@ -162,7 +162,10 @@ def test_verdict_points_and_variants_of_the_figure_sweeps() -> None:
         (s, k) for s in SCHEMES for k in VERDICT_K5
     }
     assert {(p["scheme"], p["K"]) for p in fig5 if p.get("extra") == LITERAL} == {
-        ("local", 40), ("local", 60), ("comm ideal", 40), ("comm ideal", 60)
+        ("local", 40),
+        ("local", 60),
+        ("comm ideal", 40),
+        ("comm ideal", 60),
     }
     literal = [s for s in expand(get_sweep("fig5")) if s.point.get("extra") == LITERAL]
     assert all(
@@ -174,7 +177,11 @@ def test_verdict_points_and_variants_of_the_figure_sweeps() -> None:
     assert {60, 80, 100, 150} <= {s.point.get("D") for s in expand(get_sweep("fig6"))}
     fig7 = twenty("fig7")
     assert {(p["K"], p.get("extra")) for p in fig7 if p["S"] == 10} >= {
-        (10, None), (60, None), (10, "downlink=all"), (60, "downlink=all"), (60, LITERAL)
+        (10, None),
+        (60, None),
+        (10, "downlink=all"),
+        (60, "downlink=all"),
+        (60, LITERAL),
     }
 
 
