@@ -73,13 +73,6 @@ LITERAL = "literal A*"
 FALLBACK = "fallback=local"
 
 
-def has_fallback() -> bool:
-    """Whether the channel model knows ``fallback`` (the option of issue 25 part B)."""
-    from sim.channel_config import ChannelConfig
-
-    return "fallback" in ChannelConfig.model_fields
-
-
 def at(block: Block, seeds: tuple[int, ...], **values: tuple[Value, ...]) -> Block:
     """``block`` over ``seeds`` with the named axes cut to ``values`` (the verdict points);
     runs it shares with the grid are computed once (same config and seed, same point)."""
@@ -200,12 +193,9 @@ def fig6(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
         Block("episode", base, (d_axis,), seeds, point={"scheme": "comm"}),
         Block("episode", tdma, (d_axis,), seeds, point={"scheme": "comm tdma"}),
     ]
-    if has_fallback():
-        back = copy.deepcopy(base)
-        back["sim"]["channel"]["fallback"] = "local"
-        curves.append(
-            Block("episode", back, (d_axis,), seeds, point={"scheme": f"comm {FALLBACK}"})
-        )
+    back = copy.deepcopy(base)
+    back["sim"]["channel"]["fallback"] = "local"
+    curves.append(Block("episode", back, (d_axis,), seeds, point={"scheme": f"comm {FALLBACK}"}))
     local = Block("episode", ref, (Axis("scheme", ("local",), variants=refs),))
     vs, vd = verdict_seeds(quick), VERDICT_D6 if not quick else (5, 25)
     return Sweep(
@@ -266,8 +256,7 @@ def fig7(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     # map"), at the two K the garbled sentence can mean; the paper's fallback; the literal
     # A* around S = 10 at K = 60.
     variants = [_variant(one, "downlink=all", {"channel": {"downlink": "all"}})]
-    if has_fallback():
-        variants.append(_variant(one, FALLBACK, {"channel": {"fallback": "local"}}))
+    variants.append(_variant(one, FALLBACK, {"channel": {"fallback": "local"}}, K=(60,)))
     literal = {k.removeprefix("sim."): v for k, v in LITERAL_ASTAR.items()}
     near10 = tuple(s for s in ss if 2 <= s <= 20) if not quick else ss
     variants.append(_variant(one, LITERAL, literal, S=near10, K=(60,)))

@@ -4,11 +4,13 @@ extended part of the reproduction).
 
 Each setting changes one choice of ours (docs/simulator.md): the collision freeze
 (``collision_delay``, default 3; 0 makes local livelock), its jitter (``collision_jitter``,
-default 2; 0 only, as 4 would cost as much again), the congestion stop (``congestion_delay``, default 3), and the A* settings (the
-paper's literal Manhattan h with the penalty at M >= kappa_star instead of our exact h with
-count_self). Every run is labelled with its ``figure`` and ``setting``; the report judges each
-claim on each setting's runs with the same code as the default physics
-(:mod:`bench.report.sensitivity`).
+default 2; only 0, the time budget has no room for 4), the congestion stop
+(``congestion_delay``, default 3), and the A* settings (the paper's literal Manhattan h with
+the penalty at M >= kappa_star instead of our exact h with count_self). The start-cell rule
+(docs/model.md section 9) acts only past the 78 free cells of the paper floor, and every
+verdict point has K <= 60, so no setting of it is needed. Every run is labelled with its
+``figure`` and ``setting``; the report judges each claim on each setting's runs with the same
+code as the default physics (:mod:`bench.report.sensitivity`).
 """
 
 from __future__ import annotations

@@ -57,10 +57,7 @@ def _verdict(out: Outcome | None) -> str:
 def sensitivity_markdown(d: SweepData, sens: dict[str, Outcomes], figures: dict[str, str]) -> str:
     """A row per claim, a column per setting: the verdicts (``figures``: row -> its label)."""
     settings = list(sens)
-    rows = [
-        [figures[r], *[_verdict(sens[s].get(r)) for s in settings]]
-        for r in figures
-    ]
+    rows = [[figures[r], *[_verdict(sens[s].get(r)) for s in settings]] for r in figures]
     return "\n".join(
         [
             f"### {d.sweep.title} ({d.sweep.variant})",

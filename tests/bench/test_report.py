@@ -325,7 +325,7 @@ def test_report_shows_variants_bands_and_the_72_readings(tmp_path: Path) -> None
     flat = " ".join(md.split())
     assert "Reference without a channel: comm silent = 101 ± 2" in flat
     assert "Variant downlink=all:" in md and "Variant nan" not in md
-    assert "D \\ scheme | comm | comm tdma |" in flat
+    assert "D \\ scheme | comm | comm fallback=local | comm tdma |" in flat
     assert "| S = 2 throughput peak read as the crossover | C=60, D=2 | K = 72 |" in flat
     assert "n = 1," not in md  # a single seed never prints a CI (no '± 0')
     assert "### Sensitivity: the verdict points" in md and "| collision_delay=1 |" in flat
