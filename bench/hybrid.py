@@ -19,8 +19,11 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from heuristics.sa import SAParams, solve_sa, warm_kernels
 from instances.model import Instance
 from instances.result import Result
+from models.cpsat import solve_cpsat
+from models.milp import solve_milp
 from models.params import ExactParams
 
 MIN_EXACT_SHARE = 0.1
@@ -48,8 +51,6 @@ def sa_start(
 ) -> Result:
     """SA/LNS with its default (deterministic) budget, capped at ``(1 - MIN_EXACT_SHARE) *
     time_limit`` wall-clock seconds; its stream is ``rng``, else the generator of ``seed``."""
-    from heuristics.sa import SAParams, solve_sa
-
     cap = max(MIN_CAP_S, (1 - MIN_EXACT_SHARE) * time_limit)
     return solve_sa(inst, SAParams(time_limit=cap), rng or np.random.default_rng(seed))
 
@@ -65,17 +66,12 @@ def solve_exact(
     """``method`` within ``params.work`` (capped at ``params.time_limit`` wall-clock seconds
     for the whole call), warm-started from SA/LNS unless ``params.warm_start`` is given or
     ``start_with_sa`` is false."""
-    if method == "cpsat":
-        from models.cpsat import solve_cpsat as solve
-    else:
-        from models.milp import solve_milp as solve
+    solve = solve_cpsat if method == "cpsat" else solve_milp
     # final operations: SA/LNS runs on its (slow) reference path, which found worse plans in
     # its 10 s than CP-SAT's own search from greedy (EX31: 132 against the optimum 99)
     if params.warm_start is not None or not start_with_sa or inst.n_tasks == 0 or inst.has_final:
         return solve(inst, params)
     t0 = time.perf_counter()
-    from heuristics.sa import warm_kernels
-
     warm_kernels()  # the kernels' compile (or cache load) counts against the call's cap
     sa = sa_start(inst, params.time_limit - (time.perf_counter() - t0), seed, rng)
     left = max(MIN_EXACT_SHARE * params.time_limit, params.time_limit - (time.perf_counter() - t0))

@@ -27,9 +27,12 @@ from bench.experiments.cases import ROOT, load_case
 from bench.experiments.store import code_version
 from instances.build_sets import MANIFEST, PLAN_SUFFIX, REFERENCES, SETS_DIR
 from instances.errors import InputError
+from instances.evaluate import evaluate
 from instances.io import dumps, load_plan, plan_from_dict, plan_to_dict, read_json, write_atomic
 from instances.model import Instance
 from instances.plan import Plan
+from instances.validate import validate_schedule
+from models.params import ExactParams
 
 KIND = "reference"
 # part of every run's key: bump it when the exact machinery changes, so that a rebuild with
@@ -95,7 +98,6 @@ def reference_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
     import time
 
     from bench.hybrid import solve_exact
-    from models.params import ExactParams
 
     t0 = time.perf_counter()
     inst = load_case(config["instance"], seed)
@@ -130,7 +132,6 @@ def _polish(inst: Instance, rel: str, polish: dict[str, Any], seed: int) -> tupl
     import numpy as np
 
     from heuristics.sa import SAParams, solve_sa
-    from instances.evaluate import evaluate
 
     path = plan_path((ROOT / rel).parent, inst.name)
     start = load_plan(path, inst) if path.is_file() else None
@@ -234,9 +235,6 @@ def migrate_references(set_name: str, root: Path = SETS_DIR, allow_dirty: bool =
 def check_entry(inst: Instance, set_dir: Path, entry: dict[str, Any]) -> list[str]:
     """Problems with one entry: its plan must evaluate feasible to ``best_makespan`` and pass
     the validator, and ``lower_bound <= best_makespan``."""
-    from instances.evaluate import evaluate
-    from instances.validate import validate_schedule
-
     path = plan_path(set_dir, entry["instance"])
     data = plan_from_dict(read_json(path), inst, str(path))
     sched = evaluate(inst, data.plan)

@@ -16,9 +16,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from bench.experiments.store import Store
+from bench.experiments.sweeps import SWEEPS
+from bench.references import load_references
+from bench.report.aggregate import sweep_data
+from bench.report.gantt import draw_gantt
+from bench.report.tables import markdown
 from instances.build_sets import MANIFEST, PLAN_SUFFIX, SETS_DIR
-from instances.io import load_instance, read_json
+from instances.evaluate import evaluate
+from instances.io import load_instance, read_json, read_plan_file
 from instances.model import Instance
+from sim.animate import floor_image
 
 FIGURES = Path(__file__).resolve().parents[1] / "docs" / "figures"
 CSS = """
@@ -46,8 +54,6 @@ class Row:
 
 def set_rows(set_dir: Path) -> list[Row]:
     """The set's instances in manifest order, with their references and plans."""
-    from bench.references import load_references
-
     refs = load_references(set_dir)
     out = []
     for f in read_json(set_dir / MANIFEST)["files"]:
@@ -255,10 +261,6 @@ def _instance_page(site: Site, set_name: str, r: Row) -> None:
     elif site.pictures:
         body.append("<p>No floor picture: this instance has no grid.</p>")
     if r.plan is not None and site.pictures:
-        from bench.report.gantt import draw_gantt
-        from instances.evaluate import evaluate
-        from instances.io import read_plan_file
-
         sched = evaluate(inst, read_plan_file(r.plan, inst).plan)
         rel = f"{set_name}/img/{r.name}.gantt.png"
         site.draw(rel, lambda p: draw_gantt(inst, sched, p, f"{r.name}, best plan"))
@@ -272,18 +274,11 @@ def _instance_page(site: Site, set_name: str, r: Row) -> None:
 def _floor_png(inst: Instance, path: Path) -> None:
     from PIL import Image
 
-    from sim.animate import floor_image
-
     Image.fromarray(floor_image(inst)).save(path)
 
 
 def _store_page(db: Path) -> str:
     """The markdown tables ``agvbench report`` writes for each stored sweep, as HTML."""
-    from bench.experiments.store import Store
-    from bench.experiments.sweeps import SWEEPS
-    from bench.report.aggregate import sweep_data
-    from bench.report.tables import markdown
-
     parts = [f"<p>Results store <code>{html.escape(str(db))}</code>.</p>"]
     with Store(db, readonly=True) as store:
         for name in SWEEPS:

@@ -9,6 +9,8 @@ import functools
 import platform
 from importlib.metadata import PackageNotFoundError, version
 
+from bench.experiments.keys import code_version
+
 # label -> distribution; "highs" is HiGHS through highspy (the MILP); scipy bundles its own
 # HiGHS for the route-length and time-indexed LPs, so its version is recorded as well
 PACKAGES = {
@@ -33,8 +35,6 @@ def _dist(name: str) -> str | None:
 @functools.cache
 def versions() -> dict[str, str | None]:
     """``{"agvbench": code version, "python": ..., <package>: version or None}``."""
-    from bench.experiments.keys import code_version
-
     out: dict[str, str | None] = {"agvbench": code_version(), "python": platform.python_version()}
     out.update({label: _dist(dist) for label, dist in PACKAGES.items()})
     return out

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from heuristics.sa import solve_sa
 from instances.model import Instance
 from instances.plan import Plan
 from sim.production import GreedyAssigner
@@ -68,7 +69,6 @@ class SAAssigner:
             if share >= 1.0
             else self.params.with_(alpha=self.params.alpha ** (1 / share))
         )
-        from heuristics.sa import solve_sa
 
         keep = None if self.last is None else self.last.sequences
         result = solve_sa(

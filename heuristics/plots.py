@@ -6,6 +6,7 @@ from pathlib import Path
 
 from instances.errors import InputError
 from instances.result import Result
+from instances.writers import atomic_path
 
 
 def plot_convergence(result: Result, path: str | Path) -> Path:
@@ -44,7 +45,6 @@ def plot_convergence(result: Result, path: str | Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(loc="upper right")
         fig.tight_layout()
-        from instances.writers import atomic_path
 
         with atomic_path(out) as tmp:
             fig.savefig(tmp, format="png")

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from instances.errors import InputError
+from instances.io import dumps, instance_to_json, write_atomic
 from instances.model import Agent, Batch, Instance, Line, Station, Task
 
 N_MACHINES = 4
@@ -259,8 +260,6 @@ def write_set(data: Any, out: Any) -> list[dict[str, Any]]:
     """Write every instance of :func:`specs` and the manifest into folder ``out``."""
     import hashlib
     from pathlib import Path
-
-    from instances.io import dumps, instance_to_json, write_atomic
 
     folder = Path(out)
     insts = [build(data, s) for s in specs()]  # all checked before anything is written

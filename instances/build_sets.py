@@ -19,6 +19,7 @@ from typing import Any
 from instances.errors import InputError
 from instances.generate import Preset, config_for, generate
 from instances.io import dumps, instance_to_json, read_json, write_atomic
+from instances.writers import stray_temp_files
 
 SETS_DIR = Path(__file__).parent / "sets"
 MANIFEST = "manifest.json"
@@ -176,8 +177,6 @@ def _row(e: Entry, set_name: str, text: str) -> dict[str, Any]:
 def check(name: str, root: Path = SETS_DIR) -> list[str]:
     """Problems with set ``name`` on disk: missing files, hash mismatches, stale manifest,
     temporary files a killed writer left (``references``, ``generate-set``)."""
-    from instances.writers import stray_temp_files
-
     problems = [
         f"{p}: a temporary file left by a killed writer" for p in stray_temp_files(root / name)
     ]

@@ -23,7 +23,10 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from instances.checks import _check_cells, _check_reachability
 from instances.errors import InputError
+from instances.evaluate import evaluate
+from instances.greedy import greedy_plan
 from instances.maps import (
     GridMap,
     check_connected,
@@ -167,7 +170,6 @@ def _map_layout(cfg: GeneratorConfig) -> tuple[list[Station], list[Cell], set[Ce
     stations = [Station(id=i, type=t, cell=c) for i, (c, t) in enumerate(placed)]
     if not resupply:
         resupply = place_resupply(gm, cfg.resupply_points, {s.cell for s in stations})
-    from instances.checks import _check_cells, _check_reachability
 
     probe = _probe(cfg, stations, set(gm.blocked))
     try:
@@ -262,8 +264,6 @@ def _probe(cfg: GeneratorConfig, stations: list[Station], blocked: set[Cell]) ->
 
 
 def _connected(cfg: GeneratorConfig, stations: list[Station], blocked: set[Cell]) -> bool:
-    from instances.checks import _check_reachability
-
     try:
         _check_reachability(_probe(cfg, stations, blocked))
     except ValueError:
@@ -326,9 +326,6 @@ def _fleet(
 def generate(cfg: GeneratorConfig) -> Instance:
     """Build the instance of ``cfg`` (deterministic in ``cfg.seed``)."""
     from dataclasses import replace
-
-    from instances.evaluate import evaluate
-    from instances.greedy import greedy_plan
 
     # exclude_none: rectangle instances keep the meta they had before maps existed
     meta: dict[str, object] = {"generator": cfg.model_dump(mode="json", exclude_none=True)}

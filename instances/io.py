@@ -26,6 +26,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from instances.errors import InputError
+from instances.evaluate import check_plan
 from instances.limits import (
     INSTANCE_LIMITS,
     PLAN_LIMIT,
@@ -604,8 +605,6 @@ def _int_key(key: str, where: str, source: str | None) -> int:
 
 def plan_from_dict(d: Any, inst: Instance, source: str | None = None) -> PlanData:
     """Parse plan file data and check it against ``inst`` (unknown tasks/AGVs rejected)."""
-    from instances.evaluate import check_plan
-
     _check_header(d, PLAN_FORMAT, source)
     check_numbers(d, {}, PLAN_LIMIT, source=source)
     try:

@@ -19,6 +19,7 @@ import numpy as np
 
 from instances.errors import InputError
 from instances.model import Instance
+from instances.writers import atomic_path
 from sim.episode import EpisodeResult
 
 MAX_FRAMES = 400
@@ -162,7 +163,6 @@ def animate_episode(
         done = int(np.searchsorted(delivered, t, side="right"))
         draw.text((4, 4), f"slot {t}  delivered {done}/{inst.n_tasks}  K={k_n}", fill=(0, 0, 0))
         frames.append(img.convert("P", palette=Image.Palette.ADAPTIVE, colors=64))
-    from instances.writers import atomic_path
 
     with atomic_path(path) as tmp:
         frames[0].save(

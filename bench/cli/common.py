@@ -21,8 +21,10 @@ except ImportError:  # pragma: no cover
     from click import exceptions as click_exc  # type: ignore[no-redef]
 
 from bench.config_file import one_line
+from bench.experiments.keys import jsonable
 from bench.experiments.progress import is_terminal
 from instances.errors import InfeasiblePlanError, InputError
+from instances.writers import refuse_target
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -197,8 +199,6 @@ def _is_ours(path: Path) -> bool:
 
 def emit_json(obj: Any) -> None:
     """Print ``obj`` as one JSON document on stdout."""
-    from bench.experiments.keys import jsonable
-
     print(json.dumps(obj, default=jsonable))
 
 
@@ -270,8 +270,6 @@ def check_output(
     elif suffixes and path.suffix.lower() not in suffixes:
         raise InputError(f"{path.name} must end in {' or '.join(suffixes)}", field=flag)
     else:
-        from instances.writers import refuse_target
-
         refuse_target(path, flag, inputs)  # a FIFO, a device, the command's own input
         _refuse_other_kind(path, flag, kind)
     _check_parent(path.parent, flag, make_parents)

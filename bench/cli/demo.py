@@ -19,20 +19,27 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.cli.common import console as default_console
-from bench.cli.common import emit_json, one_line_errors
+from bench.cli.common import emit_json, fail, one_line_errors
+from bench.cli.instances import build_config
+from bench.cli.sweep import print_report
+from bench.experiments.runner import run_sweep
+from bench.experiments.store import Store
+from bench.experiments.sweeps import get_sweep
+from bench.report import write_report
+from bench.report.aggregate import sweep_data
+from bench.report.console import fig5_table, gap_tables
 from heuristics.sa import SAParams, solve_sa
 from instances.generate import config_for, generate
 from instances.greedy import solve_greedy
 from instances.model import Instance
 from instances.result import Result
+from instances.validate import validate_schedule
 
 DEMO_DB = Path("results") / "demo.sqlite"
 DEMO_OUT = Path("results") / "demo"
 
 
 def _row(res: Result, inst: Instance) -> dict[str, Any]:
-    from instances.validate import validate_schedule
-
     problems = validate_schedule(inst, res.schedule) if res.schedule is not None else None
     return {
         "method": res.method,
@@ -84,13 +91,6 @@ def summary_table(rows: list[dict[str, Any]], title: str) -> Table:
 
 def run_demo(db: Path = DEMO_DB, out: Path = DEMO_OUT, workers: int | None = None) -> None:
     """Run the quick ``gap`` and ``fig5`` sweeps, print their tables and the PNG paths."""
-    from bench.experiments.runner import run_sweep
-    from bench.experiments.store import Store
-    from bench.experiments.sweeps import get_sweep
-    from bench.report import write_report
-    from bench.report.aggregate import sweep_data
-    from bench.report.console import fig5_table, gap_tables
-
     console = default_console
     n = workers or os.cpu_count() or 1
     with Store(db) as store:
@@ -109,7 +109,6 @@ def run_demo(db: Path = DEMO_DB, out: Path = DEMO_OUT, workers: int | None = Non
                 f"{name}: {s.done}/{s.planned} runs done ({s.new} new, {s.failed} "
                 f"failed) in {s.elapsed_s:.1f} s"
             )
-    from bench.cli.sweep import print_report
 
     print_report(files)
     console.print(f"results store: {db}")
@@ -130,12 +129,8 @@ def demo_cmd(
     ] = False,
 ) -> None:
     """Solve a paper instance (greedy, SA), then run the quick gap and fig5 sweeps."""
-    from bench.cli.instances import build_config
-
     build_config("paper", {"agents": agents, "seed": seed})  # flag errors name the flag
     if not time_limit > 0:
-        from bench.cli.common import fail
-
         fail(f"--time-limit: must be > 0, got {time_limit}")
     rows = solve_summary(agents=agents, seed=seed, time_limit=time_limit, quiet=as_json)
     if as_json:

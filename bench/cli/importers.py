@@ -8,6 +8,9 @@ from typing import Annotated
 import typer
 
 from bench.cli.common import console, one_line_errors
+from instances.bilge_ulusoy import write_set
+from instances.errors import InputError
+from instances.io import read_json
 
 app = typer.Typer(help="Import a benchmark from its published data.", no_args_is_help=True)
 
@@ -18,10 +21,6 @@ def bilge_ulusoy_cmd(
 ) -> int:
     """Write the Bilge & Ulusoy (1995) instances EX11 ... EX104, the t/p variants that
     SOURCE defines and a manifest naming the data's source."""
-    from instances.bilge_ulusoy import write_set  # heavy imports inside: start-up stays fast
-    from instances.errors import InputError
-    from instances.io import read_json
-
     try:
         rows = write_set(read_json(source), out)
     except InputError as e:

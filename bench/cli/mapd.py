@@ -20,8 +20,10 @@ from bench.cli.common import check_output, console, emit_json, err_console, one_
 from bench.cli.instances import say
 from bench.experiments.progress import LineProgress, every_s, is_terminal
 from bench.mapd import METHODS, SUMMARY_METRICS, load_problem, run_episode, run_one, summarize
+from bench.mapd_paths import check, document, dumps, load, resolve_map
 from bench.report.aggregate import ci95
 from instances.errors import InputError
+from instances.io import write_atomic
 
 if TYPE_CHECKING:
     from sim.mapd import MapdProblem
@@ -146,9 +148,6 @@ def _run_with_paths(
     time_limit: float | None = None,
 ) -> int:
     """One run, recorded, written to ``out`` and checked by the independent checker."""
-    from bench.mapd_paths import document, dumps
-    from instances.io import write_atomic
-
     with progress_bar(n_tasks, True) as bar:
         job = bar.add_task(method, total=n_tasks)
         t_list, res = run_episode(
@@ -168,8 +167,6 @@ def _run_with_paths(
 
 def _check_file(path: Path) -> int:
     """``--check``: the verdict in one line, then each problem (at most MAX_PROBLEMS)."""
-    from bench.mapd_paths import check, load, resolve_map
-
     doc = load(path)
     problems = check(doc, resolve_map(doc["map"], path.parent))
     agents, tasks = doc["agents"], doc["tasks"]

@@ -8,6 +8,7 @@ import typer
 from rich.table import Table
 
 from bench.cli.common import console, emit_json
+from bench.registry import CHANNELS, METHODS, SCHEMES
 
 
 def methods_cmd(
@@ -16,8 +17,6 @@ def methods_cmd(
     ] = False,
 ) -> None:
     """List the task-assignment methods, navigation schemes and channel models."""
-    from bench.registry import CHANNELS, METHODS, SCHEMES
-
     rows = [
         {"kind": kind, "name": e.name, "description": e.description, "ref": e.ref}
         for kind, reg in (("method", METHODS), ("scheme", SCHEMES), ("channel", CHANNELS))

@@ -8,7 +8,10 @@ from typing import Annotated
 import typer
 
 from bench.cli.common import PLOT_SUFFIXES, check_output, one_line_errors, wrote
+from bench.report.gantt import draw_gantt
 from instances.errors import InputError
+from instances.evaluate import evaluate
+from instances.io import load_instance, read_plan_file
 
 
 def plot_plan_cmd(
@@ -26,13 +29,9 @@ def plot_plan_cmd(
     The times are the evaluator's (agvbench evaluate). Exits 1 when the plan is infeasible
     (the chart is still written: it shows where).
     """
-    from instances.evaluate import evaluate
-    from instances.io import load_instance, read_plan_file
-
     check_output(output, "--output", PLOT_SUFFIXES)
     inst = load_instance(instance)
     sched = evaluate(inst, read_plan_file(plan, inst).plan)
-    from bench.report.gantt import draw_gantt
 
     try:
         draw_gantt(inst, sched, output, title)

@@ -9,7 +9,9 @@ from typing import Annotated
 import typer
 
 from bench.cli.common import console, fail, one_line_errors
-from bench.experiments.store import DEFAULT_DB
+from bench.experiments.store import DEFAULT_DB, Store
+from bench.reference_sets import build_references
+from bench.references import migrate_references
 
 
 def references_cmd(
@@ -56,10 +58,6 @@ def references_cmd(
 ) -> int:
     """Solve every instance of SET (resumable through the results store) and improve
     instances/sets/SET/references.json and its plans; print the entries that changed."""
-    from bench.experiments.store import Store
-    from bench.reference_sets import build_references
-    from bench.references import migrate_references
-
     if migrate:
         n = migrate_references(set_name, allow_dirty=allow_dirty)
         console.print(f"{set_name}: {n} entries in the current format")

@@ -8,7 +8,13 @@ from typing import Annotated, Any
 import typer
 
 from bench.cli.common import check_output, err_console, one_line_errors, parse_names, wrote
+from bench.experiments.progress import LineProgress, every_s, is_terminal
+from bench.experiments.store import Store
+from bench.site import build_site
+from instances.build_sets import MANIFEST, SETS_DIR
 from instances.errors import InputError
+from instances.io import read_json
+from instances.writers import atomic_dir
 
 
 def site_cmd(
@@ -32,11 +38,6 @@ def site_cmd(
 
     Open DIR/index.html in a browser: no server and no network are needed.
     """
-    from bench.site import build_site
-    from instances.build_sets import MANIFEST, SETS_DIR
-    from instances.io import read_json
-    from instances.writers import atomic_dir
-
     base = root or SETS_DIR
     if not base.is_dir():
         raise InputError(f"{base}: no such directory of sets", field="--root")
@@ -61,8 +62,6 @@ def site_cmd(
 
 def _check_store(store: Path) -> None:
     """Before any work: ``--store`` must be a results store this version reads."""
-    from bench.experiments.store import Store
-
     if not store.is_file():
         raise InputError(f"{store}: no such results file", field="--store")
     try:
@@ -77,8 +76,6 @@ def _progress() -> Any:
     import sys
 
     from rich.progress import Progress
-
-    from bench.experiments.progress import LineProgress, every_s, is_terminal
 
     if is_terminal(sys.stderr):
         return Progress(console=err_console.get(), transient=True)

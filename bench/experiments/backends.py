@@ -23,6 +23,7 @@ from typing import Any, Protocol
 from bench.experiments.lease import pid_alive
 from bench.experiments.records import Outcome
 from bench.experiments.runs import run
+from instances.errors import InputError
 
 Job = tuple[str, str, dict[str, Any], int]  # key, kind, config, seed
 
@@ -201,8 +202,6 @@ class _DaskBackend:
     """A Dask ``distributed`` scheduler; ``slots`` is twice its worker threads (at least 4)."""
 
     def __init__(self, scheduler: str):
-        from instances.errors import InputError
-
         try:
             from distributed import Client
         except ImportError:  # pragma: no cover

@@ -10,6 +10,8 @@ import time
 import uuid
 from pathlib import Path
 
+from instances.errors import InputError
+
 
 def pid_alive(pid: int) -> bool:
     """Whether a process ``pid`` exists on this host (a zombie counts as gone)."""
@@ -43,8 +45,6 @@ class Lease:
 
     def __init__(self, path: str | Path, lease_s: float):
         if not lease_s > 0 or lease_s == float("inf"):
-            from instances.errors import InputError
-
             raise InputError(
                 f"lease must be a positive number of seconds, got {lease_s}", "--lease"
             )

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from bench.report.tables import md_table
+from instances.writers import atomic_path
 from sim.channel import ChannelConfig, montecarlo, p_success, throughput
 
 Row = dict[str, Any]
@@ -215,7 +216,6 @@ def plot_fig4(
         ax.grid(alpha=0.3)
     if title:
         fig.suptitle(title)
-    from instances.writers import atomic_path
 
     with atomic_path(path) as tmp:  # the format from the target's name, not the temp file's
         fig.savefig(tmp, dpi=120, format=Path(path).suffix.lstrip(".").lower() or "png")

@@ -9,6 +9,7 @@ import pandas as pd
 from rich.table import Table
 
 from bench.experiments.gap_sweep import GAP_METHODS
+from bench.experiments.paper_sweeps import SCHEMES
 from bench.report.gaps import EXACT_COLS, heuristic_columns, small_rows
 from bench.report.tables import fmt
 
@@ -47,8 +48,6 @@ def gap_tables(table: pd.DataFrame, methods: Sequence[str] = GAP_METHODS) -> lis
 
 def fig5_table(table: pd.DataFrame) -> Table:
     """Makespan (mean ± 95% CI) by K (rows) and scheme (columns)."""
-    from bench.experiments.paper_sweeps import SCHEMES
-
     present = set(table["scheme"])
     schemes = [s for s in SCHEMES if s in present] + sorted(present - set(SCHEMES))
     t = Table(title="Fig. 5 (quick): simulated makespan vs K")

@@ -11,6 +11,7 @@ import pandas as pd
 from bench.report.aggregate import SweepData, select, values
 from bench.report.gaps import SIM_COLS, method_title, small_rows
 from bench.report.tables import cell, main_rows
+from instances.writers import atomic_path
 
 
 def _line(ax: Any, t: pd.DataFrame, x: str, metric: str, label: str, **kw: Any) -> None:
@@ -212,7 +213,6 @@ def draw(data: SweepData, path: Path) -> Path | None:
     else:
         fig = _table_fig(data, plt)
     fig.tight_layout()
-    from instances.writers import atomic_path
 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format=path.suffix.lstrip(".").lower() or "png")

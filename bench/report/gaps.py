@@ -18,9 +18,12 @@ from typing import Any
 
 import pandas as pd
 
-from bench.experiments.gap_sweep import REFERENCE_SETS
+from bench.experiments.gap_sweep import REFERENCE_SETS, compared_methods, reference_cases
+from bench.experiments.runs import gap_run
+from bench.registry import method
 from bench.report.aggregate import SweepData
 from bench.report.markdown import fmt, md_table
+from instances.errors import InputError
 
 EXACT_COLS = (  # header, metric, kind (n: number, p: percent, w: W* or its interval)
     ("K", "n_agents", "n"),
@@ -41,9 +44,6 @@ SIM_COLS = (
 
 def method_title(name: str) -> str:
     """A method's column title from the registry (its name if it cannot be loaded here)."""
-    from bench.registry import method
-    from instances.errors import InputError
-
     try:
         return method(name, "methods").title
     except InputError:
@@ -185,9 +185,6 @@ def reference_gap_tables(sets: Sequence[str], methods: Sequence[str], seed: int 
     """``agvbench table reference-gaps``: the by-fleet tables computed directly (not through
     the store), each method run once per instance with ``seed`` and the full gap sweep's
     parameters."""
-    from bench.experiments.gap_sweep import compared_methods, reference_cases
-    from bench.experiments.runs import gap_run
-
     parts = []
     for name in sets:
         rows = [
