@@ -75,11 +75,12 @@ def build_references(
     regenerate: bool = False,
 ) -> tuple[list[str], Summary]:
     """Run (or reuse) every instance of the set not yet optimal and improve its reference
-    file (``polish``: see :func:`_polish`; ``work``: CP-SAT's deterministic budget, else its
-    default; ``regenerate``: rerun every instance and record the provenance of each run that
-    matches a side, :func:`merge`). Refuses a tree with uncommitted changes unless
-    ``allow_dirty``: a reference names the code that made it. Returns the changed entries
-    and the runs' summary (its ``failed`` runs improved nothing)."""
+    file (``polish``: see :func:`bench.reference_run._polish`; ``work``: CP-SAT's
+    deterministic budget, else its default; ``regenerate``: rerun every instance and record
+    the provenance of each run that matches a side, :func:`merge`). Refuses a tree with
+    uncommitted changes unless ``allow_dirty``: a reference names the code that made it.
+    Returns the changed entries and the runs' summary (its ``failed`` runs improved
+    nothing)."""
     set_dir = root / set_name
     if not (set_dir / MANIFEST).is_file():
         raise InputError(f"no shipped set {set_name!r} under {root}", field="SET")

@@ -319,7 +319,7 @@ def probe_run(config: dict[str, Any], seed: int) -> Metrics:
 
 def reference_run(config: dict[str, Any], seed: int) -> Metrics:
     """One instance of a set's reference file (:mod:`bench.references`)."""
-    from bench.references import reference_run as run_reference
+    from bench.reference_run import reference_run as run_reference
 
     return run_reference(config, seed)
 
