@@ -14,7 +14,6 @@ from typing import Any
 import numpy as np
 
 from bench.plugins import call
-from instances.errors import InputError
 from instances.model import Instance
 from instances.plan import Plan
 from instances.streams import Domain, stream
@@ -30,7 +29,9 @@ def make_assigner(cfg: SimConfig) -> TaskAssigner:
     """The online task assigner of ``cfg.mrta`` (a registered method or a plugin)."""
     from bench.registry import online_method
 
-    factory = online_method(cfg.mrta, "mrta").assigner
+    method = online_method(cfg.mrta, "mrta")
+    method.online_params(cfg.assignment.params)  # checked as offline, before the episode
+    factory = method.assigner
     assert factory is not None
     return factory(cfg)
 
@@ -41,8 +42,6 @@ def channel_trace(inst: Instance, config: SimConfig, seed: int) -> ReceptionTrac
     slots, drawn from the seed's channel stream."""
     from bench.registry import CHANNELS, channel_model
 
-    if seed < 0:
-        raise InputError("seed must be >= 0", field="seed")
     channel = episode_channel(config)
     model = channel_model(channel, "model")
     what = "trace(n_agents, n_slots, rng)"

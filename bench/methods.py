@@ -11,17 +11,19 @@ from __future__ import annotations
 
 import importlib
 import time
+import typing
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
-from typing import Any, Protocol
+from dataclasses import dataclass, field
+from typing import Any, Literal, Protocol
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic.fields import FieldInfo
 
 from instances.errors import InputError
 from instances.model import Instance
 from instances.result import Result
-from sim.config import SimConfig
+from sim.config import ONLINE_TIME_LIMIT, SimConfig
 from sim.protocols import AssignmentRequest, TaskAssigner
 
 
@@ -46,6 +48,7 @@ class Method:
     params: type[BaseModel] | str | None = None  # a model, or its "module:attr" (lazy)
     label: str = ""
     exact: bool = False
+    online_defaults: Mapping[str, Any] = field(default_factory=dict)  # under the given params
 
     @property
     def title(self) -> str:
@@ -60,9 +63,41 @@ class Method:
         return self.params
 
     def make_params(self, values: Mapping[str, Any]) -> Any:
-        """The method's parameter object from ``values`` (field names of its model)."""
+        """The method's parameter object from ``values`` (field names of its model), checked
+        the same way offline and online: a key the model lacks or a value it rejects is one
+        :class:`InputError` naming ``params.KEY``."""
         model = self.param_model()
-        return dict(values) if model is None else model(**values)
+        if model is None and self.solve is None and values:  # nothing could check them
+            key = next(iter(values))
+            raise InputError(
+                f"{self.name} takes no parameters (it has no parameter model)",
+                field=f"params.{key}",
+            )
+        if model is None:
+            return dict(values)
+        fields = model.model_fields
+        for key in values:
+            if key not in fields:
+                known = ", ".join(fields) or "none"
+                raise InputError(
+                    f"{self.name} has no parameter {key!r} (its parameters: {known})",
+                    field=f"params.{key}",
+                )
+        typed = {k: _typed(fields[k], v) for k, v in values.items()}
+        try:
+            return model(**typed)
+        except ValidationError as e:
+            err = e.errors()[0]
+            key = ".".join(str(p) for p in err["loc"]) or "params"
+            msg = err["msg"].replace("\n", " ").removeprefix("Value error, ")
+            raise InputError(f"{msg}, got {err.get('input')!r}", field=f"params.{key}") from None
+        except InputError as e:  # a model that raises its own (SAParams, ExactParams)
+            key = (e.field or "").removeprefix("params.")
+            raise InputError(str(e).removeprefix(f"{key} "), field=f"params.{key}") from None
+
+    def online_params(self, values: Mapping[str, Any]) -> Any:
+        """The parameter object of an online call: ``online_defaults`` under ``values``."""
+        return self.make_params({**self.online_defaults, **values})
 
     def accepts(self, field: str) -> bool:
         """Whether ``field`` is one of the method's parameters (without a model: any field for
@@ -76,7 +111,16 @@ class Method:
         if self.solve is not None:
             return self.solve(inst, params, rng)
         assert self.assigner is not None
-        return solve_by_assigner(self.name, self.assigner(SimConfig()), inst, rng)
+        assigner = self.assigner(SimConfig(params=dict(values)))  # as in an episode
+        return solve_by_assigner(self.name, assigner, inst, rng)
+
+
+def _typed(info: FieldInfo, value: Any) -> Any:
+    """A number or switch given to a text field (``--param name=3``) as its text."""
+    text_field = info.annotation is str or typing.get_origin(info.annotation) is Literal
+    if text_field and isinstance(value, int | float) and not isinstance(value, bool):
+        return str(value)
+    return value
 
 
 def solve_by_assigner(
@@ -121,9 +165,8 @@ def _sa(inst: Instance, params: Any, rng: np.random.Generator) -> Result:
 
 def _sa_assigner(cfg: SimConfig) -> TaskAssigner:
     from heuristics.assigners import SAAssigner
-    from heuristics.sa import SAParams
 
-    return SAAssigner(SAParams(time_limit=cfg.mrta_time_limit, iterations=cfg.mrta_iterations))
+    return SAAssigner(SA.online_params(cfg.assignment.params))
 
 
 def _cpsat(inst: Instance, params: Any, rng: np.random.Generator) -> Result:
@@ -139,6 +182,14 @@ def _milp(inst: Instance, params: Any, rng: np.random.Generator) -> Result:
 
 
 GREEDY = Method("greedy", "", _greedy, _greedy_assigner, NoParams, label="greedy")
-SA = Method("sa", "", _sa, _sa_assigner, "heuristics.sa:SAParams", label="SA/LNS")
+SA = Method(
+    "sa",
+    "",
+    _sa,
+    _sa_assigner,
+    "heuristics.sa:SAParams",
+    label="SA/LNS",
+    online_defaults={"time_limit": ONLINE_TIME_LIMIT},  # a re-plan at a release: 5 s cap
+)
 CPSAT = Method("cpsat", "", _cpsat, None, "bench.hybrid:HybridParams", "CP-SAT", exact=True)
 MILP = Method("milp", "", _milp, None, "bench.hybrid:HybridParams", "MILP", exact=True)

@@ -45,6 +45,7 @@ from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan, Schedule
 from instances.result import Result
+from instances.schema import MAX_TASKS
 
 END_RATIO = 100.0
 WALL_CAP = 300.0  # seconds: far above what the default budgets take (docs/results/budgets.md)
@@ -64,6 +65,7 @@ class SAParams(BaseModel):
     t0: float | None = Field(
         None,
         gt=0,
+        le=1e12,
         description="Initial temperature; None fits it: a random walk of `probes` moves from the "
         "greedy plan, T0 = median(worsening steps) / ln 2 (1 / ln 2 when none worsens); "
         "a tiny_solve() starts at TINY_T0 = 1.5 without the walk.",
@@ -71,20 +73,29 @@ class SAParams(BaseModel):
     t_end: float | None = Field(
         None,
         gt=0,
+        le=1e12,
         description="Final temperature; None: T0 / 100 (919 levels at alpha = 0.995), "
         "T0 / 5 in a tiny_solve() (322 levels).",
     )
-    iterations: int | None = Field(None, ge=0, description="Iteration cap (None: no cap).")
+    iterations: int | None = Field(
+        None, ge=0, le=10**9, description="Iteration cap (None: no cap)."
+    )
     time_limit: float | None = Field(
         WALL_CAP,
         gt=0,
+        le=10**6,
         description="Wall-clock safety cap in seconds, checked every iteration (None: none); "
         "the iteration budget (temperature schedule, restarts, `iterations`) decides, and a "
         "result the cap cut says stopped_by: wall_clock.",
     )
-    destroy_size: int = Field(4, ge=1, description="At most this many tasks removed per move.")
+    destroy_size: int = Field(
+        4, ge=1, le=MAX_TASKS, description="At most this many tasks removed per move."
+    )
     removal_bias: float = Field(
-        1.0, ge=0, description="A task is removed with probability proportional to mu ** bias."
+        1.0,
+        ge=0,
+        le=100,
+        description="A task is removed with probability proportional to mu ** bias.",
     )
     critical_share: float = Field(
         0.5,
@@ -101,9 +112,9 @@ class SAParams(BaseModel):
         "(exact_space()), else agv.",
     )
     penalty: float = Field(
-        10.0, ge=0, description="Weight of tardiness beyond tau in W (per slot)."
+        10.0, ge=0, le=1e9, description="Weight of tardiness beyond tau in W (per slot)."
     )
-    probes: int = Field(20, ge=1, description="Moves of the random walk that fits T0.")
+    probes: int = Field(20, ge=1, le=10_000, description="Moves of the random walk that fits T0.")
     station_orders: bool | None = Field(
         None,
         description="Also search each station's processing order (the exact models' space); "
@@ -130,6 +141,7 @@ class SAParams(BaseModel):
     confirm_top: int = Field(
         1,
         ge=1,
+        le=1000,
         description="Time the c best-estimated insertion positions with the true evaluator "
         "(c > 1: slower, for small instances).",
     )
@@ -137,7 +149,7 @@ class SAParams(BaseModel):
         0.0, ge=0, le=1, description="Probability of one of the whole-plan `small_moves`."
     )
     steps: int | None = Field(
-        None, ge=1, description="Moves per temperature level; None: default_effort()."
+        None, ge=1, le=10**9, description="Moves per temperature level; None: default_effort()."
     )
     small_moves: tuple[str, ...] = Field(
         ("swap", "relocate"), description="Names of the small moves (heuristics.lns.SMALL)."
@@ -145,6 +157,7 @@ class SAParams(BaseModel):
     restarts: int | None = Field(
         None,
         ge=1,
+        le=10_000,
         description="Cooling schedules, each after the first reheated from the best plan; "
         "None: default_effort().",
     )

@@ -14,6 +14,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from instances.errors import InputError
+
 
 class Domain(IntEnum):
     """One value per consumer; never reuse or renumber one (it would change results)."""
@@ -30,5 +32,8 @@ class Domain(IntEnum):
 
 
 def stream(seed: int, domain: Domain) -> np.random.Generator:
-    """The generator of ``domain`` for ``seed`` (independent of every other domain)."""
+    """The generator of ``domain`` for ``seed`` (independent of every other domain); the one
+    check of a seed that a library caller passes (the CLI's flags check their range first)."""
+    if seed < 0:
+        raise InputError(f"must be >= 0, got {seed}", field="seed")
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(int(domain),)))

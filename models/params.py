@@ -25,6 +25,7 @@ class ExactParams(BaseModel):
     work: float = Field(
         WORK,
         gt=0,
+        le=1e7,
         allow_inf_nan=False,
         description="Deterministic budget of the whole call, in CP-SAT deterministic seconds "
         "(a weighted operation count, about a second of one core; docs/model.md, "
@@ -33,11 +34,14 @@ class ExactParams(BaseModel):
     time_limit: float = Field(
         WALL_CAP,
         gt=0,
+        le=10**6,
         allow_inf_nan=False,
         description="Wall-clock safety cap in seconds for the whole call (preparation, "
         "bounds, model building, search); a result it cut says stopped_by: wall_clock.",
     )
-    threads: int = Field(1, ge=1, strict=True, description="Solver threads (CP-SAT workers).")
+    threads: int = Field(
+        1, ge=1, le=256, strict=True, description="Solver threads (CP-SAT workers)."
+    )
     log: bool = Field(False, strict=True, description="Stream the solver's log to stdout.")
     warm_start: Plan | None = Field(
         None,

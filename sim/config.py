@@ -12,6 +12,7 @@ radius=3, channel="C=60,S=2")`` puts each field into its part, and ``cfg.radius`
 
 from __future__ import annotations
 
+import warnings
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 if TYPE_CHECKING:
@@ -44,6 +45,26 @@ MAX_SLOTS = 10**7
 MAX_RADIUS = 64
 MAX_LOOKAHEAD = 10_000
 MAX_SECONDS = 10**6
+ONLINE_TIME_LIMIT = 5.0  # the online SA/LNS call's default wall-clock safety cap (s)
+#: old assignment fields, now keys of its ``params`` (accepted one more release)
+OLD_PARAMS = {"mrta_time_limit": "time_limit", "mrta_iterations": "iterations"}
+
+
+def _moved_into_params(data: dict[str, Any]) -> dict[str, Any]:
+    """``mrta_time_limit``/``mrta_iterations`` (old) -> ``params.time_limit``/``iterations``."""
+    old = [k for k in OLD_PARAMS if k in data]
+    if not old:
+        return data
+    new = ", ".join(f"{OLD_PARAMS[k]}: ..." for k in old)
+    warnings.warn(
+        f"{', '.join(old)}: deprecated, give params={{{new}}}",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    out = {k: v for k, v in data.items() if k not in OLD_PARAMS}
+    moved = {OLD_PARAMS[k]: data[k] for k in old if data[k] is not None}
+    out["params"] = {**moved, **dict(out.get("params") or {})}
+    return out
 
 
 class FloorConfig(BaseModel):
@@ -156,22 +177,22 @@ class AssignmentConfig(BaseModel):
         description="Task assignment at batch releases: a method with an online assigner "
         "(greedy, sa) or a plugin's package.module:attr.",
     )
-    mrta_time_limit: float = Field(
-        default=5.0,
-        gt=0,
-        le=MAX_SECONDS,
-        description="Safety time cap (s) of one SA/LNS call (a cut makes a run irreproducible).",
-    )
-    mrta_iterations: int | None = Field(
-        default=None,
-        ge=1,
-        le=10**9,
-        description="SA/LNS iterations per release (None: one full cooling schedule).",
+    params: dict[str, Any] = Field(
+        default_factory=dict,
+        description="The assigner method's own parameters, validated by its parameter model "
+        "as offline (SA/LNS: time_limit, iterations, ...; online its time_limit is "
+        f"{ONLINE_TIME_LIMIT:g} s unless given).",
+        json_schema_extra={"cli": "param"},
     )
     keep_station_orders: bool = Field(
         default=True,
         description="With --plan: stations follow the plan's station orders if it has them.",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _old_names(cls, data: Any) -> Any:
+        return _moved_into_params(data) if isinstance(data, dict) else data
 
 
 class UplinkConfig(BaseModel):
@@ -180,10 +201,18 @@ class UplinkConfig(BaseModel):
     model_config = _FROZEN
 
     sigma: float = Field(
-        default=0.0, ge=0.0, le=1.0, description="Per-copy uplink error probability."
+        default=0.0,
+        ge=0.0,
+        le=1.0,
+        description="Per-copy uplink error probability.",
+        json_schema_extra={"deprecated": "give --channel model=independent,sigma=X,S=N"},
     )
     select: int = Field(
-        default=1, ge=1, le=MAX_SELECT, description="Copies (channels) per uplink packet, S."
+        default=1,
+        ge=1,
+        le=MAX_SELECT,
+        description="Copies (channels) per uplink packet, S.",
+        json_schema_extra={"deprecated": "give --channel model=independent,sigma=X,S=N"},
     )
     downlink: Downlink = Field(
         default="uplink_ok",
@@ -196,14 +225,14 @@ class UplinkConfig(BaseModel):
         return "uplink_ok" if value == "uplink-ok" else value
 
 
-_PARTS: dict[str, type[BaseModel]] = {
+PARTS: dict[str, type[BaseModel]] = {
     "floor": FloorConfig,
     "planner": PlannerConfig,
     "assignment": AssignmentConfig,
     "uplink": UplinkConfig,
 }
 #: flat field name -> the part that holds it
-_FLAT = {name: part for part, model in _PARTS.items() for name in model.model_fields}
+_FLAT = {name: part for part, model in PARTS.items() for name in model.model_fields}
 
 
 def scaled_slot_cap(inst: Instance) -> int:
@@ -232,6 +261,7 @@ class SimConfig(BaseModel):
         "the CLI a spec 'C=60,S=2,D=2,sigma=0.1[,schedule=fixed][,senders=busy]"
         "[,model=tdma|silent|independent|ideal|file|package.module:attr]' "
         "(sim.channel_config, docs/channel.md).",
+        json_schema_extra={"spec": True},
     )
 
     def cap_for(self, inst: Instance) -> int:
@@ -261,8 +291,7 @@ class SimConfig(BaseModel):
         astar_heuristic: ClassVar[Heuristic]
         count_self: ClassVar[bool]
         mrta: ClassVar[str]
-        mrta_time_limit: ClassVar[float]
-        mrta_iterations: ClassVar[int | None]
+        params: ClassVar[dict[str, Any]]
         keep_station_orders: ClassVar[bool]
         sigma: ClassVar[float]
         select: ClassVar[int]
@@ -282,7 +311,7 @@ class SimConfig(BaseModel):
     def field(cls, name: str) -> FieldInfo:
         """The field ``name`` (flat or a part's name) with its default and description."""
         part = _FLAT.get(name)
-        return (_PARTS[part] if part else cls).model_fields[name]
+        return (PARTS[part] if part else cls).model_fields[name]
 
     @model_validator(mode="before")
     @classmethod
@@ -291,8 +320,9 @@ class SimConfig(BaseModel):
         inside the spec sets the downlink (one source of truth)."""
         if not isinstance(data, dict):
             return data
+        data = _moved_into_params(data)
         out: dict[str, Any] = {k: v for k, v in data.items() if k not in _FLAT}
-        for part in _PARTS:
+        for part in PARTS:
             given = out.get(part, {})
             given = given.model_dump() if isinstance(given, BaseModel) else dict(given)
             flat = {k: v for k, v in data.items() if _FLAT.get(k) == part}

@@ -112,11 +112,8 @@ def start_run(
 ) -> EpisodeRun:
     """The episode of ``seed``: its gate (:func:`episode_gate`) and the seed's assigner and
     jitter streams (:mod:`instances.streams`), so every driver of one seed runs one episode."""
-    from instances.errors import InputError
     from instances.streams import Domain, stream
 
-    if seed < 0:
-        raise InputError("seed must be >= 0", field="seed")
     gate = episode_gate(inst, cfg, seed, trace)
     return EpisodeRun(
         inst,

@@ -175,8 +175,6 @@ def montecarlo(
     """Monte Carlo estimate of P_success with its standard error, next to the closed form."""
     if slots < 2:
         raise InputError(f"must be >= 2, got {slots}", field="--slots")
-    if seed < 0:
-        raise InputError(f"must be >= 0, got {seed}", field="--seed")
     cfgs = _configs(channels, select, interval, sigma, access)
     ks = parse_int_list(agents, "--agents")
     check_grid(len(cfgs), len(ks))
@@ -214,8 +212,6 @@ def trace(
 ) -> None:
     """Generate a seeded reception trace (slots x AGVs) and save it for --trace replay."""
     check_output(output, "--output", (".npz", ".csv"))
-    if seed < 0:
-        raise InputError(f"must be >= 0, got {seed}", field="--seed")
     if channel is not None and (channels, select, interval, sigma, access) != (
         60,
         1,

@@ -114,31 +114,17 @@ COMMAND_RANGES: dict[str, Range] = {
 }
 
 
-@functools.cache
-def sim_ranges() -> dict[str, Range]:
-    """``simulate``'s flags: the ``ge``/``gt``/``le`` bounds of their SimConfig field."""
-    from sim.config import _PARTS
-
-    out: dict[str, Range] = {}
-    for model in _PARTS.values():
-        for name, info in model.model_fields.items():
-            lo, hi, open_lo = None, None, False
-            for m in info.metadata:
-                lo = getattr(m, "ge", lo)
-                if getattr(m, "gt", None) is not None:
-                    lo, open_lo = m.gt, True
-                hi = getattr(m, "le", hi)
-            if lo is not None and hi is not None:
-                out["--" + name.replace("_", "-")] = Range(lo, hi, open_lo)
-    return out
+#: command -> flag -> range, filled by the commands whose flags are generated from pydantic
+#: models (bench.cli.model_options): the bounds of the field each flag sets
+MODEL_RANGES: dict[str, dict[str, Range]] = {}
 
 
 def range_of(command: str, flag: str, kind: type) -> Range | None:
     """The documented range of ``flag`` of ``command`` (``"table exact"``), or None."""
     if command == "generate" and kind is int and flag != "--seed":
         return GEN_INT
-    if command == "simulate" and flag in (sims := sim_ranges()):
-        return sims[flag]
+    if flag in (generated := MODEL_RANGES.get(command, {})):
+        return generated[flag]
     return COMMAND_RANGES.get(f"{command} {flag}") or FLAG_RANGES.get(flag)
 
 
@@ -170,10 +156,18 @@ def bound_commands(group: Any, path: tuple[str, ...] = ()) -> None:
             flag = max(p.opts, key=len)
             r = range_of(" ".join((*path, name)), flag, kind)
             if r is not None and p.name:
-                checks[p.name] = (flag, r)
+                checks[p.name] = (_label(p.opts), r)
                 p.help = f"{p.help or ''} {r.describe()}".strip()
         if checks and cmd.callback is not None:
             cmd.callback = _checked(cmd.callback, checks)
+
+
+def _label(opts: list[str]) -> str:
+    """The flag an error names: the longest, or for a generated ``--planner.radius, --radius``
+    the bare name (the spelling of the docs)."""
+    if any("." in o for o in opts) and len(opts) > 1:
+        return min((o for o in opts if o.startswith("--")), key=len)
+    return max(opts, key=len)
 
 
 def _checked(fn: Callable[..., Any], checks: dict[str, tuple[str, Range]]) -> Callable[..., Any]:

@@ -1,8 +1,9 @@
 """``agvbench simulate``: one episode of the floor simulator under a navigation scheme.
 
 INSTANCE is an instance file, or ``gen:PRESET[,key=value...]`` to generate one in memory
-(e.g. ``gen:paper,agents=40,seed=1``). Every physics flag defaults to the value of the same
-field of :class:`sim.config.SimConfig`.
+(e.g. ``gen:paper,agents=40,seed=1``). Every field of :class:`sim.config.SimConfig` is a
+flag (``--planner.radius``, or ``--radius``) and a key of ``--config FILE``, generated from
+the model (bench.cli.model_options) with its description, default and bounds.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from pydantic import ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from rich.table import Table
 
 from bench.cli.common import (
@@ -21,19 +22,18 @@ from bench.cli.common import (
     console,
     emit_json,
     fail,
+    one_line_errors,
     pydantic_one_line,
     wrote,
 )
+from bench.cli.model_options import Section, deprecation, model_command
+from bench.config_file import flatten, merge, validate
 from instances.errors import InputError
+from instances.limits import INT64_MAX
 from instances.model import Instance
 from instances.spec import parse_pairs
-from sim.config import SimConfig, uses_channel
-
-
-def _h(name: str) -> str:
-    """Help text of a SimConfig field with its default."""
-    f = SimConfig.field(name)
-    return f"{f.description} [default: {f.default}]"
+from sim.channel_config import parse_channel_spec
+from sim.config import PARTS, SimConfig, uses_channel
 
 
 def load_instance_arg(spec: str) -> Instance:
@@ -61,34 +61,42 @@ def load_instance_arg(spec: str) -> Instance:
 
 def register(app: typer.Typer) -> None:
     """Add ``simulate`` to the main app."""
-    app.command(name="simulate")(simulate_cmd)
+    app.command(name="simulate")(one_line_errors(simulate_cmd))
 
 
+class Episode(BaseModel):
+    """What identifies an episode besides its config: the seed (a config file's ``seed``)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    seed: int = Field(
+        0, ge=0, le=INT64_MAX, description="Episode seed (assigner, channel, recovery jitter)."
+    )
+
+
+def _channel_fields(spec: str) -> dict[str, Any]:
+    """``--channel C=..,S=..`` (or ``channel = "..."`` in a file) as the channel's fields."""
+    return parse_channel_spec(spec).model_dump(exclude_unset=True)
+
+
+TRACE_NOTE = "give --channel model=file,path=FILE"
+SECTIONS = (
+    Section(Episode),
+    Section(
+        SimConfig,
+        flat=tuple(PARTS),
+        deprecated={"channel.downlink": "give --downlink (the map broadcast's one home)"},
+        parse={"channel": _channel_fields},
+    ),
+)
+
+
+@model_command("simulate", *SECTIONS)
 def simulate_cmd(
     instance: Annotated[str, typer.Argument(help="Instance file, or gen:PRESET[,key=value...].")],
-    scheme: Annotated[str, typer.Option(help=_h("scheme"))] = "comm",
-    sigma: Annotated[float | None, typer.Option(help=_h("sigma"))] = None,
-    select: Annotated[int | None, typer.Option(help=_h("select"))] = None,
-    channel: Annotated[
-        str | None,
-        typer.Option(
-            help="Channel spec, e.g. C=60,S=2,D=2,sigma=0.1 (the contention model), "
-            "model=independent,sigma=0.1,S=2, model=file,path=t.npz or "
-            "model=package.module:attr,key=value (a plugin; agvbench methods lists models)."
-        ),
-    ] = None,
-    trace: Annotated[
-        Path | None, typer.Option(help="Reception trace file (.npz or .csv slot,agv,uplink_ok).")
-    ] = None,
     plan: Annotated[
         Path | None, typer.Option(help="Plan file (agvbench solve) replayed instead of MRTA.")
     ] = None,
-    mrta: Annotated[str, typer.Option(help=_h("mrta"))] = "sa",
-    mrta_time_limit: Annotated[float | None, typer.Option(help=_h("mrta_time_limit"))] = None,
-    mrta_iterations: Annotated[int | None, typer.Option(help=_h("mrta_iterations"))] = None,
-    seed: Annotated[
-        int, typer.Option(help="Episode seed (assigner, channel, recovery jitter).")
-    ] = 0,
     json_out: Annotated[bool, typer.Option("--json", help="Print the metrics as JSON.")] = False,
     events: Annotated[
         Path | None, typer.Option(help="Write the event log as JSON lines to this file.")
@@ -111,21 +119,12 @@ def simulate_cmd(
             "was delivered); by default a failed episode exits 1.",
         ),
     ] = False,
-    physics: Annotated[str | None, typer.Option(help=_h("physics"))] = None,
-    collision_delay: Annotated[int | None, typer.Option(help=_h("collision_delay"))] = None,
-    collision_jitter: Annotated[int | None, typer.Option(help=_h("collision_jitter"))] = None,
-    congestion_delay: Annotated[int | None, typer.Option(help=_h("congestion_delay"))] = None,
-    radius: Annotated[int | None, typer.Option(help=_h("radius"))] = None,
-    kappa_star: Annotated[int | None, typer.Option(help=_h("kappa_star"))] = None,
-    p_congestion: Annotated[int | None, typer.Option(help=_h("p_congestion"))] = None,
-    safety_stay: Annotated[int | None, typer.Option(help=_h("safety_stay"))] = None,
-    local_memory: Annotated[int | None, typer.Option(help=_h("local_memory"))] = None,
-    slot_cap: Annotated[int | None, typer.Option(help=_h("slot_cap"))] = None,
-    downlink: Annotated[str | None, typer.Option(help=_h("downlink"))] = None,
-    map_horizon: Annotated[int | None, typer.Option(help=_h("map_horizon"))] = None,
-    hold_slots: Annotated[int | None, typer.Option(help=_h("hold_slots"))] = None,
-    astar_slack: Annotated[int | None, typer.Option(help=_h("astar_slack"))] = None,
-    astar_heuristic: Annotated[str | None, typer.Option(help=_h("astar_heuristic"))] = None,
+    trace: Annotated[
+        Path | None,
+        typer.Option(help=f"(deprecated: {TRACE_NOTE}) Reception trace file (.npz or .csv)."),
+    ] = None,
+    *,
+    tree: dict[str, Any],
 ) -> None:
     """Run one episode and print its metrics (makespan, collisions, congestion, ...).
 
@@ -133,11 +132,9 @@ def simulate_cmd(
     with one line on stderr saying so; ``--allow-failed`` keeps exit 0 (``"failed"`` is in
     the metrics either way).
     """
-    given = {k: v for k, v in locals().items() if k != "allow_failed"}
-    try:
-        metrics = _run(**given)
-    except InputError as e:  # reported here: one line, exit 2 (never a traceback)
-        fail(e.one_line())
+    metrics = _run(
+        instance, plan, json_out, events, animate, animate_every, time_limit, trace, tree
+    )
     if metrics["failed"]:
         reason = metrics.get("stop_reason") or f"slot cap {metrics['slots']} reached"
         print(
@@ -151,62 +148,31 @@ def simulate_cmd(
 
 def _run(
     instance: str,
-    scheme: str,
-    sigma: float | None,
-    select: int | None,
-    channel: str | None,
-    trace: Path | None,
     plan: Path | None,
-    mrta: str,
-    mrta_time_limit: float | None,
-    mrta_iterations: int | None,
-    seed: int,
     json_out: bool,
     events: Path | None,
     animate: Path | None,
     animate_every: int,
     time_limit: float | None,
-    **physics: Any,
+    trace: Path | None,
+    tree: dict[str, Any],
 ) -> dict[str, Any]:
-    collision_delay = physics.pop("collision_delay")
-    downlink = physics.pop("downlink")
-    if seed < 0:
-        fail(f"--seed: must be >= 0, got {seed}")
-    if animate_every < 1:
-        fail(f"--animate-every: must be >= 1, got {animate_every}")
     inputs = tuple(p for p in (instance, plan, trace) if p is not None)
     check_output(events, "--events", inputs=inputs)
     check_output(animate, "--animate", (".gif",), inputs=inputs)
-    from bench.registry import SCHEMES, online_method
-
-    SCHEMES.get(scheme, "--scheme")  # an unknown name fails here, naming the flag
-    if plan is None:
-        online_method(mrta, "--mrta")
-    channel_flags = {"--sigma": sigma, "--select": select, "--channel": channel}
-    _check_channel_flags(scheme, {**channel_flags, "--trace": trace, "--downlink": downlink})
-    if plan is not None and (mrta_time_limit is not None or mrta_iterations is not None):
-        fail("--mrta-time-limit/--mrta-iterations: --plan replaces the task assigner")
-    fields: dict[str, Any] = dict(
-        scheme=scheme,
-        mrta=mrta,
-        sigma=sigma,
-        select=select,
-        channel=_parse_channel(channel),
-        mrta_time_limit=mrta_time_limit,
-        mrta_iterations=mrta_iterations,
-        collision_delay=collision_delay,
-        downlink=downlink,
-        record_events=events is not None or animate is not None,
-        **physics,
-    )
-    cfg = _sim_config(fields)
+    if trace is not None:
+        deprecation("--trace", TRACE_NOTE)
+        tree = _trace_as_channel(tree, trace)
+    seed = validate(Episode, {"seed": tree.pop("seed", 0)}).seed
+    if events is not None or animate is not None:
+        tree = merge(tree, {"floor": {"record_events": True}})
+    cfg = validate(SimConfig, tree)
+    _check(cfg, plan)
     inst = load_instance_arg(instance)
-    the_plan, the_trace = _plan_and_trace(inst, cfg, plan, trace)
+    the_plan = _plan(inst, plan)
     from bench.compose import simulate
 
-    res = simulate(
-        inst, cfg, seed, plan=the_plan, trace=the_trace, time_limit=time_limit, progress=_progress
-    )
+    res = simulate(inst, cfg, seed, plan=the_plan, time_limit=time_limit, progress=_progress)
     if events is not None:
         _write_events(events, res.events or [], res.metrics)
         wrote(events, "event log, JSON lines")
@@ -223,53 +189,43 @@ def _run(
     return out
 
 
-def _check_channel_flags(scheme: str, given: dict[str, Any]) -> None:
-    """The channel flags apply to a scheme that uses the channel; a trace replaces the
-    channel and sigma."""
-    if not uses_channel(scheme):
-        for flag, val in given.items():
-            if val is not None:
-                fail(f"{flag}: applies to --scheme comm, not {scheme}")
-    if given["--trace"] is not None and (
-        given["--channel"] is not None or given["--sigma"] is not None
-    ):
+def _trace_as_channel(tree: dict[str, Any], trace: Path) -> dict[str, Any]:
+    """``--trace FILE`` (old) is the channel model ``file`` reading FILE."""
+    flat = flatten(tree)
+    if "channel" in tree or any(k in flat for k in ("sigma", "uplink.sigma")):
         fail("--trace: replaces --channel/--sigma; give only one")
+    return merge(tree, {"channel": {"model": "file", "params": {"path": str(trace)}}})
 
 
-def _parse_channel(channel: str | None) -> Any:
-    """``--channel C=..,S=..`` parsed once, here at the edge; a bad key or a model (or a
-    parameter) the registry rejects fails naming it."""
-    from bench.experiments.channel_sweep import channel_config
+def _check(cfg: SimConfig, plan: Path | None) -> None:
+    """What the episode's parts would reject or ignore, named before any work: an unknown
+    scheme, assigner or channel model, channel settings for a scheme without a channel, and
+    assigner parameters beside a replayed plan."""
+    from bench.registry import SCHEMES, channel_model, online_method
 
-    return None if channel is None else channel_config(channel)
+    SCHEMES.get(cfg.scheme, "--scheme")  # an unknown name fails here, naming the flag
+    if plan is None:
+        online_method(cfg.mrta, "--mrta").online_params(cfg.assignment.params)
+    elif cfg.assignment.params:
+        fail("--param: --plan replaces the task assigner")
+    if not uses_channel(cfg.scheme):
+        said = ["--channel"] if cfg.channel is not None else []
+        said += [f"--{k}" for k in sorted(cfg.uplink.model_fields_set)]
+        if said:
+            fail(f"{said[0]}: applies to --scheme comm, not {cfg.scheme}")
+    if cfg.channel is not None:
+        if "downlink" in cfg.channel.model_fields_set:
+            deprecation("downlink= in the channel", "give --downlink")
+        channel_model(cfg.channel)  # a bad model (or parameter) fails here, naming it
 
 
-def _sim_config(fields: dict[str, Any]) -> SimConfig:
-    """The episode's config from the given flags; a rejected value names its flag, not the
-    config part (planner.radius -> --radius)."""
-    try:
-        return SimConfig(**{k: v for k, v in fields.items() if v is not None})
-    except ValidationError as e:
-        err = e.errors()[0]
-        msg = err["msg"].replace("\n", " ").removeprefix("Value error, ")
-        name = str(err["loc"][-1]) if err["loc"] else ""
-        fail(f"--{name.replace('_', '-')}: {msg}" if name else f"--{msg}")
+def _plan(inst: Instance, plan: Path | None) -> Any:
+    """The ``--plan`` file, read against the instance (None when not given)."""
+    if plan is None:
+        return None
+    from instances.io import load_plan
 
-
-def _plan_and_trace(
-    inst: Instance, cfg: SimConfig, plan: Path | None, trace: Path | None
-) -> tuple[Any, Any]:
-    """The ``--plan`` and ``--trace`` files, read against the instance (None when not given)."""
-    the_plan = the_trace = None
-    if plan is not None:
-        from instances.io import load_plan
-
-        the_plan = load_plan(plan, inst)
-    if trace is not None:
-        from sim.trace_io import load_trace
-
-        the_trace = load_trace(trace, n_agents=inst.n_agents, min_slots=cfg.cap_for(inst) + 1)
-    return the_plan, the_trace
+    return load_plan(plan, inst)
 
 
 def _write_events(path: Path, events: list[dict[str, Any]], metrics: dict[str, Any]) -> None:

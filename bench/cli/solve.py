@@ -4,103 +4,87 @@ from __future__ import annotations
 
 import importlib
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
 import typer
+from pydantic import BaseModel, ConfigDict, Field
 from rich.table import Table
 
 from bench.cli.common import check_output, console, emit_json, fail, one_line_errors, wrote
 from bench.cli.instances import say
-from bench.methods import Method
+from bench.cli.model_options import OldFlag, Section, model_command
+from bench.config_file import validate
 from bench.registry import method as get_method
-from instances.errors import InputError
 from instances.evaluate import evaluate
 from instances.io import load_instance, load_plan, save_plan
+from instances.limits import INT64_MAX
 from instances.model import Instance
 from instances.result import Result
 
 
-@dataclass(frozen=True)
-class SolveOptions:
-    """Every solver knob the CLI offers; ``None`` means the solver's own default."""
+class SolveConfig(BaseModel):
+    """What ``agvbench solve`` runs (a config file's keys): a method, its own parameters
+    (checked by the method's parameter model, as in the simulator) and the seed."""
 
-    time_limit: float | None = None
-    work: float | None = None
-    threads: int | None = None
-    warm_start: Path | None = None
-    log: bool = False
-    seed: int = 0
-    alpha: float | None = None
-    t0: float | None = None
-    t_end: float | None = None
-    iterations: int | None = None
-    sa_start: bool = True
+    model_config = ConfigDict(extra="forbid", frozen=True)
 
-    def given(self) -> dict[str, Any]:
-        """The parameter fields the user set (the switches only when not at their default)."""
-        vals = {k: getattr(self, k) for k in _FLAGS}
-        vals["log"] = True if self.log else None
-        vals["sa_start"] = False if not self.sa_start else None
-        return {k: v for k, v in vals.items() if v is not None}
-
-
-# parameter field -> the flag that sets it
-_FLAGS = {
-    "time_limit": "--time-limit",
-    "work": "--work",
-    "threads": "--threads",
-    "warm_start": "--warm-start",
-    "log": "--log",
-    "alpha": "--alpha",
-    "t0": "--t0",
-    "t_end": "--t-end",
-    "iterations": "--iterations",
-    "sa_start": "--no-sa-start",
-}
+    method: str = Field(
+        "greedy",
+        min_length=1,
+        description="A method of `agvbench methods` (greedy, cpsat, milp, sa) or a plugin's "
+        "package.module:attr.",
+    )
+    params: dict[str, Any] = Field(
+        default_factory=dict,
+        description="The method's own parameters (`agvbench methods --params` lists them): "
+        "e.g. time_limit=5 (a wall-clock safety cap: the deterministic budget decides, and a "
+        "result the cap cut says stopped_by: wall_clock), work=10 (cpsat, milp), "
+        "warm_start=PLAN.json (cpsat, milp), iterations=5000 (sa).",
+        json_schema_extra={"cli": "param"},
+    )
+    seed: int = Field(0, ge=0, le=INT64_MAX, description="Seed of the method's random stream.")
 
 
-def _misused(method: Method, opts: SolveOptions) -> None:
-    """Reject a flag that the chosen method would silently ignore, and bad common values."""
-    for field in opts.given():
-        if not method.accepts(field):
-            users = [n for n in BUILTINS if get_method(n).accepts(field)]
-            fail(f"{_FLAGS[field]}: applies to --method {' or '.join(users)}, not {method.name}")
-    if opts.time_limit is not None and not opts.time_limit > 0:
-        fail(f"--time-limit: must be > 0, got {opts.time_limit}")
-    if opts.work is not None and not opts.work > 0:
-        fail(f"--work: must be > 0, got {opts.work}")
-    if opts.threads is not None and opts.threads < 1:
-        fail(f"--threads: must be >= 1, got {opts.threads}")
-    if opts.seed < 0:
-        fail(f"--seed: must be >= 0, got {opts.seed}")
+def _old(flag: str, key: str, switch: bool = False, value: Any = None) -> OldFlag:
+    new = f"give --param {key}={'VALUE' if not switch else str(value).lower()}"
+    return OldFlag(flag, f"params.{key}", new, switch, value)
 
+
+# the flags of earlier releases, each a spelling of one method parameter (one more release)
+OLD_FLAGS = (
+    *(
+        _old(f"--{key.replace('_', '-')}", key)
+        for key in ("time_limit", "work", "threads", "warm_start", "alpha", "t0", "t_end")
+    ),
+    _old("--iterations", "iterations"),
+    _old("--log", "log", switch=True, value=True),
+    _old("--no-sa-start", "sa_start", switch=True, value=False),
+)
 
 BUILTINS = ("greedy", "cpsat", "milp", "sa")
 # what a built-in imports when it runs (lazily, inside Method.run): imported before the
-# command's --time-limit is turned into the solver's cap, so that the cap counts them
+# command's time_limit is turned into the solver's cap, so that the cap counts them
 _HYBRID = ("bench.hybrid", "heuristics.sa", "models.cpsat", "models.timeidx")
 PRELOAD = {"cpsat": _HYBRID, "milp": (*_HYBRID, "models.milp"), "sa": ("heuristics.sa",)}
 
 
-def run_method(inst: Instance, name: str, opts: SolveOptions) -> Result:
+def run_method(inst: Instance, cfg: SolveConfig) -> Result:
     """Solve with a registered method (or a plugin); its modules are imported only now."""
+    name = cfg.method
     method = get_method(name)
     try:
-        _misused(method, opts)
-        values = opts.given()
+        values = dict(cfg.params)
+        plan = values.get("warm_start") if method.accepts("warm_start") else None
+        if isinstance(plan, str):  # a plan file, read against the instance
+            values["warm_start"] = load_plan(Path(plan), inst)
+        method.make_params(values)  # a wrong key or value fails before any work
         if "time_limit" in values:  # the cap is the command's: what start-up used is gone
             for mod in PRELOAD.get(name, ()):  # the solver's own (lazy) imports count too
                 importlib.import_module(mod)
-            values["time_limit"] = max(0.05, values["time_limit"] - since_start())
-        if "warm_start" in values:
-            values["warm_start"] = load_plan(values["warm_start"], inst)
-        try:
-            return method.run(inst, values, np.random.default_rng(opts.seed))
-        except InputError as e:
-            raise _as_flag(e) from None
+            values["time_limit"] = max(0.05, float(values["time_limit"]) - since_start())
+        return method.run(inst, values, np.random.default_rng(cfg.seed))
     except ImportError as e:
         fail(f"method {name} is not available: {e}")
         raise AssertionError("unreachable") from None
@@ -119,15 +103,6 @@ def since_start() -> float:
         return max(0.0, uptime - ticks / os.sysconf("SC_CLK_TCK"))
     except (OSError, ValueError, IndexError):
         return 0.0
-
-
-def _as_flag(e: InputError) -> InputError:
-    """A parameter object's error, re-labelled with the CLI flag that set the field."""
-    field = f"--{e.field.replace('_', '-')}" if e.field and e.field.isidentifier() else e.field
-    text = str(e)
-    if e.field and text.startswith(f"{e.field} "):
-        text = text[len(e.field) + 1 :]
-    return InputError(text, field=field)
 
 
 def result_json(inst: Instance, res: Result) -> dict[str, Any]:
@@ -167,46 +142,9 @@ def print_summary(inst: Instance, res: Result) -> None:
         say(res.message)
 
 
+@model_command("solve", Section(SolveConfig), old=OLD_FLAGS)
 def solve_cmd(
     instance: Annotated[Path, typer.Argument(help="Instance file.")],
-    method: Annotated[
-        str,
-        typer.Option(
-            help="A method of `agvbench methods` (greedy, cpsat, milp, sa) or a plugin's "
-            "package.module:attr."
-        ),
-    ] = "greedy",
-    time_limit: Annotated[
-        float | None,
-        typer.Option(
-            help="Wall-clock safety cap in seconds (cpsat, milp, sa); the deterministic "
-            "budget decides, and a result the cap cut says stopped_by: wall_clock."
-        ),
-    ] = None,
-    work: Annotated[
-        float | None,
-        typer.Option(
-            help="Deterministic budget (cpsat, milp): CP-SAT deterministic seconds for the "
-            "whole call (docs/model.md, Budgets)."
-        ),
-    ] = None,
-    threads: Annotated[int | None, typer.Option(help="Solver threads (cpsat, milp).")] = None,
-    warm_start: Annotated[
-        Path | None, typer.Option(help="Plan file to start from (cpsat, milp).")
-    ] = None,
-    log: Annotated[bool, typer.Option(help="Show the solver's own log.")] = False,
-    sa_start: Annotated[
-        bool,
-        typer.Option(
-            help="cpsat/milp without --warm-start: start from an SA/LNS plan made within "
-            "the same --time-limit (bench/hybrid.py)."
-        ),
-    ] = True,
-    seed: Annotated[int, typer.Option(help="Seed of the SA random stream.")] = 0,
-    alpha: Annotated[float | None, typer.Option(help="SA cooling factor.")] = None,
-    t0: Annotated[float | None, typer.Option(help="SA initial temperature.")] = None,
-    t_end: Annotated[float | None, typer.Option(help="SA final temperature.")] = None,
-    iterations: Annotated[int | None, typer.Option(help="SA iteration budget.")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     output: Annotated[
         Path | None,
@@ -217,25 +155,16 @@ def solve_cmd(
             "on exit 1 nothing is written.",
         ),
     ] = None,
+    *,
+    tree: dict[str, Any],
 ) -> int:
     """Solve an instance; exit 0 with a plan (optimal/feasible), 1 without one."""
-    inputs = (instance, warm_start) if warm_start is not None else (instance,)
+    cfg = validate(SolveConfig, tree)
+    warm = cfg.params.get("warm_start")
+    inputs = (instance, warm) if isinstance(warm, str) else (instance,)
     check_output(output, "--output", inputs=inputs, kind="agvbench-plan")
     inst = load_instance(instance)
-    opts = SolveOptions(
-        time_limit=time_limit,
-        work=work,
-        threads=threads,
-        warm_start=warm_start,
-        log=log,
-        seed=seed,
-        alpha=alpha,
-        t0=t0,
-        t_end=t_end,
-        iterations=iterations,
-        sa_start=sa_start,
-    )
-    res = run_method(inst, method, opts)
+    res = run_method(inst, cfg)
     produced = res.status in ("optimal", "feasible")
     if output is not None and produced:
         assert res.plan is not None  # Result guarantees a plan for these statuses

@@ -209,7 +209,7 @@ def test_every_command_survives_hostile_arguments(
     # this 4-task instance is ~2.4 s of CPU spent on nothing the fuzz checks)
     for warm in (
         ["simulate", str(paths["small"])],
-        ["solve", str(paths["small"]), "--method", "sa", "--iterations", "5"],
+        ["solve", str(paths["small"]), "--method", "sa", "--param", "iterations=5"],
     ):
         assert main(warm) == 0
 

@@ -117,7 +117,10 @@ def test_non_ascii_digits_in_a_station_layout_file_are_refused(tmp_path: Path) -
         (("simulate", SMALL, "--select", "65"), "--select: must be <= 64"),
         (("simulate", SMALL, "--sigma", "0.5", "--select", "99999999999999999999"), "--select"),
         (("simulate", SMALL, "--radius", "5000"), "--radius"),
-        (("solve", SMALL, "--method", "cpsat", "--threads", "99999999999999999999"), "--threads"),
+        (
+            ("solve", SMALL, "--method", "cpsat", "--param", "threads=99999999999999999999"),
+            "--param threads",
+        ),
         (("table", "exact", "--threads", "99999999999999999999"), "--threads"),
         (("references", "medium", "--threads", "99999999999999999999"), "--threads"),
         (("sweep", "smoke", "--quick", "--workers", "99999999999999999999"), "--workers"),
@@ -127,7 +130,7 @@ def test_non_ascii_digits_in_a_station_layout_file_are_refused(tmp_path: Path) -
         (("mapd", "x.map", "--pd", "x.pd", "--frequency", "1e-320"), "--frequency"),
         (("mapd", "x.map", "--pd", "x.pd", "--tasks", "2147483648"), "--tasks: must be <="),
         (("channel", "trace", "--slots", "nan"), "--slots"),
-        (("solve", SMALL, "--time-limit", "nan"), "--time-limit: must be finite"),
+        (("solve", SMALL, "--param", "time_limit=nan"), "--param time_limit"),
     ],
 )
 def test_numeric_flags_past_their_range_are_one_line(

@@ -65,7 +65,7 @@ def test_a_trace_declaring_a_huge_slot_count_is_refused(
 ) -> None:
     tr = tmp_path / "big.csv"
     tr.write_text("# n_slots=999999999999\nslot,agv,uplink_ok\n0,0,1\n")
-    r = cli("simulate", small_file, "--trace", tr, "--mrta", "greedy")
+    r = cli("simulate", small_file, "--channel", f"model=file,path={tr}", "--mrta", "greedy")
     assert_one_line_error(r, "big.csv", "999999999999 slots", "exceeds the limit")
     assert_one_line_error(cli("channel", "inspect", tr), "exceeds the limit")
 

@@ -41,14 +41,18 @@ def test_greedy_table(cli: Runner, small_file: Path) -> None:
     ("argv", "needles"),
     [
         (["--method", "magic"], ["--method", "magic"]),
-        (["--method", "greedy", "--alpha", "0.9"], ["--alpha", "sa"]),
-        (["--method", "greedy", "--time-limit", "3"], ["--time-limit"]),
-        (["--method", "sa", "--threads", "2"], ["--threads"]),
-        (["--method", "greedy", "--warm-start", "x.json"], ["--warm-start"]),
-        (["--method", "cpsat", "--time-limit", "0"], ["--time-limit", "> 0"]),
-        (["--method", "cpsat", "--threads", "0"], ["--threads"]),
+        (["--method", "greedy", "--param", "alpha=0.9"], ["--param alpha", "greedy"]),
+        (["--method", "greedy", "--param", "time_limit=3"], ["--param time_limit"]),
+        (["--method", "sa", "--param", "threads=2"], ["--param threads"]),
+        (["--method", "greedy", "--param", "warm_start=x.json"], ["--param warm_start"]),
+        (
+            ["--method", "cpsat", "--param", "time_limit=0"],
+            ["--param time_limit", "greater than 0"],
+        ),
+        (["--method", "cpsat", "--param", "threads=0"], ["--param threads"]),
         (["--method", "sa", "--seed", "-1"], ["--seed"]),
-        (["--time-limit", "soon"], ["--time-limit"]),
+        (["--method", "cpsat", "--param", "time_limit=soon"], ["--param time_limit"]),
+        (["--method", "sa", "--param", "alpha"], ["--param", "key=value"]),
     ],
 )
 def test_bad_solve_flags(
@@ -69,7 +73,7 @@ def test_warm_start_from_another_fleet_is_rejected(
     other = small_file.parent / "small-s0-k3-m4.json"
     plan = tmp_path / "p.json"
     assert cli("solve", other, "-o", plan).code == 0
-    r = cli("solve", small_file, "--method", "cpsat", "--warm-start", plan)
+    r = cli("solve", small_file, "--method", "cpsat", "--param", f"warm_start={plan}")
     assert_one_line_error(r, str(plan), "3 sequences for 2 AGVs")
 
 
@@ -80,8 +84,8 @@ def test_sa_json(cli: Runner, small_file: Path, tmp_path: Path) -> None:
         small_file,
         "--method",
         "sa",
-        "--iterations",
-        "100",
+        "--param",
+        "iterations=100",
         "--seed",
         "3",
         "--json",
@@ -92,7 +96,7 @@ def test_sa_json(cli: Runner, small_file: Path, tmp_path: Path) -> None:
     d = r.json()
     assert set(d) >= KEYS and d["method"] == "sa" and d["iterations"] <= 100
     again = cli(
-        "solve", small_file, "--method", "sa", "--iterations", "100", "--seed", "3", "--json"
+        "solve", small_file, "--method", "sa", "--param", "iterations=100", "--seed", "3", "--json"
     ).json()
     assert again["makespan"] == d["makespan"]  # one seed, one answer
     inst = load_instance(small_file)
@@ -101,7 +105,9 @@ def test_sa_json(cli: Runner, small_file: Path, tmp_path: Path) -> None:
 
 
 def test_sa_bad_parameter_names_the_flag(cli: Runner, small_file: Path) -> None:
-    assert_one_line_error(cli("solve", small_file, "--method", "sa", "--alpha", "1.5"), "--alpha")
+    assert_one_line_error(
+        cli("solve", small_file, "--method", "sa", "--param", "alpha=1.5"), "--param alpha"
+    )
 
 
 @pytest.mark.parametrize(
@@ -124,7 +130,7 @@ def test_exact_methods_prove_the_small_optimum(
     inst = load_instance(small_file)
     sched = read_plan_file(out, inst).schedule()
     assert sched is not None and validate_schedule(inst, sched) == []
-    warm = cli("solve", small_file, "--method", method, "--warm-start", out, "--json")
+    warm = cli("solve", small_file, "--method", method, "--param", f"warm_start={out}", "--json")
     assert warm.code == 0 and warm.json()["makespan"] == d["makespan"]
 
 

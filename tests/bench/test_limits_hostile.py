@@ -23,7 +23,7 @@ MAPS = Path(__file__).resolve().parents[2] / "instances" / "maps"
         ("inspect", "{fifo}"),
         ("validate", str(SMALL), "--plan", "{fifo}"),
         ("simulate", str(SMALL), "--mrta", "greedy", "--plan", "{fifo}"),
-        ("simulate", str(SMALL), "--mrta", "greedy", "--trace", "{fifo}"),
+        ("simulate", str(SMALL), "--mrta", "greedy", "--channel", "model=file,path={fifo}"),
         ("generate", "--map", "{fifo}"),
         ("mapd", str(MAPS / "warehouse.map"), "--pd", "{fifo}"),
     ],

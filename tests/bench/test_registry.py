@@ -46,7 +46,9 @@ def test_plugin_solves_offline(cli: Runner, plugin_dir: Path, small_file: Path) 
     assert r.code == 0, r.err
     d = r.json()
     assert d["method"] == PLUGIN and d["status"] == "feasible" and d["feasible"]
-    assert_one_line_error(cli("solve", small_file, "--method", PLUGIN, "--alpha", "0.9"), "--alpha")
+    assert_one_line_error(
+        cli("solve", small_file, "--method", PLUGIN, "--param", "alpha=0.9"), "--param alpha"
+    )
 
 
 def test_plugin_assigns_online(cli: Runner, plugin_dir: Path, small_file: Path) -> None:
@@ -124,7 +126,9 @@ def test_a_builtin_is_one_module_plus_its_registration_line(
     monkeypatch.setattr(METHODS, "_entries", dict(METHODS._entries))
     monkeypatch.setattr(METHODS, "_loaded", {})
     METHODS.add("nearest", "nearest pickup first", "nearest_mod:solve")
-    ok = cli("solve", small_file, "--method", "nearest", "--iterations", "3", "--json")
+    ok = cli("solve", small_file, "--method", "nearest", "--param", "iterations=3", "--json")
     assert ok.code == 0 and ok.json()["status"] == "feasible", ok.err
-    assert_one_line_error(cli("solve", small_file, "--method", "nearest", "--t0", "1"), "--t0")
+    assert_one_line_error(
+        cli("solve", small_file, "--method", "nearest", "--param", "t0=1"), "--param t0"
+    )
     assert "nearest" in {r["name"] for r in cli("methods", "--json").json()}

@@ -32,8 +32,8 @@ def test_json_events_and_gif(tmp_path: Path, capsys: pytest.CaptureFixture[str])
         "comm",
         "--mrta",
         "greedy",
-        "--sigma",
-        "0.2",
+        "--channel",
+        "model=independent,sigma=0.2",
         "--json",
         "--events",
         str(ev),
@@ -70,7 +70,7 @@ def test_table_output_and_physics_flags(capsys: pytest.CaptureFixture[str]) -> N
 @pytest.mark.parametrize(
     "args",
     [
-        ["--scheme", "local", "--sigma", "0.1"],
+        ["--scheme", "local", "--channel", "model=independent,sigma=0.1"],
         ["--scheme", "warp"],
         ["--kappa-star", "1"],
         ["--channel", "C=0"],
