@@ -62,7 +62,8 @@ def solve(inst: Instance, params: BiasParams, rng: np.random.Generator) -> Resul
         if best is None or (sched.feasible, -sched.makespan) > (best.feasible, -best.makespan):
             best = sched
     assert best is not None
-    return Result.of_schedule("my_method", best, time.perf_counter() - t0, {"tries": params.tries})
+    stats = {"bias": params.bias, "tries": params.tries}
+    return Result.of_schedule("my_method", best, time.perf_counter() - t0, stats)
 
 
 METHOD = Method("my_method", "biased nearest-first restarts", solve=solve, params=BiasParams)

@@ -11,6 +11,7 @@ import typer
 from pydantic import ValidationError
 
 from bench.cli.common import check_output, console, emit_json, fail, one_line_errors
+from bench.cli.model_options import model_command
 from instances.errors import InputError
 from instances.generate import GeneratorConfig, config_for, generate
 from instances.io import instance_to_json, load_instance, read_plan_file, write_atomic
@@ -128,8 +129,11 @@ def make_instance(cfg: GeneratorConfig, name: str | None = None) -> Instance:
 IntOpt = Annotated[int | None, typer.Option]
 
 
+@model_command("generate")
 def generate_cmd(
-    preset: Annotated[str, typer.Option(help="Defaults to start from: paper or small.")] = "paper",
+    preset: Annotated[
+        str | None, typer.Option(help="Defaults to start from: paper or small. (default: paper)")
+    ] = None,
     output: Annotated[
         Path | None, typer.Option("-o", "--output", help="Write here (default: stdout).")
     ] = None,
@@ -160,17 +164,21 @@ def generate_cmd(
     stations_file: Annotated[
         str | None, typer.Option("--stations", "--stations-file", help=_h("stations_file"))
     ] = None,
+    *,
+    tree: dict[str, Any],
 ) -> None:
     """Generate an instance file (the same flags always give the same bytes)."""
-    given = dict(locals())
+    flags = dict(locals())
+    given = {k: v for k, v in flags.items() if k not in ("tree", "output") and v is not None}
     check_output(output, "--output", kind="agvbench-instance")
+    for key in tree:  # a config file: the generator's fields, the preset and the name
+        if key not in GeneratorConfig.model_fields and key != "name":
+            raise InputError("unknown key (the generator's fields, name)", field=key)
+    merged = {**{k: _from_file(v) for k, v in tree.items()}, **given}
+    preset, name = merged.pop("preset", "paper"), merged.get("name")
     if name is not None and not 1 <= len(name) <= MAX_NAME:  # the instance file's own limit
         raise InputError(f"must be 1 to {MAX_NAME} characters, got {len(name)}", field="--name")
-    values = {
-        k: v
-        for k, v in given.items()
-        if k in GeneratorConfig.model_fields and k != "preset" and v is not None
-    }
+    values = {k: v for k, v in merged.items() if k in GeneratorConfig.model_fields}
     inst = make_instance(build_config(preset, values), name)
     text = instance_to_json(inst)
     if output is None:
@@ -181,6 +189,13 @@ def generate_cmd(
         f"wrote {output}: {inst.n_agents} AGVs, {inst.n_tasks} tasks, "
         f"{len(inst.batches)} batches, {floor_size(inst)}"
     )
+
+
+def _from_file(value: Any) -> Any:
+    """A config file's ``t_p = [5, 10]`` as the flag's ``"5:10"``."""
+    if isinstance(value, list) and len(value) == 2 and all(isinstance(v, int) for v in value):
+        return f"{value[0]}:{value[1]}"
+    return value
 
 
 def generate_set_cmd(
