@@ -1,4 +1,7 @@
-"""Pluggable acceptance criteria and stopping rules for the annealing loop."""
+"""Pluggable acceptance criteria for the annealing loop. Its stopping rules are not
+pluggable: they are :class:`heuristics.sa.SAParams` (``t_end`` and ``restarts`` end the
+cooling, ``iterations`` caps it, ``time_limit`` is the wall-clock safety cap), one system
+for the compiled and the Python loop."""
 
 from __future__ import annotations
 
@@ -28,52 +31,3 @@ class Metropolis:
         if math.isinf(delta) or temperature <= 0:
             return False
         return bool(rng.random() < math.exp(-delta / temperature))
-
-
-@dataclass(frozen=True)
-class Progress:
-    """Where the search is: iterations done, current temperature, seconds elapsed."""
-
-    iteration: int
-    temperature: float
-    elapsed: float
-
-
-class StopRule(Protocol):
-    def should_stop(self, progress: Progress) -> bool: ...
-
-
-@dataclass(frozen=True)
-class TemperatureStop:
-    """Stop once ``T <= t_end`` (the paper's ``while T > T*``)."""
-
-    t_end: float
-
-    def should_stop(self, progress: Progress) -> bool:
-        return progress.temperature <= self.t_end
-
-
-@dataclass(frozen=True)
-class IterationStop:
-    iterations: int
-
-    def should_stop(self, progress: Progress) -> bool:
-        return progress.iteration >= self.iterations
-
-
-@dataclass(frozen=True)
-class TimeStop:
-    seconds: float
-
-    def should_stop(self, progress: Progress) -> bool:
-        return progress.elapsed >= self.seconds
-
-
-@dataclass(frozen=True)
-class AnyStop:
-    """Stop as soon as any of ``rules`` says so."""
-
-    rules: tuple[StopRule, ...]
-
-    def should_stop(self, progress: Progress) -> bool:
-        return any(r.should_stop(progress) for r in self.rules)

@@ -25,16 +25,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from heuristics import kernels as kn
-from heuristics.acceptance import (
-    Acceptance,
-    AnyStop,
-    IterationStop,
-    Metropolis,
-    Progress,
-    StopRule,
-    TemperatureStop,
-    TimeStop,
-)
+from heuristics.acceptance import Acceptance, Metropolis
 from heuristics.arraystate import ArrayEngine, Scored
 from heuristics.incremental import FastEvaluator
 from heuristics.kernel_cache import compile_lock
@@ -510,7 +501,6 @@ def solve_sa(
     tasks: set[int] | frozenset[int] | None = None,
     *,
     acceptance: Acceptance | None = None,
-    stop: StopRule | None = None,
     destroy: tuple[Operator, Operator] | None = None,
     repair: Operator | None = None,
     keep: tuple[tuple[int, ...], ...] | None = None,
@@ -518,8 +508,8 @@ def solve_sa(
     """Run Algorithm 1 on ``tasks`` (all by default) from ``state`` (the start by default).
 
     With a ``state`` (online re-planning) only ``tasks`` are planned: tasks already picked up
-    are not in the plan and their AGV's availability is in the state. ``acceptance`` and
-    ``stop`` replace the Metropolis rule and the temperature/iteration/time stop; ``destroy``
+    are not in the plan and their AGV's availability is in the state. ``acceptance``
+    replaces the Metropolis rule (the stops are ``params``'s, whatever the loop); ``destroy``
     (a pair: anywhere, critical AGV) and ``repair`` replace the LNS operators (reference
     path). Deterministic for a given ``rng`` unless the time limit cuts the search.
 
@@ -601,18 +591,18 @@ def solve_sa(
     steps = params.steps if params.steps is not None else auto_steps
     n_schedules = params.restarts if params.restarts is not None else auto_schedules
     run = _Run(t0, t_end, steps, n_schedules, (not times0.feasible, w0), t_start, deadline)
-    if isinstance(engine, ArrayEngine) and acceptance is None and stop is None:
+    if isinstance(engine, ArrayEngine) and acceptance is None:
         _anneal_compiled(engine, run, params, rng, stats)
     else:
-        _anneal(engine, run, params, rng, stats, acceptance or Metropolis(), stop)
+        _anneal(engine, run, params, rng, stats, acceptance or Metropolis())
     stats.schedules, stats.steps, stats.iterations = run.schedules, steps, run.it
     stats.t0, stats.t_end, stats.temperature_final = t0, t_end, run.temp
     stats.best_objective = run.best_rank[1]
     best = engine.best_plan()
     polish = params.exact_polish
     if polish is None:
-        custom = acceptance, stop, destroy, repair
-        polish = polish_phase(len(todo), offline) and custom == (None,) * 4 and not tiny
+        custom = acceptance, destroy, repair
+        polish = polish_phase(len(todo), offline) and custom == (None,) * 3 and not tiny
     if polish and not math.isinf(run.best_rank[1]):
         best = _exact_polish(inst, params, rng, best, run, fast, limit, todo, stats)
     return _result(inst, best, stats, t_start, state)
@@ -689,23 +679,19 @@ def _anneal(
     rng: np.random.Generator,
     stats: SAStatistics,
     accept: Acceptance,
-    stop: StopRule | None,
 ) -> None:
-    """The annealing loop in Python (any engine, acceptance and stop rule)."""
-    cooled = TemperatureStop(run.t_end)
-    rules: list[StopRule] = [TimeStop(run.deadline - run.t_start)]
-    if params.iterations is not None:
-        rules.append(IterationStop(params.iterations))
-    limits = stop or AnyStop(tuple(rules))
+    """The annealing loop in Python (any engine and acceptance), with the compiled loop's
+    stops: the wall-clock cap, ``params.iterations``, and ``t_end`` after the last of the
+    cooling schedules."""
     w = run.best_rank[1]
     hist_cur, hist_best = stats.history_current, stats.history_best
     while True:
-        progress = Progress(run.it, run.temp, time.perf_counter() - run.t_start)
-        if limits.should_stop(progress):
-            if progress.elapsed >= run.deadline - run.t_start:
-                stats.stopped_by = "wall_clock"
+        if time.perf_counter() >= run.deadline:
+            stats.stopped_by = "wall_clock"
             break
-        if stop is None and cooled.should_stop(progress):
+        if params.iterations is not None and run.it >= params.iterations:
+            break
+        if run.temp <= run.t_end:
             if run.schedules >= run.n_schedules:
                 break
             # reheat: the next cooling schedule starts from the best plan so far

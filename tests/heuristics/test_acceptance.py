@@ -1,4 +1,4 @@
-"""The annealing loop's pluggable acceptance criterion and stopping rules."""
+"""The annealing loop's pluggable acceptance criterion."""
 
 from __future__ import annotations
 
@@ -7,14 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from heuristics.acceptance import (
-    AnyStop,
-    IterationStop,
-    Metropolis,
-    Progress,
-    TemperatureStop,
-    TimeStop,
-)
+from heuristics.acceptance import Metropolis
 
 
 def test_improvements_are_accepted_without_a_draw() -> None:
@@ -42,18 +35,3 @@ def test_worsening_is_accepted_with_probability_exp_minus_delta_over_t(
     rate = sum(Metropolis().accept(delta, temperature, rng) for _ in range(n)) / n
     p = math.exp(-delta / temperature)
     assert abs(rate - p) <= 4 * math.sqrt(p * (1 - p) / n)
-
-
-def test_stop_rules_at_their_boundaries() -> None:
-    at = Progress(iteration=10, temperature=0.5, elapsed=2.0)
-    assert TemperatureStop(0.5).should_stop(at) and not TemperatureStop(0.4).should_stop(at)
-    assert IterationStop(10).should_stop(at) and not IterationStop(11).should_stop(at)
-    assert TimeStop(2.0).should_stop(at) and not TimeStop(2.5).should_stop(at)
-
-
-def test_any_stop_stops_when_one_rule_does() -> None:
-    at = Progress(iteration=3, temperature=9.0, elapsed=0.1)
-    never = (TemperatureStop(1.0), TimeStop(60.0))
-    assert not AnyStop(never).should_stop(at)
-    assert AnyStop((*never, IterationStop(3))).should_stop(at)
-    assert not AnyStop(()).should_stop(at)

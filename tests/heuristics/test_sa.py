@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from heuristics.acceptance import IterationStop, Metropolis, Progress, TemperatureStop
+from heuristics.acceptance import Metropolis
 from heuristics.plots import plot_convergence
 from heuristics.sa import (
     MEDIUM_TASKS,
@@ -234,14 +234,14 @@ def test_the_budget_stops_an_uncapped_search() -> None:
     assert res.stats["stopped_by"] == "budget" and res.stats["iterations"] == 200
 
 
-def test_pluggable_acceptance_and_stop() -> None:
+def test_pluggable_acceptance_stops_by_the_parameters() -> None:
     class Never:
         def accept(self, delta: float, temperature: float, rng: np.random.Generator) -> bool:
             return False
 
     inst = _small(3, 4, 2)
     res = solve_sa(
-        inst, SAParams(t0=5.0), np.random.default_rng(0), acceptance=Never(), stop=IterationStop(7)
+        inst, SAParams(t0=5.0, iterations=7), np.random.default_rng(0), acceptance=Never()
     )
     assert res.stats["iterations"] == 7 and res.stats["accepted"] == 0
     assert res.plan == greedy_plan(inst)
@@ -254,8 +254,6 @@ def test_metropolis_and_temperature_stop() -> None:
     assert not acc.accept(float("inf"), 100.0, rng)
     hits = sum(acc.accept(1.0, 1.0 / np.log(2.0), rng) for _ in range(4000))
     assert 1800 < hits < 2200  # exp(-ln 2) = 0.5
-    assert TemperatureStop(0.5).should_stop(Progress(3, 0.5, 0.0))
-    assert not TemperatureStop(0.5).should_stop(Progress(3, 0.51, 0.0))
 
 
 @pytest.mark.parametrize(
