@@ -643,7 +643,7 @@ def _exact_polish(
         return plan
     steps, schedules = POLISH_EFFORT
     run = _Run(t0, t_end, steps, schedules, main.best_rank, main.t_start, main.deadline)
-    _anneal(engine, run, exact, rng, stats, Metropolis(), None)
+    _anneal(engine, run, exact, rng, stats, Metropolis())
     stats.polish_iterations = run.it
     stats.iterations += run.it
     if run.best_rank >= main.best_rank:

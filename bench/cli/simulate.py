@@ -33,7 +33,7 @@ from instances.limits import INT64_MAX
 from instances.model import Instance
 from instances.spec import parse_pairs
 from sim.channel_config import parse_channel_spec
-from sim.config import PARTS, SimConfig, uses_channel
+from sim.config import PARTS, SCHEME_READINGS, SimConfig, uses_channel
 
 
 def load_instance_arg(spec: str) -> Instance:
@@ -85,7 +85,7 @@ SECTIONS = (
     Section(
         SimConfig,
         flat=tuple(PARTS),
-        deprecated={"channel.downlink": "give --downlink (the map broadcast's one home)"},
+        deprecated={f"channel.{k}": f"give --{k.replace('_', '-')}" for k in SCHEME_READINGS},
         parse={"channel": _channel_fields},
     ),
 )
@@ -214,8 +214,8 @@ def _check(cfg: SimConfig, plan: Path | None) -> None:
         if said:
             fail(f"{said[0]}: applies to --scheme comm, not {cfg.scheme}")
     if cfg.channel is not None:
-        if "downlink" in cfg.channel.model_fields_set:
-            deprecation("downlink= in the channel", "give --downlink")
+        for key in sorted(set(SCHEME_READINGS) & cfg.channel.model_fields_set):
+            deprecation(f"{key}= in the channel", f"give --{key.replace('_', '-')}")
         channel_model(cfg.channel)  # a bad model (or parameter) fails here, naming it
 
 

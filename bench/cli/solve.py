@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import importlib
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -15,9 +17,19 @@ from rich.table import Table
 from bench.cli.common import check_output, console, emit_json, fail, one_line_errors, wrote
 from bench.cli.instances import say
 from bench.cli.model_options import OldFlag, Section, model_command
+from bench.cli.watchdog import (
+    Watchdog,
+    command_age,
+    exit_margin,
+    fast_exit,
+    is_program,
+    solver_margin,
+)
 from bench.config_file import validate
+from bench.methods import Method
 from bench.registry import method as get_method
 from instances.evaluate import evaluate
+from instances.greedy import solve_greedy
 from instances.io import load_instance, load_plan, save_plan
 from instances.limits import INT64_MAX
 from instances.model import Instance
@@ -63,6 +75,7 @@ OLD_FLAGS = (
     _old("--no-sa-start", "sa_start", switch=True, value=False),
 )
 
+Finish = Callable[[Result], int]
 BUILTINS = ("greedy", "cpsat", "milp", "sa")
 # what a built-in imports when it runs (lazily, inside Method.run): imported before the
 # command's time_limit is turned into the solver's cap, so that the cap counts them
@@ -70,39 +83,47 @@ _HYBRID = ("bench.hybrid", "heuristics.sa", "models.cpsat", "models.timeidx")
 PRELOAD = {"cpsat": _HYBRID, "milp": (*_HYBRID, "models.milp"), "sa": ("heuristics.sa",)}
 
 
+def checked(inst: Instance, cfg: SolveConfig) -> tuple[Method, dict[str, Any]]:
+    """The registered method (or plugin) and its parameters, a plan file read against the
+    instance; a wrong key or value fails here, before anything runs."""
+    try:
+        method = get_method(cfg.method)
+    except ImportError as e:
+        fail(f"method {cfg.method} is not available: {e}")
+    values = dict(cfg.params)
+    plan = values.get("warm_start") if method.accepts("warm_start") else None
+    if isinstance(plan, str):  # a plan file, read against the instance
+        values["warm_start"] = load_plan(Path(plan), inst)
+    method.make_params(values)
+    return method, values
+
+
 def run_method(inst: Instance, cfg: SolveConfig) -> Result:
     """Solve with a registered method (or a plugin); its modules are imported only now."""
-    name = cfg.method
-    method = get_method(name)
+    method, values = checked(inst, cfg)
     try:
-        values = dict(cfg.params)
-        plan = values.get("warm_start") if method.accepts("warm_start") else None
-        if isinstance(plan, str):  # a plan file, read against the instance
-            values["warm_start"] = load_plan(Path(plan), inst)
-        method.make_params(values)  # a wrong key or value fails before any work
         if "time_limit" in values:  # the cap is the command's: what start-up used is gone
-            for mod in PRELOAD.get(name, ()):  # the solver's own (lazy) imports count too
+            cap = float(values["time_limit"])
+            for mod in PRELOAD.get(cfg.method, ()):  # the solver's own (lazy) imports count too
                 importlib.import_module(mod)
-            values["time_limit"] = max(0.05, float(values["time_limit"]) - since_start())
+            values["time_limit"] = max(0.05, cap - command_age() - solver_margin(cap))
         return method.run(inst, values, np.random.default_rng(cfg.seed))
     except ImportError as e:
-        fail(f"method {name} is not available: {e}")
+        fail(f"method {cfg.method} is not available: {e}")
         raise AssertionError("unreachable") from None
 
 
-def since_start() -> float:
-    """Seconds since this process started (imports and loading the instance included): the
-    age from /proc (Linux), else 0 (the cap then counts from the solve's start)."""
-    import os
-
-    try:
-        with open("/proc/self/stat") as f:
-            ticks = int(f.read().rpartition(")")[2].split()[19])  # field 22: starttime
-        with open("/proc/uptime") as f:
-            uptime = float(f.read().split()[0])
-        return max(0.0, uptime - ticks / os.sysconf("SC_CLK_TCK"))
-    except (OSError, ValueError, IndexError):
-        return 0.0
+def guard(inst: Instance, cfg: SolveConfig, finish: Finish) -> Watchdog | None:
+    """As the program with a ``time_limit``: the watchdog that holds the cap, its fallback
+    the greedy plan (bench/cli/watchdog.py)."""
+    if "time_limit" not in cfg.params or not is_program():
+        return None
+    checked(inst, cfg)  # bad parameters fail before anything runs
+    cap = float(cfg.params["time_limit"])
+    at = time.monotonic() + cap - command_age() - exit_margin(cap)
+    dog = Watchdog(at, finish).start()
+    dog.offer(solve_greedy(inst), cfg.method)
+    return dog
 
 
 def result_json(inst: Instance, res: Result) -> dict[str, Any]:
@@ -164,7 +185,20 @@ def solve_cmd(
     inputs = (instance, warm) if isinstance(warm, str) else (instance,)
     check_output(output, "--output", inputs=inputs, kind="agvbench-plan")
     inst = load_instance(instance)
+
+    def finish(res: Result) -> int:
+        return report(inst, res, output, as_json)
+
+    dog = guard(inst, cfg, finish)
     res = run_method(inst, cfg)
+    if dog is None:
+        return finish(res)
+    fast_exit(dog.finish(res))  # as the program: no teardown (seconds under load)
+    raise AssertionError("unreachable")
+
+
+def report(inst: Instance, res: Result, output: Path | None, as_json: bool) -> int:
+    """Write the plan (``-o``), print the result; the exit code: 0 with a plan, else 1."""
     produced = res.status in ("optimal", "feasible")
     if output is not None and produced:
         assert res.plan is not None  # Result guarantees a plan for these statuses
