@@ -193,7 +193,7 @@ def plot_fig4(
     (b) P_success vs K, one curve per S; (c) throughput vs K, one curve per S."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(15, 4.2), layout="constrained")
+    fig = Figure(figsize=(15, 5.2), layout="constrained")
     axes = fig.subplots(1, 3)
     panels = (
         (axes[0], panel_a, "interval", "throughput", "D", "(a) throughput vs K for several D"),
@@ -207,8 +207,13 @@ def plot_fig4(
         ),
         (axes[2], panel_bc, "select", "throughput", "S", "(c) throughput vs K for several S"),
     )
+    from bench.report.figures import below, mark_crossover
+
     for ax, rows, group, metric, label, head in panels:
+        if ax is axes[2] and _paper_setting(rows):  # the paper's K = 72
+            mark_crossover(ax)
         _curves(ax, rows, group, metric, label)
+        below(ax)
         ax.set_title(head + _fixed(rows, group), fontsize=10)
         ax.set_xlabel("number of AGVs K")
         ax.set_ylabel("throughput (packets/slot)" if metric == "throughput" else "P_success")
@@ -221,11 +226,15 @@ def plot_fig4(
         fig.savefig(tmp, dpi=120, format=Path(path).suffix.lstrip(".").lower() or "png")
 
 
+def _paper_setting(rows: Sequence[Row]) -> bool:
+    """Whether the rows are Fig. 4(c)'s setting (C = 60, D = 2), where the paper gives K = 72."""
+    return {(r["channels"], r["interval"]) for r in rows} == {(60, 2)}
+
+
 def _curves(ax: Any, rows: Sequence[Row], group: str, metric: str, label: str) -> None:
     for value in sorted({r[group] for r in rows}):
         pts = sorted((r["agents"], r[metric]) for r in rows if r[group] == value)
         ax.plot([p[0] for p in pts], [p[1] for p in pts], label=f"{label}={value}")
-    ax.legend(fontsize=8)
 
 
 def _fixed(rows: Sequence[Row], group: str) -> str:

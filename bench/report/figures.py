@@ -1,4 +1,12 @@
-"""The report's PNG figures, one per sweep layout (Fig. 4-8, the gap bars, a plain line)."""
+"""The report's PNG figures, one per sweep layout (Fig. 4-8, the gap bars, a plain line).
+
+Each figure of the paper's Section 5 draws the paper's own number where the paper gives one
+(:func:`paper_value` reads it from :data:`bench.report.paper.PAPER`): the K = 72 crossover on
+Fig. 4(c), the 54.42% gain on Fig. 5, the 17.27% target at D = 25 on Fig. 6, S* = 10 at
+K = 60 on Fig. 7. Shaded bands are 95% CIs of the mean over seeds, and every legend with a
+band says so. Gains over local are paired per seed (the schemes of one seed share their
+instance and channel).
+"""
 
 from __future__ import annotations
 
@@ -8,15 +16,40 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from bench.report.aggregate import SweepData, select, values
+from bench.report.aggregate import SweepData, ci95, select, values
 from bench.report.gaps import SIM_COLS, method_title, small_rows
+from bench.report.paper import PAPER
 from bench.report.tables import cell, main_rows
 
+#: the marker style of a paper value (one look on every figure)
+PAPER_STYLE: dict[str, Any] = {"color": "crimson", "lw": 1.6, "ls": "--", "zorder": 5}
 
-def _line(ax: Any, t: pd.DataFrame, x: str, metric: str, label: str, **kw: Any) -> None:
-    """Mean with a shaded 95% CI band, sorted by ``x``."""
+
+def paper_value(claim: str, key: str) -> float:
+    """The paper's number ``key`` of ``claim`` (bench.report.paper)."""
+    return float(PAPER[claim].numbers[key])
+
+
+def ci_label(n: int) -> str:
+    """The legend entry of the shaded bands."""
+    return f"shaded: 95% CI of the mean (n = {n} seeds)"
+
+
+def mean_line(
+    ax: Any,
+    t: pd.DataFrame,
+    x: str,
+    metric: str,
+    label: str,
+    floor: float | None = 0.0,
+    band: bool = True,
+    **kw: Any,
+) -> int:
+    """Mean with a shaded 95% CI band (unless not ``band``), sorted by ``x``; the band is
+    clipped at ``floor`` (0: a count or a makespan is never negative; None for a gain);
+    returns the largest seed count behind a band (0: no band)."""
     if not len(t) or f"{metric}_mean" not in t:
-        return
+        return 0
     t = t.assign(_x=pd.to_numeric(t[x], errors="coerce")).sort_values("_x")
     xs, m, c = (
         t["_x"].to_numpy(float),
@@ -24,19 +57,82 @@ def _line(ax: Any, t: pd.DataFrame, x: str, metric: str, label: str, **kw: Any) 
         t[f"{metric}_ci95"].to_numpy(float),
     )
     (ln,) = ax.plot(xs, m, marker="o", ms=3, label=label, **kw)
-    if np.nansum(c) > 0:
-        ax.fill_between(xs, m - c, m + c, alpha=0.2, color=ln.get_color())
+    if not band or not np.nansum(c) > 0:
+        return 0
+    low = m - c if floor is None else np.maximum(m - c, floor)
+    ax.fill_between(xs, low, m + c, alpha=0.2, color=ln.get_color())
+    return int(t[f"{metric}_n"].max())
+
+
+def band_legend(
+    ax: Any, n: int, *more: Any, under: bool = True, drop: tuple[str, ...] = (), **kw: Any
+) -> Any:
+    """The axes' legend (and ``more`` axes' entries, e.g. a twin's; not the labels in
+    ``drop``), with the band entry when a band was drawn from ``n`` seeds; ``under``: below
+    the axes, never over a curve."""
+    from matplotlib.patches import Patch
+
+    handles, labels = [], []
+    for a in (ax, *more):
+        for h, lab in zip(*a.get_legend_handles_labels(), strict=True):
+            if lab not in drop:
+                handles.append(h)
+                labels.append(lab)
+    if n:
+        handles.append(Patch(color="grey", alpha=0.25))
+        labels.append(ci_label(n))
+    if under:
+        kw = {"loc": "upper center", "bbox_to_anchor": (0.5, -0.13), "frameon": False, **kw}
+        kw.setdefault("ncol", 1)
+    return ax.legend(handles, labels, fontsize=kw.pop("fontsize", 7), **kw)
+
+
+def colours(n: int, cmap: str = "viridis") -> list[Any]:
+    """``n`` distinct colours: tab10 up to 10, else an ordered sample of ``cmap``."""
+    import matplotlib
+
+    if n <= 10:
+        return [matplotlib.colormaps["tab10"](i) for i in range(n)]
+    return [matplotlib.colormaps[cmap](v) for v in np.linspace(0.0, 0.92, n)]
+
+
+def paired_gain(
+    runs: pd.DataFrame, x: str, base: dict[str, Any], other: dict[str, Any]
+) -> pd.DataFrame:
+    """Per value of ``x``: the gain ``100 (W_base - W_other) / W_base`` of each seed (the two
+    runs of one seed share instance and channel), its mean, 95% CI and n. ``base`` is paired
+    on ``x`` too when its runs have it (Fig. 5's local at each K), else on the seed only
+    (Fig. 6's local, which has no D)."""
+    done = runs[runs["status"] == "done"] if len(runs) else runs
+    b, o = select(done, **base), select(done, **other)
+    if not len(b) or not len(o) or "makespan" not in done:
+        return pd.DataFrame(columns=[x, "gain_mean", "gain_ci95", "gain_n"])
+    on = ["seed", x] if x in b and b[x].notna().any() else ["seed"]
+    pairs = o.merge(b[[*on, "makespan"]], on=on, suffixes=("", "_base"))
+    pairs = pairs.assign(
+        gain=100 * (pairs["makespan_base"] - pairs["makespan"]) / pairs["makespan_base"]
+    )
+    rows = []
+    for xv, grp in pairs.groupby(x, sort=True):
+        g = pd.to_numeric(grp["gain"], errors="coerce").to_numpy(float)
+        g = g[~np.isnan(g)]
+        rows.append({x: xv, "gain_mean": g.mean(), "gain_ci95": ci95(g), "gain_n": len(g)})
+    return pd.DataFrame(rows)
+
+
+# ---------------------------------------------------------------- Fig. 4
 
 
 def _fig4(data: SweepData, plt: Any) -> Any:
     t = data.table
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5.2), layout="constrained")
     a, bc = select(t, panel="a"), select(t, panel="bc")
     for d in values(a, "D"):
         _panel4(axes[0], select(a, D=d), "throughput", f"D = {cell(d)}")
     for s in values(bc, "S"):
         _panel4(axes[1], select(bc, S=s), "p_success", f"S = {cell(s)}")
         _panel4(axes[2], select(bc, S=s), "throughput", f"S = {cell(s)}")
+    mark_crossover(axes[2])
     titles = (
         "(a) throughput, C = S = 1",
         "(b) success probability, C = 60, D = 2",
@@ -46,8 +142,41 @@ def _fig4(data: SweepData, plt: Any) -> Any:
     for ax, title, yl in zip(axes, titles, ylabels, strict=True):
         ax.set(title=title, xlabel="number of AGVs K", ylabel=yl)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, title="line: closed form; dots: Monte Carlo", title_fontsize=7)
+        below(ax, title="line: closed form; dots: Monte Carlo (bars: 95% CI)")
     return fig
+
+
+def below(ax: Any, **kw: Any) -> Any:
+    """The legend under the axes, never over a curve."""
+    ncol = min(3, max(1, len(ax.get_legend_handles_labels()[0])))
+    return ax.legend(
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.16),
+        ncol=ncol,
+        fontsize=7,
+        title_fontsize=7,
+        frameon=False,
+        **kw,
+    )
+
+
+def mark_crossover(ax: Any) -> None:
+    """Fig. 4(c)'s paper value: single-link overtakes multi-link at K = 72 (C = 60, D = 2);
+    beside it our closed form's crossover of S = 1 over S = 2 (bench.report.channel)."""
+    from bench.report.channel import crossover_k
+    from sim.channel import ChannelConfig
+
+    c, d, k = (int(paper_value("fig4c", key)) for key in ("C", "D", "K"))
+    ax.axvline(k, **PAPER_STYLE, label=f"paper: S = 1 overtakes multi-link at K = {k}")
+    ours = crossover_k(ChannelConfig(c, 1, d), ChannelConfig(c, 2, d))
+    if ours is not None:
+        ax.axvline(
+            ours,
+            color="k",
+            ls=":",
+            lw=1.2,
+            label=f"ours (closed form): S = 1 > S = 2 from K = {ours}",
+        )
 
 
 def _panel4(ax: Any, t: pd.DataFrame, metric: str, label: str) -> None:
@@ -66,86 +195,81 @@ def _panel4(ax: Any, t: pd.DataFrame, metric: str, label: str) -> None:
         )
 
 
+# ---------------------------------------------------------------- Fig. 5
+
+
 def _fig5(data: SweepData, plt: Any) -> Any:
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-    for s in values(data.table, "scheme"):
-        _line(axes[0], select(data.table, scheme=s), "K", "makespan", s)
-        _line(axes[1], select(data.table, scheme=s), "K", "collisions", s)
-    axes[0].set(
-        title="Fig. 5: makespan vs K", xlabel="number of AGVs K", ylabel="makespan W (slots)"
-    )
-    axes[1].set(
+    """Makespan vs K per scheme, the paired gain of comm over local, collisions. Only the
+    paper's own Fig. 5 sweep is titled Fig. 5 and carries its numbers; another sweep with
+    this layout (the channel sweep) keeps its own title."""
+    t = main_rows(data.table)
+    paper = data.sweep.name == "fig5"
+    fig, axes = plt.subplots(1, 3, figsize=(17, 6), layout="constrained")
+    schemes = values(t, "scheme")
+    n_band = 0
+    palette = dict(zip(schemes, colours(len(schemes)), strict=True))
+    for s, col in palette.items():
+        n_band = max(n_band, mean_line(axes[0], select(t, scheme=s), "K", "makespan", s, color=col))
+        mean_line(axes[2], select(t, scheme=s), "K", "collisions", s, color=col)
+    head = "Fig. 5: makespan vs K" if paper else data.sweep.title
+    axes[0].set(title=head, xlabel="number of AGVs K", ylabel="makespan W (slots)")
+    axes[2].set(
         title="collisions vs K", xlabel="number of AGVs K", ylabel="collisions", yscale="symlog"
     )
-    for ax in axes:
+    axes[2].set_ylim(bottom=0)
+    # the gain the figure is about: ideal comm in Fig. 5, the swept channel's comm elsewhere
+    others = [s for s in schemes if s not in ("local", "comm ideal", "uncontrolled")]
+    comm = "comm ideal" if paper or not others else others[0]
+    both = "local" in palette and comm in palette
+    n_gain = _gain_panel(axes[1], data.runs, comm, palette[comm]) if both else 0
+    # the schemes once, under the figure; each panel's own legend holds the rest
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=7, fontsize=8)
+    if paper:
+        _mark_fig5(axes[0], axes[1], t)
+    for ax, n in zip(axes, (n_band, n_gain, n_band), strict=True):
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        if ax is not axes[2]:
+            band_legend(ax, n, drop=tuple(schemes))
     return fig
 
 
-def _fig6(data: SweepData, plt: Any) -> Any:
-    t = data.table
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    with_d = t[t["D"].notna()] if "D" in t else t.iloc[0:0]
-    # one line per channel mode: the contention channel ("comm") and the tdma band
-    for i, s in enumerate(values(with_d, "scheme")):
-        label = "comm, contention C = S = 1" if s == "comm" else f"{s} (contention-free)"
-        _line(ax, select(with_d, scheme=s), "D", "makespan", label, color=f"C{(0, 4, 5)[i % 3]}")
-    comm = select(with_d, scheme="comm")
-    xs = pd.to_numeric(with_d["D"]).to_numpy(float) if len(with_d) else np.array([1.0, 50.0])
-    for i, ref in enumerate(("local", "comm ideal", "comm silent")):
-        r = select(t, scheme=ref)
-        r = r[r["D"].isna()] if "D" in r else r
-        if len(r):
-            m, c = float(r["makespan_mean"].iloc[0]), float(r["makespan_ci95"].iloc[0])
-            ax.axhline(m, ls="--", color=f"C{i + 1}", label=f"{ref} (no D)")
-            ax.axhspan(m - c, m + c, color=f"C{i + 1}", alpha=0.12)
+def _gain_panel(ax: Any, runs: pd.DataFrame, comm: str, colour: Any) -> int:
+    g = paired_gain(runs, "K", {"scheme": "local"}, {"scheme": comm})
+    if len(g):
+        label = f"{comm} vs local (paired per seed)"
+        n = mean_line(ax, g, "K", "gain", label, None, color=colour)
+    else:
+        n = 0
+    ax.axhline(0, color="grey", lw=0.8)
     ax.set(
-        title="Fig. 6: makespan vs communication interval D (K = 60, C = S = 1)",
-        xlabel="communication interval D (slots)",
-        ylabel="makespan W (slots)",
-        xlim=(float(np.nanmin(xs)) - 1, float(np.nanmax(xs)) + 1),
-    )
-    if "uplink_success_rate_mean" in comm and comm["uplink_success_rate_n"].sum() > 0:
-        ax2 = ax.twinx()
-        _line(ax2, comm, "D", "uplink_success_rate", "uplink success", color="grey", ls=":")
-        ax2.set_ylabel("uplink success rate (dotted)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return fig
-
-
-def _heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
-    t = main_rows(data.table)  # a variant beside the grid (Fig. 7's downlink=all) is a table
-    rows, ks = values(t, row), values(t, "K")
-    grid = np.full((len(rows), len(ks)), np.nan)
-    for i, r in enumerate(rows):
-        for j, k in enumerate(ks):
-            sel = select(t, **{row: r, "K": k})
-            if len(sel):
-                grid[i, j] = float(sel["makespan_mean"].iloc[0])
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
-    im = axes[0].imshow(grid, aspect="auto", origin="lower", cmap="viridis")
-    axes[0].set_xticks(range(len(ks)), [cell(k) for k in ks])
-    axes[0].set_yticks(range(len(rows)), [cell(r) for r in rows])
-    for i in range(len(rows)):
-        for j in range(len(ks)):
-            if not np.isnan(grid[i, j]):
-                axes[0].text(
-                    j, i, f"{grid[i, j]:.0f}", ha="center", va="center", fontsize=7, color="w"
-                )
-    fig.colorbar(im, ax=axes[0], label="makespan W (slots)")
-    axes[0].set(title=f"{title}: mean makespan", xlabel="number of AGVs K", ylabel=row)
-    for r in rows:
-        _line(axes[1], select(t, **{row: r}), "K", "makespan", f"{row} = {cell(r)}")
-    axes[1].set(
-        title=f"{title}: makespan vs K, one line per {row}",
+        title=f"gain of {comm} over local",
         xlabel="number of AGVs K",
-        ylabel="makespan W (slots)",
+        ylabel="(W_local - W) / W_local  (%)",
     )
-    axes[1].grid(alpha=0.3)
-    axes[1].legend(fontsize=8)
-    return fig
+    return n
+
+
+def _mark_fig5(ax_w: Any, ax_gain: Any, t: pd.DataFrame) -> None:
+    """The paper's 54.42% gain beyond K = 30 (up to 60): on the gain axis as a line over that
+    range, on the makespan axis as the makespan it implies from our local curve; and the
+    paper's turning point K = 10 of the non-communication baselines."""
+    gain, lo, hi = (paper_value("fig5", k) for k in ("gain_pct", "K_above", "K_max"))
+    label = f"paper: comm {gain:g}% below local for K > {lo:g}"
+    ax_gain.hlines(gain, lo, hi, **PAPER_STYLE, label=label)
+    local = select(t, scheme="local")
+    if len(local):
+        k = pd.to_numeric(local["K"]).to_numpy(float)
+        w = local["makespan_mean"].to_numpy(float)
+        keep = (k > lo) & (k <= hi)
+        order = np.argsort(k[keep])
+        ax_w.plot(k[keep][order], (1 - gain / 100) * w[keep][order], **PAPER_STYLE, label=label)
+    turn = paper_value("fig5_beyond10", "K")
+    ax_w.axvline(
+        turn, color="crimson", lw=0.8, ls=":", label=f"paper: baselines degrade beyond K = {turn:g}"
+    )
+
+
+# ---------------------------------------------------------------- the rest
 
 
 def _gap_fig(data: SweepData, plt: Any) -> Any:
@@ -179,11 +303,10 @@ def _gap_fig(data: SweepData, plt: Any) -> Any:
 def _table_fig(data: SweepData, plt: Any) -> Any:
     fig, ax = plt.subplots(figsize=(7, 4.5))
     x = data.keys[0] if data.keys else None
-    if x is not None:
-        _line(ax, data.table, x, data.sweep.metrics[0], data.sweep.metrics[0])
+    n = mean_line(ax, data.table, x, data.sweep.metrics[0], data.sweep.metrics[0]) if x else 0
     ax.set(title=data.sweep.title, xlabel=x or "", ylabel=data.sweep.metrics[0])
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    band_legend(ax, n, fontsize=8, under=False)
     return fig
 
 
@@ -196,22 +319,25 @@ def draw(data: SweepData, path: Path) -> Path | None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from bench.report.figures_channel import fig6, heat
+
     kind = data.sweep.figure
     if kind == "fig4":
         fig = _fig4(data, plt)
     elif kind == "fig5":
         fig = _fig5(data, plt)
     elif kind == "fig6":
-        fig = _fig6(data, plt)
+        fig = fig6(data, plt)
     elif kind == "fig7":
-        fig = _heat(data, plt, "S", "Fig. 7 (C = 60, D = 2)")
+        fig = heat(data, plt, "S", "Fig. 7 (C = 60, D = 2)")
     elif kind == "fig8":
-        fig = _heat(data, plt, "C", "Fig. 8 (S = 1, D = 2)")
+        fig = heat(data, plt, "C", "Fig. 8 (S = 1, D = 2)")
     elif kind == "gap":
         fig = _gap_fig(data, plt)
     else:
         fig = _table_fig(data, plt)
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     from instances.writers import atomic_path
 
     with atomic_path(path) as tmp:

@@ -259,19 +259,19 @@ def test_figures_keep_modes_and_variants_apart(tmp_path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from bench.report.figures import _fig6, _heat
+    from bench.report.figures_channel import fig6, heat
 
     with Store(tmp_path / "f.sqlite") as st:
         _fill(st, "fig6", {"comm": 190.0, "comm tdma": 150.0})
         _fill(st, "fig7", {})
         d6, d7 = sweep_data(st, "fig6"), sweep_data(st, "fig7")
-    fig = _fig6(d6, plt)
+    fig = fig6(d6, plt)
     labels = [ln.get_label() for ln in fig.axes[0].get_lines()]
     assert "comm, contention C = S = 1" in labels and "comm tdma (contention-free)" in labels
     for ln in fig.axes[0].get_lines():  # one point per D on a mode's line, never two
         xs = list(ln.get_xdata())
         assert len(xs) == len(set(xs)) or ln.get_label().endswith("(no D)")
-    fig = _heat(d7, plt, "S", "Fig. 7")
+    fig = heat(d7, plt, "S", "Fig. 7")
     for ln in fig.axes[1].get_lines():  # the downlink=all variant is not mixed into a line
         xs = list(ln.get_xdata())
         assert len(xs) == len(set(xs))

@@ -1,0 +1,216 @@
+"""The report's figures show what a reviewer checks: the paper's number on each figure where
+the paper gives one, bands labelled as 95% CIs, readable colour scales, distinct colours,
+legends off the curves (issue 25). Each test draws a figure from a store of fake runs and
+inspects its artists."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+import numpy as np
+import pytest
+
+from bench.experiments.records import Outcome
+from bench.experiments.store import Store
+from bench.experiments.sweeps import expand, get_sweep
+from bench.report.aggregate import SweepData, sweep_data
+from bench.report.figures import PAPER_STYLE, draw
+from bench.report.paper import PAPER
+from sim.channel import ChannelConfig, p_success, throughput
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+Metrics = Callable[[dict[str, Any], int], dict[str, float]]
+RED = matplotlib.colors.to_rgba(PAPER_STYLE["color"])
+
+
+def _episode(p: dict[str, Any], seed: int) -> dict[str, float]:
+    """Plausible episode metrics: K = 2 five times slower than the rest (the scale that
+    swamped the old heat maps), local slower than comm, collisions mostly 0 with one large
+    value (a band that an unclipped CI pushes below 0)."""
+    k = float(p.get("K", 60))
+    scheme = str(p.get("scheme", "comm"))
+    w = (3000.0 if k == 2 else 600.0 + 2 * k) * {"local": 1.8, "uncontrolled": 2.5}.get(scheme, 1)
+    w *= 1 + 0.02 * float(p.get("S", 0)) + 0.3 / float(p.get("C", 1)) + 0.01 * seed
+    return {
+        "makespan": w,
+        "collisions": 20.0 if seed == 4 else 0.0,
+        "uplink_success_rate": 0.01,
+        "failed": 0.0,
+        "runtime_s": 0.1,
+    }
+
+
+def _channel(p: dict[str, Any], seed: int) -> dict[str, float]:
+    cfg = ChannelConfig(int(p.get("C", 60 if p["panel"] == "bc" else 1)), int(p.get("S", 1)))
+    cfg = cfg.model_copy(update={"interval": int(p.get("D", 2))})
+    k = int(p["K"])
+    return {"p_success": p_success(cfg, k), "throughput": throughput(cfg, k)}
+
+
+def _data(tmp: Path, name: str, metrics: Metrics = _episode, quick: bool = False) -> SweepData:
+    sweep = get_sweep(name, quick=quick)
+    specs = expand(sweep)
+    with Store(tmp / f"{name}.sqlite") as st:
+        st.register(sweep.name, sweep.variant, [(s.key, s.point) for s in specs])
+        for s in specs:
+            out = Outcome(s.key, "done", metrics(s.point, s.seed), None, "h", 0.0, 1.0)
+            st.record(s.kind, s.config, s.seed, out, "test")
+        data = sweep_data(st, name)
+    assert data is not None
+    return data
+
+
+@pytest.fixture(autouse=True)
+def _close() -> Iterator[None]:
+    yield
+    plt.close("all")
+
+
+def _paper_artists(ax: Any) -> list[Any]:
+    """Artists of ``ax`` labelled as the paper's value."""
+    found = [*ax.get_lines(), *ax.collections, *ax.patches]
+    return [a for a in found if str(a.get_label()).startswith("paper:")]
+
+
+def _legend_text(ax: Any) -> str:
+    leg = ax.get_legend()
+    return " | ".join(t.get_text() for t in leg.get_texts()) if leg else ""
+
+
+def _number(claim: str, key: str) -> float:
+    return float(PAPER[claim].numbers[key])
+
+
+def test_fig4c_marks_k72_and_keeps_its_legends_off_the_curves(tmp_path: Path) -> None:
+    from bench.report.figures import _fig4
+
+    fig = _fig4(_data(tmp_path, "fig4", _channel, quick=True), plt)
+    (mark,) = [a for a in _paper_artists(fig.axes[2]) if "72" in a.get_label()]
+    assert list(mark.get_xdata()) == [_number("fig4c", "K")] * 2
+    assert mark.get_color() == PAPER_STYLE["color"]
+    fig.canvas.draw()
+    for ax in fig.axes:  # every legend below its axes: it cannot cover a curve, S = 1's or any
+        box = ax.get_legend().get_window_extent()
+        assert box.y1 <= ax.get_window_extent().y0 + 1
+    s1 = next(ln for ln in fig.axes[2].get_lines() if ln.get_label() == "S = 1")
+    pts = fig.axes[2].transData.transform(np.column_stack([s1.get_xdata(), s1.get_ydata()]))
+    box = fig.axes[2].get_legend().get_window_extent()
+    assert not any(box.contains(x, y) for x, y in pts)
+
+
+def test_fig5_draws_54_42_and_a_non_negative_collision_band(tmp_path: Path) -> None:
+    from bench.report.figures import _fig5
+
+    data = _data(tmp_path, "fig5")
+    fig = _fig5(data, plt)
+    w_ax, gain_ax, coll_ax = fig.axes
+    gain = _number("fig5", "gain_pct")
+    (line,) = _paper_artists(gain_ax)
+    ys = {float(y) for seg in line.get_segments() for _, y in seg}
+    assert ys == {gain} and f"{gain:g}%" in line.get_label()
+    implied = next(a for a in _paper_artists(w_ax) if f"{gain:g}%" in a.get_label())
+    local = data.table[data.table["scheme"] == "local"].set_index("K")["makespan_mean"]
+    for k, w in zip(implied.get_xdata(), implied.get_ydata(), strict=True):
+        assert 30 < k <= 60 and w == pytest.approx((1 - gain / 100) * local[k])
+    assert fig.axes[0].get_title().startswith("Fig. 5")
+    bands = [c for c in coll_ax.collections if c.get_paths()]
+    assert bands and all(p.vertices[:, 1].min() >= 0 for c in bands for p in c.get_paths())
+    # the collision band would reach below 0 unclipped: mean 4, CI half-width 11
+    assert coll_ax.get_yscale() == "symlog" and coll_ax.get_ylim()[0] >= 0
+    for ax in (w_ax, gain_ax):
+        assert "95% CI of the mean (n = 5 seeds)" in _legend_text(ax)
+
+
+def test_fig5_gain_is_paired_per_seed(tmp_path: Path) -> None:
+    """The gain panel is the mean of per-seed gains (not the gain of the means)."""
+    from bench.report.figures import paired_gain
+
+    data = _data(tmp_path, "fig5")
+    g = paired_gain(data.runs, "K", {"scheme": "local"}, {"scheme": "comm ideal"})
+    runs = data.runs
+    for k, mean in zip(g["K"], g["gain_mean"], strict=True):
+        loc = runs[(runs["scheme"] == "local") & (runs["K"] == k)].set_index("seed")["makespan"]
+        com = runs[(runs["scheme"] == "comm ideal") & (runs["K"] == k)].set_index("seed")
+        want = (100 * (loc - com["makespan"]) / loc).mean()
+        assert mean == pytest.approx(want)
+    assert set(g["gain_n"]) == {5}
+
+
+def test_the_channel_sweep_is_not_titled_fig5(tmp_path: Path) -> None:
+    from bench.report.figures import _fig5
+
+    data = _data(tmp_path, "channel", quick=True)
+    fig = _fig5(data, plt)
+    titles = [ax.get_title() for ax in fig.axes]
+    assert not any("Fig. 5" in t for t in titles) and data.sweep.title in titles
+    assert not any(_paper_artists(ax) for ax in fig.axes)  # not the paper's setting
+
+
+def test_fig6_marks_17_27_at_d25_and_names_the_uplink_curve(tmp_path: Path) -> None:
+    from bench.report.figures_channel import fig6
+
+    data = _data(tmp_path, "fig6")
+    fig = fig6(data, plt)
+    w_ax, gain_ax = fig.axes[0], fig.axes[1]
+    gain, d = _number("fig6", "gain_pct"), _number("fig6", "D")
+    local = data.table[data.table["scheme"] == "local"]["makespan_mean"].iloc[0]
+    (star,) = _paper_artists(w_ax)
+    assert list(star.get_xdata()) == [d]
+    assert star.get_ydata()[0] == pytest.approx((1 - gain / 100) * local)
+    (star,) = _paper_artists(gain_ax)
+    assert (star.get_xdata()[0], star.get_ydata()[0]) == (d, gain)
+    text = _legend_text(w_ax)
+    assert "uplink success (right axis" in text and "95% CI of the mean" in text
+
+
+def test_fig7_heat_map_is_relative_per_k_and_marks_s10_at_k60(tmp_path: Path) -> None:
+    from bench.report.figures_channel import heat
+    from bench.report.tables import main_rows
+
+    data = _data(tmp_path, "fig7")
+    fig = heat(data, plt, "S", "Fig. 7")
+    img = fig.axes[0].get_images()[0].get_array()
+    t = main_rows(data.table)
+    ss, ks = sorted(set(t["S"])), sorted(set(t["K"]))
+    for j, k in enumerate(ks):  # each K column: 0 at its best S, the rest in % above it
+        col = t[t["K"] == k].set_index("S")["makespan_mean"]
+        want = [100 * (col[s] / col.min() - 1) for s in ss]
+        assert np.allclose(np.asarray(img[:, j]), want)
+    assert float(np.nanmax(img)) < 100  # K = 2's 3000 slots do not set the scale
+    (box,) = _paper_artists(fig.axes[0])
+    assert box.get_xy() == (ks.index(60) - 0.5, ss.index(10) - 0.5)
+    (vline,) = _paper_artists(fig.axes[2])
+    assert list(vline.get_xdata()) == [_number("fig7_k60", "S")] * 2
+    assert "95% CI" in _legend_text(fig.axes[1])
+
+
+def test_fig8_lines_have_distinct_colours_and_a_makespan_vs_c_panel(tmp_path: Path) -> None:
+    from bench.report.figures_channel import heat
+
+    data = _data(tmp_path, "fig8")
+    fig = heat(data, plt, "C", "Fig. 8")
+    per_c = [ln for ln in fig.axes[1].get_lines() if ln.get_label().startswith("C = ")]
+    assert len(per_c) == 12  # 11 finite C and the no-contention row
+    colours = {matplotlib.colors.to_hex(ln.get_color()) for ln in per_c}
+    assert len(colours) == len(per_c)
+    vs_c = fig.axes[2]
+    assert "channels C" in vs_c.get_xlabel() and vs_c.get_xscale() == "log"
+    per_k = [ln for ln in vs_c.get_lines() if ln.get_label().startswith("K = ")]
+    assert len(per_k) == 8 and len({matplotlib.colors.to_hex(ln.get_color()) for ln in per_k}) == 8
+    assert all(len(ln.get_xdata()) == 12 for ln in per_k)
+
+
+@pytest.mark.parametrize("name", ["fig4", "fig5", "fig6", "fig7", "fig8"])
+def test_every_figure_draws_a_png(tmp_path: Path, name: str) -> None:
+    from PIL import Image
+
+    data = _data(tmp_path, name, _channel if name == "fig4" else _episode, quick=True)
+    png = draw(data, tmp_path / f"{name}.png")
+    assert png is not None
+    with Image.open(png) as im:
+        assert im.size[0] > 1000 and im.size[1] > 400
