@@ -16,8 +16,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from bench.report.aggregate import SweepData, ci95, select, values
+from bench.report.aggregate import SweepData, select, values
 from bench.report.gaps import SIM_COLS, method_title, small_rows
+from bench.report.paired import paired
 from bench.report.paper import PAPER
 from bench.report.tables import cell, main_rows
 
@@ -96,6 +97,17 @@ def colours(n: int, cmap: str = "viridis") -> list[Any]:
     return [matplotlib.colormaps[cmap](v) for v in np.linspace(0.0, 0.92, n)]
 
 
+def where(t: pd.DataFrame, cond: dict[str, Any]) -> pd.DataFrame:
+    """:func:`~bench.report.aggregate.select` where a value None selects the rows without
+    that column's value (the figure's own grid, not a variant beside it)."""
+    for k, v in cond.items():
+        if v is not None:
+            t = select(t, **{k: v})
+        elif k in t:
+            t = t[t[k].isna()]
+    return t
+
+
 def paired_gain(
     runs: pd.DataFrame, x: str, base: dict[str, Any], other: dict[str, Any]
 ) -> pd.DataFrame:
@@ -103,8 +115,12 @@ def paired_gain(
     runs of one seed share instance and channel), its mean, 95% CI and n. ``base`` is paired
     on ``x`` too when its runs have it (Fig. 5's local at each K), else on the seed only
     (Fig. 6's local, which has no D)."""
+    from bench.experiments.paper_sweeps import EXTRA
+
     done = runs[runs["status"] == "done"] if len(runs) else runs
-    b, o = select(done, **base), select(done, **other)
+    if EXTRA in done:  # a variant beside the grid (e.g. the literal A*) only when asked for
+        base, other = ({EXTRA: None, **w} for w in (base, other))
+    b, o = where(done, base), where(done, other)
     if not len(b) or not len(o) or "makespan" not in done:
         return pd.DataFrame(columns=[x, "gain_mean", "gain_ci95", "gain_n"])
     on = ["seed", x] if x in b and b[x].notna().any() else ["seed"]
@@ -114,9 +130,8 @@ def paired_gain(
     )
     rows = []
     for xv, grp in pairs.groupby(x, sort=True):
-        g = pd.to_numeric(grp["gain"], errors="coerce").to_numpy(float)
-        g = g[~np.isnan(g)]
-        rows.append({x: xv, "gain_mean": g.mean(), "gain_ci95": ci95(g), "gain_n": len(g)})
+        test = paired(pd.to_numeric(grp["gain"], errors="coerce"))  # the verdicts' own test
+        rows.append({x: xv, "gain_mean": test.mean, "gain_ci95": test.half, "gain_n": test.n})
     return pd.DataFrame(rows)
 
 

@@ -23,6 +23,7 @@ from bench.report.figures import (
     mean_line,
     paired_gain,
     paper_value,
+    where,
 )
 from bench.report.tables import cell, main_rows
 
@@ -36,8 +37,8 @@ def fig6(data: SweepData, plt: Any) -> Any:
     curves = _d_curves(with_d)
     cols = colours(len(curves) + 3)
     n = 0
-    for (label, where), col in zip(curves, cols[3:], strict=False):
-        n = max(n, mean_line(ax, select(with_d, **where), "D", "makespan", label, color=col))
+    for (label, cond), col in zip(curves, cols[3:], strict=False):
+        n = max(n, mean_line(ax, where(with_d, cond), "D", "makespan", label, color=col))
     xs = pd.to_numeric(with_d["D"]).to_numpy(float) if len(with_d) else np.array([1.0, 50.0])
     for ref, col in zip(("local", "comm ideal", "comm silent"), cols, strict=False):
         r = select(t, scheme=ref)
@@ -64,8 +65,8 @@ def fig6(data: SweepData, plt: Any) -> Any:
     ax.grid(alpha=0.3)
     band_legend(ax, n, *([twin] if twin is not None else []), ncol=2)
     ng = 0
-    for (lab, where), col in zip(curves, cols[3:], strict=False):
-        g = paired_gain(data.runs, "D", {"scheme": "local"}, where)
+    for (lab, cond), col in zip(curves, cols[3:], strict=False):
+        g = paired_gain(data.runs, "D", {"scheme": "local"}, cond)
         ng = max(ng, mean_line(axg, g, "D", "gain", lab, None, color=col))
     axg.plot([d], [gain], marker="*", ms=14, ls="none", color="crimson", label=label, zorder=6)
     axg.axhline(0, color="grey", lw=0.8)
@@ -92,10 +93,10 @@ def _d_curves(with_d: pd.DataFrame) -> list[tuple[str, dict[str, Any]]]:
         if EXTRA not in sub:
             out.append((names.get(s, s), {"scheme": s}))
             continue
-        for e in values(sub, EXTRA):  # NaN (the figure's own grid) is selected as "nan"
+        for e in values(sub, EXTRA):  # None selects the figure's own grid (no variant)
             plain = isinstance(e, float) and np.isnan(e)
             label = names.get(s, s) if plain else f"{s}, {e}"
-            out.append((label, {"scheme": s, EXTRA: "nan" if plain else e}))
+            out.append((label, {"scheme": s, EXTRA: None if plain else e}))
     return out
 
 

@@ -120,10 +120,11 @@ def test_fig5_draws_54_42_and_a_non_negative_collision_band(tmp_path: Path) -> N
     assert fig.axes[0].get_title().startswith("Fig. 5")
     bands = [c for c in coll_ax.collections if c.get_paths()]
     assert bands and all(p.vertices[:, 1].min() >= 0 for c in bands for p in c.get_paths())
-    # the collision band would reach below 0 unclipped: mean 4, CI half-width 11
+    # the collision band would reach below 0 unclipped (one seed with 20, the rest 0)
     assert coll_ax.get_yscale() == "symlog" and coll_ax.get_ylim()[0] >= 0
+    n = int(data.table["makespan_n"].max())
     for ax in (w_ax, gain_ax):
-        assert "95% CI of the mean (n = 5 seeds)" in _legend_text(ax)
+        assert f"95% CI of the mean (n = {n} seeds)" in _legend_text(ax)
 
 
 def test_fig5_gain_is_paired_per_seed(tmp_path: Path) -> None:
@@ -132,13 +133,13 @@ def test_fig5_gain_is_paired_per_seed(tmp_path: Path) -> None:
 
     data = _data(tmp_path, "fig5")
     g = paired_gain(data.runs, "K", {"scheme": "local"}, {"scheme": "comm ideal"})
-    runs = data.runs
-    for k, mean in zip(g["K"], g["gain_mean"], strict=True):
+    runs = data.runs[data.runs["extra"].isna()]  # the literal-A* variant is not paired in
+    assert len(runs) < len(data.runs)
+    for k, mean, n in zip(g["K"], g["gain_mean"], g["gain_n"], strict=True):
         loc = runs[(runs["scheme"] == "local") & (runs["K"] == k)].set_index("seed")["makespan"]
         com = runs[(runs["scheme"] == "comm ideal") & (runs["K"] == k)].set_index("seed")
-        want = (100 * (loc - com["makespan"]) / loc).mean()
-        assert mean == pytest.approx(want)
-    assert set(g["gain_n"]) == {5}
+        assert n == len(loc) == len(com) >= 5
+        assert mean == pytest.approx((100 * (loc - com["makespan"]) / loc).mean())
 
 
 def test_the_channel_sweep_is_not_titled_fig5(tmp_path: Path) -> None:
