@@ -62,7 +62,7 @@ EXTRA = "extra"
 # are judged the same way.
 VERDICT_SEEDS = tuple(range(20))
 VERDICT_K5 = (2, 10, 20, 40, 60)  # Fig. 5, every scheme
-VERDICT_D6 = (2, 5, 10, 25, 60, 150)  # Fig. 6, contention, tdma and fallback=local
+VERDICT_D6 = (2, 5, 25, 60, 150)  # Fig. 6, contention, tdma and fallback=local
 VERDICT_K7 = (2, 10, 20, 60)  # Fig. 7, every S
 VERDICT_C8, VERDICT_K8 = (1, 8, 60), (20, 40, 60)  # Fig. 8 within the paper's C <= 60
 # The paper's literal A* (docs/simulator.md): Manhattan h, penalty at M >= kappa_star.
@@ -166,7 +166,7 @@ def fig5(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
         blocks=(
             grid,
             at(grid, vs, K=VERDICT_K5),
-            at(paper_astar, vs, K=(60,) if quick else (40, 60)),
+            at(paper_astar, vs, K=(60,)),
         ),
         metrics=("makespan", "failed", "collisions", "congestion_events", "replans", "runtime_s"),
     )
@@ -258,7 +258,7 @@ def fig7(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     variants = [_variant(one, "downlink=all", {"channel": {"downlink": "all"}})]
     variants.append(_variant(one, FALLBACK, {"channel": {"fallback": "local"}}, K=(60,)))
     literal = {k.removeprefix("sim."): v for k, v in LITERAL_ASTAR.items()}
-    near10 = tuple(s for s in ss if 2 <= s <= 20) if not quick else ss
+    near10 = tuple(s for s in ss if 5 <= s <= 20) if not quick else ss
     variants.append(_variant(one, LITERAL, literal, S=near10, K=(60,)))
     title = "Fig. 7: makespan vs selected channels S and K (C=60, D=2)"
     sweep = _channel_by_k("fig7", title, s_axis, base, quick, *variants)

@@ -15,7 +15,6 @@ code as the default physics (:mod:`bench.report.sensitivity`).
 
 from __future__ import annotations
 
-import copy
 from dataclasses import replace
 
 from bench.experiments.paper_sweeps import (
@@ -27,16 +26,16 @@ from bench.experiments.paper_sweeps import (
     fig7,
     fig8,
 )
-from bench.experiments.plan import QUICK_SEEDS, Block, Sweep, Value
+from bench.experiments.plan import QUICK_SEEDS, Axis, Block, Sweep, Value
 
 SENSITIVITY_SEEDS = tuple(range(10))
 SETTINGS: dict[str, dict[str, Value]] = {
-    "collision_delay=1": {"collision_delay": 1},
-    "collision_delay=6": {"collision_delay": 6},
-    "collision_jitter=0": {"collision_jitter": 0},
-    "congestion_delay=1": {"congestion_delay": 1},
-    "congestion_delay=6": {"congestion_delay": 6},
-    "literal A*": {k.removeprefix("sim."): v for k, v in LITERAL_ASTAR.items()},
+    "collision_delay=1": {"sim.collision_delay": 1},
+    "collision_delay=6": {"sim.collision_delay": 6},
+    "collision_jitter=0": {"sim.collision_jitter": 0},
+    "congestion_delay=1": {"sim.congestion_delay": 1},
+    "congestion_delay=6": {"sim.congestion_delay": 6},
+    "literal A*": LITERAL_ASTAR,
 }
 # The points per figure (axis -> values; a figure's other axes keep the verdict values).
 POINTS: dict[str, dict[str, tuple[Value, ...]]] = {
@@ -51,30 +50,25 @@ _SWEEPS = {"fig5": fig5, "fig6": fig6, "fig7": fig7, "fig8": fig8}
 def _blocks(figure: str, quick: bool, mrta: str) -> list[Block]:
     """The figure's verdict blocks of the main grid (no variant beside it), at POINTS."""
     sweep = _SWEEPS[figure](quick, mrta)
-    out = []
-    for b in sweep.blocks:
-        if EXTRA in b.point:
-            continue
-        if len(b.seeds) == max(len(x.seeds) for x in sweep.blocks) or quick:
-            axes = tuple(replace(a, values=POINTS[figure].get(a.name, a.values)) for a in b.axes)
-            out.append(replace(b, axes=axes))
-    return out
-
-
-def _moved(block: Block, setting: str, figure: str, seeds: tuple[int, ...]) -> Block:
-    """``block`` with the setting in its sim config (a scheme axis sets other fields only)."""
-    base = copy.deepcopy(block.base)
-    base["sim"] = {**base["sim"], **SETTINGS[setting]}
-    point = {**block.point, "figure": figure, "setting": setting}
-    return replace(block, base=base, seeds=seeds, point=point)
+    most = max(len(b.seeds) for b in sweep.blocks)
+    return [
+        replace(
+            b, axes=tuple(replace(a, values=POINTS[figure].get(a.name, a.values)) for a in b.axes)
+        )
+        for b in sweep.blocks
+        if EXTRA not in b.point and (len(b.seeds) == most or quick)
+    ]
 
 
 def sensitivity(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
     """Every setting x the verdict points of Figs. 5-8 (quick: the first setting, 3 seeds)."""
-    seeds = QUICK_SEEDS if quick else SENSITIVITY_SEEDS
     names = tuple(SETTINGS)[:1] if quick else tuple(SETTINGS)
+    setting = Axis("setting", names, variants={n: SETTINGS[n] for n in names})
+    seeds = QUICK_SEEDS if quick else SENSITIVITY_SEEDS
     blocks = tuple(
-        _moved(b, s, f, seeds) for s in names for f in POINTS for b in _blocks(f, quick, mrta)
+        replace(b, axes=(setting, *b.axes), seeds=seeds, point={**b.point, "figure": f})
+        for f in POINTS
+        for b in _blocks(f, quick, mrta)
     )
     return Sweep(
         name="sensitivity",

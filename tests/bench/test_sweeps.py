@@ -114,7 +114,7 @@ def test_paper_grids() -> None:
     fig6 = expand(get_sweep("fig6"))
     assert all(s.config["instance"]["agents"] == 60 for s in fig6)
     contention = [s for s in fig6 if s.point.get("scheme") == "comm"]
-    assert len({(s.point["D"], s.seed) for s in contention}) == 12 * 5 + 6 * 15
+    assert len({(s.point["D"], s.seed) for s in contention}) == 12 * 5 + 5 * 15
     assert all(
         s.config["sim"]["channel"]["C"] == s.config["sim"]["channel"]["S"] == 1 for s in contention
     )
@@ -162,9 +162,7 @@ def test_verdict_points_and_variants_of_the_figure_sweeps() -> None:
         (s, k) for s in SCHEMES for k in VERDICT_K5
     }
     assert {(p["scheme"], p["K"]) for p in fig5 if p.get("extra") == LITERAL} == {
-        ("local", 40),
         ("local", 60),
-        ("comm ideal", 40),
         ("comm ideal", 60),
     }
     literal = [s for s in expand(get_sweep("fig5")) if s.point.get("extra") == LITERAL]
@@ -192,8 +190,8 @@ def test_sensitivity_sweep_moves_one_parameter_per_setting() -> None:
     assert {s.point["setting"] for s in specs} == set(SETTINGS)
     assert {s.point["figure"] for s in specs} == {"fig5", "fig6", "fig7", "fig8"}
     for s in specs:
-        for field, value in SETTINGS[s.point["setting"]].items():
-            assert s.config["sim"][field] == value
+        for path, value in SETTINGS[s.point["setting"]].items():
+            assert s.config["sim"][path.removeprefix("sim.")] == value
     assert {"collision_delay=1", "collision_jitter=0", "congestion_delay=6", "literal A*"} <= set(
         SETTINGS
     )
