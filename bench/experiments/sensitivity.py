@@ -48,15 +48,17 @@ _SWEEPS = {"fig5": fig5, "fig6": fig6, "fig7": fig7, "fig8": fig8}
 
 
 def _blocks(figure: str, quick: bool, mrta: str) -> list[Block]:
-    """The figure's verdict blocks of the main grid (no variant beside it), at POINTS."""
-    sweep = _SWEEPS[figure](quick, mrta)
-    most = max(len(b.seeds) for b in sweep.blocks)
+    """The figure's verdict blocks of the main grid (no variant beside it), at POINTS: the
+    blocks with the most seeds in the full version, taken from the version asked for."""
+    full = _SWEEPS[figure](False, mrta)
+    most = max(len(b.seeds) for b in full.blocks)
+    picked = [i for i, b in enumerate(full.blocks) if EXTRA not in b.point and len(b.seeds) == most]
+    sweep = full if not quick else _SWEEPS[figure](True, mrta)
     return [
         replace(
             b, axes=tuple(replace(a, values=POINTS[figure].get(a.name, a.values)) for a in b.axes)
         )
-        for b in sweep.blocks
-        if EXTRA not in b.point and (len(b.seeds) == most or quick)
+        for b in (sweep.blocks[i] for i in picked)
     ]
 
 
