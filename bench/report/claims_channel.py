@@ -270,7 +270,6 @@ def judge_fig8(runs: pd.DataFrame) -> Outcome | None:
 FIG7_VARIANTS: tuple[tuple[str, Callable[[pd.DataFrame], pd.DataFrame]], ...] = (
     ("", main_runs),
     (" downlink=all", variant_runs("downlink=all")),
-    (f" {FALLBACK}", variant_runs(FALLBACK)),
 )
 CHANNEL_ROWS: tuple[Row, ...] = (
     Row("fig6", "fig6", gain_judge("comm")),
@@ -283,6 +282,7 @@ CHANNEL_ROWS: tuple[Row, ...] = (
         for label, pick in FIG7_VARIANTS
         for key, judge in (("fig7_k60", judge_fig7_k60), ("fig7_k10", judge_fig7_k10))
     ),
+    Row("fig7_k60", "fig7", judge_fig7_k60, variant_runs(FALLBACK), f" {FALLBACK}"),
     Row("fig7_k60", "fig7", judge_fig7_k60, variant_runs(LITERAL), " literal A*"),
     Row("kf3_s", "fig7", judge_kf3_s),
     Row("s_influence", "fig7", judge_s_influence),
