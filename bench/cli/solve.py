@@ -86,15 +86,15 @@ PRELOAD = {"cpsat": _HYBRID, "milp": (*_HYBRID, "models.milp"), "sa": ("heuristi
 def checked(inst: Instance, cfg: SolveConfig) -> tuple[Method, dict[str, Any]]:
     """The registered method (or plugin) and its parameters, a plan file read against the
     instance; a wrong key or value fails here, before anything runs."""
-    try:
+    try:  # the method's module and its parameter model are imported here
         method = get_method(cfg.method)
+        values = dict(cfg.params)
+        plan = values.get("warm_start") if method.accepts("warm_start") else None
+        if isinstance(plan, str):  # a plan file, read against the instance
+            values["warm_start"] = load_plan(Path(plan), inst)
+        method.make_params(values)
     except ImportError as e:
         fail(f"method {cfg.method} is not available: {e}")
-    values = dict(cfg.params)
-    plan = values.get("warm_start") if method.accepts("warm_start") else None
-    if isinstance(plan, str):  # a plan file, read against the instance
-        values["warm_start"] = load_plan(Path(plan), inst)
-    method.make_params(values)
     return method, values
 
 

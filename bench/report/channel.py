@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from bench.report.plot_parts import PAPER_STYLE, below, paper_value
 from bench.report.tables import md_table
 from instances.writers import atomic_path
 from sim.channel import ChannelConfig, montecarlo, p_success, throughput
@@ -208,8 +209,6 @@ def plot_fig4(
         ),
         (axes[2], panel_bc, "select", "throughput", "S", "(c) throughput vs K for several S"),
     )
-    from bench.report.figures import below, mark_crossover
-
     for ax, rows, group, metric, label, head in panels:
         if ax is axes[2] and _paper_setting(rows):  # the paper's K = 72
             mark_crossover(ax)
@@ -272,3 +271,19 @@ def repro_markdown(mc_slots: int) -> str:
         ),
     ]
     return "\n\n".join(f"### {title}\n\n{table}" for title, table in parts) + "\n"
+
+
+def mark_crossover(ax: Any) -> None:
+    """Fig. 4(c)'s paper value: single-link overtakes multi-link at K = 72 (C = 60, D = 2);
+    beside it our closed form's crossover of S = 1 over S = 2 (bench.report.channel)."""
+    c, d, k = (int(paper_value("fig4c", key)) for key in ("C", "D", "K"))
+    ax.axvline(k, **PAPER_STYLE, label=f"paper: S = 1 overtakes multi-link at K = {k}")
+    ours = crossover_k(ChannelConfig(c, 1, d), ChannelConfig(c, 2, d))
+    if ours is not None:
+        ax.axvline(
+            ours,
+            color="k",
+            ls=":",
+            lw=1.2,
+            label=f"ours (closed form): S = 1 > S = 2 from K = {ours}",
+        )

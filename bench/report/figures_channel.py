@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from bench.report.aggregate import SweepData, select, values
-from bench.report.figures import (
+from bench.report.plot_parts import (
     PAPER_STYLE,
     band_legend,
     colours,
