@@ -303,22 +303,39 @@ def parse_channel_spec(spec: str) -> ChannelConfig:
     model (values kept as text; the model's own validation converts them). Any bad key or
     value raises :class:`InputError` naming it, before any work is done.
     """
+    pairs = [(k, t, _SPEC_KEYS.get(k.lower())) for k, t in parse_pairs(spec)]
+    typed = [(k, _parse_value(name, k, t) if name else t) for k, t, name in pairs]
+    return _from_pairs(typed, f"channel spec {spec!r}")
+
+
+def channel_from_flat(flat: dict[str, Any]) -> ChannelConfig:
+    """The inverse of :meth:`ChannelConfig.flat`: a dict with the spec's keys (short C, S, D
+    or long names; a file or plugin model's parameters beside them), typed values (from a
+    sweep or an experiment file). The same rules as :func:`parse_channel_spec`."""
+    if not isinstance(flat, dict):
+        raise InputError(f"expected a table of channel fields, got {flat!r}", field="channel")
+    return _from_pairs(list(flat.items()), f"channel {flat!r}")
+
+
+def _from_pairs(pairs: list[tuple[str, Any]], what: str) -> ChannelConfig:
+    """A config from ``(key, value)`` pairs: spec keys by their field name, other keys the
+    parameters of a file or plugin model."""
     values: dict[str, Any] = {}
-    extra: dict[str, str] = {}
-    for key, text in parse_pairs(spec):
-        name = _SPEC_KEYS.get(key.lower())
+    extra: dict[str, Any] = {}
+    for key, value in pairs:
+        name = _SPEC_KEYS.get(str(key).lower())
         if (name or key) in values or key in extra:
             raise InputError(f"key {key!r} given twice", field=key)
         if name is None:
-            extra[key] = text
+            extra[key] = value
         else:
-            values[name] = _parse_value(name, key, text)
+            values[name] = value
     model = values.get("model", values.get("mode", DEFAULT_MODEL))
     if extra and model in BUILTIN_MODELS and model != "file":
         key = next(iter(extra))
         raise InputError(f"unknown key {key!r} (known: {_KNOWN})", field=key)
     if "channels" not in values and model == "contention":
-        raise InputError(f"channel spec {spec!r} lacks C=<channels>", field="C")
+        raise InputError(f"{what} lacks C=<channels>", field="C")
     return ChannelConfig(**values, **({"params": extra} if extra else {}))
 
 

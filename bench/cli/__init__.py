@@ -62,7 +62,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "sweep": (
         "bench.cli.sweep",
-        "Run a named sweep; finished runs are skipped, so an interrupted sweep resumes.",
+        "Run a named sweep or an experiment file; finished runs are skipped: it resumes.",
     ),
     "report": (
         "bench.cli.sweep",

@@ -87,16 +87,24 @@ def sweep(
         ),
     ] = DEFAULT_OUT,
     list_: Annotated[bool, typer.Option("--list", help="List the named sweeps and exit.")] = False,
+    config: Annotated[
+        Path | None,
+        typer.Option(
+            "--config",
+            help="An experiment file (TOML; examples/my_experiment.toml) to run instead of a "
+            "named sweep: its instances, methods, schemes, channels, seeds and metrics.",
+        ),
+    ] = None,
     mrta: Annotated[
-        str,
+        str | None,
         typer.Option(
             "--mrta",
             help="Task assignment in the figure sweeps' episodes: sa (SA/LNS at each "
             "batch release, the paper's method; the default), greedy (deterministic, "
             "cheaper) or any method with an online assigner (agvbench methods; "
-            "package.module:attr).",
+            "package.module:attr). Default: as the sweep's file says (sa in the named ones).",
         ),
-    ] = "sa",
+    ] = None,
     physics: Annotated[
         str,
         typer.Option(
@@ -135,23 +143,21 @@ def sweep(
         typer.Option("--json", help="Last line printed: {planned, done, new, failed} as JSON."),
     ] = False,
 ) -> None:
-    """Run a named sweep; finished runs are skipped, so an interrupted sweep resumes."""
+    """Run a named sweep or an experiment file; finished runs are skipped: it resumes."""
     if list_:
         _list_sweeps(as_json)
         return
-    if name is None:
-        fail("NAME: give a sweep name (or --list)")
+    if name is None and config is None:
+        fail("NAME: give a sweep name or --config FILE (or --list)")
         return
+    if name is not None and config is not None:
+        fail("--config: give a sweep name or an experiment file, not both")
     if workers < 0:
         fail("--workers: must be >= 0")
     if not 0 < lease < float("inf"):
         fail(f"--lease: must be a positive finite number of seconds, got {lease}")
-    from bench.experiments.sweeps import get_sweep
-
     chosen = None if methods is None else tuple(parse_names(methods, "--methods"))
-    spec = get_sweep(
-        name, quick=quick, mrta=mrta, physics=physics, methods=chosen, channel_spec=channel
-    )
+    spec = _planned(name, config, quick, mrta, physics, chosen, channel)
     check_output(db, "--db", make_parents=db == DEFAULT_DB)
     if not no_report:
         check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
@@ -160,7 +166,8 @@ def sweep(
     except KeyboardInterrupt:
         print(
             f"interrupted: the runs finished so far are kept in {db}; rerun the same "
-            f"command (agvbench sweep {name}{' --quick' if quick else ''} --db {db} ...) "
+            f"command (agvbench sweep {name or f'--config {config}'}"
+            f"{' --quick' if quick else ''} --db {db} ...) "
             "to resume where it stopped",
             file=sys.stderr,
         )
@@ -169,7 +176,7 @@ def sweep(
         emit_json(summary.to_json())
     else:
         console.print(
-            f"{name} ({spec.variant}): planned {summary.planned}, done "
+            f"{spec.name} ({spec.variant}): planned {summary.planned}, done "
             f"{summary.done}, new {summary.new}, failed {summary.failed} "
             f"in {summary.elapsed_s:.1f} s; results in {db}"
         )
@@ -180,6 +187,32 @@ def sweep(
             file=sys.stderr,
         )
         raise SystemExit(1)
+
+
+def _planned(
+    name: str | None,
+    config: Path | None,
+    quick: bool,
+    mrta: str | None,
+    physics: str,
+    methods: tuple[str, ...] | None,
+    channel: str | None,
+) -> Sweep:
+    """The named sweep or the experiment file's sweep, with the command line's variants."""
+    from bench.experiments.files import header
+    from bench.experiments.plan import expand
+    from bench.experiments.sweeps import SWEEPS, build, get_sweep
+
+    if name is not None:
+        spec = get_sweep(name, quick, mrta, physics, methods, channel)
+    else:
+        assert config is not None
+        own = header(config).name
+        if own in SWEEPS:
+            fail(f"--config: {config} is named {own!r}, a named sweep's; give it its own name")
+        spec = build(config, quick, mrta, physics, methods, channel)
+    expand(spec)  # every run's settings checked before the store is opened
+    return spec
 
 
 def _run_and_report(

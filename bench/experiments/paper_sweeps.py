@@ -1,18 +1,9 @@
-"""The paper's figure sweeps (Figs. 4-8): channel curves and simulated episodes.
-
-Each function returns the quick or full :class:`~bench.experiments.plan.Sweep` of one figure;
-``mrta`` is the task assignment inside the episodes (see :func:`episode_mrta`).
-"""
+"""What the paper's figure sweeps (Figs. 4-8, the experiment files ``named/fig*.toml``) share
+with the code: the task assignment inside their episodes and the labels the report reads."""
 
 from __future__ import annotations
 
-import copy
 from typing import Any
-
-from bench.experiments.plan import QUICK_SEEDS, SEEDS, Axis, Block, Sweep, Value
-
-PAPER_K = (2, 5, 10, 20, 30, 40, 50, 60)
-FIG5_K = (2, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 80, 100)
 
 # Task assignment inside the episodes: ``sa`` (the default, the paper's own method) runs
 # SA/LNS at every batch release, from the previous release's plan with a cooling schedule of
@@ -20,8 +11,9 @@ FIG5_K = (2, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 80, 100)
 # release on the paper preset at K = 60). Its own stop ends it; the wall-clock limit is set
 # far above that so it never binds -- a binding wall-clock stop would make a run depend on
 # the machine's load. Quick versions cap it at 100 iterations per release. ``greedy`` is the
-# deterministic, cheaper alternative (--mrta greedy).
+# deterministic, cheaper alternative (--mrta greedy). The experiment files write the same.
 DEFAULT_MRTA = "sa"
+ASSIGNMENT_FIELDS = ("mrta", "mrta_time_limit", "mrta_iterations")
 
 
 def episode_mrta(choice: str, quick: bool) -> dict[str, Any]:
@@ -37,187 +29,19 @@ def episode_mrta(choice: str, quick: bool) -> dict[str, Any]:
     return {"mrta": "sa", "mrta_time_limit": 60.0}
 
 
-SCHEMES: dict[str, dict[str, Value]] = {
-    "uncontrolled": {"sim.scheme": "uncontrolled"},
-    "local": {"sim.scheme": "local"},
-    "comm ideal": {"sim.scheme": "comm"},
-    "comm sigma=0.1": {"sim.scheme": "comm", "sim.sigma": 0.1},
-    "comm sigma=0.3": {"sim.scheme": "comm", "sim.sigma": 0.3},
-    # The paper credits multi-link duplication for the robustness to sigma: the same errors
-    # with each packet sent on S = 2 channels (a packet is lost only if both copies are).
-    "comm sigma=0.1 S=2": {"sim.scheme": "comm", "sim.sigma": 0.1, "sim.select": 2},
-    "comm sigma=0.3 S=2": {"sim.scheme": "comm", "sim.sigma": 0.3, "sim.select": 2},
-}
-# Reference bands of Figs. 6 and 8 (docs/channel.md, mode=): silent = no uplink ever
-# succeeds (the comm scheme's fallback alone); tdma = contention-free delivery every D slots.
-SILENT: dict[str, Value] = {"sim.scheme": "comm", "sim.channel": {"mode": "silent"}}
+# Fig. 5's schemes, in the report's column order (fig5.toml defines each).
+SCHEMES: tuple[str, ...] = (
+    "uncontrolled",
+    "local",
+    "comm ideal",
+    "comm sigma=0.1",
+    "comm sigma=0.3",
+    "comm sigma=0.1 S=2",
+    "comm sigma=0.3 S=2",
+)
 # A block whose point has EXTRA is a variant beside the figure's grid (another reading of
 # the paper); the report shows it as its own table or reference line.
 EXTRA = "extra"
-
-
-def _sim(quick: bool, mrta: str, **fields: Value) -> dict[str, Any]:
-    return {**episode_mrta(mrta, quick), **fields}
-
-
-def _paper(quick: bool) -> dict[str, Any]:
-    return {"preset": "paper"}
-
-
-def fig4(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
-    ks_a = (
-        (1, 2, 5, 10, 20, 30, 40, 60, 80, 100)
-        if quick
-        else (1, 2, 3, 5, 8, 10, 15, 20, 25, 30, 40, 50, 60, 70, 80, 90, 100)
-    )
-    ks_bc = (
-        (1, 10, 20, 40, 60, 72, 100, 150)
-        if quick
-        else (1, 5, 10, 20, 30, 40, 50, 60, 65, 70, 72, 75, 80, 90, 100, 120, 150)
-    )
-    seeds = (0,) if quick else SEEDS
-    slots = 2000 if quick else 10000
-    k_axis_a = Axis("K", ks_a, paths=("agents",))
-    k_axis_bc = Axis("K", ks_bc, paths=("agents",))
-    return Sweep(
-        name="fig4",
-        title="Fig. 4: uplink success and throughput (closed form and Monte Carlo)",
-        figure="fig4",
-        blocks=(
-            Block(
-                "channel",
-                {"channel": {"C": 1, "S": 1}, "mc_slots": slots},
-                (
-                    Axis(
-                        "D",
-                        (1, 2, 5, 10, 20) if quick else (1, 2, 5, 10, 20, 50, 100),
-                        paths=("channel.D",),
-                    ),
-                    k_axis_a,
-                ),
-                seeds,
-                point={"panel": "a"},
-            ),
-            Block(
-                "channel",
-                {"channel": {"C": 60, "D": 2}, "mc_slots": slots},
-                (
-                    Axis("S", (1, 2, 3, 4) if quick else (1, 2, 3, 4, 5, 10), paths=("channel.S",)),
-                    k_axis_bc,
-                ),
-                seeds,
-                point={"panel": "bc"},
-            ),
-        ),
-        metrics=("p_success", "throughput", "mc_p_success", "mc_throughput"),
-    )
-
-
-def fig5(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
-    ks = (2, 5, 10, 20, 30, 40, 60, 100) if quick else FIG5_K
-    schemes = tuple(SCHEMES)
-    return Sweep(
-        name="fig5",
-        title="Fig. 5: makespan vs number of AGVs K",
-        figure="fig5",
-        blocks=(
-            Block(
-                "episode",
-                {"instance": _paper(quick), "sim": _sim(quick, mrta)},
-                (
-                    Axis("scheme", schemes, variants=SCHEMES),
-                    Axis("K", ks, paths=("instance.agents",)),
-                ),
-                seeds=QUICK_SEEDS if quick else SEEDS,
-            ),
-        ),
-        metrics=("makespan", "failed", "collisions", "congestion_events", "replans", "runtime_s"),
-    )
-
-
-def _comm_channel(quick: bool, mrta: str, c: int, s: int, d: int) -> dict[str, Any]:
-    return {
-        "instance": _paper(quick),
-        "sim": _sim(quick, mrta, scheme="comm", channel={"C": c, "S": s, "D": d}),
-    }
-
-
-def fig6(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
-    ds = (1, 5, 10, 25, 50) if quick else (1, 2, 5, 10, 15, 20, 25, 30, 40, 50)
-    seeds = QUICK_SEEDS if quick else SEEDS
-    base = _comm_channel(quick, mrta, 1, 1, 1)
-    base["instance"]["agents"] = 60
-    tdma = copy.deepcopy(base)
-    tdma["sim"]["channel"] = {"mode": "tdma", "D": 1}
-    ref = {"instance": {**_paper(quick), "agents": 60}, "sim": _sim(quick, mrta)}
-    d_axis = Axis("D", ds, paths=("sim.channel.D",))
-    refs = {**{k: SCHEMES[k] for k in ("local", "comm ideal")}, "comm silent": SILENT}
-    return Sweep(
-        name="fig6",
-        title="Fig. 6: makespan vs communication interval D (K=60, C=S=1)",
-        figure="fig6",
-        blocks=(
-            Block("episode", base, (d_axis,), seeds, point={"scheme": "comm"}),
-            Block("episode", tdma, (d_axis,), seeds, point={"scheme": "comm tdma"}),
-            Block("episode", ref, (Axis("scheme", tuple(refs), variants=refs),), seeds),
-        ),
-        metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age", "collisions"),
-    )
-
-
-def _channel_by_k(
-    name: str, title: str, axis: Axis, base: dict[str, Any], quick: bool, *extras: Block
-) -> Sweep:
-    """Fig. 7 and Fig. 8: comm over a contention channel, one channel parameter x K."""
-    ks = (10, 30, 60) if quick else PAPER_K
-    return Sweep(
-        name=name,
-        title=title,
-        figure=name,
-        blocks=(
-            Block(
-                "episode",
-                base,
-                (axis, Axis("K", ks, paths=("instance.agents",))),
-                seeds=QUICK_SEEDS if quick else SEEDS,
-                point={"scheme": "comm"},
-            ),
-            *extras,
-        ),
-        metrics=("makespan", "failed", "uplink_success_rate", "mean_info_age"),
-    )
-
-
-def fig7(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
-    ss = (1, 2, 10) if quick else (1, 2, 5, 10, 20, 30)
-    s_axis = Axis("S", ss, paths=("sim.channel.S",))
-    base = _comm_channel(quick, mrta, 60, 1, 2)
-    # The broadcast-to-all reading of the downlink ("AP broadcasts the current congestion
-    # map"), at the two K the garbled sentence can mean.
-    everyone = copy.deepcopy(base)
-    everyone["sim"]["channel"]["downlink"] = "all"
-    broadcast = Block(
-        "episode",
-        everyone,
-        (s_axis, Axis("K", (10, 60), paths=("instance.agents",))),
-        seeds=QUICK_SEEDS if quick else SEEDS,
-        point={"scheme": "comm", EXTRA: "downlink=all"},
-    )
-    title = "Fig. 7: makespan vs selected channels S and K (C=60, D=2)"
-    return _channel_by_k("fig7", title, s_axis, base, quick, broadcast)
-
-
-# Fig. 8's no-contention row: C at the documented maximum, so that with K <= 60 AGVs
-# sending every other slot a copy collides with probability below 0.3%.
+# Fig. 8's no-contention row (fig8.toml): C at the documented maximum, so that with K <= 60
+# AGVs sending every other slot a copy collides with probability below 0.3%.
 NO_CONTENTION_C = 10_000
-
-
-def fig8(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
-    cs = (1, 10, 60, 240) if quick else (1, 2, 4, 6, 8, 10, 20, 40, 60, 120, 240)
-    return _channel_by_k(
-        "fig8",
-        "Fig. 8: makespan vs available channels C and K (S=1, D=2)",
-        Axis("C", (*cs, NO_CONTENTION_C), paths=("sim.channel.C",)),
-        _comm_channel(quick, mrta, 1, 1, 2),
-        quick,
-    )

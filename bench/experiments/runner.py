@@ -45,7 +45,7 @@ from rich.text import Text
 from bench.experiments.backends import Backend, execute_one, open_backend
 from bench.experiments.keys import code_version
 from bench.experiments.lease import Lease
-from bench.experiments.plan import RunSpec, Sweep, expand
+from bench.experiments.plan import RunSpec, Sweep, expand, sweep_to_json
 from bench.experiments.progress import LineProgress, every_s, is_terminal
 from bench.experiments.store import DEFAULT_LEASE_S, Store
 from bench.versions import versions
@@ -125,7 +125,8 @@ def run_sweep(
 ) -> Summary:
     """Plan ``sweep``, register it in the store, run what is not done yet."""
     planned = expand(sweep)
-    stale = store.register(sweep.name, sweep.variant, [(s.key, s.point) for s in planned])
+    members = [(s.key, s.point) for s in planned]
+    stale = store.register(sweep.name, sweep.variant, members, sweep_to_json(sweep))
     if stale:
         from bench.experiments.keys import SEMANTICS_VERSION
 

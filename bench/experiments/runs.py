@@ -125,6 +125,30 @@ def evaluate_run(config: dict[str, Any], seed: int) -> Metrics:
     return {"makespan": makespan, "feasible": feasible, "eval_s": time.perf_counter() - t0}
 
 
+# ---------------------------------------------------------------------- solve
+def solve_run(config: dict[str, Any], seed: int) -> Metrics:
+    """One registered method (a built-in or a plugin) solved offline on one instance:
+    ``config = {"instance": spec, "method": name, "params": {...its parameter model...}}``.
+    Metrics: ``makespan``, ``status``, ``bound``, ``gap`` (the solver's), ``valid``,
+    ``time_s``, the instance's size and the method's scalar statistics (``stat_<name>``)."""
+    from bench.registry import method
+
+    inst = load_case(config["instance"], seed)
+    m = method(config["method"], "method")
+    res = m.run(inst, config.get("params", {}), np.random.default_rng(seed))
+    return {
+        "n_agents": inst.n_agents,
+        "n_tasks": inst.n_tasks,
+        "makespan": res.makespan,
+        "status": res.status,
+        "bound": res.bound,
+        "gap": res.gap,
+        "valid": _valid(inst, res),
+        "time_s": res.runtime_s,
+        **_scalars(dict(res.stats), "stat_"),
+    }
+
+
 # ---------------------------------------------------------------------- gap
 def _valid(inst: Instance, res: Any) -> bool | None:
     """Whether the result's schedule passes the independent validator (None: no schedule)."""
@@ -135,18 +159,14 @@ def _valid(inst: Instance, res: Any) -> bool | None:
     return not validate_schedule(inst, res.schedule)
 
 
-def _exact(inst: Instance, method: str, opts: dict[str, Any]) -> tuple[Metrics, Any]:
-    from models.params import ExactParams
+def _exact(inst: Instance, method: str, opts: dict[str, Any], seed: int) -> tuple[Metrics, Any]:
+    """The exact ``method`` (cpsat or milp, through the method registry) with the exact
+    model's parameters ``opts`` and no SA/LNS start: the model alone, which draws nothing
+    from the run's stream."""
+    from bench.registry import method as registered
 
-    params = ExactParams(**opts)
-    if method == "cpsat":
-        from models.cpsat import solve_cpsat
-
-        res = solve_cpsat(inst, params)
-    else:
-        from models.milp import solve_milp
-
-        res = solve_milp(inst, params)
+    rng = np.random.default_rng(seed)
+    res = registered(method, "method").run(inst, {**opts, "sa_start": False}, rng)
     m = {
         f"{method}_status": res.status,
         f"{method}_makespan": res.makespan,
@@ -177,7 +197,7 @@ def gap_run(config: dict[str, Any], seed: int) -> Metrics:
     out: Metrics = {"n_agents": inst.n_agents, "n_tasks": inst.n_tasks}
     stage = config["stage"]
     if stage == "exact":
-        return {**out, **_exact_stage(inst, config)}
+        return {**out, **_exact_stage(inst, config, seed)}
     if stage == "reference":
         ref = config["reference"]
         best, bound = ref["best_makespan"], ref["lower_bound"]
@@ -191,7 +211,7 @@ def gap_run(config: dict[str, Any], seed: int) -> Metrics:
         for name, values in config["methods"].items():
             out.update(_method_metrics(inst, name, values, seed, refs))
         return out
-    _, exact = _exact(inst, "cpsat", config["cpsat"])
+    _, exact = _exact(inst, "cpsat", config["cpsat"], seed)
     opt, source = optimum(config.get("reference"), exact)
     out.update({"opt_makespan": opt, "opt_source": source, "opt_status": exact.status})
     out["opt_bound"] = exact.bound
@@ -219,11 +239,11 @@ def optimum(ref: dict[str, Any] | None, exact: Any) -> tuple[int | None, str]:
     return None, "unproven"
 
 
-def _exact_stage(inst: Instance, config: dict[str, Any]) -> Metrics:
+def _exact_stage(inst: Instance, config: dict[str, Any], seed: int) -> Metrics:
     out: Metrics = {}
     for method in ("cpsat", "milp"):
         if method in config:
-            out.update(_exact(inst, method, config[method])[0])
+            out.update(_exact(inst, method, config[method], seed)[0])
     if "cpsat_makespan" in out and "milp_makespan" in out:
         out["exact_agree"] = out["cpsat_makespan"] == out["milp_makespan"]
     return out
@@ -265,27 +285,18 @@ def _method_metrics(
 
 
 # ---------------------------------------------------------------------- episodes
-def channel_spec(channel: dict[str, Any]) -> str:
-    """``{"C": 60, "S": 2, "D": 2, "sigma": 0.1}`` -> ``"C=60,S=2,D=2,sigma=0.1"``."""
-    return ",".join(f"{k}={v}" for k, v in channel.items())
-
-
 def _episode(inst: Instance, sim: dict[str, Any], seed: int, plan: Any = None) -> Metrics:
     from bench.compose import simulate
-    from sim.config import SimConfig
+    from bench.experiments.canonical import sim_config
 
-    sim = dict(sim)
-    if isinstance(sim.get("channel"), dict):
-        sim["channel"] = channel_spec(sim["channel"])
-    res = simulate(inst, SimConfig.model_validate(sim), seed, plan=plan)
+    res = simulate(inst, sim_config(sim), seed, plan=plan)
     return _scalars(dict(res.metrics))
 
 
 def episode_run(config: dict[str, Any], seed: int) -> Metrics:
-    """One simulator episode: ``config = {"instance": spec, "sim": SimConfig fields}``.
-
-    ``sim["channel"]`` may be a dict ``{"C", "S", "D"[, "sigma"]}`` (turned into the spec
-    string). The metrics are the episode's (``makespan``, ``collisions``, ...).
+    """One simulator episode: ``config = {"instance": spec, "sim": SimConfig settings}`` (in
+    the compact form of :mod:`bench.experiments.canonical`; ``sim["channel"]`` a table
+    ``{"C", "S", "D"[, "sigma"]}``). The metrics are the episode's (``makespan``, ...).
     """
     inst = load_case(config["instance"], seed)
     return {"n_agents": inst.n_agents, **_episode(inst, config["sim"], seed)}
@@ -299,14 +310,10 @@ def channel_run(config: dict[str, Any], seed: int) -> Metrics:
     Metrics: ``p_success``, ``throughput`` (closed form, eta = K * P_success), and
     ``mc_p_success``, ``mc_stderr``, ``mc_throughput``.
     """
-    from sim.channel import (
-        montecarlo,
-        p_success,
-        parse_channel_spec,
-        throughput,
-    )
+    from sim.channel import montecarlo, p_success, throughput
+    from sim.channel_config import channel_from_flat
 
-    cfg = parse_channel_spec(channel_spec(config["channel"]))
+    cfg = channel_from_flat(dict(config["channel"]))
     k = int(config["agents"])
     out: Metrics = {"p_success": float(p_success(cfg, k)), "throughput": float(throughput(cfg, k))}
     n_slots = int(config.get("mc_slots", 0))
@@ -356,6 +363,7 @@ def reference_run(config: dict[str, Any], seed: int) -> Metrics:
 RUN_KINDS: dict[str, RunFn] = {
     "probe": probe_run,
     "greedy": greedy_run,
+    "solve": solve_run,
     "evaluate": evaluate_run,
     "gap": gap_run,
     "episode": episode_run,

@@ -20,7 +20,10 @@ Tables:
 - ``claims(key PK, owner, expires)``: runs in flight, each held until ``expires`` (Unix time).
 - ``members(sweep, variant, key, point)``: which runs belong to which sweep variant
   (``quick`` or ``full``), with the grid point (JSON labels) each stands for;
-  ``sweeps(sweep, variant, planned_at, n_runs)``: when it was last planned.
+  ``sweeps(sweep, variant, planned_at, n_runs)``: when it was last planned;
+  ``definitions(sweep, variant, definition)``: the sweep as planned (JSON,
+  :func:`bench.experiments.plan.sweep_to_json`), so that the report of an experiment file
+  reads the store alone (files of older versions lack the table: only named sweeps there).
 """
 
 from __future__ import annotations
@@ -92,6 +95,12 @@ CREATE TABLE IF NOT EXISTS sweeps (
     variant TEXT NOT NULL,
     planned_at REAL NOT NULL,
     n_runs INTEGER NOT NULL,
+    PRIMARY KEY (sweep, variant)
+);
+CREATE TABLE IF NOT EXISTS definitions (
+    sweep TEXT NOT NULL,
+    variant TEXT NOT NULL,
+    definition TEXT NOT NULL,
     PRIMARY KEY (sweep, variant)
 );
 """
@@ -238,11 +247,16 @@ class Store:
 
     # ------------------------------------------------------------------ planning
     def register(
-        self, sweep: str, variant: str, members: Iterable[tuple[str, dict[str, Any]]]
+        self,
+        sweep: str,
+        variant: str,
+        members: Iterable[tuple[str, dict[str, Any]]],
+        definition: dict[str, Any] | None = None,
     ) -> int:
-        """Record the ``(key, point)`` pairs of ``sweep``/``variant`` (replacing an older plan).
-        Returns how many finished runs of the older plan the new one no longer contains (made
-        by an earlier definition of the sweep or an earlier SEMANTICS_VERSION)."""
+        """Record the ``(key, point)`` pairs of ``sweep``/``variant`` (replacing an older plan)
+        and its ``definition`` if given. Returns how many finished runs of the older plan the
+        new one no longer contains (made by an earlier definition of the sweep or an earlier
+        SEMANTICS_VERSION)."""
         rows = [(sweep, variant, k, canonical(p)) for k, p in members]
         stale = self.done_keys(self._members(sweep, variant)) - {r[2] for r in rows}
         with self.conn:
@@ -252,7 +266,22 @@ class Store:
                 "INSERT OR REPLACE INTO sweeps VALUES (?, ?, ?, ?)",
                 (sweep, variant, time.time(), len({r[2] for r in rows})),
             )
+            if definition is not None:
+                self.conn.execute(
+                    "INSERT OR REPLACE INTO definitions VALUES (?, ?, ?)",
+                    (sweep, variant, canonical(definition)),
+                )
         return len(stale)
+
+    def definition(self, sweep: str, variant: str) -> dict[str, Any] | None:
+        """The stored definition of a sweep variant (None: none stored, or an older file)."""
+        try:
+            row = self.conn.execute(
+                "SELECT definition FROM definitions WHERE sweep=? AND variant=?", (sweep, variant)
+            ).fetchone()
+        except sqlite3.OperationalError:  # a file written before the table existed
+            return None
+        return None if row is None else dict(json.loads(row[0]))
 
     def _members(self, sweep: str, variant: str) -> set[str]:
         cur = self.conn.execute(

@@ -1,42 +1,44 @@
-"""The named sweeps: a registry of functions returning a :class:`Sweep`.
+"""The named sweeps: experiment files shipped with the package (``named/*.toml``, the format
+of :mod:`bench.experiments.files`), and the command line's variants of any experiment.
 
-Every sweep has a ``full`` version (the paper's setting, 5 seeds) and a ``quick`` one (fewer
-points and seeds, shorter SA) that takes at most about 2 minutes on 2 cores. The data model
-is :mod:`bench.experiments.plan`; the paper's figure sweeps are in
-:mod:`bench.experiments.paper_sweeps`, the gap sweep in :mod:`bench.experiments.gap_sweep`.
+Every named sweep has a ``full`` version (the paper's setting, 5 seeds) and a ``quick`` one
+(fewer points and seeds, shorter SA) that takes at most about 2 minutes on 2 cores. A user's
+experiment file goes through the same :func:`build` (``agvbench sweep --config FILE``).
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import replace
+from pathlib import Path
 
-from bench.experiments.channel_sweep import DEFAULT_CHANNEL, canonical_spec, channel
-from bench.experiments.gap_sweep import GAP_METHODS, gap
+from bench.experiments import files
+from bench.experiments.canonical import flatten_sim
+from bench.experiments.channel_sweep import DEFAULT_CHANNEL, canonical_spec
 from bench.experiments.paper_sweeps import (
+    ASSIGNMENT_FIELDS,
     DEFAULT_MRTA,
     EXTRA,
     NO_CONTENTION_C,
     SCHEMES,
     episode_mrta,
-    fig4,
-    fig5,
-    fig6,
-    fig7,
-    fig8,
 )
 from bench.experiments.plan import SEEDS, Axis, Block, RunSpec, Sweep, expand, set_path
+from bench.registry import method
 from instances.errors import InputError
 
 __all__ = [  # the data model and the figure sweeps' labels, importable from here too
     "EXTRA",
     "NO_CONTENTION_C",
     "SCHEMES",
+    "SEEDS",
     "SWEEPS",
     "Axis",
     "Block",
     "RunSpec",
     "Sweep",
+    "build",
     "expand",
     "for_variant",
     "get_sweep",
@@ -44,113 +46,95 @@ __all__ = [  # the data model and the figure sweeps' labels, importable from her
 ]
 
 
-def smoke(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
-    """Greedy on generated paper instances: checks the machinery in seconds."""
-    ks = (2, 10, 30) if quick else (2, 5, 10, 20, 30, 40, 50, 60)
-    return Sweep(
-        name="smoke",
-        title="Smoke: greedy estimated makespan vs K (no simulator)",
-        figure="table",
-        blocks=(
-            Block(
-                "greedy",
-                {"instance": {"preset": "paper"}},
-                (Axis("K", ks, paths=("instance.agents",)),),
-                seeds=(0, 1) if quick else SEEDS,
-            ),
-        ),
-        metrics=("makespan",),
-    )
+def _named(name: str, quick: bool, mrta: str | None = None) -> Sweep:
+    return get_sweep(name, quick, mrta)
 
 
-def load(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
-    """Probe runs (no model): the runner and store under many runs and concurrent sweeps."""
-    groups, seeds = (24, 10) if quick else (100, 100)
-    return Sweep(
-        name="load",
-        title="Load: probe runs through the runner and store (value = 2 seed + group)",
-        figure="table",
-        blocks=(
-            Block(
-                "probe",
-                {"sleep": 0.03 if quick else 0.0},
-                (Axis("group", tuple(range(groups)), paths=("offset",)),),
-                seeds=tuple(range(seeds)),
-            ),
-        ),
-        metrics=("value",),
-    )
+def _registry() -> dict[str, tuple[str, Callable[[bool, str | None], Sweep]]]:
+    out: dict[str, tuple[str, Callable[[bool, str | None], Sweep]]] = {}
+    for name in files.named_names():
+        head = files.header(files.named_file(name))
+        out[name] = (head.description or head.title, functools.partial(_named, name))
+    return out
 
 
-SWEEPS: dict[str, tuple[str, Callable[[bool, str], Sweep]]] = {
-    "gap": (
-        "CP-SAT/MILP optimum, greedy/SA gaps and simulated makespans on the small set; "
-        "greedy/SA gaps to the references of the small, medium and paper sets",
-        gap,
-    ),
-    "fig4": ("closed-form and Monte Carlo channel curves (Fig. 4 a-c)", fig4),
-    "fig5": ("makespan vs K for 7 schemes (Fig. 5; sigma with S = 1 and S = 2)", fig5),
-    "fig6": ("makespan vs interval D, K=60, C=S=1, with tdma and silent bands (Fig. 6)", fig6),
-    "fig7": ("makespan for S x K, C=60, D=2, plus downlink=all (Fig. 7)", fig7),
-    "fig8": ("makespan for C x K, C up to 240 and a no-contention row (Fig. 8)", fig8),
-    "channel": (
-        "makespan vs K over one channel model (--channel), local and ideal beside",
-        channel,
-    ),
-    "smoke": ("greedy on paper instances: a seconds-long check of the machinery", smoke),
-    "load": ("probe runs: the runner and store at 10,000 runs and under concurrent sweeps", load),
-}
+SWEEPS = _registry()  # name -> (description, (quick, mrta) -> Sweep)
 REPRODUCTION = ("gap", "fig4", "fig5", "fig6", "fig7", "fig8")
 
 
 def get_sweep(
     name: str,
     quick: bool = False,
-    mrta: str = DEFAULT_MRTA,
+    mrta: str | None = None,
     physics: str = "paper",
     methods: tuple[str, ...] | None = None,
     channel_spec: str | None = None,
 ) -> Sweep:
-    """The named sweep's quick or full version; ``mrta`` is the figure sweeps' assignment,
-    ``physics="strict"`` puts every simulator episode on the strict floor (variant +strict),
-    ``methods`` are the gap sweep's compared methods (registry names or plugins),
-    ``channel_spec`` the channel sweep's model (variant +channel=SPEC unless the default)."""
+    """The named sweep's quick or full version (see :func:`build` for the options)."""
     if name not in SWEEPS:
         raise InputError(f"unknown sweep {name!r}; known: {', '.join(SWEEPS)}", field="NAME")
+    return build(files.named_file(name), quick, mrta, physics, methods, channel_spec)
+
+
+def build(
+    path: Path,
+    quick: bool = False,
+    mrta: str | None = None,
+    physics: str = "paper",
+    methods: tuple[str, ...] | None = None,
+    channel_spec: str | None = None,
+) -> Sweep:
+    """The experiment file at ``path`` in its quick or full version: ``mrta`` replaces the
+    task assignment of its episodes, ``physics="strict"`` puts every simulator episode on
+    the strict floor (variant +strict), ``methods`` are a gap experiment's compared methods
+    (registry names or plugins), ``channel_spec`` its ``channel`` parameter (variant
+    +channel=SPEC unless the default)."""
     if physics not in ("paper", "strict"):
         raise InputError(f"paper or strict, got {physics!r}", field="--physics")
-    episode_mrta(mrta, quick)  # checks the name for every sweep, also those without episodes
-    from bench.registry import method
-
-    if methods is not None and name != "gap":
-        raise InputError(f"applies to the gap sweep, not {name}", field="--methods")
-    chosen = tuple(methods) if methods is not None else GAP_METHODS
-    for m in chosen:
+    if mrta is not None:
+        episode_mrta(mrta, quick)  # checks the name for every sweep, also those without episodes
+    head = files.header(path)
+    if methods is not None and not head.methods:
+        raise InputError(f"applies to the gap sweep, not {head.name}", field="--methods")
+    for m in methods or ():
         method(m, "--methods")
-    if channel_spec is not None and name != "channel":
-        raise InputError(f"applies to the channel sweep, not {name}", field="--channel")
-    spec = canonical_spec(channel_spec or DEFAULT_CHANNEL) if name == "channel" else None
-    if name == "gap":
-        sweep = gap(quick, mrta, chosen)
-    elif spec is not None:
-        sweep = channel(quick, mrta, spec)
-    else:
-        sweep = SWEEPS[name][1](quick, mrta)
-    other = mrta != DEFAULT_MRTA and name != "gap"  # the gap sweep has its own assignment
-    variant = ("quick" if quick else "full") + (f"+{mrta}" if other else "")
+    if channel_spec is not None and "channel" not in head.parameters:
+        raise InputError(f"applies to the channel sweep, not {head.name}", field="--channel")
+    params = {}
+    if "channel" in head.parameters:
+        params["channel"] = canonical_spec(channel_spec or DEFAULT_CHANNEL)
+    sweep = files.load(path, quick, params, methods)
+    variant = sweep.variant
+    has_gap = any(b.kind == "gap" for b in sweep.blocks)
+    if mrta is not None:
+        sweep = _with_assignment(sweep, mrta, quick)
+        variant += f"+{mrta}" if mrta != DEFAULT_MRTA and not has_gap else ""
     if physics == "strict":
         sweep, variant = _on_strict_floor(sweep), variant + "+strict"
-    if name == "gap" and chosen != GAP_METHODS:
-        variant += "+methods=" + ",".join(chosen)
-    if spec is not None and spec != canonical_spec(DEFAULT_CHANNEL):
-        variant += "+channel=" + spec
+    if methods is not None and tuple(methods) != tuple(head.methods):
+        variant += "+methods=" + ",".join(methods)
+    if params.get("channel", canonical_spec(DEFAULT_CHANNEL)) != canonical_spec(DEFAULT_CHANNEL):
+        variant += "+channel=" + params["channel"]
     return replace(sweep, variant=variant)
+
+
+def _with_assignment(sweep: Sweep, mrta: str, quick: bool) -> Sweep:
+    """Every episode of ``sweep`` assigns tasks with ``mrta`` (:func:`episode_mrta`)."""
+    fields = episode_mrta(mrta, quick)
+
+    def assign(b: Block) -> Block:
+        if b.kind != "episode" or not isinstance(b.base.get("sim"), dict):
+            return b
+        sim = {k: v for k, v in flatten_sim(b.base["sim"]).items() if k not in ASSIGNMENT_FIELDS}
+        return replace(b, base={**b.base, "sim": {**sim, **fields}})
+
+    return replace(sweep, blocks=tuple(assign(b) for b in sweep.blocks))
 
 
 def _on_strict_floor(sweep: Sweep) -> Sweep:
     """Every simulator episode of ``sweep`` on the strict floor."""
     blocks = tuple(
-        replace(b, base={**b.base, "sim": {**b.base["sim"], "physics": "strict"}})
+        replace(b, base={**b.base, "sim": {**flatten_sim(b.base["sim"]), "physics": "strict"}})
         if isinstance(b.base.get("sim"), dict)
         else b
         for b in sweep.blocks

@@ -48,7 +48,7 @@ def write_report(
     out.mkdir(parents=True, exist_ok=True)
     files = ReportFiles([], [], [], None)
     datas: dict[str, SweepData] = {}
-    names = sweeps or [n for n in SWEEPS if store.latest_variant(n) is not None]
+    names = sweeps or stored_names(store)
     for name in names:
         data = sweep_data(store, name)
         if data is None or not len(data.runs):
@@ -75,6 +75,13 @@ def write_report(
         files.spliced = reproduction
     files.reproduction = target
     return files
+
+
+def stored_names(store: Store) -> list[str]:
+    """The named sweeps in the store, then the experiment files' (in the order planned)."""
+    named = [n for n in SWEEPS if store.latest_variant(n) is not None]
+    others = [r[0] for r in reversed(store.sweeps()) if r[0] not in SWEEPS]
+    return named + list(dict.fromkeys(others))
 
 
 SECTION_BEGIN = "<!-- reproduction:begin (written by agvbench report; do not edit) -->"

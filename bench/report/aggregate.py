@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from bench.experiments.plan import Sweep
+from bench.experiments.plan import Sweep, sweep_from_json
 from bench.experiments.store import Store
 from bench.experiments.sweeps import SWEEPS, for_variant
 
@@ -143,7 +143,7 @@ def sweep_data(store: Store, name: str) -> SweepData | None:
     variant = store.latest_variant(name)
     if variant is None:
         return None
-    sweep = for_variant(name, variant) if name in SWEEPS else None
+    sweep = for_variant(name, variant) if name in SWEEPS else stored_sweep(store, name, variant)
     if sweep is None:
         return None
     runs, skipped = load_runs(store, name, variant, tuple(sweep.metrics))
@@ -151,6 +151,12 @@ def sweep_data(store: Store, name: str) -> SweepData | None:
     metrics = list(sweep.metrics)
     table = aggregate(runs, keys, metrics) if len(runs) else pd.DataFrame()
     return SweepData(sweep, runs, table, keys, store.planned(name, variant), skipped)
+
+
+def stored_sweep(store: Store, name: str, variant: str) -> Sweep | None:
+    """An experiment file's sweep as the store keeps it (None: not stored)."""
+    data = store.definition(name, variant)
+    return None if data is None else sweep_from_json(data)
 
 
 def _point_keys(sweep: Sweep) -> list[str]:

@@ -7,7 +7,7 @@ import pytest
 from bench.experiments.keys import canonical
 from bench.experiments.plan import Axis, Block, Sweep, expand, set_path
 from bench.experiments.runner import unique
-from bench.experiments.sweeps import SWEEPS, get_sweep
+from bench.experiments.sweeps import SCHEMES, SWEEPS, get_sweep
 from instances.build_sets import SETS_DIR as SETS
 from instances.errors import InputError
 
@@ -15,6 +15,8 @@ REF_KEYS = ("best_makespan", "lower_bound", "status")
 
 
 def test_expand_is_the_grid_product_with_labels_and_paths() -> None:
+    """Variants merge partial configs; a run carries its settings in one compact form
+    whatever their spelling (the planner part's scheme is the flat ``scheme``)."""
     sweep = Sweep(
         name="x",
         title="x",
@@ -29,8 +31,8 @@ def test_expand_is_the_grid_product_with_labels_and_paths() -> None:
                         "scheme",
                         ("a", "b"),
                         variants={
-                            "a": {"sim.scheme": "local"},
-                            "b": {"sim.scheme": "comm", "sim.sigma": 0.1},
+                            "a": {"sim": {"scheme": "local"}},
+                            "b": {"sim": {"planner": {"scheme": "comm"}, "sigma": 0.1}},
                         },
                     ),
                     Axis("K", (2, 5, 10), paths=("instance.agents",)),
@@ -83,15 +85,8 @@ def test_paper_grids() -> None:
     pts = {(s.point["scheme"], s.point["K"]) for s in expand(fig5)}
     ks = {k for _, k in pts}
     assert {2, 30, 60, 80, 100} <= ks and min(ks) == 2
-    assert {p for p, _ in pts} == {
-        "uncontrolled",
-        "local",
-        "comm ideal",
-        "comm sigma=0.1",
-        "comm sigma=0.3",
-        "comm sigma=0.1 S=2",
-        "comm sigma=0.3 S=2",
-    }
+    assert [p for p in SCHEMES if p in {q for q, _ in pts}] == list(SCHEMES)  # all, in order
+    assert len({p for p, _ in pts}) == 7
     assert all(
         len([s for s in expand(fig5) if s.point == p]) == 5 for p in [{"scheme": "local", "K": 60}]
     )
@@ -114,7 +109,7 @@ def test_paper_grids() -> None:
     assert all(
         s.config["sim"]["channel"]["C"] == s.config["sim"]["channel"]["S"] == 1 for s in contention
     )
-    modes = {s.point["scheme"]: s.config["sim"].get("channel", {}).get("mode") for s in fig6}
+    modes = {s.point["scheme"]: s.config["sim"].get("channel", {}).get("model") for s in fig6}
     assert modes["comm tdma"] == "tdma" and modes["comm silent"] == "silent"
 
 

@@ -1,0 +1,310 @@
+"""Experiments as files: a TOML file describes a :class:`~bench.experiments.plan.Sweep`.
+
+The named sweeps are such files, shipped in ``bench/experiments/named/``; a user's file runs
+through the same runner, store, resume, backends and report (``agvbench sweep --config
+FILE``). The format (docs/experiments.md has a walk-through, ``examples/my_experiment.toml``
+a complete file)::
+
+    name = "my_experiment"          # the store's sweep name
+    title = "..."                   # the report's heading
+    figure = "table"                # report layout: table | gap | fig4 | ... | fig8
+    metrics = ["makespan", ...]     # the columns the report aggregates
+    methods = ["greedy", "sa"]      # gap blocks: the compared methods (their columns)
+    [parameters]                    # values a command line may replace; "{name}" in any
+    channel = "C=60,S=1,D=2"        # string of the file is the parameter's value
+
+    [[block]]                       # one run kind over a grid, repeated as needed
+    kind = "episode"                # a run kind (bench.experiments.runs.RUN_KINDS)
+    seeds = [0, 1, 2]
+    point = { scheme = "comm" }     # fixed labels of the block's points
+    base = { instance = { preset = "paper" }, sim = { scheme = "comm" } }
+
+    [[block.axis]]                  # a grid dimension: a value written at each path ...
+    name = "K"
+    values = [10, 30, 60]
+    paths = ["instance.agents"]
+
+    [[block.axis]]                  # ... or labelled partial configs merged into the run's
+    name = "scheme"
+    variants = { local = { sim = { scheme = "local" } }, comm = { sim = { scheme = "comm" } } }
+
+    [[block.axis]]                  # ... or the instance files of a shipped set or a folder
+    name = "instance"
+    set = "small"                   # or folder = "my_instances" (beside this file)
+    pick = 4                        # spread over the set (all when absent)
+    reference = "optional"          # attach the set's reference entry: optional | required
+
+Any value may be ``{ quick = A, full = B }``: ``--quick`` takes A, else B (a side left out
+leaves the key out). ``sim`` tables are :class:`~sim.config.SimConfig` settings, validated
+when the sweep is planned; instance ``file`` paths are taken from the file's folder first.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from bench.experiments.plan import Axis, Block, Sweep
+from bench.experiments.runs import ROOT, RUN_KINDS, file_sha256, resolve_path
+from instances.errors import InputError
+
+NAMED_DIR = Path(__file__).with_name("named")
+FIGURES = ("table", "gap", "fig4", "fig5", "fig6", "fig7", "fig8")
+_STRICT = ConfigDict(extra="forbid", populate_by_name=True)
+
+
+class AxisFile(BaseModel):
+    """One ``[[block.axis]]``: exactly one of values + paths, variants, set or folder."""
+
+    model_config = _STRICT
+
+    name: str = Field(min_length=1, description="The axis's label in every point.")
+    values: list[Any] | None = Field(None, min_length=1, description="The values, in order.")
+    count: int | None = Field(None, alias="range", ge=1, description="Values 0 .. range - 1.")
+    paths: list[str] = Field(default_factory=list, description="Where each value is written.")
+    variants: dict[str, dict[str, Any]] | None = Field(
+        None, min_length=1, description="Label -> partial config merged into the run's."
+    )
+    set: str | None = Field(None, description="A shipped instance set's name.")
+    folder: str | None = Field(None, description="A folder of instance files.")
+    pick: int | None = Field(None, ge=1, description="Files spread over the set (else all).")
+    reference: Literal["optional", "required"] | None = Field(
+        None, description="Attach the set's reference entry (required: referenced files only)."
+    )
+
+    def forms(self) -> list[str]:
+        given = {"values": self.values, "range": self.count, "variants": self.variants}
+        return [k for k, v in {**given, "set": self.set, "folder": self.folder}.items() if v]
+
+    def grid(self) -> tuple[Any, ...]:
+        return tuple(self.values) if self.values is not None else tuple(range(self.count or 0))
+
+
+class BlockFile(BaseModel):
+    """One ``[[block]]``."""
+
+    model_config = _STRICT
+
+    kind: str = Field(min_length=1, description="The run kind.")
+    seeds: list[int] = Field(
+        min_length=1, description="The seeds of every grid point (N: 0 .. N - 1)."
+    )
+    base: dict[str, Any] = Field(default_factory=dict, description="The runs' common config.")
+    axis: list[AxisFile] = Field(default_factory=list, description="The grid, in order.")
+    point: dict[str, Any] = Field(default_factory=dict, description="Fixed point labels.")
+
+    @field_validator("seeds", mode="before")
+    @classmethod
+    def _seeds(cls, seeds: Any) -> Any:
+        if isinstance(seeds, int) and not isinstance(seeds, bool):
+            return list(range(seeds))
+        return seeds
+
+    @field_validator("seeds")
+    @classmethod
+    def _nonnegative(cls, seeds: list[int]) -> list[int]:
+        if any(s < 0 for s in seeds):
+            raise ValueError("seeds must be >= 0")
+        return seeds
+
+
+class ExperimentFile(BaseModel):
+    """A whole experiment file."""
+
+    model_config = _STRICT
+
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$", description="Sweep name.")
+    title: str = Field("", description="The report's heading (default: the name).")
+    description: str = Field("", description="One line for agvbench sweep --list.")
+    figure: Literal["table", "gap", "fig4", "fig5", "fig6", "fig7", "fig8"] = "table"
+    metrics: list[str] = Field(default_factory=list, description="The report's metrics.")
+    methods: list[str] = Field(default_factory=list, description="Gap blocks' methods.")
+    parameters: dict[str, Any] = Field(default_factory=dict, description="Replaceable values.")
+    block: list[BlockFile] = Field(min_length=1, description="The blocks.")
+
+
+# ---------------------------------------------------------------------- reading
+def read_toml(path: Path) -> dict[str, Any]:
+    """The TOML document at ``path`` (a bad one is one line naming it)."""
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such experiment file", field="--config") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"{path}: cannot read it: {e}", field="--config") from None
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"{path}: not valid TOML: {e}", field="--config") from None
+
+
+def named_file(name: str) -> Path:
+    return NAMED_DIR / f"{name}.toml"
+
+
+def named_names() -> list[str]:
+    """The shipped experiment files' names, in the order of ``order.txt``."""
+    listed = (NAMED_DIR / "order.txt").read_text().split()
+    return [n for n in listed if named_file(n).is_file()]
+
+
+def header(path: Path) -> ExperimentFile:
+    """The file validated (values still in their quick/full form)."""
+    return _validated(resolve(read_toml(path), quick=False, params={}), path)
+
+
+def load(
+    path: Path,
+    quick: bool = False,
+    params: dict[str, Any] | None = None,
+    methods: tuple[str, ...] | None = None,
+) -> Sweep:
+    """The sweep the file at ``path`` describes, in its quick or full version; ``params``
+    replace the file's parameters of the same name, ``methods`` its compared methods."""
+    doc = read_toml(path)
+    declared = doc.get("parameters", {}) if isinstance(doc.get("parameters"), dict) else {}
+    for key in params or {}:
+        if key not in declared:
+            raise InputError(f"{path.name} declares no parameter {key!r}", field=f"--{key}")
+    values = {**declared, **(params or {})}
+    spec = _validated(resolve(doc, quick, values), path)
+    if methods is not None:
+        spec = spec.model_copy(update={"methods": list(methods)})
+    blocks = [b for b in (_block(b, spec, quick, path.parent) for b in spec.block) if b]
+    if not blocks:
+        raise InputError(f"{path}: no block plans a run", field="block")
+    return Sweep(
+        name=spec.name,
+        title=spec.title or spec.name,
+        blocks=tuple(blocks),
+        metrics=tuple(spec.metrics) or _gap_metrics(spec),
+        figure=spec.figure,
+        variant="quick" if quick else "full",
+        methods=tuple(spec.methods),
+    )
+
+
+def _validated(doc: dict[str, Any], path: Path) -> ExperimentFile:
+    try:
+        return ExperimentFile.model_validate(doc)
+    except ValidationError as e:
+        err = e.errors()[0]
+        where = ".".join(str(p) for p in err["loc"]) or "file"
+        raise InputError(f"{path.name}: {err['msg']}", field=where) from None
+
+
+def resolve(obj: Any, quick: bool, params: dict[str, Any]) -> Any:
+    """``{quick = A, full = B}`` tables replaced by their side, ``"{name}"`` by parameters."""
+    if isinstance(obj, dict):
+        if obj and set(obj) <= {"quick", "full"}:
+            return resolve(obj.get("quick" if quick else "full", _ABSENT), quick, params)
+        out = {k: resolve(v, quick, params) for k, v in obj.items()}
+        return {k: v for k, v in out.items() if v is not _ABSENT}
+    if isinstance(obj, list):
+        return [v for v in (resolve(x, quick, params) for x in obj) if v is not _ABSENT]
+    if isinstance(obj, str) and "{" in obj:
+        for key, value in params.items():
+            if obj == f"{{{key}}}":
+                return value
+            obj = obj.replace(f"{{{key}}}", str(value))
+    return obj
+
+
+_ABSENT = object()  # the side of a {quick, full} table that was left out
+
+
+# ---------------------------------------------------------------------- blocks
+def _block(b: BlockFile, spec: ExperimentFile, quick: bool, here: Path) -> Block | None:
+    if b.kind not in RUN_KINDS:
+        known = ", ".join(sorted(RUN_KINDS))
+        raise InputError(f"unknown run kind {b.kind!r}; known: {known}", field="block.kind")
+    base = _instance_files(b.base, here)
+    if b.kind == "gap" and base.get("stage") in ("heuristic", "reference"):
+        base.setdefault("methods", _compared(spec, quick))
+    axes = []
+    for i, a in enumerate(b.axis):
+        forms = a.forms()
+        if len(forms) != 1:
+            raise InputError(
+                "give one of values, range, variants, set or folder", field=f"block.axis[{i}]"
+            )
+        if forms[0] in ("set", "folder"):
+            cases = set_cases(a, here)
+            if not cases:
+                return None  # a set without references planned no reference block
+            axes.append(Axis(a.name, tuple(cases), variants=cases))
+        elif a.variants is not None:
+            variants = {k: _instance_files(v, here) for k, v in a.variants.items()}
+            axes.append(Axis(a.name, tuple(variants), variants=variants))
+        else:
+            if not a.paths:
+                raise InputError("values need paths", field=f"block.axis[{i}].paths")
+            axes.append(Axis(a.name, a.grid(), paths=tuple(a.paths)))
+    return Block(b.kind, base, tuple(axes), tuple(b.seeds), dict(b.point))
+
+
+def _compared(spec: ExperimentFile, quick: bool) -> dict[str, dict[str, Any]]:
+    from bench.experiments.gap_sweep import compared_methods
+    from bench.registry import method
+
+    if not spec.methods:
+        raise InputError("a gap block needs the file's methods", field="methods")
+    for m in spec.methods:
+        method(m, "methods")
+    return compared_methods(spec.methods, quick)
+
+
+def _gap_metrics(spec: ExperimentFile) -> tuple[str, ...]:
+    from bench.experiments.gap_sweep import gap_metrics
+
+    if spec.figure != "gap":
+        raise InputError("list the metrics the report shows", field="metrics")
+    return gap_metrics(tuple(spec.methods))
+
+
+# ---------------------------------------------------------------------- instances
+def file_spec(path: Path) -> dict[str, Any]:
+    """An instance file's spec: its path (from the source tree when inside it) and hash."""
+    path = path.resolve()
+    shown = path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
+    return {"file": str(shown), "sha256": file_sha256(path)}
+
+
+def _instance_files(config: dict[str, Any], here: Path) -> dict[str, Any]:
+    """``config`` with an ``instance.file`` found (beside the experiment file first) and
+    hashed, so that a changed instance file makes new runs."""
+    inst = config.get("instance")
+    if not isinstance(inst, dict) or "file" not in inst or "sha256" in inst:
+        return config
+    given = Path(str(inst["file"]))
+    path = here / given if (here / given).is_file() else resolve_path(given)
+    if not path.is_file():
+        raise InputError(f"{inst['file']}: no such instance file", field="instance.file")
+    return {**config, "instance": {**inst, **file_spec(path)}}
+
+
+def set_cases(a: AxisFile, here: Path = ROOT) -> dict[str, dict[str, Any]]:
+    """``{stem: {"instance": spec[, "reference": entry]}}`` of a set or folder axis."""
+    from bench.references import load_references
+    from instances.build_sets import instance_files
+
+    folder = ROOT / "instances" / "sets" / a.set if a.set else here / str(a.folder)
+    if not folder.is_dir():
+        raise InputError(f"{folder}: no such instance folder", field=(a.set and "set") or "folder")
+    files = instance_files(folder)
+    refs = load_references(folder) if a.reference else {}
+    if a.reference == "required":
+        files = [p for p in files if p.stem in refs]
+    elif not files:
+        raise InputError(f"{folder}: no instance files", field="folder")
+    if a.pick is not None:
+        files = files[:: max(1, len(files) // a.pick)][: a.pick]
+    keep = ("best_makespan", "lower_bound", "status")
+    out: dict[str, dict[str, Any]] = {}
+    for p in files:
+        case: dict[str, Any] = {"instance": file_spec(p)}
+        if p.stem in refs:
+            case["reference"] = {k: refs[p.stem][k] for k in keep}
+        out[p.stem] = case
+    return out
