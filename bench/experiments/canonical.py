@@ -17,10 +17,13 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
+from bench.registry import method
 from instances.errors import InputError
-from sim.channel_config import ChannelConfig, channel_from_flat
+from sim.channel_config import ChannelConfig, channel_from_flat, parse_channel_spec
+from sim.config import SCHEME_READINGS as READINGS
 from sim.config import SimConfig
 
+SCHEME_READINGS = frozenset(READINGS)
 _PARTS = tuple(n for n in SimConfig.model_fields if n != "channel")  # floor, planner, ...
 
 
@@ -62,23 +65,22 @@ def within(e: InputError, field: str) -> InputError:
 
 def sim_dump(cfg: SimConfig) -> dict[str, Any]:
     """The compact form a run's config carries: each part's fields that were given, flat; the
-    channel as :meth:`ChannelConfig.flat` (a downlink the channel gives only there)."""
+    channel as :meth:`ChannelConfig.flat` (a reading the channel gives, such as its downlink,
+    only there)."""
     out: dict[str, Any] = {}
     for part in _PARTS:
         model: BaseModel = getattr(cfg, part)
         out.update(model.model_dump(include=set(model.model_fields_set)))
     if cfg.channel is not None:
         out["channel"] = cfg.channel.flat()
-        if "downlink" in cfg.channel.model_fields_set:
-            out.pop("downlink", None)
+        for name in SCHEME_READINGS & cfg.channel.model_fields_set:
+            out.pop(name, None)  # the channel's reading, copied into the uplink part
     return out
 
 
 def channel_dump(channel: Mapping[str, Any] | str | ChannelConfig) -> dict[str, Any]:
     """A channel point's compact form (a channel run's ``channel``)."""
     if isinstance(channel, str):
-        from sim.channel_config import parse_channel_spec
-
         return parse_channel_spec(channel).flat()
     if isinstance(channel, ChannelConfig):
         return channel.flat()
@@ -87,8 +89,6 @@ def channel_dump(channel: Mapping[str, Any] | str | ChannelConfig) -> dict[str, 
 
 def check_method(config: dict[str, Any]) -> None:
     """A solve run's method exists and takes its ``params`` (before anything runs)."""
-    from bench.registry import method
-
     if not isinstance(config.get("method"), str):
         raise InputError("a solve run names its method", field="method")
     params = config.get("params", {})

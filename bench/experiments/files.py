@@ -34,6 +34,11 @@ a complete file)::
     pick = 4                        # spread over the set (all when absent)
     reference = "optional"          # attach the set's reference entry: optional | required
 
+    [[block]]                       # a block like an earlier one (its id = "..."): its kind,
+    like = "grid"                   # base, grid, seeds and point, with base merged in, axes
+    at = { K = [10, 60] }           # cut to these values, seeds and point replaced and added
+    seeds = 20
+
 Any value may be ``{ quick = A, full = B }``: ``--quick`` takes A, else B (a side left out
 leaves the key out). ``sim`` tables are :class:`~sim.config.SimConfig` settings, validated
 when the sweep is planned; instance ``file`` paths are taken from the file's folder first.
@@ -41,14 +46,21 @@ when the sweep is planned; instance ``file`` paths are taken from the file's fol
 
 from __future__ import annotations
 
+import copy
 import tomllib
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from bench.experiments.plan import Axis, Block, Sweep
-from bench.experiments.runs import ROOT, RUN_KINDS, file_sha256, resolve_path
+from bench.experiments.cases import ROOT, file_sha256, resolve_path
+from bench.experiments.gap_sweep import compared_methods, gap_metrics
+from bench.experiments.plan import Axis, Block, Sweep, merge
+from bench.experiments.runs import RUN_KINDS
+from bench.references import load_references
+from bench.registry import method
+from instances.build_sets import SETS_DIR, instance_files
 from instances.errors import InputError
 
 NAMED_DIR = Path(__file__).with_name("named")
@@ -84,16 +96,21 @@ class AxisFile(BaseModel):
 
 
 class BlockFile(BaseModel):
-    """One ``[[block]]``."""
+    """One ``[[block]]``; with ``like``, an earlier block's kind, base, grid, seeds and point,
+    changed by this one's (``base`` merged in, ``axis`` added, ``at`` cutting axes to values,
+    ``seeds`` and ``point`` replaced and added)."""
 
     model_config = _STRICT
 
-    kind: str = Field(min_length=1, description="The run kind.")
-    seeds: list[int] = Field(
-        min_length=1, description="The seeds of every grid point (N: 0 .. N - 1)."
+    id: str | None = Field(None, min_length=1, description="A name other blocks are like.")
+    like: str | None = Field(None, min_length=1, description="The id of an earlier block.")
+    kind: str | None = Field(None, min_length=1, description="The run kind.")
+    seeds: list[int] | None = Field(
+        None, min_length=1, description="The seeds of every grid point (N: 0 .. N - 1)."
     )
     base: dict[str, Any] = Field(default_factory=dict, description="The runs' common config.")
     axis: list[AxisFile] = Field(default_factory=list, description="The grid, in order.")
+    at: dict[str, list[Any]] = Field(default_factory=dict, description="Axes cut to values.")
     point: dict[str, Any] = Field(default_factory=dict, description="Fixed point labels.")
 
     @field_validator("seeds", mode="before")
@@ -105,8 +122,8 @@ class BlockFile(BaseModel):
 
     @field_validator("seeds")
     @classmethod
-    def _nonnegative(cls, seeds: list[int]) -> list[int]:
-        if any(s < 0 for s in seeds):
+    def _nonnegative(cls, seeds: list[int] | None) -> list[int] | None:
+        if seeds is not None and any(s < 0 for s in seeds):
             raise ValueError("seeds must be >= 0")
         return seeds
 
@@ -171,7 +188,7 @@ def load(
     spec = _validated(resolve(doc, quick, values), path)
     if methods is not None:
         spec = spec.model_copy(update={"methods": list(methods)})
-    blocks = [b for b in (_block(b, spec, quick, path.parent) for b in spec.block) if b]
+    blocks = _blocks(spec, quick, path.parent)
     if not blocks:
         raise InputError(f"{path}: no block plans a run", field="block")
     return Sweep(
@@ -215,39 +232,71 @@ _ABSENT = object()  # the side of a {quick, full} table that was left out
 
 
 # ---------------------------------------------------------------------- blocks
-def _block(b: BlockFile, spec: ExperimentFile, quick: bool, here: Path) -> Block | None:
-    if b.kind not in RUN_KINDS:
+def _blocks(spec: ExperimentFile, quick: bool, here: Path) -> list[Block]:
+    """The file's blocks in order (one whose set has no case, and those like it, left out)."""
+    named: dict[str, Block | None] = {}
+    out: list[Block] = []
+    for i, b in enumerate(spec.block):
+        if b.like is not None and b.like not in named:
+            raise InputError(f"no earlier block has id {b.like!r}", field=f"block.{i}.like")
+        block = _block(b, spec, quick, here, named.get(b.like) if b.like else None, i)
+        if b.id is not None:
+            named[b.id] = block
+        if block is not None:
+            out.append(block)
+    return out
+
+
+def _block(
+    b: BlockFile, spec: ExperimentFile, quick: bool, here: Path, ref: Block | None, i: int
+) -> Block | None:
+    if b.like is not None and ref is None:
+        return None  # like a block that planned nothing
+    kind = b.kind or (ref.kind if ref else None)
+    if kind is None or kind not in RUN_KINDS or (ref and b.kind and b.kind != ref.kind):
         known = ", ".join(sorted(RUN_KINDS))
-        raise InputError(f"unknown run kind {b.kind!r}; known: {known}", field="block.kind")
-    base = _instance_files(b.base, here)
-    if b.kind == "gap" and base.get("stage") in ("heuristic", "reference"):
+        raise InputError(f"unknown run kind {kind!r}; known: {known}", field=f"block.{i}.kind")
+    base = copy.deepcopy(ref.base) if ref else {}
+    merge(base, _instance_files(b.base, here))
+    if kind == "gap" and base.get("stage") in ("heuristic", "reference"):
         base.setdefault("methods", _compared(spec, quick))
-    axes = []
-    for i, a in enumerate(b.axis):
-        forms = a.forms()
-        if len(forms) != 1:
-            raise InputError(
-                "give one of values, range, variants, set or folder", field=f"block.axis[{i}]"
-            )
-        if forms[0] in ("set", "folder"):
-            cases = set_cases(a, here)
-            if not cases:
-                return None  # a set without references planned no reference block
-            axes.append(Axis(a.name, tuple(cases), variants=cases))
-        elif a.variants is not None:
-            variants = {k: _instance_files(v, here) for k, v in a.variants.items()}
-            axes.append(Axis(a.name, tuple(variants), variants=variants))
-        else:
-            if not a.paths:
-                raise InputError("values need paths", field=f"block.axis[{i}].paths")
-            axes.append(Axis(a.name, a.grid(), paths=tuple(a.paths)))
-    return Block(b.kind, base, tuple(axes), tuple(b.seeds), dict(b.point))
+    axes = list(ref.axes) if ref else []
+    for j, a in enumerate(b.axis):
+        axis = _axis(a, here, f"block.{i}.axis.{j}")
+        if axis is None:
+            return None  # a set without references planned no reference block
+        axes.append(axis)
+    for name, values in b.at.items():
+        at = [k for k, a in enumerate(axes) if a.name == name]
+        if not at or not values:
+            raise InputError(f"no axis {name!r} to cut (or no values)", field=f"block.{i}.at")
+        try:
+            axes[at[0]] = replace(axes[at[0]], values=tuple(values))
+        except ValueError as e:  # a label without a variant
+            raise InputError(str(e), field=f"block.{i}.at.{name}") from None
+    seeds = b.seeds or (list(ref.seeds) if ref else None)
+    if not seeds:
+        raise InputError("a block needs its seeds", field=f"block.{i}.seeds")
+    point = {**(ref.point if ref else {}), **b.point}
+    return Block(kind, base, tuple(axes), tuple(seeds), point)
+
+
+def _axis(a: AxisFile, here: Path, field: str) -> Axis | None:
+    forms = a.forms()
+    if len(forms) != 1:
+        raise InputError("give one of values, range, variants, set or folder", field=field)
+    if forms[0] in ("set", "folder"):
+        cases = set_cases(a, here)
+        return Axis(a.name, tuple(cases), variants=cases) if cases else None
+    if a.variants is not None:
+        variants = {k: _instance_files(v, here) for k, v in a.variants.items()}
+        return Axis(a.name, tuple(variants), variants=variants)
+    if not a.paths:
+        raise InputError("values need paths", field=f"{field}.paths")
+    return Axis(a.name, a.grid(), paths=tuple(a.paths))
 
 
 def _compared(spec: ExperimentFile, quick: bool) -> dict[str, dict[str, Any]]:
-    from bench.experiments.gap_sweep import compared_methods
-    from bench.registry import method
-
     if not spec.methods:
         raise InputError("a gap block needs the file's methods", field="methods")
     for m in spec.methods:
@@ -256,8 +305,6 @@ def _compared(spec: ExperimentFile, quick: bool) -> dict[str, dict[str, Any]]:
 
 
 def _gap_metrics(spec: ExperimentFile) -> tuple[str, ...]:
-    from bench.experiments.gap_sweep import gap_metrics
-
     if spec.figure != "gap":
         raise InputError("list the metrics the report shows", field="metrics")
     return gap_metrics(tuple(spec.methods))
@@ -286,9 +333,6 @@ def _instance_files(config: dict[str, Any], here: Path) -> dict[str, Any]:
 
 def set_cases(a: AxisFile, here: Path = ROOT) -> dict[str, dict[str, Any]]:
     """``{stem: {"instance": spec[, "reference": entry]}}`` of a set or folder axis."""
-    from bench.references import load_references
-    from instances.build_sets import instance_files
-
     folder = ROOT / "instances" / "sets" / a.set if a.set else here / str(a.folder)
     if not folder.is_dir():
         raise InputError(f"{folder}: no such instance folder", field=(a.set and "set") or "folder")
@@ -308,3 +352,15 @@ def set_cases(a: AxisFile, here: Path = ROOT) -> dict[str, dict[str, Any]]:
             case["reference"] = {k: refs[p.stem][k] for k in keep}
         out[p.stem] = case
     return out
+
+
+def reference_cases(set_name: str, quick: bool) -> dict[str, dict[str, Any]]:
+    """``{instance: {"instance": spec, "reference": entry}}`` for the referenced instances of a
+    shipped set ({} when it has no reference file): the cases of gap.toml's reference blocks.
+    The entry's best makespan, bound and status are part of the run's config: an improved
+    reference file makes new runs."""
+    if not (SETS_DIR / set_name).is_dir():
+        return {}
+    pick = 4 if quick else None
+    axis = {"name": "instance", "set": set_name, "pick": pick, "reference": "required"}
+    return set_cases(AxisFile.model_validate(axis))

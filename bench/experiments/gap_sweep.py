@@ -29,21 +29,6 @@ SIM_METRICS = (
 REFERENCE_METRICS = ("best_makespan", "lower_bound", "ref_optimal", "ref_gap")
 
 
-def reference_cases(set_name: str, quick: bool) -> dict[str, dict[str, Any]]:
-    """``{instance: {"instance": spec, "reference": entry}}`` for the referenced instances of a
-    shipped set ({} when it has no reference file): the cases of gap.toml's reference blocks.
-    The entry's best makespan, bound and status are part of the run's config: an improved
-    reference file makes new runs."""
-    from bench.experiments.files import AxisFile, set_cases
-    from instances.build_sets import SETS_DIR
-
-    if not (SETS_DIR / set_name).is_dir():
-        return {}
-    pick = 4 if quick else None
-    axis = {"name": "instance", "set": set_name, "pick": pick, "reference": "required"}
-    return set_cases(AxisFile.model_validate(axis))
-
-
 def gap_metrics(methods: tuple[str, ...]) -> tuple[str, ...]:
     """The gap report's metrics for the compared ``methods``."""
     return (

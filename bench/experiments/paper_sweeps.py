@@ -42,6 +42,21 @@ SCHEMES: tuple[str, ...] = (
 # A block whose point has EXTRA is a variant beside the figure's grid (another reading of
 # the paper); the report shows it as its own table or reference line.
 EXTRA = "extra"
+# The verdict rows (bench/report/claims*.py) are paired tests over VERDICT_SEEDS at the
+# points below (the files' blocks `like` a grid, `at` these values); the rest of each figure's
+# grid keeps 5 seeds (it draws the figure only). A claim uses the points with the most seeds,
+# so the quick versions (3 seeds everywhere) are judged the same way.
+VERDICT_SEEDS = tuple(range(20))
+VERDICT_K5 = (2, 10, 20, 40, 60)  # Fig. 5, every scheme
+VERDICT_D6 = (2, 5, 10, 25, 60, 150)  # Fig. 6, contention, tdma and fallback=local
+VERDICT_K7 = (2, 10, 20, 60)  # Fig. 7, every S
+VERDICT_C8, VERDICT_K8 = (1, 8, 60), (20, 40, 60)  # Fig. 8 within the paper's C <= 60
+# The paper's literal A* (docs/simulator.md): Manhattan h, penalty at M >= kappa_star.
+LITERAL_ASTAR: dict[str, Any] = {"astar_heuristic": "manhattan", "count_self": False}
+LITERAL = "literal A*"
+# The paper's fallback (sim.channel_config, fallback=local): a stale map makes an AGV reason
+# as the local scheme.
+FALLBACK = "fallback=local"
 # Fig. 8's no-contention row (fig8.toml): C at the documented maximum, so that with K <= 60
 # AGVs sending every other slot a copy collides with probability below 0.3%.
 NO_CONTENTION_C = 10_000

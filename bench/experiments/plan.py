@@ -19,6 +19,7 @@ import itertools
 from dataclasses import dataclass, field
 from typing import Any
 
+from bench.experiments.canonical import canonical_config
 from bench.experiments.keys import run_key
 
 Value = Any
@@ -139,8 +140,6 @@ def merge(config: dict[str, Any], part: dict[str, Any]) -> None:
 
 def expand(sweep: Sweep) -> list[RunSpec]:
     """All runs of a sweep, in a stable order (block, grid point, seed)."""
-    from bench.experiments.canonical import canonical_config
-
     out: list[RunSpec] = []
     for block in sweep.blocks:
         for combo in itertools.product(*(a.values for a in block.axes)):

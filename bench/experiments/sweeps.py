@@ -25,6 +25,7 @@ from bench.experiments.paper_sweeps import (
     episode_mrta,
 )
 from bench.experiments.plan import SEEDS, Axis, Block, RunSpec, Sweep, expand, set_path
+from bench.experiments.sensitivity import sensitivity
 from bench.registry import method
 from instances.errors import InputError
 
@@ -55,11 +56,15 @@ def _registry() -> dict[str, tuple[str, Callable[[bool, str | None], Sweep]]]:
     for name in files.named_names():
         head = files.header(files.named_file(name))
         out[name] = (head.description or head.title, functools.partial(_named, name))
+        if name == "fig8":  # the extended part beside the figures it is built from
+            out["sensitivity"] = (SENSITIVITY, functools.partial(_named, "sensitivity"))
     return out
 
 
+SENSITIVITY = "the verdict points of Figs. 5-8 under each open parameter moved (the extended part)"
 SWEEPS = _registry()  # name -> (description, (quick, mrta) -> Sweep)
 REPRODUCTION = ("gap", "fig4", "fig5", "fig6", "fig7", "fig8")
+EXTENDED = ("sensitivity",)  # the reproduction's extended part (docs/benchmarks.md)
 
 
 def get_sweep(
@@ -70,9 +75,22 @@ def get_sweep(
     methods: tuple[str, ...] | None = None,
     channel_spec: str | None = None,
 ) -> Sweep:
-    """The named sweep's quick or full version (see :func:`build` for the options)."""
+    """The named sweep's quick or full version (see :func:`build` for the options). The
+    sensitivity sweep is built from the figure files' verdict blocks
+    (:mod:`bench.experiments.sensitivity`)."""
     if name not in SWEEPS:
         raise InputError(f"unknown sweep {name!r}; known: {', '.join(SWEEPS)}", field="NAME")
+    if name == "sensitivity":
+        if methods is not None or channel_spec is not None:
+            flag = "--methods" if methods is not None else "--channel"
+            raise InputError(f"applies to the {flag[2:]} sweep, not sensitivity", field=flag)
+        sweep = sensitivity(quick, lambda f: get_sweep(f, quick, mrta))
+        variant = ("quick" if quick else "full") + (f"+{mrta}" if mrta not in (None, "sa") else "")
+        if physics == "strict":
+            sweep, variant = _on_strict_floor(sweep), variant + "+strict"
+        elif physics != "paper":
+            raise InputError(f"paper or strict, got {physics!r}", field="--physics")
+        return replace(sweep, variant=variant)
     return build(files.named_file(name), quick, mrta, physics, methods, channel_spec)
 
 
@@ -132,13 +150,21 @@ def _with_assignment(sweep: Sweep, mrta: str, quick: bool) -> Sweep:
 
 
 def _on_strict_floor(sweep: Sweep) -> Sweep:
-    """Every simulator episode of ``sweep`` on the strict floor."""
-    blocks = tuple(
-        replace(b, base={**b.base, "sim": {**flatten_sim(b.base["sim"]), "physics": "strict"}})
-        if isinstance(b.base.get("sim"), dict)
-        else b
-        for b in sweep.blocks
-    )
+    """Every simulator episode of ``sweep`` on the strict floor; blocks of the comm scheme's
+    local fallback are left out (it is defined for paper physics only: SimConfig refuses)."""
+
+    def strict(b: Block) -> Block | None:
+        if not isinstance(b.base.get("sim"), dict):
+            return b
+        sim = flatten_sim(b.base["sim"])
+        chan = sim.get("channel")
+        if sim.get("fallback") == "local" or (
+            isinstance(chan, dict) and chan.get("fallback") == "local"
+        ):
+            return None
+        return replace(b, base={**b.base, "sim": {**sim, "physics": "strict"}})
+
+    blocks = tuple(s for s in (strict(b) for b in sweep.blocks) if s is not None)
     return replace(sweep, blocks=blocks)
 
 

@@ -20,7 +20,7 @@ import pandas as pd
 
 from bench.experiments.gap_sweep import REFERENCE_SETS
 from bench.report.aggregate import SweepData
-from bench.report.tables import fmt, md_table
+from bench.report.markdown import fmt, md_table
 
 EXACT_COLS = (  # header, metric, kind (n: number, p: percent, w: W* or its interval)
     ("K", "n_agents", "n"),
@@ -185,7 +185,8 @@ def reference_gap_tables(sets: Sequence[str], methods: Sequence[str], seed: int 
     """``agvbench table reference-gaps``: the by-fleet tables computed directly (not through
     the store), each method run once per instance with ``seed`` and the full gap sweep's
     parameters."""
-    from bench.experiments.gap_sweep import compared_methods, reference_cases
+    from bench.experiments.files import reference_cases
+    from bench.experiments.gap_sweep import compared_methods
     from bench.experiments.runs import gap_run
 
     parts = []

@@ -15,6 +15,7 @@ from bench.experiments import files
 from bench.experiments.canonical import sim_config, sim_dump
 from bench.experiments.plan import expand
 from bench.experiments.sweeps import SWEEPS, get_sweep
+from instances.errors import InputError
 from tests.bench.conftest import EXAMPLES, Runner, assert_one_line_error
 
 SA_QUICK = {"mrta": "sa", "mrta_iterations": 100, "mrta_time_limit": 60.0}
@@ -24,8 +25,8 @@ EVERYONE = {"C": 60, "S": 2, "D": 2, "downlink": "all"}
 
 def _config(name: str, quick: bool, **point: Any) -> dict[str, Any]:
     found = [s for s in expand(get_sweep(name, quick)) if s.point == point and s.seed == 0]
-    assert len(found) == 1, (name, point)
-    return found[0].config
+    assert found and all(s.key == found[0].key for s in found), (name, point)
+    return found[0].config  # a verdict block repeats grid runs: the same run, one key
 
 
 def test_named_files_carry_the_configs_the_code_planned() -> None:
@@ -59,15 +60,15 @@ def test_named_files_carry_the_configs_the_code_planned() -> None:
 def test_the_legacy_mode_key_is_gone_from_the_named_sweeps() -> None:
     """fig6's tdma and silent bands name the model (the one change of run keys)."""
     bands = {s.point["scheme"]: s.config["sim"].get("channel") for s in expand(get_sweep("fig6"))}
-    assert bands["comm tdma"] == {"model": "tdma", "D": 50}
+    assert bands["comm tdma"] == {"model": "tdma", "D": 150}
     assert bands["comm silent"] == {"model": "silent"}
     text = "".join(p.read_text() for p in files.NAMED_DIR.glob("*.toml"))
     assert "mode =" not in text and "sim." not in text.replace('"sim.channel', "")
 
 
 def test_every_named_sweep_is_a_shipped_file() -> None:
-    assert list(SWEEPS) == files.named_names()
-    for name in SWEEPS:
+    assert [n for n in SWEEPS if n != "sensitivity"] == files.named_names()
+    for name in files.named_names():
         assert files.header(files.named_file(name)).name == name
 
 
@@ -156,7 +157,7 @@ def test_a_file_plans_its_grid(tmp_path: Path) -> None:
     ("change", "field"),
     [
         (("metrics", "metric"), "metric"),  # an unknown key
-        (('kind = "episode"', 'kind = "nope"'), "block.kind"),
+        (('kind = "episode"', 'kind = "nope"'), "block.0.kind"),
         (("seeds = 2", "seeds = [-1]"), "block.0.seeds"),
         (('paths = ["sim.planner.radius"]', 'paths = ["sim.planner.radius"]\nrange = 3'), "axis"),
         (("values = [1, 2]", "values = [1, -2]"), "sim.planner.radius"),
@@ -189,3 +190,22 @@ def test_the_example_experiment_plans(monkeypatch: pytest.MonkeyPatch) -> None:
     assert len(specs) == 2 * 3 * 3 + 3 * 3
     methods = {s.config.get("method") for s in specs}
     assert methods == {"greedy", "sa", "my_assigner:NearestFirst", None}
+
+
+
+
+def test_a_block_like_another_cuts_merges_and_reseeds(tmp_path: Path) -> None:
+    text = GOOD.replace('kind = "episode"', 'id = "grid"\nkind = "episode"')
+    text += '\n[[block]]\nlike = "grid"\nat = { r = [2] }\nseeds = [7]\npoint = { v = 1 }\n'
+    text += 'base = { sim = { scheme = "local" } }\n'
+    specs = expand(files.load(_write(tmp_path, text)))
+    extra = [s for s in specs if s.point.get("v") == 1]
+    assert [(s.point, s.seed) for s in extra] == [({"v": 1, "r": 2}, 7)]
+    assert extra[0].config["sim"] == {"mrta": "greedy", "radius": 2, "scheme": "local"}
+    assert len(specs) == 5  # the grid itself unchanged
+    bad = _write(tmp_path, text.replace('like = "grid"', 'like = "nope"'))
+    with pytest.raises(InputError, match="no earlier block has id 'nope'"):
+        files.load(bad)
+    cut = _write(tmp_path, text.replace("at = { r = [2] }", "at = { q = [2] }"))
+    with pytest.raises(InputError, match="no axis 'q'"):
+        files.load(cut)
