@@ -192,8 +192,6 @@ def test_the_example_experiment_plans(monkeypatch: pytest.MonkeyPatch) -> None:
     assert methods == {"greedy", "sa", "my_assigner:NearestFirst", None}
 
 
-
-
 def test_a_block_like_another_cuts_merges_and_reseeds(tmp_path: Path) -> None:
     text = GOOD.replace('kind = "episode"', 'id = "grid"\nkind = "episode"')
     text += '\n[[block]]\nlike = "grid"\nat = { r = [2] }\nseeds = [7]\npoint = { v = 1 }\n'
