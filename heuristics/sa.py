@@ -25,16 +25,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from heuristics import kernels as kn
-from heuristics.acceptance import (
-    Acceptance,
-    AnyStop,
-    IterationStop,
-    Metropolis,
-    Progress,
-    StopRule,
-    TemperatureStop,
-    TimeStop,
-)
+from heuristics.acceptance import Acceptance, Metropolis
 from heuristics.arraystate import ArrayEngine, Scored
 from heuristics.incremental import FastEvaluator
 from heuristics.kernel_cache import compile_lock
@@ -45,6 +36,7 @@ from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan, Schedule
 from instances.result import Result
+from instances.schema import MAX_TASKS
 
 END_RATIO = 100.0
 WALL_CAP = 300.0  # seconds: far above what the default budgets take (docs/results/budgets.md)
@@ -64,6 +56,7 @@ class SAParams(BaseModel):
     t0: float | None = Field(
         None,
         gt=0,
+        le=1e12,
         description="Initial temperature; None fits it: a random walk of `probes` moves from the "
         "greedy plan, T0 = median(worsening steps) / ln 2 (1 / ln 2 when none worsens); "
         "a tiny_solve() starts at TINY_T0 = 1.5 without the walk.",
@@ -71,20 +64,29 @@ class SAParams(BaseModel):
     t_end: float | None = Field(
         None,
         gt=0,
+        le=1e12,
         description="Final temperature; None: T0 / 100 (919 levels at alpha = 0.995), "
         "T0 / 5 in a tiny_solve() (322 levels).",
     )
-    iterations: int | None = Field(None, ge=0, description="Iteration cap (None: no cap).")
+    iterations: int | None = Field(
+        None, ge=0, le=10**9, description="Iteration cap (None: no cap)."
+    )
     time_limit: float | None = Field(
         WALL_CAP,
         gt=0,
+        le=10**6,
         description="Wall-clock safety cap in seconds, checked every iteration (None: none); "
         "the iteration budget (temperature schedule, restarts, `iterations`) decides, and a "
         "result the cap cut says stopped_by: wall_clock.",
     )
-    destroy_size: int = Field(4, ge=1, description="At most this many tasks removed per move.")
+    destroy_size: int = Field(
+        4, ge=1, le=MAX_TASKS, description="At most this many tasks removed per move."
+    )
     removal_bias: float = Field(
-        1.0, ge=0, description="A task is removed with probability proportional to mu ** bias."
+        1.0,
+        ge=0,
+        le=100,
+        description="A task is removed with probability proportional to mu ** bias.",
     )
     critical_share: float = Field(
         0.5,
@@ -101,9 +103,9 @@ class SAParams(BaseModel):
         "(exact_space()), else agv.",
     )
     penalty: float = Field(
-        10.0, ge=0, description="Weight of tardiness beyond tau in W (per slot)."
+        10.0, ge=0, le=1e9, description="Weight of tardiness beyond tau in W (per slot)."
     )
-    probes: int = Field(20, ge=1, description="Moves of the random walk that fits T0.")
+    probes: int = Field(20, ge=1, le=10_000, description="Moves of the random walk that fits T0.")
     station_orders: bool | None = Field(
         None,
         description="Also search each station's processing order (the exact models' space); "
@@ -130,6 +132,7 @@ class SAParams(BaseModel):
     confirm_top: int = Field(
         1,
         ge=1,
+        le=1000,
         description="Time the c best-estimated insertion positions with the true evaluator "
         "(c > 1: slower, for small instances).",
     )
@@ -137,7 +140,7 @@ class SAParams(BaseModel):
         0.0, ge=0, le=1, description="Probability of one of the whole-plan `small_moves`."
     )
     steps: int | None = Field(
-        None, ge=1, description="Moves per temperature level; None: default_effort()."
+        None, ge=1, le=10**9, description="Moves per temperature level; None: default_effort()."
     )
     small_moves: tuple[str, ...] = Field(
         ("swap", "relocate"), description="Names of the small moves (heuristics.lns.SMALL)."
@@ -145,6 +148,7 @@ class SAParams(BaseModel):
     restarts: int | None = Field(
         None,
         ge=1,
+        le=10_000,
         description="Cooling schedules, each after the first reheated from the best plan; "
         "None: default_effort().",
     )
@@ -497,7 +501,6 @@ def solve_sa(
     tasks: set[int] | frozenset[int] | None = None,
     *,
     acceptance: Acceptance | None = None,
-    stop: StopRule | None = None,
     destroy: tuple[Operator, Operator] | None = None,
     repair: Operator | None = None,
     keep: tuple[tuple[int, ...], ...] | None = None,
@@ -505,8 +508,8 @@ def solve_sa(
     """Run Algorithm 1 on ``tasks`` (all by default) from ``state`` (the start by default).
 
     With a ``state`` (online re-planning) only ``tasks`` are planned: tasks already picked up
-    are not in the plan and their AGV's availability is in the state. ``acceptance`` and
-    ``stop`` replace the Metropolis rule and the temperature/iteration/time stop; ``destroy``
+    are not in the plan and their AGV's availability is in the state. ``acceptance``
+    replaces the Metropolis rule (the stops are ``params``'s, whatever the loop); ``destroy``
     (a pair: anywhere, critical AGV) and ``repair`` replace the LNS operators (reference
     path). Deterministic for a given ``rng`` unless the time limit cuts the search.
 
@@ -588,18 +591,18 @@ def solve_sa(
     steps = params.steps if params.steps is not None else auto_steps
     n_schedules = params.restarts if params.restarts is not None else auto_schedules
     run = _Run(t0, t_end, steps, n_schedules, (not times0.feasible, w0), t_start, deadline)
-    if isinstance(engine, ArrayEngine) and acceptance is None and stop is None:
+    if isinstance(engine, ArrayEngine) and acceptance is None:
         _anneal_compiled(engine, run, params, rng, stats)
     else:
-        _anneal(engine, run, params, rng, stats, acceptance or Metropolis(), stop)
+        _anneal(engine, run, params, rng, stats, acceptance or Metropolis())
     stats.schedules, stats.steps, stats.iterations = run.schedules, steps, run.it
     stats.t0, stats.t_end, stats.temperature_final = t0, t_end, run.temp
     stats.best_objective = run.best_rank[1]
     best = engine.best_plan()
     polish = params.exact_polish
     if polish is None:
-        custom = acceptance, stop, destroy, repair
-        polish = polish_phase(len(todo), offline) and custom == (None,) * 4 and not tiny
+        custom = acceptance, destroy, repair
+        polish = polish_phase(len(todo), offline) and custom == (None,) * 3 and not tiny
     if polish and not math.isinf(run.best_rank[1]):
         best = _exact_polish(inst, params, rng, best, run, fast, limit, todo, stats)
     return _result(inst, best, stats, t_start, state)
@@ -640,7 +643,7 @@ def _exact_polish(
         return plan
     steps, schedules = POLISH_EFFORT
     run = _Run(t0, t_end, steps, schedules, main.best_rank, main.t_start, main.deadline)
-    _anneal(engine, run, exact, rng, stats, Metropolis(), None)
+    _anneal(engine, run, exact, rng, stats, Metropolis())
     stats.polish_iterations = run.it
     stats.iterations += run.it
     if run.best_rank >= main.best_rank:
@@ -676,23 +679,19 @@ def _anneal(
     rng: np.random.Generator,
     stats: SAStatistics,
     accept: Acceptance,
-    stop: StopRule | None,
 ) -> None:
-    """The annealing loop in Python (any engine, acceptance and stop rule)."""
-    cooled = TemperatureStop(run.t_end)
-    rules: list[StopRule] = [TimeStop(run.deadline - run.t_start)]
-    if params.iterations is not None:
-        rules.append(IterationStop(params.iterations))
-    limits = stop or AnyStop(tuple(rules))
+    """The annealing loop in Python (any engine and acceptance), with the compiled loop's
+    stops: the wall-clock cap, ``params.iterations``, and ``t_end`` after the last of the
+    cooling schedules."""
     w = run.best_rank[1]
     hist_cur, hist_best = stats.history_current, stats.history_best
     while True:
-        progress = Progress(run.it, run.temp, time.perf_counter() - run.t_start)
-        if limits.should_stop(progress):
-            if progress.elapsed >= run.deadline - run.t_start:
-                stats.stopped_by = "wall_clock"
+        if time.perf_counter() >= run.deadline:
+            stats.stopped_by = "wall_clock"
             break
-        if stop is None and cooled.should_stop(progress):
+        if params.iterations is not None and run.it >= params.iterations:
+            break
+        if run.temp <= run.t_end:
             if run.schedules >= run.n_schedules:
                 break
             # reheat: the next cooling schedule starts from the best plan so far

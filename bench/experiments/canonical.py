@@ -7,7 +7,10 @@ the channel as a table with short keys C, S, D or long ones, or as a spec string
 validates each run's settings and stores their compact dump (:func:`sim_dump`): the fields
 given, by their flat names, and the channel as :meth:`ChannelConfig.flat`. Two spellings of
 the same settings are one run (one key), a bad field fails before anything runs, and the
-named sweeps plan the keys they planned before they became files.
+named sweeps plan the keys they planned before they became files. For that, the
+assignment's ``params`` that were flat fields before issue 26 (``time_limit`` and
+``iterations``) keep their old names in the dump (``mrta_time_limit``, ``mrta_iterations``):
+the spelling of the stored runs' keys; :func:`sim_config` reads them back into ``params``.
 """
 
 from __future__ import annotations
@@ -20,10 +23,11 @@ from pydantic import BaseModel, ValidationError
 from bench.registry import method
 from instances.errors import InputError
 from sim.channel_config import ChannelConfig, channel_from_flat, parse_channel_spec
+from sim.config import OLD_PARAMS, SimConfig
 from sim.config import SCHEME_READINGS as READINGS
-from sim.config import SimConfig
 
 SCHEME_READINGS = frozenset(READINGS)
+KEY_NAMES = {new: old for old, new in OLD_PARAMS.items()}  # params -> the stored keys' names
 _PARTS = tuple(n for n in SimConfig.model_fields if n != "channel")  # floor, planner, ...
 
 
@@ -42,7 +46,7 @@ def flatten_sim(sim: Mapping[str, Any]) -> dict[str, Any]:
 def sim_config(sim: Mapping[str, Any], field: str = "sim") -> SimConfig:
     """The validated settings of a run's ``sim`` table; a bad one is an :class:`InputError`
     naming ``field.<name>``."""
-    data = dict(sim)
+    data = _params_inside(flatten_sim(sim))
     chan = data.get("channel")
     try:
         if isinstance(chan, Mapping):
@@ -58,6 +62,15 @@ def sim_config(sim: Mapping[str, Any], field: str = "sim") -> SimConfig:
         raise within(e, field) from None
 
 
+def _params_inside(sim: dict[str, Any]) -> dict[str, Any]:
+    """The old flat names of the assignment's parameters (a dump's) back into ``params``."""
+    old = {k: sim.pop(k) for k in OLD_PARAMS if k in sim}
+    moved = {OLD_PARAMS[k]: v for k, v in old.items() if v is not None}
+    if moved:
+        sim["params"] = {**moved, **dict(sim.get("params") or {})}
+    return sim
+
+
 def within(e: InputError, field: str) -> InputError:
     """``e`` with its field named inside ``field`` (``sim`` + ``C`` -> ``sim.C``)."""
     return InputError(str(e), field=f"{field}.{e.field}" if e.field else field)
@@ -71,11 +84,28 @@ def sim_dump(cfg: SimConfig) -> dict[str, Any]:
     for part in _PARTS:
         model: BaseModel = getattr(cfg, part)
         out.update(model.model_dump(include=set(model.model_fields_set)))
+    params = _typed_params(cfg.assignment.mrta, out.pop("params", None) or {})
+    for key, value in params.items():
+        if key in KEY_NAMES:
+            out[KEY_NAMES[key]] = value
+        else:
+            out.setdefault("params", {})[key] = value
     if cfg.channel is not None:
         out["channel"] = cfg.channel.flat()
         for name in SCHEME_READINGS & cfg.channel.model_fields_set:
             out.pop(name, None)  # the channel's reading, copied into the uplink part
     return out
+
+
+def _typed_params(name: str, params: dict[str, Any]) -> dict[str, Any]:
+    """The given parameters as the assigner method's model types them (60 and 60.0 are one
+    run); a method without a model gets them as given."""
+    if not params:
+        return {}
+    made = method(name, "sim.mrta").make_params(params)
+    if not isinstance(made, BaseModel):
+        return dict(params)
+    return {k: getattr(made, k) for k in params}
 
 
 def channel_dump(channel: Mapping[str, Any] | str | ChannelConfig) -> dict[str, Any]:

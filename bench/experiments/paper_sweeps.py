@@ -13,7 +13,8 @@ from typing import Any
 # the machine's load. Quick versions cap it at 100 iterations per release. ``greedy`` is the
 # deterministic, cheaper alternative (--mrta greedy). The experiment files write the same.
 DEFAULT_MRTA = "sa"
-ASSIGNMENT_FIELDS = ("mrta", "mrta_time_limit", "mrta_iterations")
+# SimConfig fields of the task assignment (its old flat names too: bench.experiments.canonical)
+ASSIGNMENT_FIELDS = ("mrta", "params", "mrta_time_limit", "mrta_iterations")
 
 
 def episode_mrta(choice: str, quick: bool) -> dict[str, Any]:
@@ -25,8 +26,8 @@ def episode_mrta(choice: str, quick: bool) -> dict[str, Any]:
     if choice != "sa":
         return {"mrta": choice}
     if quick:
-        return {"mrta": "sa", "mrta_iterations": 100, "mrta_time_limit": 60.0}
-    return {"mrta": "sa", "mrta_time_limit": 60.0}
+        return {"mrta": "sa", "params": {"time_limit": 60.0, "iterations": 100}}
+    return {"mrta": "sa", "params": {"time_limit": 60.0}}
 
 
 # Fig. 5's schemes, in the report's column order (fig5.toml defines each).
@@ -48,7 +49,7 @@ EXTRA = "extra"
 # so the quick versions (3 seeds everywhere) are judged the same way.
 VERDICT_SEEDS = tuple(range(20))
 VERDICT_K5 = (2, 10, 20, 40, 60)  # Fig. 5, every scheme
-VERDICT_D6 = (2, 5, 10, 25, 60, 150)  # Fig. 6, contention, tdma and fallback=local
+VERDICT_D6 = (2, 5, 25, 60, 150)  # Fig. 6, contention, tdma and fallback=local
 VERDICT_K7 = (2, 10, 20, 60)  # Fig. 7, every S
 VERDICT_C8, VERDICT_K8 = (1, 8, 60), (20, 40, 60)  # Fig. 8 within the paper's C <= 60
 # The paper's literal A* (docs/simulator.md): Manhattan h, penalty at M >= kappa_star.

@@ -84,7 +84,7 @@ def get_sweep(
         if methods is not None or channel_spec is not None:
             flag = "--methods" if methods is not None else "--channel"
             raise InputError(f"applies to the {flag[2:]} sweep, not sensitivity", field=flag)
-        sweep = sensitivity(quick, lambda f: get_sweep(f, quick, mrta))
+        sweep = sensitivity(quick, lambda f, q: get_sweep(f, q, mrta))
         variant = ("quick" if quick else "full") + (f"+{mrta}" if mrta not in (None, "sa") else "")
         if physics == "strict":
             sweep, variant = _on_strict_floor(sweep), variant + "+strict"

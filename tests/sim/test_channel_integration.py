@@ -210,7 +210,7 @@ def test_same_trace_two_schedulers_same_uplinks() -> None:
         ({"mrta": "greedy"}, _rotated_greedy_plan(inst)),
     ]
     if _sa_available():
-        schedulers.append(({"mrta": "sa", "mrta_time_limit": 0.2}, None))
+        schedulers.append(({"mrta": "sa", "params": {"time_limit": 0.2}}, None))
     runs = []
     for kw, plan in schedulers:
         rec = RecordingTrace(trace)
