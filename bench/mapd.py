@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from bench.registry import MAPD_METHODS
 from instances.errors import InputError
 from instances.maps import load_map
 from instances.pd import load_pd
@@ -31,7 +32,7 @@ from sim.mapd import (
     task_stream,
 )
 
-METHODS: tuple[str, ...] = ("greedy", "tp", "pymapf-pibt")
+METHODS: tuple[str, ...] = tuple(MAPD_METHODS.names())  # registered (bench.registry), plugins
 SUMMARY_METRICS: tuple[str, ...] = ("service_time", "makespan", "runtime_s", "conflicts")
 
 
@@ -54,19 +55,10 @@ def load_problem(map_arg: str, pd_arg: str) -> MapdProblem:
 def make_controller(
     method: str, problem: MapdProblem, starts: list[int], seed: int
 ) -> MapdController:
-    if method in ("greedy", "tp"):
-        from heuristics.mapd import TokenPassing
-
-        return TokenPassing(problem, starts, method)  # type: ignore[arg-type]
-    if method == "pymapf-pibt":
-        from heuristics.mapd_pibt import PACKAGE, PymapfPibt
-
-        try:
-            return PymapfPibt(problem, len(starts), stream(seed, Domain.MAPD_PEER))
-        except ImportError:
-            msg = f"needs the optional peer package: pip install {PACKAGE}"
-            raise InputError(msg, field="--method") from None
-    raise InputError(f"unknown method {method!r} ({', '.join(METHODS)})", field="--method")
+    """The controller of the MAPD method registered as ``method`` (bench.registry), or of a
+    plugin's ``package.module:attr`` factory."""
+    controller: MapdController = MAPD_METHODS.get(method, "--method")(problem, starts, seed)
+    return controller
 
 
 def run_one(

@@ -300,6 +300,17 @@ SCHEMES.add("uncontrolled", "A* routes, no rules: AGVs collide", _POLICY)
 SCHEMES.add("local", "right of way and crowds seen within the sensing radius", _POLICY)
 SCHEMES.add("comm", "congestion map broadcast to AGVs whose uplink got through", _POLICY)
 
+# A MAPD method (agvbench mapd) is a factory make(problem, starts, seed) -> MapdController
+# (sim.mapd); a plugin's package.module:attr or an agvbench.mapd entry point joins them.
+MAPD_METHODS: Registry[Any] = Registry("method", "agvbench.mapd", _as_is)
+MAPD_METHODS.add("greedy", "token passing, nearest free task first", "bench.mapd_methods:greedy")
+MAPD_METHODS.add(
+    "tp", "token passing (Ma et al. 2017) on the strict floor", "bench.mapd_methods:tp"
+)
+MAPD_METHODS.add(
+    "pymapf-pibt", "PIBT of the optional pymapf package (the peer)", "bench.mapd_methods:pibt"
+)
+
 # A channel model makes the reception trace of an episode (DESIGN section 8,
 # sim.channel_models): each name is a factory make(ChannelConfig) -> ChannelModel.
 CHANNELS: Registry[ModelFactory] = Registry("channel model", "agvbench.channels", _channel)

@@ -21,6 +21,7 @@ from bench.cli.instances import say
 from bench.experiments.progress import LineProgress, every_s, is_terminal
 from bench.mapd import METHODS, SUMMARY_METRICS, load_problem, run_episode, run_one, summarize
 from bench.mapd_paths import check, document, dumps, load, resolve_map
+from bench.registry import MAPD_METHODS
 from bench.report.aggregate import ci95
 from instances.errors import InputError
 from instances.io import write_atomic
@@ -213,8 +214,7 @@ def _check(
     if not frequency > 0:
         raise InputError(f"must be > 0, got {frequency}", field="--frequency")
     for m in methods:
-        if m not in METHODS:
-            raise InputError(f"unknown method {m!r} ({', '.join(METHODS)})", field="--method")
+        MAPD_METHODS.get(m, "--method")  # a registered name or a plugin's factory
 
 
 def _report(rows: list[dict[str, Any]], runs: int, methods: list[str], json_out: bool) -> None:

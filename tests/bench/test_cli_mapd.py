@@ -137,3 +137,28 @@ def test_paths_refuses_a_recording_past_its_size_before_work(cli: Runner, tmp_pa
     r = cli(*WAREHOUSE, "--agents", "10000", "--max-timesteps", "10000000", "--paths", str(out))
     assert_one_line_error(r, "--paths", "exceeds")
     assert not out.exists()
+
+
+MAPD_PLUGIN = '''
+from heuristics.mapd import TokenPassing
+
+
+def mine(problem, starts, seed):
+    """A user's MAPD method: token passing under another name."""
+    return TokenPassing(problem, starts, "tp")
+'''
+
+
+def test_a_plugin_mapd_method_joins_the_registered_ones(
+    cli: Runner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """MAPD methods are registered like the others: a package.module:attr factory runs
+    without an edit, on the same task stream as the built-in it wraps."""
+    (tmp_path / "my_mapd.py").write_text(MAPD_PLUGIN)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    args = (*WAREHOUSE, "--agents", "10", "--tasks", "20", "--seed", "3", "--json")
+    plugin, tp = cli(*args, "--method", "my_mapd:mine"), cli(*args, "--method", "tp")
+    assert plugin.code == 0, plugin.err
+    assert {**untimed(plugin.json()), "method": "-"} == {**untimed(tp.json()), "method": "-"}
+    assert_one_line_error(cli(*args, "--method", "my_mapd:nope"), "--method", "nope")
