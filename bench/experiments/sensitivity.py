@@ -15,27 +15,20 @@ code as the default physics (:mod:`bench.report.sensitivity`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
-from bench.experiments.paper_sweeps import (
-    DEFAULT_MRTA,
-    EXTRA,
-    LITERAL_ASTAR,
-    fig5,
-    fig6,
-    fig7,
-    fig8,
-)
+from bench.experiments.paper_sweeps import EXTRA, LITERAL, LITERAL_ASTAR
 from bench.experiments.plan import QUICK_SEEDS, Axis, Block, Sweep, Value
 
 SENSITIVITY_SEEDS = tuple(range(10))
 SETTINGS: dict[str, dict[str, Value]] = {
-    "collision_delay=1": {"sim.collision_delay": 1},
-    "collision_delay=6": {"sim.collision_delay": 6},
-    "collision_jitter=0": {"sim.collision_jitter": 0},
-    "congestion_delay=1": {"sim.congestion_delay": 1},
-    "congestion_delay=6": {"sim.congestion_delay": 6},
-    "literal A*": LITERAL_ASTAR,
+    "collision_delay=1": {"sim": {"collision_delay": 1}},
+    "collision_delay=6": {"sim": {"collision_delay": 6}},
+    "collision_jitter=0": {"sim": {"collision_jitter": 0}},
+    "congestion_delay=1": {"sim": {"congestion_delay": 1}},
+    "congestion_delay=6": {"sim": {"congestion_delay": 6}},
+    LITERAL: {"sim": dict(LITERAL_ASTAR)},
 }
 # The points per figure (axis -> values; a figure's other axes keep the verdict values).
 POINTS: dict[str, dict[str, tuple[Value, ...]]] = {
@@ -44,16 +37,16 @@ POINTS: dict[str, dict[str, tuple[Value, ...]]] = {
     "fig7": {"S": (1, 2, 10, 20), "K": (10, 60)},
     "fig8": {"C": (1, 8, 60), "K": (60,)},
 }
-_SWEEPS = {"fig5": fig5, "fig6": fig6, "fig7": fig7, "fig8": fig8}
+Figures = Callable[[str, bool], Sweep]  # a figure sweep (fig5 ... fig8) by name, quick or full
 
 
-def _blocks(figure: str, quick: bool, mrta: str) -> list[Block]:
+def _blocks(figure: str, quick: bool, figures: Figures) -> list[Block]:
     """The figure's verdict blocks of the main grid (no variant beside it), at POINTS: the
     blocks with the most seeds in the full version, taken from the version asked for."""
-    full = _SWEEPS[figure](False, mrta)
+    full = figures(figure, False)
     most = max(len(b.seeds) for b in full.blocks)
     picked = [i for i, b in enumerate(full.blocks) if EXTRA not in b.point and len(b.seeds) == most]
-    sweep = full if not quick else _SWEEPS[figure](True, mrta)
+    sweep = full if not quick else figures(figure, True)
     return [
         replace(
             b, axes=tuple(replace(a, values=POINTS[figure].get(a.name, a.values)) for a in b.axes)
@@ -62,15 +55,16 @@ def _blocks(figure: str, quick: bool, mrta: str) -> list[Block]:
     ]
 
 
-def sensitivity(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
-    """Every setting x the verdict points of Figs. 5-8 (quick: the first setting, 3 seeds)."""
+def sensitivity(quick: bool, figures: Figures) -> Sweep:
+    """Every setting x the verdict points of Figs. 5-8 (``figures``, the experiment files';
+    quick: the first setting, 3 seeds)."""
     names = tuple(SETTINGS)[:1] if quick else tuple(SETTINGS)
     setting = Axis("setting", names, variants={n: SETTINGS[n] for n in names})
     seeds = QUICK_SEEDS if quick else SENSITIVITY_SEEDS
     blocks = tuple(
         replace(b, axes=(setting, *b.axes), seeds=seeds, point={**b.point, "figure": f})
         for f in POINTS
-        for b in _blocks(f, quick, mrta)
+        for b in _blocks(f, quick, figures)
     )
     return Sweep(
         name="sensitivity",

@@ -18,7 +18,8 @@ from typing import Any
 
 import pandas as pd
 
-from bench.experiments.gap_sweep import REFERENCE_SETS, compared_methods, reference_cases
+from bench.experiments.files import reference_cases
+from bench.experiments.gap_sweep import REFERENCE_SETS, compared_methods
 from bench.experiments.runs import gap_run
 from bench.registry import method
 from bench.report.aggregate import SweepData
