@@ -514,10 +514,6 @@ def solve_sa(
     to ``tasks``, the other tasks inserted by the repair (:func:`warm_plan`). The search
     starts from it when its W is below the greedy plan's, else from the greedy plan.
     """
-    if kn.COMPILED and params.engine == "array":
-        warm_kernels()  # before the clock: a time limit must not count numba's first compile
-    t_start = time.perf_counter()
-    deadline = t_start + (params.time_limit if params.time_limit is not None else math.inf)
     n_todo = inst.n_tasks if tasks is None else len(tasks)
     exact = exact_space(n_todo, state, tasks)
     offline = state is None and tasks is None
@@ -528,6 +524,13 @@ def solve_sa(
         early_resupply=exact if params.early_resupply is None else params.early_resupply,
         critical_destroy=params.critical_destroy or ("path" if tiny else "agv"),
     )
+    # the compiled kernels time no final operations: such instances take the reference path
+    array = uses_array_engine(params, destroy is not None or repair is not None)
+    array = array and not inst.has_final
+    if kn.COMPILED and array:  # the reference path (tiny solves) never loads the kernels
+        warm_kernels()  # before the clock: a time limit must not count numba's first compile
+    t_start = time.perf_counter()
+    deadline = t_start + (params.time_limit if params.time_limit is not None else math.inf)
     if tasks is not None and state is None:
         state = initial_state(inst)
     todo = sorted(range(inst.n_tasks) if tasks is None else tasks)
@@ -536,9 +539,6 @@ def solve_sa(
     times0 = fast(plan0)
     limit = task_limits(inst)
     w0 = penalised(limit, todo, times0, params.penalty)
-    # the compiled kernels time no final operations: such instances take the reference path
-    array = uses_array_engine(params, destroy is not None or repair is not None)
-    array = array and not inst.has_final
     greedy_makespan = times0.makespan
     if keep is not None and todo and not math.isinf(w0):
         warm = warm_plan(inst, state, todo, keep, params, array)
