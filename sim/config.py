@@ -12,6 +12,7 @@ radius=3, channel="C=60,S=2")`` puts each field into its part, and ``cfg.radius`
 
 from __future__ import annotations
 
+import warnings
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 if TYPE_CHECKING:
@@ -21,7 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from pydantic.fields import FieldInfo
 
 from sim.channel import ChannelConfig, parse_channel_spec
-from sim.channel_config import MAX_SELECT
+from sim.channel_config import MAX_SELECT, MAX_STALE, Fallback
 
 Scheme = Literal["uncontrolled", "local", "comm"]
 Downlink = Literal["uplink_ok", "all"]
@@ -44,6 +45,26 @@ MAX_SLOTS = 10**7
 MAX_RADIUS = 64
 MAX_LOOKAHEAD = 10_000
 MAX_SECONDS = 10**6
+ONLINE_TIME_LIMIT = 5.0  # the online SA/LNS call's default wall-clock safety cap (s)
+#: old assignment fields, now keys of its ``params`` (accepted one more release)
+OLD_PARAMS = {"mrta_time_limit": "time_limit", "mrta_iterations": "iterations"}
+
+
+def _moved_into_params(data: dict[str, Any]) -> dict[str, Any]:
+    """``mrta_time_limit``/``mrta_iterations`` (old) -> ``params.time_limit``/``iterations``."""
+    old = [k for k in OLD_PARAMS if k in data]
+    if not old:
+        return data
+    new = ", ".join(f"{OLD_PARAMS[k]}: ..." for k in old)
+    warnings.warn(
+        f"{', '.join(old)}: deprecated, give params={{{new}}}",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    out = {k: v for k, v in data.items() if k not in OLD_PARAMS}
+    moved = {OLD_PARAMS[k]: data[k] for k in old if data[k] is not None}
+    out["params"] = {**moved, **dict(out.get("params") or {})}
+    return out
 
 
 class FloorConfig(BaseModel):
@@ -156,22 +177,22 @@ class AssignmentConfig(BaseModel):
         description="Task assignment at batch releases: a method with an online assigner "
         "(greedy, sa) or a plugin's package.module:attr.",
     )
-    mrta_time_limit: float = Field(
-        default=5.0,
-        gt=0,
-        le=MAX_SECONDS,
-        description="Safety time cap (s) of one SA/LNS call (a cut makes a run irreproducible).",
-    )
-    mrta_iterations: int | None = Field(
-        default=None,
-        ge=1,
-        le=10**9,
-        description="SA/LNS iterations per release (None: one full cooling schedule).",
+    params: dict[str, Any] = Field(
+        default_factory=dict,
+        description="The assigner method's own parameters, validated by its parameter model "
+        "as offline (SA/LNS: time_limit, iterations, ...; online its time_limit is "
+        f"{ONLINE_TIME_LIMIT:g} s unless given).",
+        json_schema_extra={"cli": "param"},
     )
     keep_station_orders: bool = Field(
         default=True,
         description="With --plan: stations follow the plan's station orders if it has them.",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _old_names(cls, data: Any) -> Any:
+        return _moved_into_params(data) if isinstance(data, dict) else data
 
 
 class UplinkConfig(BaseModel):
@@ -180,14 +201,35 @@ class UplinkConfig(BaseModel):
     model_config = _FROZEN
 
     sigma: float = Field(
-        default=0.0, ge=0.0, le=1.0, description="Per-copy uplink error probability."
+        default=0.0,
+        ge=0.0,
+        le=1.0,
+        description="Per-copy uplink error probability.",
+        json_schema_extra={"deprecated": "give --channel model=independent,sigma=X,S=N"},
     )
     select: int = Field(
-        default=1, ge=1, le=MAX_SELECT, description="Copies (channels) per uplink packet, S."
+        default=1,
+        ge=1,
+        le=MAX_SELECT,
+        description="Copies (channels) per uplink packet, S.",
+        json_schema_extra={"deprecated": "give --channel model=independent,sigma=X,S=N"},
     )
     downlink: Downlink = Field(
         default="uplink_ok",
         description="Map broadcast reaches: AGVs whose uplink got through, or all.",
+    )
+
+    fallback: Fallback = Field(
+        default="none",
+        description="comm with a stale map: none (plan on it as on a fresh one) or local (the "
+        "paper's fallback: the local scheme's safety stay, stale routes uncertain).",
+    )
+    stale_after: int = Field(
+        default=0,
+        ge=0,
+        le=MAX_STALE,
+        description="With fallback=local: a map or route older than this many slots is stale "
+        "(0: any but this slot's broadcast).",
     )
 
     @field_validator("downlink", mode="before")
@@ -196,14 +238,28 @@ class UplinkConfig(BaseModel):
         return "uplink_ok" if value == "uplink-ok" else value
 
 
-_PARTS: dict[str, type[BaseModel]] = {
+PARTS: dict[str, type[BaseModel]] = {
     "floor": FloorConfig,
     "planner": PlannerConfig,
     "assignment": AssignmentConfig,
     "uplink": UplinkConfig,
 }
 #: flat field name -> the part that holds it
-_FLAT = {name: part for part, model in _PARTS.items() for name in model.model_fields}
+_FLAT = {name: part for part, model in PARTS.items() for name in model.model_fields}
+
+
+#: readings of the comm scheme a channel spec may set (``downlink=``, ``fallback=``, ...)
+SCHEME_READINGS = ("downlink", "fallback", "stale_after")
+
+
+def _one_source(uplink: dict[str, Any], name: str, value: Any) -> None:
+    """The channel spec's ``name`` sets the uplink part's; a different explicit value there
+    is an error (one source of truth)."""
+    said = uplink.get(name, value)
+    said = str(said).replace("-", "_") if isinstance(value, str) else said
+    if said != value:
+        raise ValueError(f"{name}: the channel spec says {value}, {name} says {said}")
+    uplink[name] = value
 
 
 def scaled_slot_cap(inst: Instance) -> int:
@@ -232,6 +288,7 @@ class SimConfig(BaseModel):
         "the CLI a spec 'C=60,S=2,D=2,sigma=0.1[,schedule=fixed][,senders=busy]"
         "[,model=tdma|silent|independent|ideal|file|package.module:attr]' "
         "(sim.channel_config, docs/channel.md).",
+        json_schema_extra={"spec": True},
     )
 
     def cap_for(self, inst: Instance) -> int:
@@ -261,12 +318,13 @@ class SimConfig(BaseModel):
         astar_heuristic: ClassVar[Heuristic]
         count_self: ClassVar[bool]
         mrta: ClassVar[str]
-        mrta_time_limit: ClassVar[float]
-        mrta_iterations: ClassVar[int | None]
+        params: ClassVar[dict[str, Any]]
         keep_station_orders: ClassVar[bool]
         sigma: ClassVar[float]
         select: ClassVar[int]
         downlink: ClassVar[Downlink]
+        fallback: ClassVar[Fallback]
+        stale_after: ClassVar[int]
 
     def __init__(self, **data: Any) -> None:
         """Parts, or their fields flat (``SimConfig(scheme="local", radius=3)``)."""
@@ -282,7 +340,7 @@ class SimConfig(BaseModel):
     def field(cls, name: str) -> FieldInfo:
         """The field ``name`` (flat or a part's name) with its default and description."""
         part = _FLAT.get(name)
-        return (_PARTS[part] if part else cls).model_fields[name]
+        return (PARTS[part] if part else cls).model_fields[name]
 
     @model_validator(mode="before")
     @classmethod
@@ -291,8 +349,9 @@ class SimConfig(BaseModel):
         inside the spec sets the downlink (one source of truth)."""
         if not isinstance(data, dict):
             return data
+        data = _moved_into_params(data)
         out: dict[str, Any] = {k: v for k, v in data.items() if k not in _FLAT}
-        for part in _PARTS:
+        for part in PARTS:
             given = out.get(part, {})
             given = given.model_dump() if isinstance(given, BaseModel) else dict(given)
             flat = {k: v for k, v in data.items() if _FLAT.get(k) == part}
@@ -303,20 +362,18 @@ class SimConfig(BaseModel):
             chan = out["channel"] = parse_channel_spec(chan)
         elif isinstance(chan, dict):
             chan = out["channel"] = ChannelConfig(**chan)
-        if isinstance(chan, ChannelConfig) and "downlink" in chan.model_fields_set:
-            uplink = out.setdefault("uplink", {})
-            said = str(uplink.get("downlink", chan.downlink)).replace("-", "_")
-            if said != chan.downlink:
-                raise ValueError(
-                    f"downlink: the channel spec says {chan.downlink}, downlink says {said}"
-                )
-            uplink["downlink"] = chan.downlink
+        if isinstance(chan, ChannelConfig):
+            for name in SCHEME_READINGS:
+                if name in chan.model_fields_set:
+                    _one_source(out.setdefault("uplink", {}), name, getattr(chan, name))
         return out
 
     @model_validator(mode="after")
     def _consistent(self) -> SimConfig:
         if self.channel is not None and self.uplink.sigma > 0:
             raise ValueError("sigma: give the error inside the channel spec, not both")
+        if self.uplink.fallback != "none" and self.floor.physics == "strict":
+            raise ValueError("fallback: the local fallback is defined for paper physics only")
         return self
 
     @property

@@ -40,6 +40,7 @@ METRIC_NAMES: tuple[str, ...] = (
     "failed",
     "uplink_success_rate",
     "mean_info_age",
+    "mean_map_age",
 )
 
 
@@ -112,11 +113,8 @@ def start_run(
 ) -> EpisodeRun:
     """The episode of ``seed``: its gate (:func:`episode_gate`) and the seed's assigner and
     jitter streams (:mod:`instances.streams`), so every driver of one seed runs one episode."""
-    from instances.errors import InputError
     from instances.streams import Domain, stream
 
-    if seed < 0:
-        raise InputError("seed must be >= 0", field="seed")
     gate = episode_gate(inst, cfg, seed, trace)
     return EpisodeRun(
         inst,
@@ -271,6 +269,7 @@ class EpisodeRun:
             metrics.update(policy.stats())
         metrics.setdefault("uplink_success_rate", None)
         metrics.setdefault("mean_info_age", None)
+        metrics.setdefault("mean_map_age", None)
         metrics["runtime_s"] = round(time.perf_counter() - self.wall0, 6)
         per_agent: dict[str, list[Any]] = {"final_stock": list(self.prod.stock)}
         extra = getattr(policy, "per_agent", None)

@@ -20,8 +20,11 @@ try:  # typer >= 0.20 vendors click
 except ImportError:  # pragma: no cover
     from click import exceptions as click_exc  # type: ignore[no-redef]
 
+from bench.config_file import one_line
+from bench.experiments.keys import jsonable
 from bench.experiments.progress import is_terminal
 from instances.errors import InfeasiblePlanError, InputError
+from instances.writers import refuse_target
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -61,12 +64,7 @@ err_console = LazyConsole(stderr=True)
 
 def pydantic_one_line(exc: ValidationError, source: str | None = None) -> str:
     """First error of a pydantic ValidationError as ``source: field.path: message``."""
-    e = exc.errors()[0]
-    loc = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in e["loc"]).replace(
-        ".[", "["
-    )
-    msg = e["msg"].replace("\n", " ").removeprefix("Value error, ")
-    return ": ".join(x for x in (source, loc or None, msg) if x)
+    return one_line(exc, source)
 
 
 def one_line_errors(fn: Callable[P, R]) -> Callable[P, R]:
@@ -201,8 +199,6 @@ def _is_ours(path: Path) -> bool:
 
 def emit_json(obj: Any) -> None:
     """Print ``obj`` as one JSON document on stdout."""
-    from bench.experiments.keys import jsonable
-
     print(json.dumps(obj, default=jsonable))
 
 
@@ -274,8 +270,6 @@ def check_output(
     elif suffixes and path.suffix.lower() not in suffixes:
         raise InputError(f"{path.name} must end in {' or '.join(suffixes)}", field=flag)
     else:
-        from instances.writers import refuse_target
-
         refuse_target(path, flag, inputs)  # a FIFO, a device, the command's own input
         _refuse_other_kind(path, flag, kind)
     _check_parent(path.parent, flag, make_parents)

@@ -8,7 +8,13 @@ from typing import Annotated, Any
 import typer
 
 from bench.cli.common import check_output, err_console, one_line_errors, parse_names, wrote
+from bench.experiments.progress import LineProgress, every_s, is_terminal
+from bench.experiments.store import Store
+from bench.site import build_site
+from instances.build_sets import MANIFEST, SETS_DIR
 from instances.errors import InputError
+from instances.io import read_json
+from instances.writers import atomic_dir
 
 
 def site_cmd(
@@ -32,11 +38,9 @@ def site_cmd(
 
     Open DIR/index.html in a browser: no server and no network are needed.
     """
-    from bench.site import build_site
-    from instances.build_sets import MANIFEST, SETS_DIR
-    from instances.io import read_json
-
     base = root or SETS_DIR
+    if not base.is_dir():
+        raise InputError(f"{base}: no such directory of sets", field="--root")
     known = (
         sorted(p.name for p in base.iterdir() if (p / MANIFEST).is_file()) if base.is_dir() else []
     )
@@ -44,15 +48,27 @@ def site_cmd(
     for name in chosen:
         if name not in known:
             raise InputError(f"unknown set {name!r} (choose {', '.join(known)})", field="--sets")
-    if store is not None and not store.is_file():
-        raise InputError(f"{store}: no such results file", field="--store")
+    if store is not None:
+        _check_store(store)
     check_output(out, "--out", directory=True, make_parents=True)
     total = sum(len(read_json(base / n / MANIFEST)["files"]) for n in chosen)
-    with _progress() as bar:
+    # built beside --out and moved in at the end: a failure leaves no half site (nor folders)
+    with _progress() as bar, atomic_dir(out) as tmp:
         job = bar.add_task("site", total=total)
-        files = build_site(out, chosen, base, store, pictures=pictures,
+        files = build_site(tmp, chosen, base, store, pictures=pictures,
                            on_page=lambda _p: bar.update(job, advance=1))  # fmt: skip
     wrote(out / "index.html", f"site: {len(files)} files under {out}")
+
+
+def _check_store(store: Path) -> None:
+    """Before any work: ``--store`` must be a results store this version reads."""
+    if not store.is_file():
+        raise InputError(f"{store}: no such results file", field="--store")
+    try:
+        with Store(store, readonly=True):
+            pass
+    except InputError as e:
+        raise InputError(str(e), field="--store", source=e.source) from None
 
 
 def _progress() -> Any:
@@ -60,8 +76,6 @@ def _progress() -> Any:
     import sys
 
     from rich.progress import Progress
-
-    from bench.experiments.progress import LineProgress, every_s, is_terminal
 
     if is_terminal(sys.stderr):
         return Progress(console=err_console.get(), transient=True)

@@ -22,14 +22,14 @@ from typing import Any, Protocol
 
 from bench.experiments.lease import pid_alive
 from bench.experiments.records import Outcome
+from bench.experiments.runs import run
+from instances.errors import InputError
 
 Job = tuple[str, str, dict[str, Any], int]  # key, kind, config, seed
 
 
 def execute_one(key: str, kind: str, config: dict[str, Any], seed: int) -> Outcome:
     """Run one job in a worker; never raises (a failure becomes a ``failed`` outcome)."""
-    from bench.experiments.runs import run
-
     started = time.time()
     host = f"{socket.gethostname()}:{os.getpid()}"
     try:
@@ -202,8 +202,6 @@ class _DaskBackend:
     """A Dask ``distributed`` scheduler; ``slots`` is twice its worker threads (at least 4)."""
 
     def __init__(self, scheduler: str):
-        from instances.errors import InputError
-
         try:
             from distributed import Client
         except ImportError:  # pragma: no cover
