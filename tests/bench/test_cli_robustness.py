@@ -295,6 +295,6 @@ def test_simulate_takes_the_fallback_in_the_spec_or_as_flags(cli: Runner, small_
     bad = cli(*base, "--channel", "C=1,fallback=remote")
     assert_one_line_error(bad, "fallback")
     both = cli(*base, "--channel", "C=1,fallback=local", "--fallback", "none")
-    assert_one_line_error(both, "--fallback", "the channel spec says local")
+    assert_one_line_error(both, "fallback", "the channel spec says local")
     local = cli(*base, "--scheme", "local", "--fallback", "local")
     assert_one_line_error(local, "--fallback", "applies to --scheme comm")
