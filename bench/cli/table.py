@@ -224,7 +224,7 @@ def reference_gaps(
     """Each method's gaps to every set's references, per (K, tasks): the gap sweep's reference
     tables for one seed, computed directly (agvbench sweep gap puts them in the report)."""
     check_output(output, "--output")
-    from bench.experiments.gap_sweep import reference_cases
+    from bench.experiments.files import reference_cases
     from bench.registry import method
     from bench.report.gaps import reference_gap_tables
 

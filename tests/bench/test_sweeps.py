@@ -17,6 +17,8 @@ REF_KEYS = ("best_makespan", "lower_bound", "status")
 
 
 def test_expand_is_the_grid_product_with_labels_and_paths() -> None:
+    """Variants merge partial configs; a run carries its settings in one compact form
+    whatever their spelling (the planner part's scheme is the flat ``scheme``)."""
     sweep = Sweep(
         name="x",
         title="x",
@@ -31,8 +33,8 @@ def test_expand_is_the_grid_product_with_labels_and_paths() -> None:
                         "scheme",
                         ("a", "b"),
                         variants={
-                            "a": {"sim.scheme": "local"},
-                            "b": {"sim.scheme": "comm", "sim.sigma": 0.1},
+                            "a": {"sim": {"scheme": "local"}},
+                            "b": {"sim": {"planner": {"scheme": "comm"}, "sigma": 0.1}},
                         },
                     ),
                     Axis("K", (2, 5, 10), paths=("instance.agents",)),
@@ -85,15 +87,8 @@ def test_paper_grids() -> None:
     pts = {(s.point["scheme"], s.point["K"]) for s in expand(fig5)}
     ks = {k for _, k in pts}
     assert {2, 30, 60, 80, 100} <= ks and min(ks) == 2
-    assert {p for p, _ in pts} == {
-        "uncontrolled",
-        "local",
-        "comm ideal",
-        "comm sigma=0.1",
-        "comm sigma=0.3",
-        "comm sigma=0.1 S=2",
-        "comm sigma=0.3 S=2",
-    }
+    assert [p for p in SCHEMES if p in {q for q, _ in pts}] == list(SCHEMES)  # all, in order
+    assert len({p for p, _ in pts}) == 7
     assert all(
         len({s.seed for s in expand(fig5) if s.point == p}) == 20
         for p in [{"scheme": "local", "K": 60}]
@@ -118,7 +113,7 @@ def test_paper_grids() -> None:
     assert all(
         s.config["sim"]["channel"]["C"] == s.config["sim"]["channel"]["S"] == 1 for s in contention
     )
-    modes = {s.point["scheme"]: s.config["sim"].get("channel", {}).get("mode") for s in fig6}
+    modes = {s.point["scheme"]: s.config["sim"].get("channel", {}).get("model") for s in fig6}
     assert modes["comm tdma"] == "tdma" and modes["comm silent"] == "silent"
 
 
@@ -190,8 +185,8 @@ def test_sensitivity_sweep_moves_one_parameter_per_setting() -> None:
     assert {s.point["setting"] for s in specs} == set(SETTINGS)
     assert {s.point["figure"] for s in specs} == {"fig5", "fig6", "fig7", "fig8"}
     for s in specs:
-        for path, value in SETTINGS[s.point["setting"]].items():
-            assert s.config["sim"][path.removeprefix("sim.")] == value
+        for field, value in SETTINGS[s.point["setting"]]["sim"].items():
+            assert s.config["sim"][field] == value
     assert {"collision_delay=1", "collision_jitter=0", "congestion_delay=6", "literal A*"} <= set(
         SETTINGS
     )
@@ -233,7 +228,8 @@ def test_gap_sweep_plans_every_referenced_set_with_its_entries() -> None:
 
 
 def test_reference_stage_gaps_are_the_excess_over_best_and_bound() -> None:
-    from bench.experiments.gap_sweep import compared_methods, reference_cases
+    from bench.experiments.files import reference_cases
+    from bench.experiments.gap_sweep import compared_methods
     from bench.experiments.runs import gap_run
 
     # an open entry (the quick cases, 16 tasks, are all proven since the time-indexed bound)
