@@ -55,7 +55,9 @@ def test_a_feasible_plans_makespan_is_never_refuted(data: st.DataObject) -> None
     # the least makespan is the strongest case: a horizon the model admits stays admitted
     # when it grows (the LP's feasibility only gets easier), so the others follow from it
     bound, verdicts = _solved(inst, prep, min(makespans))
-    assert verdicts == (False, False, False)
+    # True refutes; None is a solve its 30 s wall cap cut (a loaded machine), which refutes
+    # nothing: no clock decides this test (it failed beside 8 CPU-bound processes, issue 24)
+    assert True not in verdicts
     assert bound <= min(makespans)
 
 
