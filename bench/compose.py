@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from bench.plugins import call
+from bench.plugins import PluginError, call, describe, has_methods
+from bench.registry import CHANNELS, SCHEMES, channel_model, online_method
 from instances.errors import InputError
 from instances.model import Instance
 from instances.plan import Plan
@@ -28,8 +29,6 @@ from sim.trace import ReceptionTrace
 
 def make_assigner(cfg: SimConfig) -> TaskAssigner:
     """The online task assigner of ``cfg.mrta`` (a registered method or a plugin)."""
-    from bench.registry import online_method
-
     factory = online_method(cfg.mrta, "mrta").assigner
     assert factory is not None
     return factory(cfg)
@@ -39,8 +38,6 @@ def channel_trace(inst: Instance, config: SimConfig, seed: int) -> ReceptionTrac
     """The reception trace of an episode of ``seed``: the channel model of ``config``
     (:func:`sim.channel_models.episode_channel`; registered or a plugin) over ``slot_cap + 1``
     slots, drawn from the seed's channel stream."""
-    from bench.registry import CHANNELS, channel_model
-
     if seed < 0:
         raise InputError("seed must be >= 0", field="seed")
     channel = episode_channel(config)
@@ -58,8 +55,6 @@ def channel_trace(inst: Instance, config: SimConfig, seed: int) -> ReceptionTrac
 def check_trace(name: str, trace: Any, n_agents: int) -> None:
     """A channel model's trace must be one of ``n_agents`` AGVs whose ``uplink(slot)`` is a
     bool vector of that length (checked on slot 0)."""
-    from bench.plugins import PluginError, describe, has_methods
-
     what = f"channel model {name!r}"
     if not has_methods(trace, "uplink") or not hasattr(trace, "n_agents"):
         raise PluginError(
@@ -79,8 +74,6 @@ def check_trace(name: str, trace: Any, n_agents: int) -> None:
 def scheme_policy(name: str, make: Any, *args: Any) -> FleetPolicy:
     """The fleet policy of scheme ``name``; a plugin scheme's must have ``decide`` and
     ``stats``, and its ``decide`` is checked every slot (:class:`GuardedPolicy`)."""
-    from bench.registry import SCHEMES
-
     if name in SCHEMES._entries:  # a built-in
         return make(*args)
     return GuardedPolicy(name, call(name, "make(inst, grid, config, trace)", make, *args))
@@ -90,8 +83,6 @@ class GuardedPolicy:
     """A plugin scheme's policy: ``decide`` must give one cell index per AGV."""
 
     def __init__(self, name: str, inner: Any) -> None:
-        from bench.plugins import PluginError, describe, has_methods
-
         if not has_methods(inner, "decide", "stats"):
             raise PluginError(
                 f"plugin scheme {name!r} made {describe(inner)}, not a fleet policy "
@@ -101,8 +92,6 @@ class GuardedPolicy:
         self.name, self.inner = name, inner
 
     def decide(self, t: int, floor: Any, goals: list[Any]) -> list[int]:
-        from bench.plugins import PluginError, describe
-
         out = call(self.name, "decide(t, floor, goals)", self.inner.decide, t, floor, goals)
         ok = isinstance(out, list | tuple) and len(out) == len(goals)
         if not ok or not all(
@@ -135,8 +124,6 @@ def simulate(
     """Run one episode. ``plan`` replaces the assigner (replayed restricted to each release's
     tasks); ``trace`` replaces the trace of ``config``'s channel model (:func:`channel_trace`;
     comm and plugin schemes only)."""
-    from bench.registry import SCHEMES
-
     make_policy = SCHEMES.get(config.scheme, "scheme")
     wall0 = time.perf_counter()
     assigner: TaskAssigner = (

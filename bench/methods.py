@@ -13,15 +13,18 @@ import importlib
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from instances.errors import InputError
+from instances.evaluate import evaluate, initial_state
+from instances.greedy import solve_greedy
 from instances.model import Instance
 from instances.result import Result
 from sim.config import SimConfig
+from sim.production import GreedyAssigner
 from sim.protocols import AssignmentRequest, TaskAssigner
 
 
@@ -83,9 +86,6 @@ def solve_by_assigner(
     name: str, assigner: TaskAssigner, inst: Instance, rng: np.random.Generator
 ) -> Result:
     """An online assigner used offline: asked once for every task, from the instance's start."""
-    from heuristics.sa import initial_state
-    from instances.evaluate import evaluate
-
     t0 = time.perf_counter()
     request = AssignmentRequest(0, initial_state(inst), frozenset(range(inst.n_tasks)), {})
     plan = assigner.assign(inst, request, rng)
@@ -102,40 +102,40 @@ class NoParams(BaseModel):
 
 
 def _greedy(inst: Instance, params: Any, rng: np.random.Generator) -> Result:
-    from instances.greedy import solve_greedy
-
     return solve_greedy(inst)
 
 
 def _greedy_assigner(cfg: SimConfig) -> TaskAssigner:
-    from sim.production import GreedyAssigner  # not through heuristics: no numba for greedy
-
     return GreedyAssigner()
 
 
 def _sa(inst: Instance, params: Any, rng: np.random.Generator) -> Result:
-    from heuristics.sa import solve_sa
+    from heuristics.sa import solve_sa  # numba, 0.3 s CPU: only the SA method needs it
 
     return solve_sa(inst, params, rng)
 
 
 def _sa_assigner(cfg: SimConfig) -> TaskAssigner:
-    from heuristics.assigners import SAAssigner
-    from heuristics.sa import SAParams
+    from heuristics.assigners import SAAssigner  # numba, 0.3 s CPU: only the SA method needs it
 
-    return SAAssigner(SAParams(time_limit=cfg.mrta_time_limit, iterations=cfg.mrta_iterations))
+    params = SA.make_params({"time_limit": cfg.mrta_time_limit, "iterations": cfg.mrta_iterations})
+    return SAAssigner(params)
+
+
+def _hybrid(
+    inst: Instance, method: Literal["cpsat", "milp"], params: Any, rng: np.random.Generator
+) -> Result:
+    from bench.hybrid import solve_exact  # ortools, pyomo: 2.5 s CPU, only exact methods
+
+    return solve_exact(inst, method, params.exact(), start_with_sa=params.sa_start, rng=rng)
 
 
 def _cpsat(inst: Instance, params: Any, rng: np.random.Generator) -> Result:
-    from bench.hybrid import solve_exact
-
-    return solve_exact(inst, "cpsat", params.exact(), start_with_sa=params.sa_start, rng=rng)
+    return _hybrid(inst, "cpsat", params, rng)
 
 
 def _milp(inst: Instance, params: Any, rng: np.random.Generator) -> Result:
-    from bench.hybrid import solve_exact
-
-    return solve_exact(inst, "milp", params.exact(), start_with_sa=params.sa_start, rng=rng)
+    return _hybrid(inst, "milp", params, rng)
 
 
 GREEDY = Method("greedy", "", _greedy, _greedy_assigner, NoParams, label="greedy")

@@ -40,7 +40,8 @@ from heuristics.incremental import FastEvaluator
 from heuristics.kernel_cache import compile_lock
 from heuristics.lns import DESTROY, REORDER, REPAIR, SMALL, LNSState, Operator, insert_best
 from instances.errors import InputError
-from instances.evaluate import EvalState, EvalTimes, cut_schedule, evaluate
+from instances.evaluate import EvalState, EvalTimes, cut_schedule, evaluate, initial_state
+from instances.generate import config_for, generate
 from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan, Schedule
@@ -319,8 +320,6 @@ def warm_kernels() -> None:
     _WARMED[0] = True
     from importlib.metadata import version
 
-    from instances.generate import config_for, generate  # only for the warm-up instance
-
     inst = generate(config_for("small", agents=2, lines=5, seed=0))
     # no clock: a cold compile of the first kernels outlasted the default 10 s, and then the
     # loop kernel (anneal) was never reached and compiled later, inside a caller's limit
@@ -344,17 +343,6 @@ def exact_space(
     resupply by need, which is what the simulator executes (DESIGN sections 3-4).
     """
     return state is None and tasks is None and n_tasks <= SMALL_TASKS
-
-
-def initial_state(inst: Instance) -> EvalState:
-    """The instance's own start (time 0, start cells and stocks) as an :class:`EvalState`."""
-    return EvalState(
-        agent_time=(0,) * inst.n_agents,
-        agent_cell=tuple(a.start for a in inst.agents),
-        agent_stock=tuple(a.stock for a in inst.agents),
-        input_time={},
-        station_free=(0,) * inst.n_stations,
-    )
 
 
 class _Moves:

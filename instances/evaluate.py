@@ -70,6 +70,17 @@ class EvalTimes:
         return not self.violations and not self.deadlock
 
 
+def initial_state(inst: Instance) -> EvalState:
+    """The instance's own start (time 0, start cells and stocks) as an :class:`EvalState`."""
+    return EvalState(
+        agent_time=(0,) * inst.n_agents,
+        agent_cell=tuple(a.start for a in inst.agents),
+        agent_stock=tuple(a.stock for a in inst.agents),
+        input_time={},
+        station_free=(0,) * inst.n_stations,
+    )
+
+
 def check_plan(inst: Instance, plan: Plan, tasks: set[int] | None = None) -> None:
     """Raise :class:`InputError` if the plan names unknown AGVs/tasks or misses/repeats tasks."""
     if len(plan.sequences) != inst.n_agents:

@@ -17,6 +17,8 @@ import numpy as np
 
 from instances.errors import InputError
 from instances.model import Instance
+from instances.streams import Domain, stream
+from sim.channel_models import builtin_model, episode_channel
 from sim.config import SimConfig, uses_channel
 from sim.floor import Floor, Grid, StepOutcome
 from sim.production import Production, TaskRecord
@@ -75,8 +77,6 @@ def build_trace(inst: Instance, cfg: SimConfig, rng: np.random.Generator) -> Rec
     """The reception trace of ``cfg``'s built-in channel model (:mod:`sim.channel_models`),
     for drivers without the registry (:mod:`sim.marl`); ``bench.compose`` passes the trace
     of any registered or plugin model instead."""
-    from sim.channel_models import builtin_model, episode_channel
-
     return builtin_model(episode_channel(cfg)).trace(inst.n_agents, cfg.cap_for(inst) + 1, rng)
 
 
@@ -87,9 +87,6 @@ def episode_gate(
     ``cfg``'s built-in channel model, :func:`build_trace` from the seed's channel stream)
     behind an :class:`UplinkGate`; None when there is no trace (uncontrolled and local need
     none)."""
-    from instances.errors import InputError
-    from instances.streams import Domain, stream
-
     if uses_channel(cfg.scheme) and trace is None:
         trace = build_trace(inst, cfg, stream(seed, Domain.CHANNEL))
     if trace is None:
@@ -113,9 +110,6 @@ def start_run(
 ) -> EpisodeRun:
     """The episode of ``seed``: its gate (:func:`episode_gate`) and the seed's assigner and
     jitter streams (:mod:`instances.streams`), so every driver of one seed runs one episode."""
-    from instances.errors import InputError
-    from instances.streams import Domain, stream
-
     if seed < 0:
         raise InputError("seed must be >= 0", field="seed")
     gate = episode_gate(inst, cfg, seed, trace)

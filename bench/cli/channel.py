@@ -20,6 +20,8 @@ from bench.cli.common import (
     parse_int_list,
     wrote,
 )
+from bench.experiments.channel_sweep import channel_config
+from bench.registry import channel_model
 from bench.report.channel import (
     Row,
     analytic_rows,
@@ -29,6 +31,7 @@ from bench.report.channel import (
     repro_markdown,
 )
 from instances.errors import InputError
+from instances.writers import atomic_path
 from sim.channel import ChannelConfig, p_success
 from sim.trace import ArrayTrace
 from sim.trace_io import check_trace_size, load_trace_with_meta, save_trace
@@ -102,8 +105,6 @@ def _table(rows: list[Row], title: str, stderr: bool = False) -> None:
 
 
 def _write_csv(rows: list[Row], path: Path) -> None:
-    from instances.writers import atomic_path
-
     with atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
@@ -225,8 +226,6 @@ def trace(
     ):
         raise InputError("give --channel or -C/-S/-D/--sigma/--access, not both", field="--channel")
     if channel is not None:
-        from bench.experiments.channel_sweep import channel_config
-
         cfg = channel_config(channel)
     else:
         cfg = _configs(channels, str(select), str(interval), sigma, access)[0]
@@ -261,8 +260,6 @@ def trace(
 
 def _draw(cfg: ChannelConfig, agents: int, slots: int, seed: int) -> ArrayTrace:
     """The model's trace, every slot materialised (a model may return any reception trace)."""
-    from bench.registry import channel_model
-
     tr = channel_model(cfg).trace(agents, slots, np.random.default_rng(seed))
     if isinstance(tr, ArrayTrace) and tr.n_slots == slots:
         return tr

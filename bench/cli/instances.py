@@ -11,13 +11,23 @@ import typer
 from pydantic import ValidationError
 
 from bench.cli.common import check_output, console, emit_json, fail, one_line_errors
+from instances import build_sets
 from instances.errors import InputError
+from instances.evaluate import evaluate
 from instances.generate import GeneratorConfig, config_for, generate
-from instances.io import instance_to_json, load_instance, read_plan_file, write_atomic
+from instances.io import (
+    _layout_rows,
+    instance_to_dict,
+    instance_to_json,
+    load_instance,
+    read_plan_file,
+    write_atomic,
+)
 from instances.limits import INSTANCE_LIMITS, MAX_NAME, check_numbers
 from instances.model import Instance
 from instances.plan import Schedule
 from instances.schema import MAX_TASKS
+from instances.validate import validate_schedule
 
 if TYPE_CHECKING:
     from rich.table import Table
@@ -116,7 +126,6 @@ def make_instance(cfg: GeneratorConfig, name: str | None = None) -> Instance:
         if m and m.group(1) in GeneratorConfig.model_fields:
             raise InputError(m.group(2), field=flag(m.group(1))) from None
         raise InputError(str(e), field="generator") from None
-    from instances.io import instance_to_dict
 
     try:  # a file the loader would refuse is never written (deadline = slack x greedy time)
         check_numbers(instance_to_dict(inst), INSTANCE_LIMITS)
@@ -193,8 +202,6 @@ def generate_set_cmd(
     ] = False,
 ) -> int:
     """Rebuild (or --check) the shipped instance sets and their manifests."""
-    from instances import build_sets
-
     if which not in (*build_sets.SETS, "all"):
         fail(f"--set: unknown set {which!r} (choose {', '.join(build_sets.SETS)} or all)")
     if root is not None and check and not root.is_dir():  # nothing to check: not a failed check
@@ -241,8 +248,6 @@ def summary(inst: Instance) -> dict[str, Any]:
 
 def floor_ascii(inst: Instance) -> list[str]:
     """Layout rows with AGV start cells shown as ``a`` (several AGVs may share one)."""
-    from instances.io import _layout_rows
-
     rows = [list(r) for r in _layout_rows(inst)]
     for a in inst.agents:
         rows[a.start[1]][a.start[0]] = "a"
@@ -292,12 +297,7 @@ def validate_cmd(
     say(f"{file}: valid instance ({inst.n_agents} AGVs, {inst.n_tasks} tasks, {floor_size(inst)})")
     if plan is None:
         return 0
-    from instances.evaluate import evaluate
 
-    try:
-        from instances.validate import validate_schedule
-    except ImportError as e:  # pragma: no cover - the validator is part of instances
-        fail(f"the validator is not available: {e}")
     data = read_plan_file(plan, inst)
     sched = data.schedule()
     source = "saved times"
@@ -323,8 +323,6 @@ def evaluate_cmd(
     Exits 1 when the plan is infeasible; a deadlocked plan has no makespan, and the cycle of
     waits is named.
     """
-    from instances.evaluate import evaluate
-
     inst = load_instance(instance)
     sched = evaluate(inst, read_plan_file(plan, inst).plan)
     if as_json:

@@ -19,6 +19,7 @@ from typing import Any
 from instances.errors import InputError
 from instances.limits import INT64_MAX, MAX_TIME
 from instances.schema import MAX_TASKS
+from sim.config import _PARTS
 
 MAX_THREADS = 256  # CP-SAT/HiGHS worker threads (an int32 in their parameters)
 MAX_WORKERS = 256  # processes of a sweep's pool
@@ -117,8 +118,6 @@ COMMAND_RANGES: dict[str, Range] = {
 @functools.cache
 def sim_ranges() -> dict[str, Range]:
     """``simulate``'s flags: the ``ge``/``gt``/``le`` bounds of their SimConfig field."""
-    from sim.config import _PARTS
-
     out: dict[str, Range] = {}
     for model in _PARTS.values():
         for name, info in model.model_fields.items():

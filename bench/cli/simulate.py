@@ -16,6 +16,7 @@ import typer
 from pydantic import ValidationError
 from rich.table import Table
 
+from bench import compose  # compose.simulate: a test replaces it to see it is not reached
 from bench.cli.common import (
     check_output,
     console,
@@ -24,9 +25,17 @@ from bench.cli.common import (
     pydantic_one_line,
     wrote,
 )
+from bench.cli.instances import build_config
+from bench.experiments.channel_sweep import channel_config
+from bench.registry import SCHEMES, online_method
 from instances.errors import InputError
+from instances.generate import generate
+from instances.io import load_instance, load_plan
+from instances.limits import is_ascii_int
 from instances.model import Instance
 from instances.spec import parse_pairs
+from instances.writers import atomic_path
+from sim.animate import animate_episode
 from sim.config import SimConfig, uses_channel
 
 
@@ -39,10 +48,6 @@ def _h(name: str) -> str:
 def load_instance_arg(spec: str) -> Instance:
     """An instance file, or ``gen:PRESET[,key=value...]`` generated in memory."""
     if spec.startswith("gen:"):
-        from bench.cli.instances import build_config
-        from instances.generate import generate
-        from instances.limits import is_ascii_int
-
         preset, *pairs = spec[4:].split(",")
         if preset not in ("paper", "small"):
             raise InputError(f"unknown preset {preset!r} (paper or small)", field="INSTANCE")
@@ -54,7 +59,6 @@ def load_instance_arg(spec: str) -> Instance:
             return generate(build_config(preset, kw))
         except ValidationError as e:
             raise InputError(pydantic_one_line(e), field="INSTANCE") from None
-    from instances.io import load_instance
 
     return load_instance(spec)
 
@@ -179,7 +183,6 @@ def _run(
     inputs = tuple(p for p in (instance, plan, trace) if p is not None)
     check_output(events, "--events", inputs=inputs)
     check_output(animate, "--animate", (".gif",), inputs=inputs)
-    from bench.registry import SCHEMES, online_method
 
     SCHEMES.get(scheme, "--scheme")  # an unknown name fails here, naming the flag
     if plan is None:
@@ -206,17 +209,14 @@ def _run(
     cfg = _sim_config(fields)
     inst = load_instance_arg(instance)
     the_plan, the_trace = _plan_and_trace(inst, cfg, plan, trace)
-    from bench.compose import simulate
 
-    res = simulate(
+    res = compose.simulate(
         inst, cfg, seed, plan=the_plan, trace=the_trace, time_limit=time_limit, progress=_progress
     )
     if events is not None:
         _write_events(events, res.events or [], res.metrics)
         wrote(events, "event log, JSON lines")
     if animate is not None:
-        from sim.animate import animate_episode
-
         animate_episode(inst, res, animate, every=animate_every, kappa_star=cfg.kappa_star)
         wrote(animate, "animated floor")
     out = {**res.metrics, "stop_reason": res.stop_reason}  # why a failed episode stopped
@@ -243,8 +243,6 @@ def _check_channel_flags(scheme: str, given: dict[str, Any]) -> None:
 def _parse_channel(channel: str | None) -> Any:
     """``--channel C=..,S=..`` parsed once, here at the edge; a bad key or a model (or a
     parameter) the registry rejects fails naming it."""
-    from bench.experiments.channel_sweep import channel_config
-
     return None if channel is None else channel_config(channel)
 
 
@@ -266,19 +264,15 @@ def _plan_and_trace(
     """The ``--plan`` and ``--trace`` files, read against the instance (None when not given)."""
     the_plan = the_trace = None
     if plan is not None:
-        from instances.io import load_plan
-
         the_plan = load_plan(plan, inst)
     if trace is not None:
-        from sim.trace_io import load_trace
+        from sim.trace_io import load_trace  # pandas, 0.3 s CPU: only --trace needs it
 
         the_trace = load_trace(trace, n_agents=inst.n_agents, min_slots=cfg.cap_for(inst) + 1)
     return the_plan, the_trace
 
 
 def _write_events(path: Path, events: list[dict[str, Any]], metrics: dict[str, Any]) -> None:
-    from instances.writers import atomic_path
-
     with atomic_path(path) as tmp, tmp.open("w") as f:
         for ev in events:
             f.write(json.dumps(ev) + "\n")
