@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from heuristics.mapd import TokenPassing
+from heuristics.mapd_pibt import PACKAGE, PymapfPibt
 from instances.errors import InputError
 from instances.maps import load_map
 from instances.pd import load_pd
@@ -55,12 +57,8 @@ def make_controller(
     method: str, problem: MapdProblem, starts: list[int], seed: int
 ) -> MapdController:
     if method in ("greedy", "tp"):
-        from heuristics.mapd import TokenPassing
-
         return TokenPassing(problem, starts, method)  # type: ignore[arg-type]
     if method == "pymapf-pibt":
-        from heuristics.mapd_pibt import PACKAGE, PymapfPibt
-
         try:
             return PymapfPibt(problem, len(starts), stream(seed, Domain.MAPD_PEER))
         except ImportError:

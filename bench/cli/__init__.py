@@ -131,7 +131,7 @@ class LazyGroup(TyperGroup):
         its signature, 0.05-0.1 s for a module of several wide ones)."""
         sub = typer.Typer()
         importlib.import_module(module).register(sub)
-        from bench.cli.limits import bound_commands
+        from bench.cli.limits import bound_commands  # at the top: +0.17 s CPU for --help
 
         info = next((i for i in sub.registered_commands if only and i.name == only), None)
         if only is not None and info is not None:  # built as typer.main.get_group builds it
@@ -240,7 +240,7 @@ def version(
     if as_json:
         import json
 
-        from bench.versions import versions
+        from bench.versions import versions  # at the top: +0.17 s CPU for --help
 
         print(json.dumps(versions(), sort_keys=True))
         return

@@ -20,7 +20,12 @@ from bench.cli.common import (
     parse_names,
     wrote,
 )
-from bench.experiments.store import DEFAULT_DB, DEFAULT_LEASE_S
+from bench.experiments import runner  # runner.run_sweep: tests replace it on the module
+from bench.experiments.plan import expand
+from bench.experiments.runner import unique
+from bench.experiments.store import DEFAULT_DB, DEFAULT_LEASE_S, Store
+from bench.experiments.sweeps import SWEEPS, get_sweep
+from bench.report import ReportFiles, check_section, write_report
 
 if TYPE_CHECKING:
     from bench.experiments.plan import Sweep
@@ -30,10 +35,6 @@ DEFAULT_OUT = Path("results") / "report"
 
 
 def _list_sweeps(as_json: bool) -> None:
-    from bench.experiments.plan import expand
-    from bench.experiments.runner import unique
-    from bench.experiments.sweeps import SWEEPS, get_sweep
-
     rows = []
     for name, (desc, _) in SWEEPS.items():
         quick = len(unique(expand(get_sweep(name, quick=True))))
@@ -59,8 +60,6 @@ def _note_skipped(skipped: dict[str, int]) -> None:
 
 def print_report(files: object) -> None:
     """Name every file of the report, on stderr (stdout may be ``--json``)."""
-    from bench.report import ReportFiles
-
     assert isinstance(files, ReportFiles)
     for p in files.paths():
         wrote(p)
@@ -146,7 +145,6 @@ def sweep(
         fail("--workers: must be >= 0")
     if not 0 < lease < float("inf"):
         fail(f"--lease: must be a positive finite number of seconds, got {lease}")
-    from bench.experiments.sweeps import get_sweep
 
     chosen = None if methods is None else tuple(parse_names(methods, "--methods"))
     spec = get_sweep(
@@ -191,12 +189,8 @@ def _run_and_report(
     lease: float,
 ) -> Summary:
     """Run the sweep into the store at ``db``, then (``out`` given) write the report there."""
-    from bench.experiments.runner import run_sweep
-    from bench.experiments.store import Store
-    from bench.report import write_report
-
     with Store(db) as store:
-        summary = run_sweep(
+        summary = runner.run_sweep(
             spec,
             store,
             workers=workers or os.cpu_count() or 1,
@@ -233,11 +227,7 @@ def report(
     check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
     check_output(reproduction, "--reproduction", (".md",))
     if reproduction is not None:
-        from bench.report import check_section
-
         check_section(reproduction)  # both markers, in order: else the file would be lost
-    from bench.experiments.store import Store
-    from bench.report import write_report
 
     with Store(db, readonly=True) as store:  # a report never writes to the store
         files = write_report(store, out, reproduction=reproduction)

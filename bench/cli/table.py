@@ -13,7 +13,17 @@ from typing import Annotated
 import typer
 
 from bench.cli.common import check_output, one_line_errors, parse_int_list, parse_names, wrote
+from bench.experiments.gap_sweep import reference_cases
+from bench.registry import method
+from bench.report.bound_probes import bound_probe_table
+from bench.report.exact import SMALL, exact_table, instances_of
+from bench.report.gaps import reference_gap_tables
+from bench.report.sa import sa_tables
+from bench.report.sa_floor import episode_rows, summary, write_csv
+from bench.report.sa_sets import sa_sets_tables
+from bench.report.schemes import SCHEME_VARIANTS, compare, gap_rows, rows_markdown, schemes_markdown
 from instances.errors import InputError
+from instances.writers import write_atomic
 
 table_app = typer.Typer(
     name="table",
@@ -30,8 +40,6 @@ OutputOpt = Annotated[
 def _write(text: str, output: Path | None) -> None:
     sys.stdout.write(text if text.endswith("\n") else text + "\n")
     if output is not None:
-        from instances.writers import write_atomic
-
         write_atomic(output, text if text.endswith("\n") else text + "\n")
         wrote(output, "markdown table")
 
@@ -67,7 +75,6 @@ def exact(
 ) -> None:
     """CP-SAT and MILP side by side: status, makespan, bound and time per instance."""
     check_output(output, "--output")
-    from bench.report.exact import SMALL, exact_table, instances_of
 
     folder = set_dir or SMALL
     if not lines and not folder.is_dir():
@@ -107,7 +114,6 @@ def sa(
     """SA/LNS gap to the CP-SAT optimum on small instances, and SA vs greedy on the paper
     preset."""
     check_output(output, "--output")
-    from bench.report.sa import SMALL, sa_tables
 
     folder = set_dir or SMALL
     if not folder.is_dir():  # else an empty table, exit 0
@@ -139,7 +145,6 @@ def schemes(
     """Paper-preset episodes: one JSON line per episode on stderr, then mean makespan per K
     and variant."""
     check_output(output, "--output")
-    from bench.report.schemes import SCHEME_VARIANTS, compare, schemes_markdown
 
     names = parse_names(variants, "--variants")
     for v in names:
@@ -170,7 +175,6 @@ def sa_floor(
     check_output(output, "--output")  # before minutes of episodes, not after
     if csv_out is not None:
         check_output(csv_out, "--csv")
-    from bench.report.sa_floor import episode_rows, summary, write_csv
 
     rows = episode_rows(_ints(agents, "--agents"), _ints(seeds, "--seeds", lo=0))
     if csv_out is not None:
@@ -189,7 +193,6 @@ def sa_sets(
     """SA/LNS (default parameters) on every instance of the shipped sets, each seed, against
     the sets' best known makespans (references.json): per-instance and overall gaps."""
     check_output(output, "--output")
-    from bench.report.sa_sets import sa_sets_tables
 
     names = parse_names(sets, "--sets")
     _write(sa_sets_tables(names, _ints(seeds, "--seeds", lo=0), workers), output)
@@ -204,7 +207,6 @@ def sim_gap(
     """Small preset (K=2): CP-SAT optimum, greedy estimate and simulated makespans (online
     greedy, and the optimal plan replayed) under each scheme."""
     check_output(output, "--output")
-    from bench.report.schemes import gap_rows, rows_markdown
 
     _write(rows_markdown(gap_rows(_ints(seeds, "--seeds", lo=0))), output)
 
@@ -224,9 +226,6 @@ def reference_gaps(
     """Each method's gaps to every set's references, per (K, tasks): the gap sweep's reference
     tables for one seed, computed directly (agvbench sweep gap puts them in the report)."""
     check_output(output, "--output")
-    from bench.experiments.gap_sweep import reference_cases
-    from bench.registry import method
-    from bench.report.gaps import reference_gap_tables
 
     names = parse_names(sets, "--sets")
     for name in names:
@@ -253,7 +252,6 @@ def bound_probes(
     """Every unproven reference entry: the best plan's travel against the route LP, and the
     largest window-energy excess of the relaxation's optimal schedule (docs/results/bounds.md)."""
     check_output(output, "--output")
-    from bench.report.bound_probes import bound_probe_table
 
     names = parse_names(sets, "--sets")
     _write(bound_probe_table(names, min_agents, relax_time, step, workers), output)

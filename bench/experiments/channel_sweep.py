@@ -12,6 +12,7 @@ from __future__ import annotations
 from bench.experiments.paper_sweeps import DEFAULT_MRTA, PAPER_K, SCHEMES, _paper, _sim
 from bench.experiments.plan import QUICK_SEEDS, SEEDS, Axis, Block, Sweep
 from bench.experiments.runs import channel_spec
+from bench.registry import channel_model
 from sim.channel import ChannelConfig, parse_channel_spec
 
 DEFAULT_CHANNEL = "C=60,S=1,D=2"  # the paper's Fig. 7 setting with one copy
@@ -20,8 +21,6 @@ DEFAULT_CHANNEL = "C=60,S=1,D=2"  # the paper's Fig. 7 setting with one copy
 def channel_config(spec: str) -> ChannelConfig:
     """``spec`` parsed, its model resolved and built (a bad one fails here, naming the flag's
     field, before anything is planned)."""
-    from bench.registry import channel_model
-
     cfg = parse_channel_spec(spec)
     channel_model(cfg)
     return cfg

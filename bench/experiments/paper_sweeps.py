@@ -11,6 +11,7 @@ from dataclasses import replace
 from typing import Any
 
 from bench.experiments.plan import QUICK_SEEDS, SEEDS, Axis, Block, Sweep, Value
+from bench.registry import online_method
 
 PAPER_K = (2, 5, 10, 20, 30, 40, 50, 60)
 FIG5_K = (2, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 80, 100)
@@ -28,8 +29,6 @@ DEFAULT_MRTA = "sa"
 def episode_mrta(choice: str, quick: bool) -> dict[str, Any]:
     """SimConfig fields for the figure sweeps' task assignment (see the comment above); any
     method with an online assigner (a plugin too) is passed on by name."""
-    from bench.registry import online_method
-
     online_method(choice, "--mrta")  # an unknown name or an offline-only method fails here
     if choice != "sa":
         return {"mrta": choice}

@@ -43,7 +43,7 @@ from rich.progress import (
 from rich.text import Text
 
 from bench.experiments.backends import Backend, execute_one, open_backend
-from bench.experiments.keys import code_version
+from bench.experiments.keys import SEMANTICS_VERSION, code_version
 from bench.experiments.lease import Lease
 from bench.experiments.plan import RunSpec, Sweep, expand
 from bench.experiments.progress import LineProgress, every_s, is_terminal
@@ -127,8 +127,6 @@ def run_sweep(
     planned = expand(sweep)
     stale = store.register(sweep.name, sweep.variant, [(s.key, s.point) for s in planned])
     if stale:
-        from bench.experiments.keys import SEMANTICS_VERSION
-
         print(
             f"note: {sweep.name}/{sweep.variant}: {stale} stored runs were made by an earlier "
             f"definition of the sweep or an earlier code semantics (now version "

@@ -23,17 +23,32 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
+
+from bench.compose import simulate
 
 # ROOT, file_sha256 and resolve_path lived here until issue 26: re-exported for old importers
 from bench.experiments.cases import ROOT as ROOT
 from bench.experiments.cases import file_sha256 as file_sha256
 from bench.experiments.cases import load_case
 from bench.experiments.cases import resolve_path as resolve_path
+from bench.registry import method as registered
 from instances.errors import InputError
+from instances.evaluate import estimated_makespan
+from instances.greedy import solve_greedy
 from instances.model import Instance
+from instances.plan import Plan
+from instances.validate import validate_schedule
+from models.params import ExactParams
+from sim.channel import (
+    montecarlo,
+    p_success,
+    parse_channel_spec,
+    throughput,
+)
+from sim.config import SimConfig
 
 Metrics = dict[str, Any]
 RunFn = Callable[[dict[str, Any], int], Metrics]
@@ -62,8 +77,6 @@ def excess(value: float | None, ref: float | None) -> float | None:
 # ---------------------------------------------------------------------- cheap kinds
 def greedy_run(config: dict[str, Any], seed: int) -> Metrics:
     """Greedy plan on one instance: estimated makespan (a cheap kind for smoke tests)."""
-    from instances.greedy import solve_greedy
-
     inst = load_case(config["instance"], seed)
     res = solve_greedy(inst)
     return {
@@ -81,9 +94,6 @@ def evaluate_run(config: dict[str, Any], seed: int) -> Metrics:
     Tasks are dealt round-robin in (release, mu, id) order after a seeded permutation of the
     AGVs, so the plan respects precedence and never deadlocks.
     """
-    from instances.evaluate import estimated_makespan
-    from instances.plan import Plan
-
     inst = load_case(config["instance"], seed)
     rng = np.random.default_rng(seed)
     order = sorted(range(inst.n_tasks), key=lambda m: (inst.release[m], inst.tasks[m].mu, m))
@@ -101,23 +111,15 @@ def _valid(inst: Instance, res: Any) -> bool | None:
     """Whether the result's schedule passes the independent validator (None: no schedule)."""
     if res.schedule is None:
         return None
-    from instances.validate import validate_schedule
 
     return not validate_schedule(inst, res.schedule)
 
 
 def _exact(inst: Instance, method: str, opts: dict[str, Any]) -> tuple[Metrics, Any]:
-    from models.params import ExactParams
+    from bench.hybrid import solve_exact  # ortools, pyomo: 2.5 s CPU, only exact runs
 
-    params = ExactParams(**opts)
-    if method == "cpsat":
-        from models.cpsat import solve_cpsat
-
-        res = solve_cpsat(inst, params)
-    else:
-        from models.milp import solve_milp
-
-        res = solve_milp(inst, params)
+    model: Literal["cpsat", "milp"] = "cpsat" if method == "cpsat" else "milp"
+    res = solve_exact(inst, model, ExactParams(**opts), start_with_sa=False)  # the model alone
     m = {
         f"{method}_status": res.status,
         f"{method}_makespan": res.makespan,
@@ -224,9 +226,7 @@ def _method_metrics(
     """A registered method (or plugin) solved offline: ``<name>_makespan``, its excess over
     each reference (``<name>_<suffix>`` for each ``suffix: reference`` of ``refs``),
     ``<name>_valid``, ``<name>_time_s`` (and iterations if the method counts them)."""
-    from bench.registry import method
-
-    res = method(name, "methods").run(inst, values, np.random.default_rng(seed))
+    res = registered(name, "methods").run(inst, values, np.random.default_rng(seed))
     out: Metrics = {f"{name}_makespan": res.makespan}
     out.update({f"{name}_{suffix}": excess(res.makespan, ref) for suffix, ref in refs.items()})
     out.update({f"{name}_time_s": res.runtime_s, f"{name}_valid": _valid(inst, res)})
@@ -242,9 +242,6 @@ def channel_spec(channel: dict[str, Any]) -> str:
 
 
 def _episode(inst: Instance, sim: dict[str, Any], seed: int, plan: Any = None) -> Metrics:
-    from bench.compose import simulate
-    from sim.config import SimConfig
-
     sim = dict(sim)
     if isinstance(sim.get("channel"), dict):
         sim["channel"] = channel_spec(sim["channel"])
@@ -270,13 +267,6 @@ def channel_run(config: dict[str, Any], seed: int) -> Metrics:
     Metrics: ``p_success``, ``throughput`` (closed form, eta = K * P_success), and
     ``mc_p_success``, ``mc_stderr``, ``mc_throughput``.
     """
-    from sim.channel import (
-        montecarlo,
-        p_success,
-        parse_channel_spec,
-        throughput,
-    )
-
     cfg = parse_channel_spec(channel_spec(config["channel"]))
     k = int(config["agents"])
     out: Metrics = {"p_success": float(p_success(cfg, k)), "throughput": float(throughput(cfg, k))}
@@ -319,7 +309,7 @@ def probe_run(config: dict[str, Any], seed: int) -> Metrics:
 
 def reference_run(config: dict[str, Any], seed: int) -> Metrics:
     """One instance of a set's reference file (:mod:`bench.references`)."""
-    from bench.reference_run import reference_run as run_reference
+    from bench.reference_run import reference_run as run_reference  # the solvers, as above
 
     return run_reference(config, seed)
 

@@ -39,8 +39,9 @@ from bench.experiments.keys import (
     jsonable,
     run_key,
 )
-from bench.experiments.lease import Lease
+from bench.experiments.lease import Lease, dead_owner
 from bench.experiments.records import Claims, Outcome, RunRow, run_row
+from instances.errors import InputError
 
 __all__ = [  # the store's own names, and those of its parts that importers use from here
     "DEFAULT_DB",
@@ -101,8 +102,6 @@ _OUR_TABLES = ("runs", "members", "sweeps")
 
 
 def _not_ours(path: Path, why: str) -> Exception:
-    from instances.errors import InputError
-
     return InputError(f"{path}: not an agvbench results file ({why})", field="--db")
 
 
@@ -167,8 +166,6 @@ class Store:
                 for _ in self.conn.execute(f"SELECT * FROM {table}"):
                     pass
         except sqlite3.DatabaseError as exc:
-            from instances.errors import InputError
-
             why = str(exc).split(" with text ")[0][:120]  # not the undecodable bytes themselves
             raise InputError(
                 f"{self.path}: corrupted results file ({why}); left as it is: restore it from a "
@@ -219,8 +216,6 @@ class Store:
     def _expire_dead_owners(self, me: str) -> None:
         """Claims of a sweep of this host whose process is gone expire now, not a lease
         later (``--lease 100000`` would hold a killed sweep's runs for 28 hours)."""
-        from bench.experiments.lease import dead_owner
-
         owners = [r[0] for r in self.conn.execute("SELECT DISTINCT owner FROM claims")]
         for o in owners:
             if o != me and dead_owner(o):

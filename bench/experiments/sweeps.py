@@ -26,6 +26,8 @@ from bench.experiments.paper_sweeps import (
     fig8,
 )
 from bench.experiments.plan import SEEDS, Axis, Block, RunSpec, Sweep, expand, set_path
+from bench.experiments.sensitivity import sensitivity
+from bench.registry import method
 from instances.errors import InputError
 
 __all__ = [  # the data model and the figure sweeps' labels, importable from here too
@@ -45,8 +47,6 @@ __all__ = [  # the data model and the figure sweeps' labels, importable from her
 
 
 def _sensitivity(quick: bool, mrta: str = DEFAULT_MRTA) -> Sweep:
-    from bench.experiments.sensitivity import sensitivity  # it builds on the figure sweeps
-
     return sensitivity(quick, mrta)
 
 
@@ -131,7 +131,6 @@ def get_sweep(
     if physics not in ("paper", "strict"):
         raise InputError(f"paper or strict, got {physics!r}", field="--physics")
     episode_mrta(mrta, quick)  # checks the name for every sweep, also those without episodes
-    from bench.registry import method
 
     if methods is not None and name != "gap":
         raise InputError(f"applies to the gap sweep, not {name}", field="--methods")

@@ -19,6 +19,7 @@ from bench.report.aggregate import SweepData, sweep_data
 from bench.report.claims import reproduction_markdown
 from bench.report.figures import draw
 from bench.report.tables import markdown
+from instances.errors import InputError
 from instances.writers import write_atomic
 
 
@@ -85,8 +86,6 @@ def check_section(path: Path) -> str:
     """The text of ``path`` if the reproduction section can go into it: a new file, or one
     with each marker once, begin before end. Anything else would lose the file's content,
     so it is an InputError (checked before any work)."""
-    from instances.errors import InputError
-
     if not path.exists():
         return ""
     try:

@@ -24,6 +24,10 @@ from instances.build_sets import SETS_DIR
 from instances.errors import InputError
 from instances.evaluate import evaluate
 from instances.io import load_instance, load_plan
+from models.common import prepare
+from models.energy import window_excess
+from models.relax import relaxation_bound
+from models.routes import least_visits, route_bound, travel
 
 HEAD = (
     "instance",
@@ -41,11 +45,6 @@ HEAD = (
 
 def probe(path: str, relax_s: float, step: int) -> list[Any]:
     """One row of the table for the instance file ``path``."""
-    from models.common import prepare
-    from models.energy import window_excess
-    from models.relax import relaxation_bound
-    from models.routes import least_visits, route_bound, travel
-
     inst = load_instance(path)
     plan = load_plan(plan_path(Path(path).parent, inst.name), inst)
     sched = evaluate(inst, plan)

@@ -24,6 +24,7 @@ from bench.experiments.runs import excess
 from bench.report.aggregate import ci95
 from bench.report.tables import md_table
 from instances.generate import config_for, generate
+from instances.writers import atomic_path
 from sim.config import SimConfig
 
 Row = dict[str, float]  # K, seed, makespans and wall seconds of one pair
@@ -65,8 +66,6 @@ def summary(rows: list[Row]) -> str:
 
 
 def write_csv(rows: list[Row], path: Path) -> None:
-    from instances.writers import atomic_path
-
     with atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()

@@ -8,6 +8,11 @@ import statistics
 
 from bench.compose import simulate
 from bench.report.tables import md_table
+from instances.evaluate import evaluate
+from instances.generate import config_for, generate
+from instances.greedy import greedy_plan
+from models.cpsat import solve_cpsat
+from models.params import budgeted
 from sim.config import SimConfig
 
 SCHEME_VARIANTS: dict[str, dict[str, object]] = {
@@ -27,8 +32,6 @@ def compare(
     preset: str = "paper",
 ) -> list[dict[str, object]]:
     """One row per (K, seed, variant): the paper preset instance of that seed, simulated."""
-    from instances.generate import config_for, generate
-
     rows: list[dict[str, object]] = []
     for k in agents:
         for seed in seeds:
@@ -43,12 +46,6 @@ def compare(
 def gap_rows(seeds: list[int], time_limit: float = 10.0) -> list[dict[str, object]]:
     """Small preset (K=2): CP-SAT optimum, greedy estimate, and simulated makespans (online
     greedy MRTA, and the optimal plan replayed) under each scheme."""
-    from instances.evaluate import evaluate
-    from instances.generate import config_for, generate
-    from instances.greedy import greedy_plan
-    from models.cpsat import solve_cpsat
-    from models.params import budgeted
-
     rows: list[dict[str, object]] = []
     for seed in seeds:
         inst = generate(config_for("small", seed=seed))
