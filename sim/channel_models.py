@@ -85,7 +85,7 @@ class TraceFile:
     past_end: PastEnd = "wrap"
 
     def trace(self, n_agents: int, n_slots: int, rng: np.random.Generator) -> ReceptionTrace:
-        from sim.trace_io import load_trace  # pandas (0.3-0.5 s): only a recorded trace needs it
+        from sim.trace_io import load_trace  # pandas, 0.3 s CPU: only a recorded trace
 
         return load_trace(self.path, n_agents, self.past_end, min_slots=n_slots)
 

@@ -14,8 +14,6 @@ import ast
 from dataclasses import dataclass
 from pathlib import Path
 
-import pytest
-
 from tests.test_packaging import installed_roots
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -175,9 +173,6 @@ def test_no_import_circle_among_the_project_modules() -> None:
     assert cycles(edges) == []
 
 
-@pytest.mark.xfail(
-    strict=True, reason="function-level imports of the modules issue 26 C/E rewrite: next"
-)
 def test_few_function_level_imports_each_with_its_reason() -> None:
     mods = project_modules(ROOT)
     late = late_imports(all_edges(ROOT), mods)
