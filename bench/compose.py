@@ -15,7 +15,6 @@ import numpy as np
 
 from bench.plugins import PluginError, call, describe, has_methods
 from bench.registry import CHANNELS, SCHEMES, channel_model, online_method
-from instances.errors import InputError
 from instances.model import Instance
 from instances.plan import Plan
 from instances.streams import Domain, stream
@@ -29,7 +28,9 @@ from sim.trace import ReceptionTrace
 
 def make_assigner(cfg: SimConfig) -> TaskAssigner:
     """The online task assigner of ``cfg.mrta`` (a registered method or a plugin)."""
-    factory = online_method(cfg.mrta, "mrta").assigner
+    method = online_method(cfg.mrta, "mrta")
+    method.online_params(cfg.assignment.params)  # checked as offline, before the episode
+    factory = method.assigner
     assert factory is not None
     return factory(cfg)
 
@@ -38,8 +39,6 @@ def channel_trace(inst: Instance, config: SimConfig, seed: int) -> ReceptionTrac
     """The reception trace of an episode of ``seed``: the channel model of ``config``
     (:func:`sim.channel_models.episode_channel`; registered or a plugin) over ``slot_cap + 1``
     slots, drawn from the seed's channel stream."""
-    if seed < 0:
-        raise InputError("seed must be >= 0", field="seed")
     channel = episode_channel(config)
     model = channel_model(channel, "model")
     what = "trace(n_agents, n_slots, rng)"

@@ -13,7 +13,7 @@ from typing import Annotated
 import typer
 
 from bench.cli.common import check_output, one_line_errors, parse_int_list, parse_names, wrote
-from bench.experiments.gap_sweep import reference_cases
+from bench.experiments.files import reference_cases
 from bench.registry import method
 from bench.report.bound_probes import bound_probe_table
 from bench.report.exact import SMALL, exact_table, instances_of

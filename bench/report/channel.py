@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from bench.report.plot_parts import PAPER_STYLE, below, paper_value
 from bench.report.tables import md_table
 from instances.writers import atomic_path
 from sim.channel import ChannelConfig, montecarlo, p_success, throughput
@@ -194,7 +195,7 @@ def plot_fig4(
     (b) P_success vs K, one curve per S; (c) throughput vs K, one curve per S."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(15, 4.2), layout="constrained")
+    fig = Figure(figsize=(15, 5.2), layout="constrained")
     axes = fig.subplots(1, 3)
     panels = (
         (axes[0], panel_a, "interval", "throughput", "D", "(a) throughput vs K for several D"),
@@ -209,7 +210,10 @@ def plot_fig4(
         (axes[2], panel_bc, "select", "throughput", "S", "(c) throughput vs K for several S"),
     )
     for ax, rows, group, metric, label, head in panels:
+        if ax is axes[2] and _paper_setting(rows):  # the paper's K = 72
+            mark_crossover(ax)
         _curves(ax, rows, group, metric, label)
+        below(ax)
         ax.set_title(head + _fixed(rows, group), fontsize=10)
         ax.set_xlabel("number of AGVs K")
         ax.set_ylabel("throughput (packets/slot)" if metric == "throughput" else "P_success")
@@ -221,11 +225,15 @@ def plot_fig4(
         fig.savefig(tmp, dpi=120, format=Path(path).suffix.lstrip(".").lower() or "png")
 
 
+def _paper_setting(rows: Sequence[Row]) -> bool:
+    """Whether the rows are Fig. 4(c)'s setting (C = 60, D = 2), where the paper gives K = 72."""
+    return {(r["channels"], r["interval"]) for r in rows} == {(60, 2)}
+
+
 def _curves(ax: Any, rows: Sequence[Row], group: str, metric: str, label: str) -> None:
     for value in sorted({r[group] for r in rows}):
         pts = sorted((r["agents"], r[metric]) for r in rows if r[group] == value)
         ax.plot([p[0] for p in pts], [p[1] for p in pts], label=f"{label}={value}")
-    ax.legend(fontsize=8)
 
 
 def _fixed(rows: Sequence[Row], group: str) -> str:
@@ -263,3 +271,19 @@ def repro_markdown(mc_slots: int) -> str:
         ),
     ]
     return "\n\n".join(f"### {title}\n\n{table}" for title, table in parts) + "\n"
+
+
+def mark_crossover(ax: Any) -> None:
+    """Fig. 4(c)'s paper value: single-link overtakes multi-link at K = 72 (C = 60, D = 2);
+    beside it our closed form's crossover of S = 1 over S = 2 (bench.report.channel)."""
+    c, d, k = (int(paper_value("fig4c", key)) for key in ("C", "D", "K"))
+    ax.axvline(k, **PAPER_STYLE, label=f"paper: S = 1 overtakes multi-link at K = {k}")
+    ours = crossover_k(ChannelConfig(c, 1, d), ChannelConfig(c, 2, d))
+    if ours is not None:
+        ax.axvline(
+            ours,
+            color="k",
+            ls=":",
+            lw=1.2,
+            label=f"ours (closed form): S = 1 > S = 2 from K = {ours}",
+        )

@@ -33,7 +33,7 @@ CONTENTION = {"channel": "C=8,S=2,D=2,sigma=0.1"}
 CASES: list[tuple[str, int, int, dict[str, Any]]] = [
     ("k5-comm-ideal", 5, 0, {"scheme": "comm"}),
     ("k5-comm-lossy", 5, 1, {"scheme": "comm", **LOSSY}),
-    ("k5-comm-sa", 5, 2, {"scheme": "comm", "mrta": "sa", "mrta_iterations": 200}),
+    ("k5-comm-sa", 5, 2, {"scheme": "comm", "mrta": "sa", "params": {"iterations": 200}}),
     ("k5-local", 5, 0, {"scheme": "local"}),
     ("k5-uncontrolled", 5, 0, {"scheme": "uncontrolled"}),
     ("k20-comm-ideal", 20, 0, {"scheme": "comm"}),
