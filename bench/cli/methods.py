@@ -8,7 +8,7 @@ import typer
 from rich.table import Table
 
 from bench.cli.common import console, emit_json
-from bench.registry import CHANNELS, METHODS, SCHEMES
+from bench.registry import CHANNELS, METHODS, SCHEMES, method
 
 
 def methods_cmd(
@@ -46,8 +46,6 @@ def methods_cmd(
 
 def param_rows(name: str) -> list[dict[str, Any]]:
     """The fields of method ``name``'s parameter model (none without one)."""
-    from bench.registry import method
-
     model = method(name).param_model()
     fields = model.model_fields.items() if model is not None else ()
     return [

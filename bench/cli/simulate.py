@@ -17,6 +17,7 @@ import typer
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from rich.table import Table
 
+from bench import compose  # compose.simulate: a test replaces it to see it is not reached
 from bench.cli.common import (
     check_output,
     console,
@@ -26,12 +27,18 @@ from bench.cli.common import (
     pydantic_one_line,
     wrote,
 )
+from bench.cli.instances import build_config
 from bench.cli.model_options import Section, deprecation, model_command
 from bench.config_file import flatten, merge, validate
+from bench.registry import SCHEMES, channel_model, online_method
 from instances.errors import InputError
-from instances.limits import INT64_MAX
+from instances.generate import generate
+from instances.io import load_instance, load_plan
+from instances.limits import INT64_MAX, is_ascii_int
 from instances.model import Instance
 from instances.spec import parse_pairs
+from instances.writers import atomic_path
+from sim.animate import animate_episode
 from sim.channel_config import parse_channel_spec
 from sim.config import PARTS, SCHEME_READINGS, SimConfig, uses_channel
 
@@ -39,10 +46,6 @@ from sim.config import PARTS, SCHEME_READINGS, SimConfig, uses_channel
 def load_instance_arg(spec: str) -> Instance:
     """An instance file, or ``gen:PRESET[,key=value...]`` generated in memory."""
     if spec.startswith("gen:"):
-        from bench.cli.instances import build_config
-        from instances.generate import generate
-        from instances.limits import is_ascii_int
-
         preset, *pairs = spec[4:].split(",")
         if preset not in ("paper", "small"):
             raise InputError(f"unknown preset {preset!r} (paper or small)", field="INSTANCE")
@@ -54,7 +57,6 @@ def load_instance_arg(spec: str) -> Instance:
             return generate(build_config(preset, kw))
         except ValidationError as e:
             raise InputError(pydantic_one_line(e), field="INSTANCE") from None
-    from instances.io import load_instance
 
     return load_instance(spec)
 
@@ -170,15 +172,14 @@ def _run(
     _check(cfg, plan)
     inst = load_instance_arg(instance)
     the_plan = _plan(inst, plan)
-    from bench.compose import simulate
 
-    res = simulate(inst, cfg, seed, plan=the_plan, time_limit=time_limit, progress=_progress)
+    res = compose.simulate(
+        inst, cfg, seed, plan=the_plan, time_limit=time_limit, progress=_progress
+    )
     if events is not None:
         _write_events(events, res.events or [], res.metrics)
         wrote(events, "event log, JSON lines")
     if animate is not None:
-        from sim.animate import animate_episode
-
         animate_episode(inst, res, animate, every=animate_every, kappa_star=cfg.kappa_star)
         wrote(animate, "animated floor")
     out = {**res.metrics, "stop_reason": res.stop_reason}  # why a failed episode stopped
@@ -201,8 +202,6 @@ def _check(cfg: SimConfig, plan: Path | None) -> None:
     """What the episode's parts would reject or ignore, named before any work: an unknown
     scheme, assigner or channel model, channel settings for a scheme without a channel, and
     assigner parameters beside a replayed plan."""
-    from bench.registry import SCHEMES, channel_model, online_method
-
     SCHEMES.get(cfg.scheme, "--scheme")  # an unknown name fails here, naming the flag
     if plan is None:
         online_method(cfg.mrta, "--mrta").online_params(cfg.assignment.params)
@@ -223,14 +222,11 @@ def _plan(inst: Instance, plan: Path | None) -> Any:
     """The ``--plan`` file, read against the instance (None when not given)."""
     if plan is None:
         return None
-    from instances.io import load_plan
 
     return load_plan(plan, inst)
 
 
 def _write_events(path: Path, events: list[dict[str, Any]], metrics: dict[str, Any]) -> None:
-    from instances.writers import atomic_path
-
     with atomic_path(path) as tmp, tmp.open("w") as f:
         for ev in events:
             f.write(json.dumps(ev) + "\n")

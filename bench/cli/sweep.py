@@ -20,7 +20,13 @@ from bench.cli.common import (
     parse_names,
     wrote,
 )
-from bench.experiments.store import DEFAULT_DB, DEFAULT_LEASE_S
+from bench.experiments import runner  # runner.run_sweep: tests replace it on the module
+from bench.experiments.files import header
+from bench.experiments.plan import expand
+from bench.experiments.runner import unique
+from bench.experiments.store import DEFAULT_DB, DEFAULT_LEASE_S, Store
+from bench.experiments.sweeps import SWEEPS, build, get_sweep
+from bench.report import ReportFiles, check_section, write_report
 
 if TYPE_CHECKING:
     from bench.experiments.plan import Sweep
@@ -30,10 +36,6 @@ DEFAULT_OUT = Path("results") / "report"
 
 
 def _list_sweeps(as_json: bool) -> None:
-    from bench.experiments.plan import expand
-    from bench.experiments.runner import unique
-    from bench.experiments.sweeps import SWEEPS, get_sweep
-
     rows = []
     for name, (desc, _) in SWEEPS.items():
         quick = len(unique(expand(get_sweep(name, quick=True))))
@@ -59,8 +61,6 @@ def _note_skipped(skipped: dict[str, int]) -> None:
 
 def print_report(files: object) -> None:
     """Name every file of the report, on stderr (stdout may be ``--json``)."""
-    from bench.report import ReportFiles
-
     assert isinstance(files, ReportFiles)
     for p in files.paths():
         wrote(p)
@@ -199,10 +199,6 @@ def _planned(
     channel: str | None,
 ) -> Sweep:
     """The named sweep or the experiment file's sweep, with the command line's variants."""
-    from bench.experiments.files import header
-    from bench.experiments.plan import expand
-    from bench.experiments.sweeps import SWEEPS, build, get_sweep
-
     if name is not None:
         spec = get_sweep(name, quick, mrta, physics, methods, channel)
     else:
@@ -224,12 +220,8 @@ def _run_and_report(
     lease: float,
 ) -> Summary:
     """Run the sweep into the store at ``db``, then (``out`` given) write the report there."""
-    from bench.experiments.runner import run_sweep
-    from bench.experiments.store import Store
-    from bench.report import write_report
-
     with Store(db) as store:
-        summary = run_sweep(
+        summary = runner.run_sweep(
             spec,
             store,
             workers=workers or os.cpu_count() or 1,
@@ -266,11 +258,7 @@ def report(
     check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
     check_output(reproduction, "--reproduction", (".md",))
     if reproduction is not None:
-        from bench.report import check_section
-
         check_section(reproduction)  # both markers, in order: else the file would be lost
-    from bench.experiments.store import Store
-    from bench.report import write_report
 
     with Store(db, readonly=True) as store:  # a report never writes to the store
         files = write_report(store, out, reproduction=reproduction)

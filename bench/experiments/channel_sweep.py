@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from bench.registry import channel_model
 from sim.channel import ChannelConfig, parse_channel_spec
 
 DEFAULT_CHANNEL = "C=60,S=1,D=2"  # the paper's Fig. 7 setting with one copy
@@ -24,8 +25,6 @@ def channel_spec(channel: dict[str, Any]) -> str:
 def channel_config(spec: str) -> ChannelConfig:
     """``spec`` parsed, its model resolved and built (a bad one fails here, naming the flag's
     field, before anything is planned)."""
-    from bench.registry import channel_model
-
     cfg = parse_channel_spec(spec)
     channel_model(cfg)
     return cfg

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from bench.registry import online_method
+
 # Task assignment inside the episodes: ``sa`` (the default, the paper's own method) runs
 # SA/LNS at every batch release, from the previous release's plan with a cooling schedule of
 # max(0.25, new / open) of the 919 levels (heuristics.assigners.SAAssigner; 0.04-0.06 s per
@@ -20,8 +22,6 @@ ASSIGNMENT_FIELDS = ("mrta", "params", "mrta_time_limit", "mrta_iterations")
 def episode_mrta(choice: str, quick: bool) -> dict[str, Any]:
     """SimConfig fields for the figure sweeps' task assignment (see the comment above); any
     method with an online assigner (a plugin too) is passed on by name."""
-    from bench.registry import online_method
-
     online_method(choice, "--mrta")  # an unknown name or an offline-only method fails here
     if choice != "sa":
         return {"mrta": choice}

@@ -27,13 +27,23 @@ from typing import Any
 
 import numpy as np
 
+from bench.compose import simulate
+from bench.experiments.canonical import sim_config
+
 # ROOT, file_sha256 and resolve_path lived here until issue 26: re-exported for old importers
 from bench.experiments.cases import ROOT as ROOT
 from bench.experiments.cases import file_sha256 as file_sha256
 from bench.experiments.cases import load_case
 from bench.experiments.cases import resolve_path as resolve_path
+from bench.registry import method as registered
 from instances.errors import InputError
+from instances.evaluate import estimated_makespan
+from instances.greedy import solve_greedy
 from instances.model import Instance
+from instances.plan import Plan
+from instances.validate import validate_schedule
+from sim.channel import montecarlo, p_success, throughput
+from sim.channel_config import channel_from_flat
 
 Metrics = dict[str, Any]
 RunFn = Callable[[dict[str, Any], int], Metrics]
@@ -62,8 +72,6 @@ def excess(value: float | None, ref: float | None) -> float | None:
 # ---------------------------------------------------------------------- cheap kinds
 def greedy_run(config: dict[str, Any], seed: int) -> Metrics:
     """Greedy plan on one instance: estimated makespan (a cheap kind for smoke tests)."""
-    from instances.greedy import solve_greedy
-
     inst = load_case(config["instance"], seed)
     res = solve_greedy(inst)
     return {
@@ -81,9 +89,6 @@ def evaluate_run(config: dict[str, Any], seed: int) -> Metrics:
     Tasks are dealt round-robin in (release, mu, id) order after a seeded permutation of the
     AGVs, so the plan respects precedence and never deadlocks.
     """
-    from instances.evaluate import estimated_makespan
-    from instances.plan import Plan
-
     inst = load_case(config["instance"], seed)
     rng = np.random.default_rng(seed)
     order = sorted(range(inst.n_tasks), key=lambda m: (inst.release[m], inst.tasks[m].mu, m))
@@ -102,10 +107,8 @@ def solve_run(config: dict[str, Any], seed: int) -> Metrics:
     ``config = {"instance": spec, "method": name, "params": {...its parameter model...}}``.
     Metrics: ``makespan``, ``status``, ``bound``, ``gap`` (the solver's), ``valid``,
     ``time_s``, the instance's size and the method's scalar statistics (``stat_<name>``)."""
-    from bench.registry import method
-
     inst = load_case(config["instance"], seed)
-    m = method(config["method"], "method")
+    m = registered(config["method"], "method")
     res = m.run(inst, config.get("params", {}), np.random.default_rng(seed))
     return {
         "n_agents": inst.n_agents,
@@ -125,7 +128,6 @@ def _valid(inst: Instance, res: Any) -> bool | None:
     """Whether the result's schedule passes the independent validator (None: no schedule)."""
     if res.schedule is None:
         return None
-    from instances.validate import validate_schedule
 
     return not validate_schedule(inst, res.schedule)
 
@@ -134,8 +136,6 @@ def _exact(inst: Instance, method: str, opts: dict[str, Any], seed: int) -> tupl
     """The exact ``method`` (cpsat or milp, through the method registry) with the exact
     model's parameters ``opts`` and no SA/LNS start: the model alone, which draws nothing
     from the run's stream."""
-    from bench.registry import method as registered
-
     rng = np.random.default_rng(seed)
     res = registered(method, "method").run(inst, {**opts, "sa_start": False}, rng)
     m = {
@@ -244,9 +244,7 @@ def _method_metrics(
     """A registered method (or plugin) solved offline: ``<name>_makespan``, its excess over
     each reference (``<name>_<suffix>`` for each ``suffix: reference`` of ``refs``),
     ``<name>_valid``, ``<name>_time_s`` (and iterations if the method counts them)."""
-    from bench.registry import method
-
-    res = method(name, "methods").run(inst, values, np.random.default_rng(seed))
+    res = registered(name, "methods").run(inst, values, np.random.default_rng(seed))
     out: Metrics = {f"{name}_makespan": res.makespan}
     out.update({f"{name}_{suffix}": excess(res.makespan, ref) for suffix, ref in refs.items()})
     out.update({f"{name}_time_s": res.runtime_s, f"{name}_valid": _valid(inst, res)})
@@ -257,9 +255,6 @@ def _method_metrics(
 
 # ---------------------------------------------------------------------- episodes
 def _episode(inst: Instance, sim: dict[str, Any], seed: int, plan: Any = None) -> Metrics:
-    from bench.compose import simulate
-    from bench.experiments.canonical import sim_config
-
     res = simulate(inst, sim_config(sim), seed, plan=plan)
     return _scalars(dict(res.metrics))
 
@@ -281,9 +276,6 @@ def channel_run(config: dict[str, Any], seed: int) -> Metrics:
     Metrics: ``p_success``, ``throughput`` (closed form, eta = K * P_success), and
     ``mc_p_success``, ``mc_stderr``, ``mc_throughput``.
     """
-    from sim.channel import montecarlo, p_success, throughput
-    from sim.channel_config import channel_from_flat
-
     cfg = channel_from_flat(dict(config["channel"]))
     k = int(config["agents"])
     out: Metrics = {"p_success": float(p_success(cfg, k)), "throughput": float(throughput(cfg, k))}
@@ -326,7 +318,7 @@ def probe_run(config: dict[str, Any], seed: int) -> Metrics:
 
 def reference_run(config: dict[str, Any], seed: int) -> Metrics:
     """One instance of a set's reference file (:mod:`bench.references`)."""
-    from bench.reference_run import reference_run as run_reference
+    from bench.reference_run import reference_run as run_reference  # solvers: 2.5 s CPU
 
     return run_reference(config, seed)
 

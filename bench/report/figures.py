@@ -18,6 +18,7 @@ import pandas as pd
 
 from bench.report.aggregate import SweepData, select, values
 from bench.report.channel import mark_crossover
+from bench.report.figures_channel import fig6, heat
 from bench.report.gaps import SIM_COLS, method_title, small_rows
 from bench.report.plot_parts import (
     PAPER_STYLE,
@@ -196,8 +197,6 @@ def draw(data: SweepData, path: Path) -> Path | None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from bench.report.figures_channel import fig6, heat
 
     kind = data.sweep.figure
     if kind == "fig4":

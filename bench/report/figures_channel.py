@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from bench.experiments.paper_sweeps import EXTRA
 from bench.report.aggregate import SweepData, select, values
 from bench.report.plot_parts import (
     PAPER_STYLE,
@@ -84,8 +85,6 @@ def fig6(data: SweepData, plt: Any) -> Any:
 def _d_curves(with_d: pd.DataFrame) -> list[tuple[str, dict[str, Any]]]:
     """One curve per (scheme, variant) over D, as (label, selection): the contention channel
     ("comm"), the tdma band, and any variant beside them (e.g. another fallback reading)."""
-    from bench.experiments.paper_sweeps import EXTRA
-
     names = {"comm": "comm, contention C = S = 1", "comm tdma": "comm tdma (contention-free)"}
     out = []
     for s in values(with_d, "scheme"):

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from bench.experiments.paper_sweeps import EXTRA
 from bench.report.aggregate import select
 from bench.report.paired import paired
 from bench.report.paper import PAPER
@@ -106,8 +107,6 @@ def paired_gain(
     runs of one seed share instance and channel), its mean, 95% CI and n. ``base`` is paired
     on ``x`` too when its runs have it (Fig. 5's local at each K), else on the seed only
     (Fig. 6's local, which has no D)."""
-    from bench.experiments.paper_sweeps import EXTRA
-
     done = runs[runs["status"] == "done"] if len(runs) else runs
     if EXTRA in done:  # a variant beside the grid (e.g. the literal A*) only when asked for
         base, other = ({EXTRA: None, **w} for w in (base, other))
