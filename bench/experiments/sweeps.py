@@ -82,8 +82,8 @@ def get_sweep(
         raise InputError(f"unknown sweep {name!r}; known: {', '.join(SWEEPS)}", field="NAME")
     if name == "sensitivity":
         if methods is not None or channel_spec is not None:
-            flag = "--methods" if methods is not None else "--channel"
-            raise InputError(f"applies to the {flag[2:]} sweep, not sensitivity", field=flag)
+            flag, owner = ("--methods", "gap") if methods is not None else ("--channel", "channel")
+            raise InputError(f"applies to the {owner} sweep, not sensitivity", field=flag)
         sweep = sensitivity(quick, lambda f, q: get_sweep(f, q, mrta))
         variant = ("quick" if quick else "full") + (f"+{mrta}" if mrta not in (None, "sa") else "")
         if physics == "strict":
