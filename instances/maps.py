@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from instances.errors import InputError
+from instances.floorbfs import UNREACHABLE, bfs, neighbour_table
 from instances.limits import MAX_MAP_BYTES, check_input_file, is_ascii_int
 from instances.schema import MAX_SIDE
 
@@ -142,15 +143,8 @@ def check_connected(gm: GridMap) -> None:
     ys, xs = np.nonzero(free)
     if len(xs) == 0:
         raise InputError(f"{gm.name}: the map has no passable cell", field="map")
-    seen = np.zeros_like(free)
-    seen[ys[0], xs[0]] = True
-    stack = [(int(xs[0]), int(ys[0]))]
-    while stack:
-        x, y = stack.pop()
-        for nx, ny in ((x, y - 1), (x, y + 1), (x + 1, y), (x - 1, y)):
-            if 0 <= nx < gm.width and 0 <= ny < gm.height and free[ny, nx] and not seen[ny, nx]:
-                seen[ny, nx] = True
-                stack.append((nx, ny))
+    first = int(ys[0]) * gm.width + int(xs[0])
+    seen = (bfs(*neighbour_table(free), [first]) < UNREACHABLE).reshape(free.shape)
     cut = np.argwhere(free & ~seen)
     if len(cut):
         y, x = (int(v) for v in cut[0])

@@ -18,10 +18,12 @@ from functools import cached_property
 
 import numpy as np
 
+from instances import floorbfs
 from instances.errors import InputError
+from instances.floorbfs import bfs, neighbour_table
 
 Cell = tuple[int, int]
-UNREACHABLE = np.iinfo(np.int32).max // 4
+UNREACHABLE = floorbfs.UNREACHABLE
 
 
 class CellKind(IntEnum):
@@ -216,45 +218,17 @@ class Instance:
         return tuple(tuple(self.neighbours(s.cell)) for s in self.stations)
 
     @cached_property
-    def _adjacency(self) -> tuple[tuple[int, ...], ...]:
-        """Flat indices of the free 4-neighbours (N, S, E, W) of every cell."""
-        w, h = self.width, self.height
-        free = (self.cell_kind == CellKind.FREE).ravel().tolist()
-        adj: list[tuple[int, ...]] = []
-        for i in range(w * h):
-            x, y = i % w, i // w
-            cand = ((x, y - 1), (x, y + 1), (x + 1, y), (x - 1, y))
-            adj.append(
-                tuple(
-                    ny * w + nx
-                    for nx, ny in cand
-                    if 0 <= nx < w and 0 <= ny < h and free[ny * w + nx]
-                )
-            )
-        return tuple(adj)
+    def _neighbour_table(self) -> tuple[np.ndarray, list[int]]:
+        """The free 4-neighbours of every cell (:func:`instances.floorbfs.neighbour_table`)."""
+        return neighbour_table(self.cell_kind == CellKind.FREE)
 
-    def _bfs_list(self, sources: list[int]) -> list[int]:
+    def _bfs(self, sources: list[int]) -> np.ndarray:
         """Multi-source BFS over free cells: distance of every cell to the nearest source."""
-        adj = self._adjacency
-        dist = [UNREACHABLE] * (self.width * self.height)
-        for s in sources:
-            dist[s] = 0
-        frontier = list(sources)
-        d = 0
-        while frontier:
-            d += 1
-            nxt = []
-            for c in frontier:
-                for n in adj[c]:
-                    if dist[n] > d:
-                        dist[n] = d
-                        nxt.append(n)
-            frontier = nxt
-        return dist
+        return bfs(*self._neighbour_table, sources)
 
     def bfs(self, source: Cell) -> np.ndarray:
         """Shortest 4-connected distances over free cells from ``source`` (flat array)."""
-        return np.array(self._bfs_list([self.flat(source)]), dtype=np.int32)
+        return self._bfs([self.flat(source)])
 
     @cached_property
     def _fields(self) -> dict[frozenset[int], np.ndarray]:
@@ -270,7 +244,7 @@ class Instance:
         key = frozenset(self.flat(c) for c in cells)
         got = self._fields.get(key)
         if got is None:
-            got = np.array(self._bfs_list(sorted(key)), dtype=np.int32)
+            got = self._bfs(sorted(key))
             got.setflags(write=False)
             self._fields[key] = got
         return got
@@ -288,7 +262,7 @@ class Instance:
         free = (self.cell_kind == CellKind.FREE).ravel().tolist()
         for i in range(n):
             if free[i]:
-                out[i] = self._bfs_list([i])
+                out[i] = self._bfs([i])
         out.setflags(write=False)
         return out
 
@@ -335,7 +309,7 @@ class Instance:
         n_t = self.n_targets
         rows = [self.to_nodes(self.node_field(i)) for i in range(n_t)]
         for cells in self.node_cells[n_t:]:
-            rows.append(self.to_nodes(np.array(self._bfs_list([self.flat(cells[0])]))))
+            rows.append(self.to_nodes(self._bfs([self.flat(cells[0])])))
         out = np.array(rows, dtype=np.int64).reshape(len(rows), len(rows))
         out.setflags(write=False)
         return out

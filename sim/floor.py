@@ -27,11 +27,11 @@ Actions are coded ``STAY, N, S, E, W = 0..4``; row 0 is north, so N is ``-width`
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from instances.floorbfs import UNREACHABLE, bfs, neighbour_table
 from instances.model import CellKind, Instance
 from sim.config import Physics
 
@@ -49,33 +49,26 @@ class Grid:
         self.free = list(free)
         self.xs = [v % width for v in range(self.n)]
         self.ys = [v // width for v in range(self.n)]
-        self.nbrs: list[tuple[int, ...]] = [self._neighbours(v) for v in range(self.n)]
+        # numpy builds the neighbour table (a Python loop over a 1024 x 1024 floor: minutes)
+        mask = np.asarray(self.free, dtype=bool)
+        table, self._flat_nbrs = neighbour_table(mask.reshape(height, width), from_free_only=True)
+        self._table = table
+        rows = table.tolist()
+        full: list[bool] = np.all(table >= 0, axis=1).tolist()
+        self.nbrs: list[tuple[int, ...]] = [
+            tuple(r) if f else tuple(c for c in r if c >= 0)
+            for r, f in zip(rows, full, strict=True)
+        ]
         # successors of a space-time state: the moves, then the wait
         self.succ: list[tuple[int, ...]] = [(*nb, v) for v, nb in enumerate(self.nbrs)]
         self._fields: dict[frozenset[int], list[int]] = {}
         self._manhattan: dict[frozenset[int], list[int]] = {}
-        self._within: dict[int, list[tuple[int, ...]]] = {}
+        self._within: dict[int, CellsWithin] = {}
 
     @classmethod
     def of(cls, inst: Instance) -> Grid:
         inst.require_grid("the floor simulator")  # a matrix floor has no cells to drive on
-        kind = inst.cell_kind.ravel()
-        return cls(inst.width, inst.height, [bool(k == CellKind.FREE) for k in kind])
-
-    def _neighbours(self, v: int) -> tuple[int, ...]:
-        if not self.free[v]:
-            return ()
-        x, y, w = v % self.width, v // self.width, self.width
-        cand = []
-        if y > 0:
-            cand.append(v - w)
-        if y < self.height - 1:
-            cand.append(v + w)
-        if x < w - 1:
-            cand.append(v + 1)
-        if x > 0:
-            cand.append(v - 1)
-        return tuple(c for c in cand if self.free[c])
+        return cls(inst.width, inst.height, (inst.cell_kind.ravel() == CellKind.FREE).tolist())
 
     def action(self, src: int, dst: int) -> int:
         """Action code of the move ``src -> dst`` (STAY if equal)."""
@@ -100,21 +93,11 @@ class Grid:
         got = self._fields.get(goals)
         if got is not None:
             return got
-        dist = [UNREACH] * self.n
-        queue: deque[int] = deque()
-        for g in goals:
-            dist[g] = 0
-            queue.append(g)
-        nbrs = self.nbrs
-        while queue:
-            v = queue.popleft()
-            d = dist[v] + 1
-            for w in nbrs[v]:
-                if dist[w] > d:
-                    dist[w] = d
-                    queue.append(w)
-        self._fields[goals] = dist
-        return dist
+        dist = bfs(self._table, self._flat_nbrs, sorted(goals)).astype(np.int64)
+        dist[dist >= UNREACHABLE] = UNREACH
+        out: list[int] = dist.tolist()
+        self._fields[goals] = out
+        return out
 
     def manhattan_field(self, goals: frozenset[int]) -> list[int]:
         """Manhattan distance from every cell to the nearest goal cell (cached)."""
@@ -129,24 +112,39 @@ class Grid:
         self._manhattan[goals] = out
         return out
 
-    def within(self, r: int) -> list[tuple[int, ...]]:
-        """For each cell, the free cells within Manhattan distance ``r`` (cached per r)."""
+    def within(self, r: int) -> CellsWithin:
+        """For each cell, the free cells within Manhattan distance ``r`` (cached per r; each
+        cell's tuple is made when first asked for: a 1024 x 1024 floor has 10^6 of them)."""
         got = self._within.get(r)
-        if got is not None:
-            return got
-        w, h = self.width, self.height
-        out = []
-        for v in range(self.n):
+        if got is None:
+            got = self._within[r] = CellsWithin(self, r)
+        return got
+
+
+class CellsWithin:
+    """``within[v]``: the free cells within Manhattan distance ``r`` of cell ``v``, in
+    row-major order (made on first use, then kept)."""
+
+    def __init__(self, grid: Grid, r: int) -> None:
+        self.grid, self.r = grid, r
+        self._cells: dict[int, tuple[int, ...]] = {}
+
+    def __len__(self) -> int:
+        return self.grid.n
+
+    def __getitem__(self, v: int) -> tuple[int, ...]:
+        got = self._cells.get(v)
+        if got is None:
+            g, r = self.grid, self.r
+            w, h, free = g.width, g.height, g.free
             x, y = v % w, v // w
-            cells = [
+            got = self._cells[v] = tuple(
                 yy * w + xx
                 for yy in range(max(0, y - r), min(h, y + r + 1))
                 for xx in range(max(0, x - r), min(w, x + r + 1))
-                if abs(xx - x) + abs(yy - y) <= r and self.free[yy * w + xx]
-            ]
-            out.append(tuple(cells))
-        self._within[r] = out
-        return out
+                if abs(xx - x) + abs(yy - y) <= r and free[yy * w + xx]
+            )
+        return got
 
 
 @dataclass(slots=True)

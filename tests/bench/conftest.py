@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+import signal
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,6 +27,26 @@ class CliRun:
 
 
 Runner = Callable[..., CliRun]
+
+
+class Hang(BaseException):
+    """Raised by the alarm: a case ran past its budget."""
+
+
+@contextmanager
+def budget(seconds: int) -> Iterator[None]:
+    """SIGALRM after ``seconds``: a call that blocks (a FIFO, a hang) raises :class:`Hang`."""
+
+    def ring(signum: int, frame: Any) -> None:
+        raise Hang(f"no answer within {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, ring)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
 
 
 @pytest.fixture

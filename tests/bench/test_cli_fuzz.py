@@ -11,12 +11,9 @@ from __future__ import annotations
 
 import enum
 import os
-import signal
 import stat
 import tempfile
 import typing
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +21,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.bench.conftest import SETS
+from tests.bench.conftest import SETS, Hang, budget
 
 CASE_BUDGET_S = 120  # a hang detector: the slowest valid case takes ~2 s, but a first call with new
 # argument types makes numba compile SA kernels (~13-20 s on a loaded 2-core machine)
@@ -68,24 +65,6 @@ HOSTILE_TEXT = [
     "bogus",
     "x=1,=",
 ]
-
-
-class Hang(BaseException):
-    """Raised by the alarm: a case ran past its budget."""
-
-
-@contextmanager
-def budget(seconds: int) -> Iterator[None]:
-    def ring(signum: int, frame: Any) -> None:
-        raise Hang(f"no answer within {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, ring)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def _commands() -> list[tuple[tuple[str, ...], Any]]:

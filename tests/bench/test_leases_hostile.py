@@ -13,7 +13,6 @@ from pathlib import Path
 import pytest
 
 from bench.experiments import runner
-from bench.experiments.lease import dead_owner, pid_alive
 from bench.experiments.store import Store
 from bench.experiments.sweeps import get_sweep
 
@@ -40,6 +39,8 @@ def _claim(db: Path, key: str, owner: str, expires: float) -> None:
 def test_a_dead_owners_claim_is_taken_over_at_once(
     tmp_path: Path, sleeper: subprocess.Popen[bytes]
 ) -> None:
+    from bench.experiments.lease import dead_owner, pid_alive  # here: the module runs on afbf0a9
+
     host = socket.gethostname()
     dead, live = f"{host}:{_dead_pid()}:aaaa", f"{host}:{sleeper.pid}:bbbb"
     assert dead_owner(dead) and not dead_owner(live) and not pid_alive(int(dead.split(":")[1]))

@@ -9,8 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.bench.conftest import SETS, Runner, assert_one_line_error
-from tests.bench.test_cli_fuzz import budget
+from tests.bench.conftest import SETS, Runner, assert_one_line_error, budget
 
 SMALL = SETS / "small" / "small-s0-k2-m4.json"
 MAPS = Path(__file__).resolve().parents[2] / "instances" / "maps"

@@ -12,8 +12,8 @@ from bench.compose import simulate
 from instances.generate import config_for, generate
 from instances.model import Instance
 from sim import episode
-from sim.config import SimConfig, scaled_slot_cap
-from sim.episode import stall_window, start_run
+from sim.config import SimConfig
+from sim.episode import start_run
 from sim.production import GreedyAssigner
 from sim.protocols import Goal
 
@@ -34,6 +34,8 @@ class Stay:
 
 
 def test_the_default_slot_cap_scales_with_the_instance(paper: Instance) -> None:
+    from sim.config import scaled_slot_cap  # imported here: the module runs on afbf0a9 too
+
     assert SimConfig().cap_for(paper) == 5000 == scaled_slot_cap(paper)  # the paper's: as before
     big = generate(config_for("paper", agents=20, lines=1000, seed=0))  # 4000 tasks
     assert SimConfig().cap_for(big) >= 20 * big.n_tasks > 5000
@@ -42,6 +44,8 @@ def test_the_default_slot_cap_scales_with_the_instance(paper: Instance) -> None:
 
 
 def test_a_standstill_ends_as_a_deadlock_with_its_reason(paper: Instance) -> None:
+    from sim.episode import stall_window
+
     cfg = SimConfig(scheme="local", mrta="greedy")
     run = start_run(paper, cfg, 0, GreedyAssigner())
     res = run.run(Stay())
