@@ -255,7 +255,7 @@ def flag_cases(rng: np.random.Generator, n: int) -> list[Case]:
 WRITES_REPO = ("generate-set", "references")
 # values no option takes (a list, a spec, a name); slow commands get only these
 HOSTILE_TEXT = ("", " ", "1,,2", "bogus-x", "x=1,=", "99999999999999999999", "nan", ",", "-",
-                "n" * 3000, "a\x00b")  # fmt: skip
+                "n" * 3000, "a\tb")  # fmt: skip
 
 
 def _is_text(param: Any) -> bool:
@@ -754,6 +754,14 @@ def run_env_cases(cases: list[Case], timeout: float) -> list[Outcome]:
     return out
 
 
+def _guarded(case: Case, fixtures: Path, timeout: float) -> Outcome:
+    """:func:`run_case`; a fault of the harness itself is recorded, never the campaign's end."""
+    try:
+        return run_case(case, fixtures, timeout)
+    except Exception as e:  # the campaign goes on, the case is reported
+        return Outcome(case, None, 0.0, ["harness"], f"{type(e).__name__}: {e}")
+
+
 def run_campaign(
     cases: list[Case], workers: int, timeout: float, log: Callable[[str], None] = print
 ) -> list[Outcome]:
@@ -764,7 +772,7 @@ def run_campaign(
         done: list[Outcome] = run_env_cases(env, timeout) if env else []
         cli = [c for c in cases if c.kind != "env"]
         with ThreadPoolExecutor(workers) as pool:
-            for i, o in enumerate(pool.map(lambda c: run_case(c, fixtures, timeout), cli)):
+            for i, o in enumerate(pool.map(lambda c: _guarded(c, fixtures, timeout), cli)):
                 done.append(o)
                 if o.failures:
                     log(f"FAIL {o.case.kind} {o.failures} agvbench {' '.join(o.case.argv)[:300]}"
