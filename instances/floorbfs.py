@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-UNREACHABLE = np.iinfo(np.int32).max // 4
+from instances.cells import UNREACHABLE
+
 NARROW = 48  # a frontier below this many cells is stepped in Python
 
 

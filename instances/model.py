@@ -13,23 +13,14 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from enum import IntEnum
 from functools import cached_property
 
 import numpy as np
 
-from instances import floorbfs
-from instances.errors import InputError
+from instances.cells import UNREACHABLE, Cell, CellKind
+from instances.checks import check_instance
+from instances.errors import require
 from instances.floorbfs import bfs, neighbour_table
-
-Cell = tuple[int, int]
-UNREACHABLE = floorbfs.UNREACHABLE
-
-
-class CellKind(IntEnum):
-    FREE = 0
-    STATION = 1
-    BLOCKED = 2
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,8 +111,6 @@ class Instance:
 
     def check(self) -> None:
         """Raise :class:`InputError` naming the field of the first inconsistency found."""
-        from instances.checks import check_instance
-
         check_instance(self)
 
     # ----------------------------------------------------------------- sizes
@@ -413,8 +402,3 @@ class TaskArrays:
             leg=[int(inst.dist[t.pickup, t.delivery]) for t in ts],
             t_final=[t.t_final for t in ts],
         )
-
-
-def require(cond: bool, field_name: str, message: str) -> None:
-    if not cond:
-        raise InputError(message, field=field_name)

@@ -20,8 +20,11 @@ try:  # typer >= 0.20 vendors click
 except ImportError:  # pragma: no cover
     from click import exceptions as click_exc  # type: ignore[no-redef]
 
+from bench.config_file import one_line
+from bench.experiments.keys import jsonable
 from bench.experiments.progress import is_terminal
 from instances.errors import InfeasiblePlanError, InputError
+from instances.writers import refuse_target
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -61,12 +64,7 @@ err_console = LazyConsole(stderr=True)
 
 def pydantic_one_line(exc: ValidationError, source: str | None = None) -> str:
     """First error of a pydantic ValidationError as ``source: field.path: message``."""
-    e = exc.errors()[0]
-    loc = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in e["loc"]).replace(
-        ".[", "["
-    )
-    msg = e["msg"].replace("\n", " ").removeprefix("Value error, ")
-    return ": ".join(x for x in (source, loc or None, msg) if x)
+    return one_line(exc, source)
 
 
 def one_line_errors(fn: Callable[P, R]) -> Callable[P, R]:
@@ -201,8 +199,6 @@ def _is_ours(path: Path) -> bool:
 
 def emit_json(obj: Any) -> None:
     """Print ``obj`` as one JSON document on stdout."""
-    from bench.experiments.keys import jsonable
-
     print(json.dumps(obj, default=jsonable))
 
 
@@ -222,8 +218,9 @@ def parse_names(text: str, flag: str) -> list[str]:
 MAX_LIST_VALUES = 10_000  # values of one list flag: a table of more is not read by anyone
 
 
-def parse_int_list(text: str, flag: str, lo: int = 1) -> list[int]:
-    """``"5"``, ``"1:10"``, ``"10:100:10"``, ``"2,5,10"`` (mixable: ``"1:4,8"``) -> ints."""
+def parse_int_list(text: str, flag: str, lo: int = 1, hi: int = 2**63 - 1) -> list[int]:
+    """``"5"``, ``"1:10"``, ``"10:100:10"``, ``"2,5,10"`` (mixable: ``"1:4,8"``) -> ints in
+    ``lo..hi`` (int64 at most: a seed or a count past it would overflow later, after work)."""
     out: list[int] = []
     for part in (p.strip() for p in text.split(",")):
         m = re.fullmatch(r"([0-9]+)(?::([0-9]+)(?::([0-9]+))?)?", part)
@@ -239,6 +236,8 @@ def parse_int_list(text: str, flag: str, lo: int = 1) -> list[int]:
         out.extend(range(a, b + 1, step))
     if min(out) < lo:
         raise InputError(f"values must be >= {lo}, got {min(out)}", field=flag)
+    if max(out) > hi:
+        raise InputError(f"values must be <= {hi:,}, got {max(out)}", field=flag)
     return list(dict.fromkeys(out))
 
 
@@ -274,8 +273,6 @@ def check_output(
     elif suffixes and path.suffix.lower() not in suffixes:
         raise InputError(f"{path.name} must end in {' or '.join(suffixes)}", field=flag)
     else:
-        from instances.writers import refuse_target
-
         refuse_target(path, flag, inputs)  # a FIFO, a device, the command's own input
         _refuse_other_kind(path, flag, kind)
     _check_parent(path.parent, flag, make_parents)

@@ -117,7 +117,10 @@ def test_non_ascii_digits_in_a_station_layout_file_are_refused(tmp_path: Path) -
         (("simulate", SMALL, "--select", "65"), "--select: must be <= 64"),
         (("simulate", SMALL, "--sigma", "0.5", "--select", "99999999999999999999"), "--select"),
         (("simulate", SMALL, "--radius", "5000"), "--radius"),
-        (("solve", SMALL, "--method", "cpsat", "--threads", "99999999999999999999"), "--threads"),
+        (
+            ("solve", SMALL, "--method", "cpsat", "--param", "threads=99999999999999999999"),
+            "--param threads",
+        ),
         (("table", "exact", "--threads", "99999999999999999999"), "--threads"),
         (("references", "medium", "--threads", "99999999999999999999"), "--threads"),
         (("sweep", "smoke", "--quick", "--workers", "99999999999999999999"), "--workers"),
@@ -127,7 +130,7 @@ def test_non_ascii_digits_in_a_station_layout_file_are_refused(tmp_path: Path) -
         (("mapd", "x.map", "--pd", "x.pd", "--frequency", "1e-320"), "--frequency"),
         (("mapd", "x.map", "--pd", "x.pd", "--tasks", "2147483648"), "--tasks: must be <="),
         (("channel", "trace", "--slots", "nan"), "--slots"),
-        (("solve", SMALL, "--time-limit", "nan"), "--time-limit: must be finite"),
+        (("solve", SMALL, "--param", "time_limit=nan"), "--param time_limit"),
     ],
 )
 def test_numeric_flags_past_their_range_are_one_line(
@@ -234,3 +237,17 @@ def test_a_file_name_past_255_bytes_is_refused_before_any_work(
     r = cli(*(a.format(long=long) for a in argv))
     assert_one_line_error(r, "longer than 255 bytes")
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("table", "sa-sets", "--seeds", "99999999999999999999"),
+        ("table", "sa", "--extra-seeds", "99999999999999999999"),
+        ("table", "sim-gap", "--seeds", "9223372036854775808"),
+    ],
+)
+def test_a_list_value_past_int64_is_refused_before_work(cli: Runner, argv: tuple[str, ...]) -> None:
+    """Found by the campaign (tests/hostile_campaign.py): a seed of 10^20 in a list flag was
+    taken, and the table ran its minutes of work before anything could overflow."""
+    assert_one_line_error(cli(*argv), argv[-2], "must be <=")

@@ -81,15 +81,19 @@ WATCHED = """
 import sys, time
 from bench.experiments.backends import _init_worker
 _init_worker(None, int(sys.argv[1]))
+print("ready", flush=True)
 time.sleep(60)
 sys.exit(0)
 """
 
 
 def test_a_pool_worker_ends_when_its_sweep_is_gone(sleeper: subprocess.Popen[bytes]) -> None:
-    worker = subprocess.Popen([sys.executable, "-c", WATCHED, str(sleeper.pid)])
-    time.sleep(0.5)
-    assert worker.poll() is None  # its sweep lives: it runs on
+    worker = subprocess.Popen(
+        [sys.executable, "-c", WATCHED, str(sleeper.pid)], stdout=subprocess.PIPE, text=True
+    )
+    assert worker.stdout is not None
+    assert worker.stdout.readline().strip() == "ready"  # set up, its sweep alive: it runs on
+    assert worker.poll() is None
     sleeper.kill()
     sleeper.wait()
-    assert worker.wait(timeout=30) == 1  # the watchdog ended it
+    assert worker.wait(timeout=30) == 1  # the watchdog ended it (not the 60 s sleep's exit 0)
