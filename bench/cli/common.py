@@ -218,8 +218,9 @@ def parse_names(text: str, flag: str) -> list[str]:
 MAX_LIST_VALUES = 10_000  # values of one list flag: a table of more is not read by anyone
 
 
-def parse_int_list(text: str, flag: str, lo: int = 1) -> list[int]:
-    """``"5"``, ``"1:10"``, ``"10:100:10"``, ``"2,5,10"`` (mixable: ``"1:4,8"``) -> ints."""
+def parse_int_list(text: str, flag: str, lo: int = 1, hi: int = 2**63 - 1) -> list[int]:
+    """``"5"``, ``"1:10"``, ``"10:100:10"``, ``"2,5,10"`` (mixable: ``"1:4,8"``) -> ints in
+    ``lo..hi`` (int64 at most: a seed or a count past it would overflow later, after work)."""
     out: list[int] = []
     for part in (p.strip() for p in text.split(",")):
         m = re.fullmatch(r"([0-9]+)(?::([0-9]+)(?::([0-9]+))?)?", part)
@@ -235,6 +236,8 @@ def parse_int_list(text: str, flag: str, lo: int = 1) -> list[int]:
         out.extend(range(a, b + 1, step))
     if min(out) < lo:
         raise InputError(f"values must be >= {lo}, got {min(out)}", field=flag)
+    if max(out) > hi:
+        raise InputError(f"values must be <= {hi:,}, got {max(out)}", field=flag)
     return list(dict.fromkeys(out))
 
 

@@ -237,3 +237,17 @@ def test_a_file_name_past_255_bytes_is_refused_before_any_work(
     r = cli(*(a.format(long=long) for a in argv))
     assert_one_line_error(r, "longer than 255 bytes")
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("table", "sa-sets", "--seeds", "99999999999999999999"),
+        ("table", "sa", "--extra-seeds", "99999999999999999999"),
+        ("table", "sim-gap", "--seeds", "9223372036854775808"),
+    ],
+)
+def test_a_list_value_past_int64_is_refused_before_work(cli: Runner, argv: tuple[str, ...]) -> None:
+    """Found by the campaign (tests/hostile_campaign.py): a seed of 10^20 in a list flag was
+    taken, and the table ran its minutes of work before anything could overflow."""
+    assert_one_line_error(cli(*argv), argv[-2], "must be <=")
