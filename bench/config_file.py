@@ -12,6 +12,7 @@ would (``3``, ``0.5``, ``true``, ``"text"``; anything else stays text).
 
 from __future__ import annotations
 
+import re
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -142,6 +143,9 @@ def validate(model: type[M], tree: Mapping[str, Any], source: str | None = None)
         return model(**tree)
     except ValidationError as e:
         loc, msg = where(e)
+        named = re.fullmatch(r"([a-z_]+): (.*)", msg) if not loc else None
+        if named:  # a model validator's "field: message"
+            loc, msg = named.groups()
         raise InputError(msg, field=loc or None, source=source) from None
     except InputError as e:  # a model that raises its own (SAParams, ChannelConfig)
         if source and not e.source:

@@ -308,7 +308,7 @@ def _flag_of(field: str | None, all_leaves: list[Leaf], given: Mapping[str, Any]
     for leaf in all_leaves:
         if leaf.path not in given or not field:
             continue
-        if field == leaf.path:
+        if field in (leaf.path, leaf.path.rpartition(".")[2]):
             return leaf.flags[-1]
         if field.startswith(leaf.path + ".") and isinstance(given[leaf.path], dict):
             key = field.removeprefix(leaf.path + ".")

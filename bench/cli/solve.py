@@ -88,13 +88,13 @@ def checked(inst: Instance, cfg: SolveConfig) -> tuple[Method, dict[str, Any]]:
     instance; a wrong key or value fails here, before anything runs."""
     try:
         method = get_method(cfg.method)
+        values = dict(cfg.params)
+        plan = values.get("warm_start") if method.accepts("warm_start") else None
+        if isinstance(plan, str):  # a plan file, read against the instance
+            values["warm_start"] = load_plan(Path(plan), inst)
+        method.make_params(values)  # imports the parameter model (the method's module)
     except ImportError as e:
         fail(f"method {cfg.method} is not available: {e}")
-    values = dict(cfg.params)
-    plan = values.get("warm_start") if method.accepts("warm_start") else None
-    if isinstance(plan, str):  # a plan file, read against the instance
-        values["warm_start"] = load_plan(Path(plan), inst)
-    method.make_params(values)
     return method, values
 
 
