@@ -58,7 +58,6 @@ class GeneratorConfig(BaseModel):
         None,
         description="Station layout file for a map: 'TYPE X Y' per station, 'R X Y' per "
         "resupply point (default: the placement rule of instances.maps).",
-        json_schema_extra={"cli": "stations"},
     )
     lines: int = Field(60, ge=1, description="Production lines over all batches.")
     tasks_per_line: int = Field(4, ge=1, le=9, description="omega: tasks (stages) per line.")
