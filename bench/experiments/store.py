@@ -110,6 +110,16 @@ CREATE TABLE IF NOT EXISTS definitions (
 _OUR_TABLES = ("runs", "members", "sweeps")
 
 
+def _corrupted(path: Path, why: str) -> InputError:
+    """The one line for a store whose pages or texts do not read back."""
+    why = why.split(" with text ")[0][:120]  # not the undecodable bytes themselves
+    return InputError(
+        f"{path}: corrupted results file ({why}); left as it is: restore it from a copy or "
+        "give another --db",
+        field="--db",
+    )
+
+
 def _not_ours(path: Path, why: str) -> Exception:
     return InputError(f"{path}: not an agvbench results file ({why})", field="--db")
 
@@ -161,6 +171,8 @@ class Store:
                 self.conn.execute("PRAGMA synchronous=NORMAL")  # durable across kills in WAL
                 self.conn.executescript(_SCHEMA)
                 self.conn.commit()
+        except UnicodeDecodeError as exc:  # a flipped byte in the schema's own text
+            raise _corrupted(self.path, str(exc)) from None
         except sqlite3.DatabaseError as exc:
             raise _not_ours(self.path, str(exc)) from None
 
@@ -171,16 +183,11 @@ class Store:
             problems = [r[0] for r in self.conn.execute("PRAGMA quick_check")]
             if problems != ["ok"]:
                 raise sqlite3.DatabaseError(problems[0])
-            for table in sorted(tables & {*_OUR_TABLES, "claims"}):
+            for table in sorted(tables & {*_OUR_TABLES, "claims", "definitions"}):
                 for _ in self.conn.execute(f"SELECT * FROM {table}"):
                     pass
-        except sqlite3.DatabaseError as exc:
-            why = str(exc).split(" with text ")[0][:120]  # not the undecodable bytes themselves
-            raise InputError(
-                f"{self.path}: corrupted results file ({why}); left as it is: restore it from a "
-                "copy or give another --db",
-                field="--db",
-            ) from None
+        except (sqlite3.DatabaseError, UnicodeDecodeError) as exc:
+            raise _corrupted(self.path, str(exc)) from None
 
     def close(self) -> None:
         self.conn.close()

@@ -42,7 +42,18 @@ def _flip_page(db: Path) -> bytes:
     return bytes(raw)
 
 
-@pytest.mark.parametrize("damage", [_flip_text, _flip_page])
+def _flip_schema(db: Path) -> bytes:
+    """A table's name in SQLite's own schema made invalid UTF-8 (sqlite3 raises
+    UnicodeDecodeError while listing the tables, before any check of ours ran)."""
+    raw = bytearray(db.read_bytes())
+    i = raw.find(b"tablemembers")
+    assert i > 0
+    raw[i + 5] = 0x86
+    db.write_bytes(bytes(raw))
+    return bytes(raw)
+
+
+@pytest.mark.parametrize("damage", [_flip_text, _flip_page, _flip_schema])
 @pytest.mark.parametrize(
     "argv",
     [
