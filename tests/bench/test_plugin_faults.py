@@ -16,54 +16,7 @@ from tests.bench.conftest import SETS, Runner, assert_one_line_error
 
 SMALL = SETS / "small" / "small-s0-k2-m4.json"
 
-PLUGIN = """
-import numpy as np
-
-
-def ret42(inst, params, rng):
-    return 42
-
-
-def retnone(inst, params, rng):
-    return None
-
-
-def raises(inst, params, rng):
-    raise KeyError("boom")
-
-
-class NoneAssigner:
-    def assign(self, inst, request, rng):
-        return None
-
-
-def scheme42(inst, grid, config, trace):
-    return 42
-
-
-class FloatMoves:
-    def decide(self, t, floor, goals):
-        return [1.7] * len(goals)
-
-    def stats(self):
-        return {}
-
-
-def float_moves(inst, grid, config, trace):
-    return FloatMoves()
-
-
-class WrongShape:
-    def trace(self, n_agents, n_slots, rng):
-        from sim.trace import ArrayTrace
-
-        return ArrayTrace(np.ones((n_slots, n_agents + 3), dtype=bool))
-
-
-class TraceRaises:
-    def trace(self, n_agents, n_slots, rng):
-        raise RuntimeError("no radio")
-"""
+PLUGIN = (Path(__file__).parents[1] / "hostile_plugin.py").read_text()
 
 
 @pytest.fixture
