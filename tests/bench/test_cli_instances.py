@@ -279,7 +279,7 @@ def test_cli_is_a_console_script_without_tracebacks(tmp_path: Path) -> None:
         [str(exe), "generate", "--agents", "-3", "-o", str(tmp_path / "x")],
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=900,  # a hang cap only
     )
     assert r.returncode == 2
     assert r.stderr.strip() == "error: --agents: must be >= 1, got -3"

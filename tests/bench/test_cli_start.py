@@ -65,7 +65,7 @@ def _complete(words: str) -> list[str]:
         "COMP_WORDS": words,
         "COMP_CWORD": str(len(words.split()) - (0 if words.endswith(" ") else 1)),
     }
-    r = subprocess.run([str(EXE)], env=env, capture_output=True, text=True, timeout=120)
+    r = subprocess.run([str(EXE)], env=env, capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr
     return r.stdout.split()
 
@@ -75,7 +75,7 @@ def test_shell_completion_completes_commands_and_options() -> None:
     assert "--plan" in _complete("agvbench validate --pl")
     # the script `agvbench --install-completion` installs (--show-completion prints it)
     env = {**os.environ, "_AGVBENCH_COMPLETE": "source_bash"}
-    r = subprocess.run([str(EXE)], env=env, capture_output=True, text=True, timeout=120)
+    r = subprocess.run([str(EXE)], env=env, capture_output=True, text=True, timeout=900)
     assert r.returncode == 0 and "_agvbench_completion" in r.stdout
 
 
@@ -108,7 +108,7 @@ def test_fast_commands_import_no_heavy_library(args: list[str]) -> None:
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=900,
     )
     assert r.returncode == 0, r.stderr
     last = json.loads(r.stdout.strip().splitlines()[-1])

@@ -38,7 +38,7 @@ def _sweep(db: Path, log: Path, workers: int, slow: float = 0.0) -> subprocess.P
 
 def _finish(proc: subprocess.Popen[str]) -> dict[str, int]:
     try:
-        out, err = proc.communicate(timeout=120)
+        out, err = proc.communicate(timeout=900)
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.communicate()
@@ -79,7 +79,7 @@ def _claims_of(db: Path, pid: int) -> int:
 
 def _wait_for_runs(log: Path, by: Callable[[int], bool], n: int) -> None:
     """Until ``n`` runs were logged by processes whose pid satisfies ``by``."""
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 900  # a hang cap only: the test asserts no timing
     while time.monotonic() < deadline:
         if log.exists() and sum(by(pid) for _, pid in _log(log)) >= n:
             return

@@ -86,12 +86,14 @@ def test_line_progress_prints_done_planned_rate_and_eta() -> None:
     with LineProgress(every_s=0.02, unit="runs", stream=buf) as bar:
         job = bar.add_task("fig5", total=10, completed=2, failed=0)
         bar.update(job, advance=2, failed=1)
-        time.sleep(0.15)
+        cap = time.monotonic() + 900  # until two ticks were printed; a hang cap only
+        while len(buf.getvalue().splitlines()) < 2 and time.monotonic() < cap:
+            time.sleep(0.01)
     lines = buf.getvalue().splitlines()
     assert len(lines) >= 3  # ticks while open, and the last line on exit
     last = lines[-1]
     assert re.fullmatch(
-        r"fig5: 4/10 runs \(40%\), [\d.]+ runs/(s|min), elapsed 0m00s, ETA \d+m\d\ds, 1 failed",
+        r"fig5: 4/10 runs \(40%\), [\d.]+ runs/(s|min), elapsed \d+m\d\ds, ETA \d+m\d\ds, 1 failed",
         last,
     ), last
 

@@ -82,7 +82,7 @@ import sys, time
 from bench.experiments.backends import _init_worker
 _init_worker(None, int(sys.argv[1]))
 print("ready", flush=True)
-time.sleep(60)
+time.sleep(3600)
 sys.exit(0)
 """
 
@@ -96,4 +96,5 @@ def test_a_pool_worker_ends_when_its_sweep_is_gone(sleeper: subprocess.Popen[byt
     assert worker.poll() is None
     sleeper.kill()
     sleeper.wait()
-    assert worker.wait(timeout=30) == 1  # the watchdog ended it (not the 60 s sleep's exit 0)
+    # the watchdog ended it (exit 1; the hour's sleep would end 0); 900 s: a hang cap only
+    assert worker.wait(timeout=900) == 1

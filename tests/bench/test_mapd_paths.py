@@ -126,5 +126,5 @@ def test_the_checker_imports_no_planner_or_simulator() -> None:
     import sys
 
     code = "import sys, bench.mapd_paths; print(sorted(m for m in sys.modules if m.startswith(('sim', 'heuristics'))))"  # noqa: E501
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=900)
     assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr

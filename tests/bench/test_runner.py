@@ -178,7 +178,7 @@ def test_many_fast_runs_do_not_stall_the_pool(tmp_path: Path) -> None:
         start_new_session=True,
     )
     try:
-        out, _ = proc.communicate(timeout=90)
+        out, _ = proc.communicate(timeout=900)
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.communicate()

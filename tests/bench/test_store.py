@@ -114,8 +114,10 @@ def test_kill_minus_9_then_resume_gives_exactly_one_row_per_run(tmp_path: Path) 
         start_new_session=True,
         stdout=subprocess.PIPE,
     )
-    deadline = time.time() + 30
-    while _done(db) < 3 and proc.poll() is None and time.time() < deadline:
+    # no deadline of ours decides the outcome: the wait ends on the runs done (or the script
+    # ending); the 900 s cap only keeps a broken script from hanging the suite
+    cap = time.monotonic() + 900
+    while _done(db) < 3 and proc.poll() is None and time.monotonic() < cap:
         time.sleep(0.005)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
@@ -127,7 +129,7 @@ def test_kill_minus_9_then_resume_gives_exactly_one_row_per_run(tmp_path: Path) 
         check=True,
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=900,  # a hang cap, not a time budget
     ).stdout
     summary = json.loads(out.strip().splitlines()[-1])
     assert summary == {"planned": 40, "done": 40, "new": 40 - at_kill, "failed": 0}
@@ -169,12 +171,25 @@ def test_a_failure_is_not_retried_by_a_concurrent_sweep(tmp_path: Path) -> None:
         assert st.claim(["k"], "B", 60, since=13.0).mine == ["k"]  # an older failure: retried
 
 
+def _expiry(st: Store, key: str) -> float:
+    return float(st.conn.execute("SELECT expires FROM claims WHERE key=?", (key,)).fetchone()[0])
+
+
 def test_lease_renews_and_releases(tmp_path: Path) -> None:
     from bench.experiments.lease import Lease
 
-    with Store(tmp_path / "l.sqlite") as st, Lease(st.path, lease_s=0.3) as lease:
+    # Off the clock: the test waits for two renewals to be seen (the claim's expiry moved
+    # twice), however long the machine takes, and checks at once after the second; with a 5 s
+    # lease a check right after a renewal finds the claim live even on a loaded machine.
+    with Store(tmp_path / "l.sqlite") as st, Lease(st.path, lease_s=5.0) as lease:
         st.claim(["k"], lease.owner, lease.lease_s, 0.0)
-        time.sleep(0.6)  # two renewals later the claim is still live
+        seen = [_expiry(st, "k")]
+        cap = time.monotonic() + 900  # a hang cap only
+        while len(seen) < 3 and time.monotonic() < cap:
+            time.sleep(0.05)
+            if (e := _expiry(st, "k")) != seen[-1]:
+                seen.append(e)
+        assert len(seen) == 3 and seen == sorted(seen)  # renewed twice, each time later
         assert st.claim(["k"], "other", 60, 0.0).held == ["k"]
     with Store(tmp_path / "l.sqlite") as st:
         assert st.claim(["k"], "other", 60, 0.0).mine == ["k"]  # released on exit

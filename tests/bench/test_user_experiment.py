@@ -186,7 +186,7 @@ def _done(db: Path) -> dict[str, float | None]:
 
 def _wait_for_runs(db: Path, proc: subprocess.Popen[bytes], at_least: int) -> None:
     """Return once ``at_least`` runs are finished in the store."""
-    deadline = time.monotonic() + 600  # a safety cap only: the test asserts no timing
+    deadline = time.monotonic() + 900  # a safety cap only: the test asserts no timing
     while time.monotonic() < deadline and proc.poll() is None:
         if db.exists() and len(_done(db)) >= at_least:
             return

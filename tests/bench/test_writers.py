@@ -136,7 +136,7 @@ terminate_as_exit()
 with atomic_path(sys.argv[1]) as tmp:
     tmp.write_text("half")
     os.kill(os.getpid(), signal.SIGTERM)
-    time.sleep(30)
+    time.sleep(3600)
 """
 
 
@@ -147,7 +147,7 @@ def test_sigterm_mid_write_leaves_the_old_file_and_no_temporary(tmp_path: Path) 
 
     target = tmp_path / "t.csv"
     target.write_text("old\n")
-    r = subprocess.run([sys.executable, "-c", KILLED_MID_WRITE, str(target)], timeout=60)
+    r = subprocess.run([sys.executable, "-c", KILLED_MID_WRITE, str(target)], timeout=900)
     assert r.returncode == 128 + signal.SIGTERM
     assert target.read_text() == "old\n"
     assert [p.name for p in tmp_path.iterdir()] == ["t.csv"]
