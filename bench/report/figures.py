@@ -22,6 +22,7 @@ from bench.report.figures_channel import fig6, heat
 from bench.report.gaps import SIM_COLS, method_title, small_rows
 from bench.report.plot_parts import (
     PAPER_STYLE,
+    BandPoint,
     band_legend,
     below,
     colours,
@@ -85,11 +86,12 @@ def _fig5(data: SweepData, plt: Any) -> Any:
     paper = data.sweep.name == "fig5"
     fig, axes = plt.subplots(1, 3, figsize=(17, 6), layout="constrained")
     schemes = values(t, "scheme")
-    n_band = 0
+    bands: list[BandPoint] = []
+    coll: list[BandPoint] = []
     palette = dict(zip(schemes, colours(len(schemes)), strict=True))
     for s, col in palette.items():
-        n_band = max(n_band, mean_line(axes[0], select(t, scheme=s), "K", "makespan", s, color=col))
-        mean_line(axes[2], select(t, scheme=s), "K", "collisions", s, color=col)
+        bands += mean_line(axes[0], select(t, scheme=s), "K", "makespan", s, color=col)
+        coll += mean_line(axes[2], select(t, scheme=s), "K", "collisions", s, color=col)
     head = "Fig. 5: makespan vs K" if paper else data.sweep.title
     axes[0].set(title=head, xlabel="number of AGVs K", ylabel="makespan W (slots)")
     axes[2].set(
@@ -100,25 +102,21 @@ def _fig5(data: SweepData, plt: Any) -> Any:
     others = [s for s in schemes if s not in ("local", "comm ideal", "uncontrolled")]
     comm = "comm ideal" if paper or not others else others[0]
     both = "local" in palette and comm in palette
-    n_gain = _gain_panel(axes[1], data.runs, comm, palette[comm]) if both else 0
+    gains = _gain_panel(axes[1], data.runs, comm, palette[comm]) if both else []
     # the schemes once, under the figure; each panel's own legend holds the rest
     fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=7, fontsize=8)
     if paper:
         _mark_fig5(axes[0], axes[1], t)
-    for ax, n in zip(axes, (n_band, n_gain, n_band), strict=True):
+    for ax, b in zip(axes, (bands, gains, coll), strict=True):
         ax.grid(alpha=0.3)
-        if ax is not axes[2]:
-            band_legend(ax, n, drop=tuple(schemes))
+        band_legend(ax, b, drop=tuple(schemes))
     return fig
 
 
-def _gain_panel(ax: Any, runs: pd.DataFrame, comm: str, colour: Any) -> int:
+def _gain_panel(ax: Any, runs: pd.DataFrame, comm: str, colour: Any) -> list[BandPoint]:
     g = paired_gain(runs, "K", {"scheme": "local"}, {"scheme": comm})
-    if len(g):
-        label = f"{comm} vs local (paired per seed)"
-        n = mean_line(ax, g, "K", "gain", label, None, color=colour)
-    else:
-        n = 0
+    label = f"{comm} vs local (paired per seed)"
+    n = mean_line(ax, g, "K", "gain", label, None, color=colour) if len(g) else []
     ax.axhline(0, color="grey", lw=0.8)
     ax.set(
         title=f"gain of {comm} over local",
@@ -182,7 +180,7 @@ def _gap_fig(data: SweepData, plt: Any) -> Any:
 def _table_fig(data: SweepData, plt: Any) -> Any:
     fig, ax = plt.subplots(figsize=(7, 4.5))
     x = data.keys[0] if data.keys else None
-    n = mean_line(ax, data.table, x, data.sweep.metrics[0], data.sweep.metrics[0]) if x else 0
+    n = mean_line(ax, data.table, x, data.sweep.metrics[0], data.sweep.metrics[0]) if x else []
     ax.set(title=data.sweep.title, xlabel=x or "", ylabel=data.sweep.metrics[0])
     ax.grid(alpha=0.3)
     band_legend(ax, n, fontsize=8, under=False)

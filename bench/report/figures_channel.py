@@ -19,6 +19,7 @@ from bench.experiments.paper_sweeps import EXTRA
 from bench.report.aggregate import SweepData, select, values
 from bench.report.plot_parts import (
     PAPER_STYLE,
+    BandPoint,
     band_legend,
     colours,
     mean_line,
@@ -37,16 +38,17 @@ def fig6(data: SweepData, plt: Any) -> Any:
     with_d = t[t["D"].notna()] if "D" in t else t.iloc[0:0]
     curves = _d_curves(with_d)
     cols = colours(len(curves) + 3)
-    n = 0
+    bands: list[BandPoint] = []
     for (label, cond), col in zip(curves, cols[3:], strict=False):
-        n = max(n, mean_line(ax, where(with_d, cond), "D", "makespan", label, color=col))
+        bands += mean_line(ax, where(with_d, cond), "D", "makespan", label, color=col)
     xs = pd.to_numeric(with_d["D"]).to_numpy(float) if len(with_d) else np.array([1.0, 50.0])
     for ref, col in zip(("local", "comm ideal", "comm silent"), cols, strict=False):
         r = select(t, scheme=ref)
         r = r[r["D"].isna()] if "D" in r else r
         if len(r):
             m, c = float(r["makespan_mean"].iloc[0]), float(r["makespan_ci95"].iloc[0])
-            ax.axhline(m, ls="--", color=col, label=f"{ref} (no D)")
+            n = int(r["makespan_n"].iloc[0])  # its band's own count (the D curves' differ)
+            ax.axhline(m, ls="--", color=col, label=f"{ref} (no D; 95% CI, n = {n} seeds)")
             ax.axhspan(m - c, m + c, color=col, alpha=0.12)
     xlim = (float(np.nanmin(xs)) - 1, float(np.nanmax(xs)) + 1)
     ax.set(
@@ -64,11 +66,11 @@ def fig6(data: SweepData, plt: Any) -> Any:
         ax.plot([d], [target], marker="*", ms=14, ls="none", color="crimson", label=label, zorder=6)
     twin = _uplink(ax, select(with_d, scheme="comm"))
     ax.grid(alpha=0.3)
-    band_legend(ax, n, *([twin] if twin is not None else []), ncol=2)
-    ng = 0
+    band_legend(ax, bands, *([twin] if twin is not None else []), ncol=2)
+    gains: list[BandPoint] = []
     for (lab, cond), col in zip(curves, cols[3:], strict=False):
         g = paired_gain(data.runs, "D", {"scheme": "local"}, cond)
-        ng = max(ng, mean_line(axg, g, "D", "gain", lab, None, color=col))
+        gains += mean_line(axg, g, "D", "gain", lab, None, color=col)
     axg.plot([d], [gain], marker="*", ms=14, ls="none", color="crimson", label=label, zorder=6)
     axg.axhline(0, color="grey", lw=0.8)
     axg.set(
@@ -78,7 +80,7 @@ def fig6(data: SweepData, plt: Any) -> Any:
         xlim=xlim,
     )
     axg.grid(alpha=0.3)
-    band_legend(axg, ng, ncol=2)
+    band_legend(axg, gains, ncol=2)
     return fig
 
 
@@ -135,14 +137,10 @@ def heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
     grid = grid_means(t, row, rows, ks)
     fig, axes = plt.subplots(1, 3, figsize=(19, 6.4), layout="constrained")
     _heat_panel(fig, axes[0], grid, rows, ks, row, title)
-    n = 0
+    by_k: list[BandPoint] = []
     for r, col in zip(rows, colours(len(rows)), strict=True):
-        n = max(
-            n,
-            mean_line(
-                axes[1], select(t, **{row: r}), "K", "makespan", f"{row} = {cell(r)}", color=col
-            ),
-        )
+        label = f"{row} = {cell(r)}"
+        by_k += mean_line(axes[1], select(t, **{row: r}), "K", "makespan", label, color=col)
     axes[1].set(
         title=f"{title}: makespan vs K, one line per {row}",
         xlabel="number of AGVs K",
@@ -150,11 +148,9 @@ def heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
         yscale="log",
     )
     _plain_log_y(axes[1])
-    n3 = 0
+    by_row: list[BandPoint] = []
     for k, col in zip(ks, colours(len(ks), "plasma"), strict=True):
-        n3 = max(
-            n3, mean_line(axes[2], select(t, K=k), row, "makespan", f"K = {cell(k)}", color=col)
-        )
+        by_row += mean_line(axes[2], select(t, K=k), row, "makespan", f"K = {cell(k)}", color=col)
     axes[2].set(
         title=f"{title}: makespan vs {row}, one line per K",
         xlabel=_row_label(row),
@@ -167,7 +163,7 @@ def heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
     if row == "S":
         s, k = paper_value("fig7_k60", "S"), paper_value("fig7_k60", "K")
         axes[2].axvline(s, **PAPER_STYLE, label=f"paper: S* = {s:g} at K = {k:g}")
-    for ax, m in ((axes[1], n), (axes[2], n3)):
+    for ax, m in ((axes[1], by_k), (axes[2], by_row)):
         ax.grid(alpha=0.3)
         band_legend(ax, m, ncol=4 if len(ax.get_lines()) > 6 else 3)
     return fig

@@ -4,6 +4,8 @@ its own so that the figure modules and the channel report import it down-hill.""
 
 from __future__ import annotations
 
+from collections import Counter
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -23,9 +25,54 @@ def paper_value(claim: str, key: str) -> float:
     return float(PAPER[claim].numbers[key])
 
 
-def ci_label(n: int) -> str:
-    """The legend entry of the shaded bands."""
-    return f"shaded: 95% CI of the mean (n = {n} seeds)"
+#: one point behind a shaded band: (curve label, x axis name, x value, seed count)
+BandPoint = tuple[str, str, float, int]
+
+
+def ci_label(points: Sequence[BandPoint]) -> str:
+    """The legend entry of the shaded bands, with the seed count behind each point as the
+    runs give it: one count, or the most common one and where the others are (the verdict
+    points carry more seeds than the grid)."""
+    counts = Counter(n for *_, n in points)
+    main = max(counts, key=lambda n: (counts[n], -n))
+    if len(counts) == 1:
+        return f"shaded: 95% CI of the mean (n = {main} seeds)"
+    others = [
+        f"{n} {_where([p for p in points if p[3] == n], points)}"
+        for n in sorted(counts)
+        if n != main
+    ]
+    return f"shaded: 95% CI of the mean (n = {main} seeds per point; {'; '.join(others)})"
+
+
+def _where(some: Sequence[BandPoint], every: Sequence[BandPoint]) -> str:
+    """Where the points ``some`` lie: their x values, and the curves when not every curve."""
+    xs: dict[str, list[float]] = {}
+    for curve, _, x, _ in some:
+        xs.setdefault(curve, []).append(x)
+    axis = some[0][1]
+    groups: dict[tuple[float, ...], list[str]] = {}
+    for curve, got in xs.items():
+        groups.setdefault(tuple(sorted(set(got))), []).append(curve)
+    curves = {p[0] for p in every}
+    out = []
+    for vals, names in groups.items():
+        at = f"at {axis} = " + ", ".join(f"{v:g}" for v in vals)
+        if len(names) == len(curves):
+            out.append(at)
+        elif {x for c, _, x, _ in every if c in names} == set(vals):  # all of these curves
+            out.append("on " + _names(names))
+        else:
+            out.append(f"{at} on " + _names(names))
+    return " and ".join(out)
+
+
+def _names(curves: list[str]) -> str:
+    """Curve labels joined, one shared ``name = `` said once (K = 2, 10, not K = 2, K = 10)."""
+    head = curves[0].split(" = ")[0] + " = "
+    if len(curves) > 1 and all(c.startswith(head) and c.count(" = ") == 1 for c in curves):
+        return head + ", ".join(c[len(head) :] for c in curves)
+    return ", ".join(curves)
 
 
 def mean_line(
@@ -37,12 +84,12 @@ def mean_line(
     floor: float | None = 0.0,
     band: bool = True,
     **kw: Any,
-) -> int:
+) -> list[BandPoint]:
     """Mean with a shaded 95% CI band (unless not ``band``), sorted by ``x``; the band is
     clipped at ``floor`` (0: a count or a makespan is never negative; None for a gain);
-    returns the largest seed count behind a band (0: no band)."""
+    returns the seed count behind each point of the band (empty: no band)."""
     if not len(t) or f"{metric}_mean" not in t:
-        return 0
+        return []
     t = t.assign(_x=pd.to_numeric(t[x], errors="coerce")).sort_values("_x")
     xs, m, c = (
         t["_x"].to_numpy(float),
@@ -51,18 +98,24 @@ def mean_line(
     )
     (ln,) = ax.plot(xs, m, marker="o", ms=3, label=label, **kw)
     if not band or not np.nansum(c) > 0:
-        return 0
+        return []
     low = m - c if floor is None else np.maximum(m - c, floor)
     ax.fill_between(xs, low, m + c, alpha=0.2, color=ln.get_color())
-    return int(t[f"{metric}_n"].max())
+    ns = t[f"{metric}_n"].to_numpy()
+    return [(label, x, float(v), int(n)) for v, n in zip(xs, ns, strict=True) if n > 0]
 
 
 def band_legend(
-    ax: Any, n: int, *more: Any, under: bool = True, drop: tuple[str, ...] = (), **kw: Any
+    ax: Any,
+    bands: Sequence[BandPoint],
+    *more: Any,
+    under: bool = True,
+    drop: tuple[str, ...] = (),
+    **kw: Any,
 ) -> Any:
     """The axes' legend (and ``more`` axes' entries, e.g. a twin's; not the labels in
-    ``drop``), with the band entry when a band was drawn from ``n`` seeds; ``under``: below
-    the axes, never over a curve."""
+    ``drop``), with the band entry when a band was drawn (``bands``: its points, from
+    :func:`mean_line`); ``under``: below the axes, never over a curve."""
     from matplotlib.patches import Patch
 
     handles, labels = [], []
@@ -71,9 +124,9 @@ def band_legend(
             if lab not in drop:
                 handles.append(h)
                 labels.append(lab)
-    if n:
+    if bands:
         handles.append(Patch(color="grey", alpha=0.25))
-        labels.append(ci_label(n))
+        labels.append(ci_label(bands))
     if under:
         kw = {"loc": "upper center", "bbox_to_anchor": (0.5, -0.13), "frameon": False, **kw}
         kw.setdefault("ncol", 1)

@@ -82,6 +82,18 @@ def _legend_text(ax: Any) -> str:
     return " | ".join(t.get_text() for t in leg.get_texts()) if leg else ""
 
 
+def _band_label(t: Any, x: str) -> str:
+    """The band entry the runs call for when the seed count depends on ``x`` alone: the most
+    common count per point, and the x values of the other (the verdict points)."""
+    per_x = t.groupby(x)["makespan_n"].agg(set)
+    assert all(len(ns) == 1 for ns in per_x)  # every curve has one count at an x
+    counts = {float(v): int(next(iter(ns))) for v, ns in per_x.items()}
+    few, many = sorted(set(counts.values()))  # the grid's and the verdict points'
+    assert sum(n == few for n in counts.values()) > sum(n == many for n in counts.values())
+    at = ", ".join(f"{v:g}" for v in sorted(v for v, n in counts.items() if n == many))
+    return f"95% CI of the mean (n = {few} seeds per point; {many} at {x} = {at})"
+
+
 def _number(claim: str, key: str) -> float:
     return float(PAPER[claim].numbers[key])
 
@@ -122,9 +134,8 @@ def test_fig5_draws_54_42_and_a_non_negative_collision_band(tmp_path: Path) -> N
     assert bands and all(p.vertices[:, 1].min() >= 0 for c in bands for p in c.get_paths())
     # the collision band would reach below 0 unclipped (one seed with 20, the rest 0)
     assert coll_ax.get_yscale() == "symlog" and coll_ax.get_ylim()[0] >= 0
-    n = int(data.table["makespan_n"].max())
-    for ax in (w_ax, gain_ax):
-        assert f"95% CI of the mean (n = {n} seeds)" in _legend_text(ax)
+    for ax in (w_ax, gain_ax, coll_ax):
+        assert _band_label(data.table[data.table["extra"].isna()], "K") in _legend_text(ax)
 
 
 def test_fig5_gain_is_paired_per_seed(tmp_path: Path) -> None:
@@ -167,6 +178,40 @@ def test_fig6_marks_17_27_at_d25_and_names_the_uplink_curve(tmp_path: Path) -> N
     assert (star.get_xdata()[0], star.get_ydata()[0]) == (d, gain)
     text = _legend_text(w_ax)
     assert "uplink success (right axis" in text and "95% CI of the mean" in text
+
+
+def test_fig6_band_label_gives_the_seed_count_of_each_point(tmp_path: Path) -> None:
+    """The grid has 5 seeds, the verdict points 20: the label says which (it said 20)."""
+    from bench.report.figures_channel import fig6
+
+    data = _data(tmp_path, "fig6")
+    fig = fig6(data, plt)
+    t = data.table
+    want = _band_label(t[t["D"].notna()], "D")
+    for ax in fig.axes[:2]:
+        assert want in _legend_text(ax)
+    for ref in t[t["D"].isna()].itertuples():  # the no-D references: each its own count
+        assert f"{ref.scheme} (no D; 95% CI, n = {ref.makespan_n} seeds)" in _legend_text(
+            fig.axes[0]
+        )
+
+
+def test_band_label_names_the_curves_when_the_count_depends_on_them() -> None:
+    from bench.report.plot_parts import ci_label
+
+    same = [("S = 1", "K", 2.0, 3), ("S = 1", "K", 10.0, 3)]
+    assert ci_label(same) == "shaded: 95% CI of the mean (n = 3 seeds)"
+    # Fig. 7's panel vs S: the curves K = 2 and 60 carry 20 seeds at every S, K = 40 five
+    pts = [(f"K = {k}", "S", s, 20 if k != 40 else 5) for k in (2, 40, 60) for s in (1.0, 10.0)]
+    assert ci_label(pts).endswith("(n = 20 seeds per point; 5 on K = 40)")
+    pts = [(f"K = {k}", "S", s, 20 if k < 40 else 5) for k in (2, 10, 40) for s in (1.0, 10.0)]
+    assert ci_label(pts).endswith("(n = 20 seeds per point; 5 on K = 40)")
+    pts += [("K = 60", "S", 1.0, 5), ("K = 60", "S", 10.0, 5)]
+    assert ci_label(pts).endswith("(n = 5 seeds per point; 20 on K = 2, 10)")
+    # Fig. 8's panel vs K: C = 1 has 20 seeds at K = 20, 40 only, C = 2 five everywhere
+    pts = [("C = 1", "K", k, 20 if k >= 20 else 5) for k in (2.0, 10.0, 20.0, 40.0)]
+    pts += [("C = 2", "K", k, 5) for k in (2.0, 10.0, 20.0, 40.0)]
+    assert ci_label(pts).endswith("(n = 5 seeds per point; 20 at K = 20, 40 on C = 1)")
 
 
 def test_fig7_heat_map_is_relative_per_k_and_marks_s10_at_k60(tmp_path: Path) -> None:
