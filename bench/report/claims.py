@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 
 from bench.experiments.paper_sweeps import LITERAL
+from bench.experiments.sweeps import EXTENDED, REPRODUCTION
 from bench.report.aggregate import SweepData, select, values
 from bench.report.channel import crossover_k
 from bench.report.claims_channel import CHANNEL_ROWS, readings_72
@@ -269,6 +270,34 @@ def _cells(c: Claim) -> tuple[str, ...]:
     return (c.figure, c.claim, c.paper, c.ours, c.test, c.verdict, c.sensitivity, c.how, c.command)
 
 
+def regenerate() -> str:
+    """The two commands of the reproduction and the report that writes this section."""
+    main = " ".join(REPRODUCTION)
+    ext = " ".join(EXTENDED)
+    sweep = "agvbench sweep $s --db F --no-report --workers 2"
+    return (
+        f"The reproduction's main part (the table but its 'sensitivity' column; timed, at "
+        f"most 30 minutes): `for s in {main}; do {sweep}; done`; its extended part (the "
+        f"'sensitivity' column and table, untimed): `for s in {ext}; do {sweep}; done`; both "
+        "into one store F, then `agvbench report --db F --out DIR --reproduction "
+        "docs/benchmarks.md` writes this section (figures: `DIR/<sweep>.png`; sweep "
+        "definitions and timings: docs/results/sweeps.md)."
+    )
+
+
+def versions(datas: dict[str, SweepData]) -> str:
+    """The code version of the runs behind the section: one, or which sweep ran at which."""
+    by: dict[str, list[str]] = {}
+    for name, d in datas.items():
+        got = sorted(set(d.runs["version"].dropna())) if "version" in d.runs else []
+        for v in got or ["?"]:
+            by.setdefault(str(v), []).append(name)
+    if len(by) == 1:
+        return f"Every run is from code version `{next(iter(by))}`."
+    each = "; ".join(f"`{v}` ({', '.join(names)})" for v, names in sorted(by.items()))
+    return f"The runs are from {len(by)} code versions, not one: {each}." if by else ""
+
+
 def reproduction_markdown(datas: dict[str, SweepData]) -> str:
     """The reproduction section: every claim judged, then the figure-shaped tables."""
     sens_data = datas.get("sensitivity")
@@ -291,11 +320,7 @@ def reproduction_markdown(datas: dict[str, SweepData]) -> str:
         "of 0, refuted when on the other, unresolved when it contains 0. No tolerance "
         "decides a verdict. 'Sensitivity' is the verdict under each setting of the "
         "sensitivity sweep (`agvbench sweep sensitivity`: one parameter the paper leaves "
-        "open moved to an end of its range, 10 seeds). Regenerate with "
-        "`for s in gap fig4 fig5 fig6 fig7 fig8 sensitivity; do agvbench sweep $s --db F "
-        "--no-report --workers 2; done; agvbench report --db F --out DIR --reproduction "
-        "docs/benchmarks.md` (figures: `DIR/<sweep>.png`; sweep definitions and timings: "
-        "docs/results/sweeps.md).",
+        "open moved to an end of its range, 10 seeds). " + regenerate() + " " + versions(datas),
         "",
         md_table(
             [*head, "sensitivity", "how ours is computed", "command"],

@@ -332,6 +332,35 @@ def test_report_shows_variants_bands_and_the_72_readings(tmp_path: Path) -> None
     assert "holds at 1 of 1 settings" in md or "flips at 1 of 1" in md
 
 
+def test_reproduction_names_its_two_commands_and_the_runs_code_version(tmp_path: Path) -> None:
+    """The section says which command makes the main part and which the extended one, and the
+    code version of its runs: one, or each version with its sweeps (never hidden)."""
+    from bench.report.claims import reproduction_markdown
+
+    with Store(tmp_path / "v.sqlite") as st:
+        _fill(st, "fig6", {})
+        _fill(st, "sensitivity", {})
+        one = reproduction_markdown(
+            {n: d for n in ("fig6", "sensitivity") if (d := sweep_data(st, n))}
+        )
+        spec = next(s for s in expand(get_sweep("fig7", quick=True)))
+        out = Outcome(spec.key, "done", {"makespan": 1.0}, None, "h", 0.0, 1.0)
+        st.register("fig7", "quick", [(spec.key, spec.point)])
+        st.record(spec.kind, spec.config, spec.seed, out, "abc1234")
+        names = ("fig6", "fig7", "sensitivity")
+        two = reproduction_markdown({n: d for n in names if (d := sweep_data(st, n))})
+    flat = " ".join(one.split())
+    sweep = "agvbench sweep $s --db F --no-report --workers 2"
+    main = "for s in gap fig4 fig5 fig6 fig7 fig8"
+    assert f"main part (the table but its 'sensitivity' column; timed, at most 30 minutes): " \
+        f"`{main}; do {sweep}; done`" in flat  # fmt: skip
+    assert f"extended part (the 'sensitivity' column and table, untimed): " \
+        f"`for s in sensitivity; do {sweep}; done`" in flat  # fmt: skip
+    assert "Every run is from code version `test`." in flat
+    flat = " ".join(two.split())
+    assert "from 2 code versions, not one: `abc1234` (fig7); `test` (fig6, sensitivity)." in flat
+
+
 def test_verdict_range_says_where_a_verdict_flips() -> None:
     from bench.report.sensitivity import verdict_range
     from bench.report.verdicts import Outcome
