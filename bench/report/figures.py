@@ -25,6 +25,7 @@ from bench.report.plot_parts import (
     BandPoint,
     band_legend,
     below,
+    ci_label,
     colours,
     mean_line,
     paired_gain,
@@ -40,11 +41,12 @@ def _fig4(data: SweepData, plt: Any) -> Any:
     t = data.table
     fig, axes = plt.subplots(1, 3, figsize=(15, 5.2), layout="constrained")
     a, bc = select(t, panel="a"), select(t, panel="bc")
+    bars: list[list[BandPoint]] = [[], [], []]
     for d in values(a, "D"):
-        _panel4(axes[0], select(a, D=d), "throughput", f"D = {cell(d)}")
+        bars[0] += _panel4(axes[0], select(a, D=d), "throughput", f"D = {cell(d)}")
     for s in values(bc, "S"):
-        _panel4(axes[1], select(bc, S=s), "p_success", f"S = {cell(s)}")
-        _panel4(axes[2], select(bc, S=s), "throughput", f"S = {cell(s)}")
+        bars[1] += _panel4(axes[1], select(bc, S=s), "p_success", f"S = {cell(s)}")
+        bars[2] += _panel4(axes[2], select(bc, S=s), "throughput", f"S = {cell(s)}")
     mark_crossover(axes[2])
     titles = (
         "(a) throughput, C = S = 1",
@@ -52,27 +54,34 @@ def _fig4(data: SweepData, plt: Any) -> Any:
         "(c) throughput, C = 60, D = 2",
     )
     ylabels = ("throughput η (packets/slot)", "P_success", "throughput η (packets/slot)")
-    for ax, title, yl in zip(axes, titles, ylabels, strict=True):
+    for ax, title, yl, b in zip(axes, titles, ylabels, bars, strict=True):
         ax.set(title=title, xlabel="number of AGVs K", ylabel=yl)
         ax.grid(alpha=0.3)
-        below(ax, title="line: closed form; dots: Monte Carlo (bars: 95% CI)")
+        mc = ci_label(b, "bars") if b else "no CI: one seed"
+        below(ax, title=f"line: closed form; dots: Monte Carlo ({mc})")
     return fig
 
 
-def _panel4(ax: Any, t: pd.DataFrame, metric: str, label: str) -> None:
+def _panel4(ax: Any, t: pd.DataFrame, metric: str, label: str) -> list[BandPoint]:
+    """The closed form as a line, the Monte Carlo mean as dots with 95% CI bars; returns the
+    seed count behind each bar (none when one seed gives no CI)."""
     t = t.assign(_x=pd.to_numeric(t["K"])).sort_values("_x")
     (ln,) = ax.plot(t["_x"], t[f"{metric}_mean"], label=label)
     mc = f"mc_{metric}"
-    if f"{mc}_mean" in t and t[f"{mc}_n"].sum() > 0:
-        ax.errorbar(
-            t["_x"],
-            t[f"{mc}_mean"],
-            yerr=t[f"{mc}_ci95"],
-            fmt=".",
-            ms=4,
-            color=ln.get_color(),
-            elinewidth=0.8,
-        )
+    if f"{mc}_mean" not in t or not t[f"{mc}_n"].sum() > 0:
+        return []
+    ax.errorbar(
+        t["_x"],
+        t[f"{mc}_mean"],
+        yerr=t[f"{mc}_ci95"],
+        fmt=".",
+        ms=4,
+        color=ln.get_color(),
+        elinewidth=0.8,
+    )
+    with_ci = t[t[f"{mc}_n"] > 1]  # one seed draws a dot, no bar
+    pairs = zip(with_ci["_x"], with_ci[f"{mc}_n"], strict=True)
+    return [(label, "K", float(k), int(n)) for k, n in pairs]
 
 
 # ---------------------------------------------------------------- Fig. 5

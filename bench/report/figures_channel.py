@@ -41,7 +41,7 @@ def fig6(data: SweepData, plt: Any) -> Any:
     bands: list[BandPoint] = []
     for (label, cond), col in zip(curves, cols[3:], strict=False):
         bands += mean_line(ax, where(with_d, cond), "D", "makespan", label, color=col)
-    xs = pd.to_numeric(with_d["D"]).to_numpy(float) if len(with_d) else np.array([1.0, 50.0])
+    ds = sorted(set(pd.to_numeric(with_d["D"]).dropna())) if len(with_d) else [1.0, 50.0]
     for ref, col in zip(("local", "comm ideal", "comm silent"), cols, strict=False):
         r = select(t, scheme=ref)
         r = r[r["D"].isna()] if "D" in r else r
@@ -50,13 +50,12 @@ def fig6(data: SweepData, plt: Any) -> Any:
             n = int(r["makespan_n"].iloc[0])  # its band's own count (the D curves' differ)
             ax.axhline(m, ls="--", color=col, label=f"{ref} (no D; 95% CI, n = {n} seeds)")
             ax.axhspan(m - c, m + c, color=col, alpha=0.12)
-    xlim = (float(np.nanmin(xs)) - 1, float(np.nanmax(xs)) + 1)
     ax.set(
         title="Fig. 6: makespan vs communication interval D (K = 60, C = S = 1)",
-        xlabel="communication interval D (slots)",
+        xlabel="communication interval D (slots, log scale)",
         ylabel="makespan W (slots)",
-        xlim=xlim,
     )
+    log_x(ax, ds)
     gain, d = paper_value("fig6", "gain_pct"), paper_value("fig6", "D")
     local = select(t, scheme="local")
     local = local[local["D"].isna()] if "D" in local else local
@@ -75,10 +74,10 @@ def fig6(data: SweepData, plt: Any) -> Any:
     axg.axhline(0, color="grey", lw=0.8)
     axg.set(
         title="gain over local, paired per seed",
-        xlabel="communication interval D (slots)",
+        xlabel="communication interval D (slots, log scale)",
         ylabel="(W_local - W) / W_local  (%)",
-        xlim=xlim,
     )
+    log_x(axg, ds)
     axg.grid(alpha=0.3)
     band_legend(axg, gains, ncol=2)
     return fig
@@ -155,10 +154,9 @@ def heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
         title=f"{title}: makespan vs {row}, one line per K",
         xlabel=_row_label(row),
         ylabel="makespan W (slots, log scale)",
-        xscale="log",
         yscale="log",
     )
-    axes[2].set_xticks([float(r) for r in rows], [cell(r) for r in rows], fontsize=7, rotation=45)
+    log_x(axes[2], [float(r) for r in rows], rotation=45)
     _plain_log_y(axes[2])
     if row == "S":
         s, k = paper_value("fig7_k60", "S"), paper_value("fig7_k60", "K")
@@ -167,6 +165,19 @@ def heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
         ax.grid(alpha=0.3)
         band_legend(ax, m, ncol=4 if len(ax.get_lines()) > 6 else 3)
     return fig
+
+
+def log_x(ax: Any, xs: list[float], rotation: float = 0) -> None:
+    """A log x axis over the swept values (1 ... 150 or 10000: the small ones are where the
+    curves change), ticked at each value in plain numbers, with room at both ends (a paper
+    marker at an end value stays inside the axes)."""
+    from matplotlib.ticker import NullLocator
+
+    lo, hi = min(xs), max(xs)
+    ax.set_xscale("log")
+    ax.set_xlim(lo / 1.25, hi * 1.25)
+    ax.set_xticks(xs, [f"{x:g}" for x in xs], fontsize=7, rotation=rotation)
+    ax.xaxis.set_minor_locator(NullLocator())
 
 
 def _plain_log_y(ax: Any) -> None:

@@ -29,20 +29,20 @@ def paper_value(claim: str, key: str) -> float:
 BandPoint = tuple[str, str, float, int]
 
 
-def ci_label(points: Sequence[BandPoint]) -> str:
-    """The legend entry of the shaded bands, with the seed count behind each point as the
-    runs give it: one count, or the most common one and where the others are (the verdict
-    points carry more seeds than the grid)."""
+def ci_label(points: Sequence[BandPoint], what: str = "shaded") -> str:
+    """The legend entry of the shaded bands (``what``: how they are drawn), with the seed
+    count behind each point as the runs give it: one count, or the most common one and where
+    the others are (the verdict points carry more seeds than the grid)."""
     counts = Counter(n for *_, n in points)
     main = max(counts, key=lambda n: (counts[n], -n))
     if len(counts) == 1:
-        return f"shaded: 95% CI of the mean (n = {main} seeds)"
+        return f"{what}: 95% CI of the mean (n = {main} seeds)"
     others = [
         f"{n} {_where([p for p in points if p[3] == n], points)}"
         for n in sorted(counts)
         if n != main
     ]
-    return f"shaded: 95% CI of the mean (n = {main} seeds per point; {'; '.join(others)})"
+    return f"{what}: 95% CI of the mean (n = {main} seeds per point; {'; '.join(others)})"
 
 
 def _where(some: Sequence[BandPoint], every: Sequence[BandPoint]) -> str:

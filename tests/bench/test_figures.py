@@ -196,6 +196,39 @@ def test_fig6_band_label_gives_the_seed_count_of_each_point(tmp_path: Path) -> N
         )
 
 
+def test_fig6_d_axis_is_log_over_the_swept_d_and_fig7_keeps_s10_inside(tmp_path: Path) -> None:
+    """D spans 1-150 (the curves change below 25): a log axis ticked at every swept D; the
+    paper's S* = 10 line is not on the edge of a quick Fig. 7's axes (S up to 10)."""
+    from bench.report.figures_channel import fig6, heat
+
+    data = _data(tmp_path, "fig6")
+    ds = sorted({float(d) for d in data.table["D"].dropna()})
+    for ax in fig6(data, plt).axes[:2]:
+        assert ax.get_xscale() == "log" and list(ax.get_xticks()) == ds
+        lo, hi = ax.get_xlim()
+        assert lo < ds[0] and hi > ds[-1]
+    fig = heat(_data(tmp_path, "fig7", quick=True), plt, "S", "Fig. 7")
+    (vline,) = _paper_artists(fig.axes[2])
+    lo, hi = fig.axes[2].get_xlim()
+    assert lo < vline.get_xdata()[0] < hi and fig.axes[2].get_xscale() == "log"
+
+
+def test_fig4_names_the_monte_carlo_seed_count(tmp_path: Path) -> None:
+    from bench.report.figures import _fig4
+
+    def with_mc(p: dict[str, Any], seed: int) -> dict[str, float]:
+        exact = _channel(p, seed)
+        return {**exact, **{f"mc_{k}": v * (1 + 0.01 * seed) for k, v in exact.items()}}
+
+    data = _data(tmp_path, "fig4", with_mc)
+    n = int(data.table["mc_throughput_n"].max())
+    assert n > 1
+    fig = _fig4(data, plt)
+    for ax in fig.axes:
+        title = ax.get_legend().get_title().get_text()
+        assert f"dots: Monte Carlo (bars: 95% CI of the mean (n = {n} seeds))" in title
+
+
 def test_band_label_names_the_curves_when_the_count_depends_on_them() -> None:
     from bench.report.plot_parts import ci_label
 
