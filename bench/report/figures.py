@@ -165,10 +165,18 @@ def _gap_fig(data: SweepData, plt: Any) -> Any:
     cols = [(f"{m}_gap", method_title(m)) for m in data.sweep.methods]
     cols += [(metric.replace("_makespan", "_gap"), head) for head, metric in SIM_COLS]
     cols = [(c, lab) for c, lab in cols if f"{c}_n" in t and t[f"{c}_n"].sum() > 0]
-    fig, ax = plt.subplots(figsize=(max(7, 0.9 * len(t) + 3), 4.5))
+    fig, ax = plt.subplots(figsize=(max(7, 0.9 * len(t) + 3) + 2.5, 4.5))
     width = 0.8 / max(1, len(cols))
     for i, (c, lab) in enumerate(cols):
-        ax.bar(np.arange(len(t)) + i * width, 100 * t[f"{c}_mean"].astype(float), width, label=lab)
+        ci = t[f"{c}_ci95"].astype(float) if f"{c}_ci95" in t else None
+        ax.bar(
+            np.arange(len(t)) + i * width,
+            100 * t[f"{c}_mean"].astype(float),
+            width,
+            yerr=None if ci is None else 100 * ci,
+            error_kw={"elinewidth": 0.8, "capsize": 2},
+            label=f"{lab} ({_seeds(t[f'{c}_n'])})",
+        )
     opt = t["opt_makespan_mean"] if "opt_makespan_mean" in t else pd.Series(np.nan, t.index)
     marks = ["" if ok else " (no W*)" for ok in opt.notna()]
     labels = [f"{name}{mark}" for name, mark in zip(t["instance"], marks, strict=True)]
@@ -181,9 +189,23 @@ def _gap_fig(data: SweepData, plt: Any) -> Any:
     )
     ax.set(title="Gap to the proven optimum W*", xlabel="instance", ylabel="(W - W*) / W*  (%)")
     ax.grid(alpha=0.3, axis="y")
-    if cols:
-        ax.legend(fontsize=8)
+    if cols:  # beside the axes, never over a bar
+        ax.legend(
+            fontsize=8,
+            loc="upper left",
+            bbox_to_anchor=(1.01, 1.0),
+            title="mean, whiskers: 95% CI",
+            title_fontsize=8,
+        )
     return fig
+
+
+def _seeds(n: pd.Series) -> str:
+    """The seed count behind a bar series: one number, or its range over the instances."""
+    got = sorted({int(v) for v in n.dropna() if v > 0})
+    if not got:
+        return "no runs"
+    return f"n = {got[0]}" if len(got) == 1 else f"n = {got[0]}-{got[-1]}"
 
 
 def _table_fig(data: SweepData, plt: Any) -> Any:

@@ -479,4 +479,9 @@ def test_gap_table_and_figure_never_guess_an_optimum(tmp_path: Path) -> None:
     assert len(heights) == len(want)
     for h, w in zip(heights, want, strict=True):
         assert (h != h and w != w) or abs(h - w) < 1e-9  # NaN (no W*) or the same number
+    fig.canvas.draw()  # the legend beside the axes (it covered a bar), with each series' n
+    leg = fig.axes[0].get_legend()
+    assert leg.get_window_extent().x0 >= fig.axes[0].get_window_extent().x1
+    n = sorted({int(v) for v in t["greedy_gap_n"] if v > 0})
+    assert f"greedy (n = {n[0]}" in " ".join(x.get_text() for x in leg.get_texts())
     plt.close(fig)
