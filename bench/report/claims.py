@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 
 from bench.experiments.paper_sweeps import LITERAL
+from bench.experiments.sensitivity import POINTS
 from bench.experiments.sweeps import EXTENDED, REPRODUCTION
 from bench.report.aggregate import SweepData, select, values
 from bench.report.channel import crossover_k
@@ -209,6 +210,11 @@ ROWS: tuple[Row, ...] = (
 )
 
 
+# the sweeps whose runs the simulator makes: the sensitivity sweep's parameters act on them
+# only (Fig. 4 is the channel's closed form, exact)
+SIMULATED = frozenset(POINTS)
+
+
 def row_id(row: Row) -> str:
     return f"{row.key}{row.label}{dict(row.fill).get('figure', '')}"
 
@@ -257,7 +263,7 @@ def all_claims(datas: dict[str, SweepData], sensitivity: dict[str, Outcomes] | N
                 out.test if out else "-",
                 verdict,
                 verdict_range(row_id(row), verdict, sensitivity)
-                if row.sweep
+                if row.sweep in SIMULATED
                 else "- (closed form)",
                 p.how,
                 command(d, p.sweep or row.sweep),

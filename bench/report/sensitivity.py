@@ -39,7 +39,7 @@ def verdict_range(row: str, default: str, sens: dict[str, Outcomes] | None) -> s
     got = {s: _verdict(o.get(row)) for s, o in sens.items()}
     ran = {s: v for s, v in got.items() if v != NOT_RUN}
     if not ran:
-        return "- (not in the sweep)"
+        return "- (its points are not in the sensitivity sweep)"
     flips = {s: v for s, v in ran.items() if v != default}
     if not flips:
         return f"holds at {len(ran)} of {len(ran)} settings"

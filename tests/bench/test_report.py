@@ -357,6 +357,10 @@ def test_reproduction_names_its_two_commands_and_the_runs_code_version(tmp_path:
     assert f"extended part (the 'sensitivity' column and table, untimed): " \
         f"`for s in sensitivity; do {sweep}; done`" in flat  # fmt: skip
     assert "Every run is from code version `test`." in flat
+    fig4a = next(r for r in md_rows(one) if r[0] == "Fig. 4(a)")  # no open parameter acts
+    assert fig4a[6] == "- (closed form)"
+    sigma = next(r for r in md_rows(one) if r[0] == "Fig. 5 (sigma)")  # no sigma curves in it
+    assert sigma[6] == "- (its points are not in the sensitivity sweep)"
     flat = " ".join(two.split())
     assert "from 2 code versions, not one: `abc1234` (fig7); `test` (fig6, sensitivity)." in flat
 
@@ -372,7 +376,7 @@ def test_verdict_range_says_where_a_verdict_flips() -> None:
     }
     assert verdict_range("r", "refuted", sens) == "flips at 1 of 2: unresolved at b"
     assert verdict_range("r", "unresolved", {"b": sens["b"]}) == "holds at 1 of 1 settings"
-    assert verdict_range("x", "refuted", sens) == "- (not in the sweep)"
+    assert verdict_range("x", "refuted", sens) == "- (its points are not in the sensitivity sweep)"
     assert verdict_range("r", "refuted", None).startswith("- (sensitivity sweep not")
 
 
