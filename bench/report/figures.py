@@ -218,9 +218,18 @@ def _table_fig(data: SweepData, plt: Any) -> Any:
     return fig
 
 
+def _numeric_x(data: SweepData) -> bool:
+    x = data.keys[0] if data.keys else None
+    if x is None or x not in data.table:
+        return False
+    return bool(pd.to_numeric(data.table[x], errors="coerce").notna().any())
+
+
 def draw(data: SweepData, path: Path) -> Path | None:
-    """The sweep's figure as a PNG (None when there is nothing to draw)."""
-    if not len(data.table):
+    """The sweep's figure as a PNG (None when there is nothing to draw: no runs, or a plain
+    sweep whose first axis is not numeric, such as the sensitivity sweep's figure labels,
+    whose result is its table of verdicts per setting)."""
+    if not len(data.table) or (data.sweep.figure == "table" and not _numeric_x(data)):
         return None
     import matplotlib
 

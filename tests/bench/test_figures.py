@@ -284,6 +284,15 @@ def test_fig8_lines_have_distinct_colours_and_a_makespan_vs_c_panel(tmp_path: Pa
     assert all(len(ln.get_xdata()) == 12 for ln in per_k)
 
 
+def test_the_sensitivity_sweep_draws_no_empty_figure(tmp_path: Path) -> None:
+    """Its first axis is a label (the figure), not a number: it drew empty axes."""
+    data = _data(tmp_path, "sensitivity", quick=True)
+    assert len(data.table) and draw(data, tmp_path / "sensitivity.png") is None
+    assert not (tmp_path / "sensitivity.png").exists()
+    smoke = _data(tmp_path, "smoke", lambda p, s: {"makespan": 1.0 + s}, quick=True)
+    assert draw(smoke, tmp_path / "smoke.png") is not None  # a plain sweep over K still draws
+
+
 @pytest.mark.parametrize("name", ["fig4", "fig5", "fig6", "fig7", "fig8"])
 def test_every_figure_draws_a_png(tmp_path: Path, name: str) -> None:
     from PIL import Image
