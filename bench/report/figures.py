@@ -167,8 +167,12 @@ def _gap_fig(data: SweepData, plt: Any) -> Any:
     cols = [(c, lab) for c, lab in cols if f"{c}_n" in t and t[f"{c}_n"].sum() > 0]
     fig, ax = plt.subplots(figsize=(max(7, 0.9 * len(t) + 3) + 2.5, 4.5))
     width = 0.8 / max(1, len(cols))
+    whiskers = False
     for i, (c, lab) in enumerate(cols):
-        ci = t[f"{c}_ci95"].astype(float) if f"{c}_ci95" in t else None
+        ci = None
+        if f"{c}_ci95" in t:  # one seed has no CI: no whisker (not one of length 0)
+            ci = t[f"{c}_ci95"].astype(float).where(t[f"{c}_n"] > 1)
+            whiskers = whiskers or bool(ci.notna().any())
         ax.bar(
             np.arange(len(t)) + i * width,
             100 * t[f"{c}_mean"].astype(float),
@@ -194,7 +198,7 @@ def _gap_fig(data: SweepData, plt: Any) -> Any:
             fontsize=8,
             loc="upper left",
             bbox_to_anchor=(1.01, 1.0),
-            title="mean, whiskers: 95% CI",
+            title="mean over seeds, whiskers: 95% CI" if whiskers else "one seed: no CI",
             title_fontsize=8,
         )
     return fig

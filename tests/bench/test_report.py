@@ -488,4 +488,6 @@ def test_gap_table_and_figure_never_guess_an_optimum(tmp_path: Path) -> None:
     assert leg.get_window_extent().x0 >= fig.axes[0].get_window_extent().x1
     n = sorted({int(v) for v in t["greedy_gap_n"] if v > 0})
     assert f"greedy (n = {n[0]}" in " ".join(x.get_text() for x in leg.get_texts())
+    assert leg.get_title().get_text() == ("one seed: no CI" if n == [1] else
+                                          "mean over seeds, whiskers: 95% CI")  # fmt: skip
     plt.close(fig)
