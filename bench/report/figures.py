@@ -48,18 +48,34 @@ def _fig4(data: SweepData, plt: Any) -> Any:
         bars[1] += _panel4(axes[1], select(bc, S=s), "p_success", f"S = {cell(s)}")
         bars[2] += _panel4(axes[2], select(bc, S=s), "throughput", f"S = {cell(s)}")
     mark_crossover(axes[2])
+    for ax, xl in zip(
+        axes, ("number of AGVs K (log scale)", *["number of AGVs K"] * 2), strict=True
+    ):
+        ax.set_xlabel(xl)
     titles = (
         "(a) throughput, C = S = 1",
         "(b) success probability, C = 60, D = 2",
         "(c) throughput, C = 60, D = 2",
     )
     ylabels = ("throughput η (packets/slot)", "P_success", "throughput η (packets/slot)")
+    _log_k(axes[0])
     for ax, title, yl, b in zip(axes, titles, ylabels, bars, strict=True):
-        ax.set(title=title, xlabel="number of AGVs K", ylabel=yl)
+        ax.set(title=title, ylabel=yl)
         ax.grid(alpha=0.3)
         mc = ci_label(b, "bars") if b else "no CI: one seed"
         below(ax, title=f"line: closed form; dots: Monte Carlo ({mc})")
     return fig
+
+
+def _log_k(ax: Any) -> None:
+    """Panel (a)'s K axis: each D peaks near K = D (1 ... 100), so a log axis spreads the
+    peaks apart (on a linear one D = 1, 2, 5 crowded into the first tenth)."""
+    from matplotlib.ticker import NullLocator
+
+    ax.set_xscale("log")
+    ticks = [1, 2, 5, 10, 20, 50, 100]
+    ax.set_xticks(ticks, [str(k) for k in ticks])
+    ax.xaxis.set_minor_locator(NullLocator())
 
 
 def _panel4(ax: Any, t: pd.DataFrame, metric: str, label: str) -> list[BandPoint]:

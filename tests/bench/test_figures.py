@@ -224,6 +224,7 @@ def test_fig4_names_the_monte_carlo_seed_count(tmp_path: Path) -> None:
     n = int(data.table["mc_throughput_n"].max())
     assert n > 1
     fig = _fig4(data, plt)
+    assert fig.axes[0].get_xscale() == "log"  # (a): each D peaks near K = D, 1 ... 100
     for ax in fig.axes:
         title = ax.get_legend().get_title().get_text()
         assert f"dots: Monte Carlo (bars: 95% CI of the mean (n = {n} seeds))" in title
