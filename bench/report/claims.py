@@ -278,13 +278,17 @@ def _cells(c: Claim) -> tuple[str, ...]:
 
 def regenerate() -> str:
     """The two commands of the reproduction and the report that writes this section."""
-    main = " ".join(REPRODUCTION)
-    ext = " ".join(EXTENDED)
-    sweep = "agvbench sweep $s --db F --no-report --workers 2"
+
+    def run(names: tuple[str, ...]) -> str:
+        sweep = "agvbench sweep {} --db F --no-report --workers 2"
+        if len(names) == 1:
+            return sweep.format(names[0])
+        return f"for s in {' '.join(names)}; do {sweep.format('$s')}; done"
+
     return (
         f"The reproduction's main part (the table but its 'sensitivity' column; timed, at "
-        f"most 30 minutes): `for s in {main}; do {sweep}; done`; its extended part (the "
-        f"'sensitivity' column and table, untimed): `for s in {ext}; do {sweep}; done`; both "
+        f"most 30 minutes): `{run(REPRODUCTION)}`; its extended part (the 'sensitivity' "
+        f"column and table, untimed): `{run(EXTENDED)}`; both "
         "into one store F, then `agvbench report --db F --out DIR --reproduction "
         "docs/benchmarks.md` writes this section (figures: `DIR/<sweep>.png`; sweep "
         "definitions and timings: docs/results/sweeps.md)."

@@ -354,8 +354,8 @@ def test_reproduction_names_its_two_commands_and_the_runs_code_version(tmp_path:
     main = "for s in gap fig4 fig5 fig6 fig7 fig8"
     assert f"main part (the table but its 'sensitivity' column; timed, at most 30 minutes): " \
         f"`{main}; do {sweep}; done`" in flat  # fmt: skip
-    assert f"extended part (the 'sensitivity' column and table, untimed): " \
-        f"`for s in sensitivity; do {sweep}; done`" in flat  # fmt: skip
+    assert "extended part (the 'sensitivity' column and table, untimed): " \
+        "`agvbench sweep sensitivity --db F --no-report --workers 2`" in flat  # fmt: skip
     assert "Every run is from code version `test`." in flat
     fig4a = next(r for r in md_rows(one) if r[0] == "Fig. 4(a)")  # no open parameter acts
     assert fig4a[6] == "- (closed form)"
