@@ -9,6 +9,7 @@ so the same seed gives identical metrics and the channel depends only on (seed, 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Hashable
 from typing import Any
 
 import numpy as np
@@ -106,6 +107,29 @@ class GuardedPolicy:
 
     def stats(self) -> dict[str, float | int | None]:
         return dict(call(self.name, "stats()", self.inner.stats))
+
+    @property
+    def decision_state(self) -> Callable[[int, Any, list[Any]], Hashable] | None:
+        """The plugin's own ``decision_state`` (optional: without it a standstill ends by the
+        window rule), guarded like ``decide``: an exception or an unhashable state is the
+        plugin's fault."""
+        fn = getattr(self.inner, "decision_state", None)
+        if not callable(fn):
+            return None
+
+        def guarded(t: int, floor: Any, goals: list[Any]) -> Hashable:
+            out = call(self.name, "decision_state(t, floor, goals)", fn, t, floor, goals)
+            try:
+                hash(out)
+            except TypeError:
+                raise PluginError(
+                    f"plugin scheme {self.name!r}: decision_state(t, floor, goals) returned "
+                    f"{describe(out)}, not a hashable state",
+                    field="scheme",
+                ) from None
+            return out
+
+        return guarded
 
     def __getattr__(self, attr: str) -> Any:
         return getattr(self.inner, attr)

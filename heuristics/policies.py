@@ -19,10 +19,18 @@ to move ``q -> p`` (a swap). Each AGV reads only its own observation and what it
 from __future__ import annotations
 
 import time
+from collections.abc import Hashable
 
 import numpy as np
 
 from heuristics.astar import SpaceTimeAStar
+from heuristics.quiescence import (
+    active,
+    astar_bound,
+    planned_state,
+    received_state,
+    rows_ahead,
+)
 from heuristics.right_of_way import RightOfWay, strict_waits
 from heuristics.route_matrix import RouteMatrix
 from instances.model import Instance
@@ -31,7 +39,7 @@ from sim.congestion import EdgeServer, Snapshot
 from sim.floor import UNREACH, Grid
 from sim.observe import NeighbourIndex
 from sim.protocols import FleetView, Goal
-from sim.trace import ReceptionTrace
+from sim.trace import IdealTrace, ReceptionTrace, UplinkGate
 
 _EMPTY: frozenset[int] = frozenset()
 
@@ -167,10 +175,6 @@ def shortest_path(grid: Grid, start: int, goals: frozenset[int]) -> tuple[int, .
     return tuple(path)
 
 
-def _active(goal: Goal, p: int) -> bool:
-    return bool(goal.cells) and not goal.hold and p not in goal.cells
-
-
 class UncontrolledPolicy(_Planned):
     """Shortest paths (A* on an empty map, once per leg), no conflict checks."""
 
@@ -183,7 +187,7 @@ class UncontrolledPolicy(_Planned):
         desired = list(pos)
         for k, p in enumerate(pos):
             goal = goals[k]
-            if floor.frozen[k] > 0 or not _active(goal, p):
+            if floor.frozen[k] > 0 or not active(goal, p):
                 continue
             if self.route_key[k] != goal.key or p not in self.index[k]:
                 self._plan(k, t, p, goal, _EMPTY)
@@ -192,6 +196,21 @@ class UncontrolledPolicy(_Planned):
             i = self.index[k][p]
             desired[k] = r[i + 1] if i + 1 < len(r) else p
         return desired
+
+    def decision_state(self, t: int, floor: FleetView, goals: list[Goal]) -> Hashable:
+        """Per active AGV its next cell when its route stands, else the A* horizon it
+        replans with (:mod:`heuristics.quiescence`)."""
+        out: list[Hashable] = []
+        for k, p in enumerate(floor.pos):
+            goal = goals[k]
+            if not active(goal, p):
+                out.append(None)
+            elif self.route_key[k] == goal.key and p in self.index[k]:
+                r, i = self.route[k], self.index[k][p]
+                out.append(("go", r[i + 1] if i + 1 < len(r) else p))
+            else:
+                out.append(("plan", astar_bound(self, t, p, goal)))
+        return tuple(out)
 
     def stats(self) -> dict[str, float | int | None]:
         return self.base_stats()
@@ -215,7 +234,7 @@ class LocalPolicy(_Planned):
         within = grid.within(self.cfg.radius)
         for k, p in enumerate(pos):
             goal = goals[k]
-            if floor.frozen[k] > 0 or not _active(goal, p):
+            if floor.frozen[k] > 0 or not active(goal, p):
                 continue
             if self.cfg.local_memory:
                 self._remember(k, t, p, within[p], stand, pred)
@@ -250,6 +269,15 @@ class LocalPolicy(_Planned):
     @property
     def threshold(self) -> int:
         return self.cfg.congestion_threshold
+
+    def decision_state(self, t: int, floor: FleetView, goals: list[Goal]) -> Hashable:
+        """Per active AGV: safety stay left, route ahead, remembered crowds, A* horizon."""
+        return tuple(
+            (self.stay_left[k], *planned_state(self, k, t, p, goals[k]))
+            if active(goals[k], p)
+            else None
+            for k, p in enumerate(floor.pos)
+        )
 
     def stats(self) -> dict[str, float | int | None]:
         return {**self.base_stats(), "safety_slots": self.safety_slots}
@@ -346,7 +374,7 @@ class CommPolicy(_Planned):
         moving = []
         for k, p in enumerate(pos):
             goal = goals[k]
-            if frozen[k] > 0 or not _active(goal, p):
+            if frozen[k] > 0 or not active(goal, p):
                 continue
             if memory:
                 self._remember(k, t, p, within[p], stand, pred)
@@ -549,6 +577,38 @@ class CommPolicy(_Planned):
             "mean_map_age": round(self.age_sum / self.age_n, 6) if self.age_n else None,
             **({"safety_slots": self.safety_slots} if self.fallback else {}),
         }
+
+    def decision_state(self, t: int, floor: FleetView, goals: list[Goal]) -> Hashable | None:
+        """Per active AGV: safety stay left, route ahead, remembered crowds, A* horizon and
+        its received map (age, routes ahead in it); and the routes ahead the edge server
+        holds. None under a lossy channel: which uplinks get through is drawn afresh each
+        slot, and a route not refreshed runs out of the map (so a loss streak changes the
+        penalties a stalled AGV plans with), so no repetition proves the future."""
+        tr = self.trace.trace if isinstance(self.trace, UplinkGate) else self.trace
+        if not isinstance(tr, IdealTrace):  # busy-only senders: who sends follows the goals
+            return None
+        fb, after = self.fallback, self.stale_after
+        maps: dict[int, Hashable] = {}  # id(snapshot) -> its state (AGVs share broadcasts)
+
+        def seen(snap: Snapshot | None) -> Hashable:
+            if snap is None:
+                return None
+            got = maps.get(id(snap))
+            if got is None:
+                ahead = rows_ahead(snap.cells, snap.t0, snap.length, t)
+                got = (t - snap.t, ahead, received_state(snap.received, t, after) if fb else None)
+                maps[id(snap)] = got
+            return got
+
+        srv = self.server
+        fleet = tuple(
+            (int(self.stay_left[k]), *planned_state(self, k, t, p, goals[k]), seen(self.snap[k]))
+            if active(goals[k], p)
+            else None
+            for k, p in enumerate(floor.pos)
+        )
+        held = rows_ahead(srv.cells, srv.t0, srv.length, t)
+        return fleet, held, received_state(srv.received, t, after) if fb else None
 
     def per_agent(self) -> dict[str, list[float]]:
         return {"uplink_success_rate": (self.uplink_ok / max(1, self.slots)).round(6).tolist()}

@@ -9,7 +9,7 @@ makespan is then the cap).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,7 +22,7 @@ from sim.channel_models import builtin_model, episode_channel
 from sim.config import SimConfig, uses_channel
 from sim.floor import Floor, Grid, StepOutcome
 from sim.production import Production, TaskRecord
-from sim.protocols import FleetPolicy, Goal, TaskAssigner
+from sim.protocols import FleetPolicy, FleetView, Goal, TaskAssigner
 from sim.trace import ReceptionTrace, UplinkGate
 
 METRIC_NAMES: tuple[str, ...] = (
@@ -170,6 +170,8 @@ class EpisodeRun:
         self.stall_window = stall_window(cfg)
         self._still: tuple[tuple[int, ...], int, int] | None = None
         self._still_since = 0
+        self.policy: FleetPolicy | None = None  # the scheme :meth:`run` drives (its state)
+        self.repeats = Repeats()
 
     def begin(self) -> list[Goal] | None:
         """Production at slot ``t``; this slot's goals, or None when the episode is over."""
@@ -188,6 +190,15 @@ class EpisodeRun:
             self.stop_reason = (
                 f"deadlock: no AGV moved and no task progressed in slots "
                 f"{t - self.stall_window}..{t}, with nothing left to wait for"
+            )
+            return None
+        first = self._repeated(goals)
+        if first is not None:
+            self.failed = self.over = True
+            self.stop_reason = (
+                f"deadlock: no AGV moved and no task progressed since slot "
+                f"{self.repeats.since}, and at slot {t} the fleet's, the floor's and the "
+                f"scheme's state repeat slot {first}'s, so nothing can move any more"
             )
             return None
         gate = self.gate
@@ -209,6 +220,21 @@ class EpisodeRun:
             return False
         return self.t - self._still_since >= self.stall_window
 
+    def _repeated(self, goals: list[Goal]) -> int | None:
+        """The earlier slot of this standstill whose whole state slot ``t`` repeats, or None
+        (:class:`Repeats`). Time alone still moves the episode on while a release is to
+        come, an AGV holds or a product is in the making: no repetition counts then."""
+        prod, floor = self.prod, self.floor
+        fn = getattr(self.policy, "decision_state", None)
+        pending = (
+            fn is None
+            or prod.releases_pending
+            or any(g.hold for g in goals)
+            or prod.products_pending(self.t, floor.pos)
+        )
+        still = (tuple(floor.pos), prod.delivered_count, prod.picked_count)
+        return self.repeats.check(self.t, still, floor, goals, None if pending else fn)
+
     def step(self, desired: list[int]) -> StepOutcome:
         """Resolve slot ``t`` on the floor with every AGV's desired cell; then ``t += 1``."""
         floor, n, cfg = self.floor, self.counts, self.cfg
@@ -219,6 +245,8 @@ class EpisodeRun:
             elif desired[k] == pos[k] and g.cells and not g.hold and pos[k] not in g.cells:
                 n["waits"] += 1
         out = floor.step(desired)
+        if out.collided and cfg.collision_jitter:  # a random draw: earlier states predict nothing
+            self.repeats.forget()
         n["collisions"] += out.collisions
         n["congestion_events"] += out.congestion_events
         n["conflicts"] += out.conflicts
@@ -243,6 +271,7 @@ class EpisodeRun:
         so in ``stop_reason`` (the only result that depends on the clock). ``progress`` is
         called about every ``PROGRESS_S`` seconds."""
         deadline = None if time_limit is None else self.wall0 + time_limit
+        self.policy = policy
         next_note = self.wall0 + PROGRESS_S
         while (goals := self.begin()) is not None:
             self.step(policy.decide(self.t, self.floor, goals))
@@ -279,6 +308,48 @@ class EpisodeRun:
             positions=np.array(self.positions, dtype=np.int32) if record else None,
             stop_reason=self.stop_reason,
         )
+
+
+class Repeats:
+    """The deadlock proof that ends an episode at once (issue 28): in a standstill (no AGV
+    moved, nothing picked up or delivered), a slot whose whole state (AGV cells, last
+    actions, freeze counters, goals and the scheme's ``decision_state``, see
+    :class:`sim.protocols.StatefulPolicy`) equals an earlier slot's repeats the slots in
+    between forever, so nothing ever moves again. :meth:`forget` after a random draw (the
+    floor's collision jitter): the states before it predict nothing."""
+
+    def __init__(self) -> None:
+        self.seen: dict[Hashable, int] = {}  # this standstill's states -> their first slot
+        self.still: Hashable = None  # cells and progress counts of the standstill
+        self.since = 0  # its first slot
+
+    def forget(self) -> None:
+        self.seen.clear()
+
+    def check(
+        self,
+        t: int,
+        still: Hashable,
+        floor: FleetView,
+        goals: list[Goal],
+        scheme: Callable[[int, FleetView, list[Goal]], Hashable | None] | None,
+    ) -> int | None:
+        """The first slot of the standstill ``still`` whose state slot t repeats, or None.
+        ``scheme``: the scheme's ``decision_state``, None while time alone still changes
+        something or the scheme exposes no state (then nothing is compared)."""
+        if still != self.still:
+            self.still, self.since = still, t
+            self.seen.clear()
+            return None
+        state = None if scheme is None else scheme(t, floor, goals)
+        if state is None:
+            self.seen.clear()
+            return None
+        key = (tuple(floor.last_action), tuple(floor.frozen), tuple(goals), state)
+        first = self.seen.get(key)
+        if first is None:
+            self.seen[key] = t
+        return first
 
 
 def run_episode(

@@ -165,6 +165,20 @@ class Production:
         """Whether a batch is still to be released."""
         return self._next_release < len(self.releases)
 
+    def products_pending(self, t: int, pos: list[int]) -> bool:
+        """Whether time alone still changes a product: a station at work with a job queued
+        (it starts that job later, which sets its ready time and so a goal's ``latest``), or
+        an AGV at its pickup for a product in the making or queued with its input there."""
+        if any(f > t and q for f, q in zip(self.st_free, self.st_queue, strict=True)):
+            return True
+        rec = self.rec
+        for k, leg in enumerate(self.leg):
+            if leg is not None and leg.kind == "pickup" and pos[k] in leg.goals:
+                ready = rec.ready[leg.task]
+                if ready > t or (ready < 0 and rec.input_time[leg.task] >= 0):
+                    return True
+        return False
+
     def goals(self, t: int) -> list[Goal]:
         out = []
         for k, leg in enumerate(self.leg):

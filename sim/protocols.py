@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Hashable
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 from typing import Protocol
@@ -100,8 +101,25 @@ class FleetView(Protocol):
 
 
 class FleetPolicy(Protocol):
-    """A navigation scheme: every slot, each AGV's desired next cell."""
+    """A navigation scheme: every slot, each AGV's desired next cell.
+
+    Optional (:class:`StatefulPolicy`): ``decision_state(t, floor, goals)``, which lets a
+    deadlock end at once (``sim.episode.EpisodeRun``); without it a standstill ends after
+    ``sim.episode.stall_window`` slots."""
 
     def decide(self, t: int, floor: FleetView, goals: list[Goal]) -> list[int]: ...
 
     def stats(self) -> dict[str, float | int | None]: ...
+
+
+class StatefulPolicy(FleetPolicy, Protocol):
+    """A scheme that exposes what its decisions depend on (issue 28).
+
+    ``decision_state(t, floor, goals)``, called at the start of slot t before ``decide``:
+    a hashable value of every piece of state ``decide`` reads from slot t on besides the
+    floor and the goals, relative to t (slots left, not absolute slots), such that two
+    slots with equal floor, goals and decision state get equal decisions and again equal
+    decision states one slot later, whatever the scheme's random inputs (channel
+    receptions). None: no such value now (the window rule decides)."""
+
+    def decision_state(self, t: int, floor: FleetView, goals: list[Goal]) -> Hashable | None: ...
