@@ -2,8 +2,10 @@
 
 Each slot t: production advances (releases and assignment, pickups and deliveries, stations),
 the scheme picks every AGV's next cell, the floor resolves the slot. The episode ends when
-every task is delivered (makespan = the last delivery slot) or at ``slot_cap`` (``failed``;
-makespan is then the cap).
+every task is delivered (makespan = the last delivery slot), or ``failed`` (makespan = the
+last slot, ``stop_reason`` says why) at ``slot_cap``, at a wall-clock limit, or at a
+deadlock: at once when the standstill's whole state repeats (:class:`Repeats`), else after
+:func:`stall_window` slots of standstill (docs/simulator.md, "How an episode ends").
 """
 
 from __future__ import annotations
