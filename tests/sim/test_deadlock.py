@@ -128,9 +128,9 @@ def _episode(inst: Any, cfg: SimConfig, seed: int, repeats: bool) -> EpisodeResu
 )
 @given(
     seed=st.integers(0, 10_000),
-    agents=st.integers(3, 8),
+    agents=st.integers(4, 9),
     scheme=st.sampled_from(["uncontrolled", "local", "comm"]),
-    physics=st.sampled_from(["strict", "paper"]),
+    physics=st.sampled_from(["strict", "strict", "paper"]),  # strict deadlocks more often
     delay=st.integers(0, 3),
     extra=st.sampled_from(
         [
@@ -139,7 +139,7 @@ def _episode(inst: Any, cfg: SimConfig, seed: int, repeats: bool) -> EpisodeResu
             {"channel": "model=ideal,senders=busy"},
             {"local_memory": 0},
             {"fallback": "local", "stale_after": 2},
-            {"collision_jitter": 2},
+            {"collision_jitter": 0},  # failed moves and freezes repeat exactly
         ]
     ),
 )
