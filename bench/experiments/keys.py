@@ -42,7 +42,9 @@ def canonical(obj: Any) -> str:
 # 9: the comm metric mean_info_age is the age of the routes an AGV plans with (it was the
 # age of the map carrying them, 0 under downlink=all although the routes were ~150 slots
 # old; that one is now mean_map_age), issue 25. Trajectories and makespans unchanged.
-SEMANTICS_VERSION = 9
+# 10: a deadlock ends when the standstill's whole state repeats (issue 28), not a 524-slot
+# window later: deadlocked episodes end earlier (slots, makespan, counters); others unchanged.
+SEMANTICS_VERSION = 10
 
 
 def run_key(kind: str, config: dict[str, Any], seed: int) -> str:
