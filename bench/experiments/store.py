@@ -367,15 +367,18 @@ class Store:
 
     def sweep_chunks(
         self, sweep: str, variant: str, size: int = 2000
-    ) -> Iterator[list[tuple[str, int, str, str | None, str | None, str | None, float | None]]]:
+    ) -> Iterator[
+        list[tuple[str, int, str, str | None, str | None, str | None, float | None, str]]
+    ]:
         """The stored runs of a sweep variant as raw ``(point, seed, status, metrics, error's
-        first line, version, duration_s)`` tuples, ``size`` at a time: the report reads a sweep
-        of any size without holding every row as Python objects (JSON left unparsed)."""
+        first line, version, duration_s, key)`` tuples, ``size`` at a time: the report reads a
+        sweep of any size without holding every row as Python objects (JSON left unparsed). A
+        run planned at two points comes once per point."""
         cur = self.conn.execute(
             "SELECT m.point, r.seed, r.status, r.metrics, "
             "CASE WHEN instr(r.error, char(10)) > 0 "
             "THEN substr(r.error, 1, instr(r.error, char(10)) - 1) ELSE r.error END, "
-            "r.version, r.duration_s FROM members m JOIN runs r ON r.key = m.key "
+            "r.version, r.duration_s, r.key FROM members m JOIN runs r ON r.key = m.key "
             "WHERE m.sweep=? AND m.variant=? ORDER BY m.point, r.seed",
             (sweep, variant),
         )

@@ -37,7 +37,7 @@ def ci95(values: np.ndarray) -> float:
 @dataclass
 class SweepData:
     sweep: Sweep
-    runs: pd.DataFrame  # one row per (point, seed): point columns, seed, status, metrics
+    runs: pd.DataFrame  # one row per (point, seed): point columns, seed, status, metrics, key
     table: pd.DataFrame  # one row per point: <m>_mean, <m>_ci95, <m>_n
     keys: list[str]  # the point columns of ``table``
     planned: int
@@ -57,7 +57,7 @@ def load_runs(
     wanted = numeric
     for chunk in store.sweep_chunks(name, variant):
         records = []
-        for point_text, seed, status, metrics_text, error, version, duration in chunk:
+        for point_text, seed, status, metrics_text, error, version, duration, key in chunk:
             if point_text not in points:
                 points[point_text] = _json_object(point_text)
             point = points[point_text]
@@ -74,6 +74,7 @@ def load_runs(
                     "duration_s": duration,
                     "version": version,
                     "error": error or "",
+                    "key": key,
                 }
             )
         if records:

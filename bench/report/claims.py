@@ -20,6 +20,7 @@ from bench.report.paired import NOT_RUN, combine_all, direction, paired
 from bench.report.paper import PAPER
 from bench.report.sensitivity import (
     Outcomes,
+    carried_range,
     sensitivity_markdown,
     sensitivity_outcomes,
     verdict_range,
@@ -219,6 +220,27 @@ def row_id(row: Row) -> str:
     return f"{row.key}{row.label}{dict(row.fill).get('figure', '')}"
 
 
+# a row whose runs are those of a setting of the sensitivity sweep (label -> the setting): its
+# range is the main row's verdict under that setting (the sweep has no variant beside it)
+CARRIED = {f" {LITERAL}": LITERAL}
+
+
+def _carrier(row: Row) -> Row:
+    return next(
+        r for r in ROWS if (r.key, r.sweep, r.label, r.fill) == (row.key, row.sweep, "", row.fill)
+    )
+
+
+def sensitivity_cell(row: Row, verdict: str, sens: dict[str, Outcomes] | None) -> str:
+    """The row's 'sensitivity' cell: its verdict range, or the row that carries it."""
+    if row.sweep not in SIMULATED:
+        return "- (closed form)"
+    if row.label in CARRIED:
+        main = _carrier(row)
+        return carried_range(CARRIED[row.label], row_id(main), _figure(main), verdict, sens)
+    return verdict_range(row_id(row), verdict, sens)
+
+
 def judge_all(frames: dict[str, pd.DataFrame]) -> dict[str, Outcome | None]:
     """Every row's outcome on ``frames`` (sweep name -> its runs)."""
     out: dict[str, Outcome | None] = {}
@@ -262,9 +284,7 @@ def all_claims(datas: dict[str, SweepData], sensitivity: dict[str, Outcomes] | N
                 out.ours if out else "-",
                 out.test if out else "-",
                 verdict,
-                verdict_range(row_id(row), verdict, sensitivity)
-                if row.sweep in SIMULATED
-                else "- (closed form)",
+                sensitivity_cell(row, verdict, sensitivity),
                 p.how,
                 command(d, p.sweep or row.sweep),
             )
@@ -342,7 +362,7 @@ def reproduction_markdown(datas: dict[str, SweepData]) -> str:
         readings_72(),
     ]
     if sens_data is not None:
-        labels = {row_id(r): _figure(r) for r in ROWS if r.sweep is not None}
+        labels = {row_id(r): _figure(r) for r in ROWS if r.sweep and r.label not in CARRIED}
         lines += ["", sensitivity_markdown(sens_data, sens or {}, labels).rstrip()]
     for name in ("gap", "fig5", "fig6", "fig7", "fig8"):
         d = datas.get(name)

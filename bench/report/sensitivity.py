@@ -50,6 +50,22 @@ def verdict_range(row: str, default: str, sens: dict[str, Outcomes] | None) -> s
     return f"flips at {len(flips)} of {len(ran)}: {where}"
 
 
+def carried_range(setting: str, carrier: str, label: str, default: str,
+                  sens: dict[str, Outcomes] | None) -> str:  # fmt: skip
+    """The cell of a row that is itself a setting of the sweep (the literal A*): it names the
+    setting and the row ``carrier`` (labelled ``label``) whose verdict under it is this row's
+    reading, and that verdict."""
+    if not sens:
+        return "- (sensitivity sweep not in the store)"
+    there = _verdict(sens[setting].get(carrier)) if setting in sens else NOT_RUN
+    same = "as here" if there == default else f"here {default}"
+    return (
+        f"is the sweep's setting '{setting}': carried by the {label} row, {there} there ({same})"
+        if there != NOT_RUN
+        else f"is the sweep's setting '{setting}': carried by the {label} row (not run there)"
+    )
+
+
 def _verdict(out: Outcome | None) -> str:
     return out.verdict if out is not None else NOT_RUN
 

@@ -36,8 +36,10 @@ def markdown(data: SweepData) -> str:
 
 
 def status_line(data: SweepData) -> str:
-    """How many runs are done/failed/planned, their run time and code versions."""
-    r = data.runs
+    """How many runs are done/failed/planned, their run time and code versions; a run planned
+    at two points (Fig. 7's S = 1, K = 60 and Fig. 8's C = 60, K = 60 in one sweep) counts
+    once, by its key."""
+    r = data.runs.drop_duplicates("key") if "key" in data.runs else data.runs
     done = int((r["status"] == "done").sum()) if len(r) else 0
     failed = int((r["status"] == "failed").sum()) if len(r) else 0
     total = float(r["duration_s"].sum()) if len(r) else 0.0

@@ -359,8 +359,8 @@ def test_reproduction_names_its_two_commands_and_the_runs_code_version(tmp_path:
     assert "Every run is from code version `test`." in flat
     fig4a = next(r for r in md_rows(one) if r[0] == "Fig. 4(a)")  # no open parameter acts
     assert fig4a[6] == "- (closed form)"
-    sigma = next(r for r in md_rows(one) if r[0] == "Fig. 5 (sigma)")  # no sigma curves in it
-    assert sigma[6] == "- (its points are not in the sensitivity sweep)"
+    sigma = next(r for r in md_rows(one) if r[0] == "Fig. 5 (sigma)")  # fig5 not stored here
+    assert sigma[5] == "not run" and sigma[6] == "flips at 1 of 1: refuted at collision_delay=1"
     flat = " ".join(two.split())
     assert "from 2 code versions, not one: `abc1234` (fig7); `test` (fig6, sensitivity)." in flat
 
@@ -378,6 +378,50 @@ def test_verdict_range_says_where_a_verdict_flips() -> None:
     assert verdict_range("r", "unresolved", {"b": sens["b"]}) == "holds at 1 of 1 settings"
     assert verdict_range("x", "refuted", sens) == "- (its points are not in the sensitivity sweep)"
     assert verdict_range("r", "refuted", None).startswith("- (sensitivity sweep not")
+
+
+def test_quick_sensitivity_gives_every_simulated_row_its_range(tmp_path: Path) -> None:
+    """Every row the simulator judges has a verdict range from the quick sensitivity sweep; the
+    literal-A* rows (a setting of the sweep) name the row that carries them; the status line
+    counts a run planned at two points (fig7 S = 1, K = 60 and fig8 C = 60, K = 60) once."""
+    from bench.report.claims import SIMULATED, reproduction_markdown
+
+    names = ("fig5", "fig6", "fig7", "fig8", "sensitivity")
+    with Store(tmp_path / "s.sqlite") as st:
+        for n in names:
+            _fill(st, n, {"local": 200.0, "comm ideal": 100.0})
+        datas = {n: d for n in names if (d := sweep_data(st, n))}
+        md = reproduction_markdown(datas)
+    claims = [r for r in md_rows(md) if len(r) == 9 and r[0].startswith(("Fig. 5", "Fig. 6",
+              "Fig. 7", "Fig. 8", "Key finding", "Reservation", "S's influence"))]  # fmt: skip
+    sens = datas["sensitivity"]
+    keys = expand(get_sweep("sensitivity", quick=True))
+    assert len(keys) > len({s.key for s in keys}) == sens.planned  # shared runs exist
+    flat = " ".join(md.split())
+    assert f"{sens.planned} runs done, 0 failed, of {sens.planned} planned" in flat
+    assert len(claims) >= 20 and {"fig5", "fig6", "fig7", "fig8"} == SIMULATED
+    for row in claims:
+        assert "not in the sensitivity sweep" not in row[6] and row[6] != "-", row
+        if "literal A*" in row[0]:
+            carrier = "Fig. 5" if row[0].startswith("Fig. 5") else "Fig. 7 (reading K = 60)"
+            assert row[6] == f"is the sweep's setting 'literal A*': carried by the {carrier} " \
+                "row (not run there)"  # fmt: skip
+        else:
+            assert row[6].startswith(("holds at 1 of 1", "flips at 1 of 1")), row
+
+
+def test_a_row_carried_by_a_setting_shows_the_carriers_verdict_there() -> None:
+    from bench.report.claims import ROWS, row_id, sensitivity_cell
+    from bench.report.verdicts import Outcome
+
+    literal = next(r for r in ROWS if r.key == "fig5" and r.label == " literal A*")
+    main = next(r for r in ROWS if r.key == "fig5" and not r.label)
+    sens = {"literal A*": {row_id(main): Outcome("refuted", "", "")}, "x": {}}
+    assert sensitivity_cell(literal, "refuted", sens) == (
+        "is the sweep's setting 'literal A*': carried by the Fig. 5 row, refuted there (as here)"
+    )
+    assert sensitivity_cell(literal, "unresolved", sens).endswith("refuted there (here unresolved)")
+    assert sensitivity_cell(literal, "refuted", None) == "- (sensitivity sweep not in the store)"
 
 
 def test_figures_keep_modes_and_variants_apart(tmp_path: Path) -> None:

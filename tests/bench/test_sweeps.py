@@ -192,6 +192,44 @@ def test_sensitivity_sweep_moves_one_parameter_per_setting() -> None:
     )
 
 
+def test_sensitivity_sweep_plans_the_points_every_verdict_row_reads() -> None:
+    """Per setting: Fig. 5 every scheme at K 2-60 (sigma, S = 2 and trend rows), Fig. 6's
+    contention curve over the D* row's grid, Fig. 7 every listed S at 4 K (trend) and its
+    downlink=all and fallback=local readings at their own K; no literal-A* variant (it is a
+    setting); 10 seeds, 6 at the trend-only K = 2."""
+    from bench.experiments.paper_sweeps import FALLBACK, LITERAL
+    from bench.experiments.sensitivity import SENSITIVITY_SEEDS, SETTINGS, TREND_SEEDS
+
+    specs = expand(get_sweep("sensitivity"))
+    assert len({s.key for s in specs}) == 3636  # docs/results/sweeps.md
+    got: dict[tuple[object, ...], set[int]] = {}
+    for s in specs:
+        p = s.point
+        at = (p["setting"], p["figure"], p.get("scheme"), p.get("extra"), p.get("K"), p.get("D"))
+        got.setdefault((*at, p.get("S"), p.get("C")), set()).add(s.seed)
+    assert LITERAL not in {k[3] for k in got} and {k[3] for k in got} > {None}
+
+    def seeds(*at: object) -> set[int]:  # (setting, figure, scheme, extra, K, D, S)
+        return got.get((*at, None), set())
+
+    for setting in SETTINGS:
+        for scheme in SCHEMES:
+            assert seeds(setting, "fig5", scheme, None, 2, None, None) == set(TREND_SEEDS)
+            for k in (10, 20, 60):
+                assert seeds(setting, "fig5", scheme, None, k, None, None) == set(SENSITIVITY_SEEDS)
+        for d in (2, 5, 25, 60, 150):
+            assert seeds(setting, "fig6", "comm", None, None, d, None) == set(SENSITIVITY_SEEDS)
+        assert seeds(setting, "fig6", f"comm {FALLBACK}", None, None, 25, None)
+        for s_ in (1, 2, 10, 20):
+            assert seeds(setting, "fig7", "comm", None, 2, None, s_) == set(TREND_SEEDS)
+            for k in (10, 20, 60):
+                assert seeds(setting, "fig7", "comm", None, k, None, s_) == set(SENSITIVITY_SEEDS)
+            for k in (10, 60):
+                assert seeds(setting, "fig7", "comm", "downlink=all", k, None, s_)
+            assert seeds(setting, "fig7", "comm", FALLBACK, 60, None, s_)
+            assert not seeds(setting, "fig7", "comm", FALLBACK, 10, None, s_)
+
+
 def test_unknown_sweep_is_an_input_error() -> None:
     with pytest.raises(InputError, match="unknown sweep"):
         get_sweep("fig9")
