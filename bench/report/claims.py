@@ -350,7 +350,11 @@ def reproduction_markdown(datas: dict[str, SweepData]) -> str:
         "of 0, refuted when on the other, unresolved when it contains 0. No tolerance "
         "decides a verdict. 'Sensitivity' is the verdict under each setting of the "
         "sensitivity sweep (`agvbench sweep sensitivity`: one parameter the paper leaves "
-        "open moved to an end of its range, 10 seeds). " + regenerate() + " " + versions(datas),
+        "open moved to an end of its range, 10 seeds, 6 at the trend rows' K = 2; a "
+        "literal-A* row is that setting itself and names the row that carries it). "
+        + regenerate()
+        + " "
+        + versions(datas),
         "",
         md_table(
             [*head, "sensitivity", "how ours is computed", "command"],
