@@ -1,27 +1,37 @@
 """``agvbench table exact | sa | sa-sets | schemes | sa-floor | sim-gap | reference-gaps |
-bound-probes``:
-stand-alone markdown tables (the documents in docs/results/ quote them), computed directly
-rather than through the store."""
+bound-probes``: stand-alone markdown tables (the documents in docs/results/ quote them).
+
+Each command plans its runs as a sweep of registered run kinds
+(:mod:`bench.experiments.table_sweeps`), the runner executes them into a results store
+(``--db FILE``: kept, and a second call resumes or reuses its finished runs; without it a
+temporary store, removed after), and the table is rendered from the stored rows alone
+(:mod:`bench.report`)."""
 
 from __future__ import annotations
 
 import json
 import sys
+import tempfile
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from bench.cli.common import check_output, one_line_errors, parse_int_list, parse_names, wrote
+from bench.experiments import table_sweeps as ts
 from bench.experiments.files import reference_cases
+from bench.experiments.plan import Sweep, expand
+from bench.experiments.runner import run_sweep
+from bench.experiments.store import Store
 from bench.registry import method
 from bench.report.bound_probes import bound_probe_table
-from bench.report.exact import SMALL, exact_table, instances_of
+from bench.report.exact import exact_rows, exact_table
 from bench.report.gaps import reference_gap_tables
 from bench.report.sa import sa_tables
 from bench.report.sa_floor import episode_rows, summary, write_csv
 from bench.report.sa_sets import sa_sets_tables
-from bench.report.schemes import SCHEME_VARIANTS, compare, gap_rows, rows_markdown, schemes_markdown
+from bench.report.schemes import compare, gap_rows, rows_markdown, schemes_markdown
+from bench.report.stored import StoredRun, stored_runs
 from instances.errors import InputError
 from instances.writers import write_atomic
 
@@ -35,6 +45,37 @@ table_app = typer.Typer(
 OutputOpt = Annotated[
     Path | None, typer.Option("-o", "--output", help="Also write the table to this file.")
 ]
+
+
+DbOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--db",
+        help="Results store of the table's runs (kept: a rerun resumes and reuses them); "
+        "default a temporary one.",
+    ),
+]
+WorkersOpt = Annotated[int, typer.Option(min=1, help="Worker processes.")]
+
+
+def _stored(sweep: Sweep, db: Path | None, workers: int) -> list[StoredRun]:
+    """Run ``sweep`` into the store at ``db`` (a temporary one without) and read its finished
+    runs back; a failed run ends the command (exit 1) with its first error line."""
+    expand(sweep)  # every run's settings checked before a store is made
+    with (
+        tempfile.TemporaryDirectory(prefix="agvbench-table-") as tmp,
+        Store(db or Path(tmp) / "table.sqlite") as store,
+    ):
+        done = run_sweep(sweep, store, workers=workers, progress=True)
+        if done.failed:
+            print(
+                f"error: {done.failed} of {done.planned} runs failed (first: "
+                f"{done.first_error or '?'})"
+                + (f"; rerun with --db {db} to retry them" if db else ""),
+                file=sys.stderr,
+            )
+            raise SystemExit(1)
+        return stored_runs(store, sweep.name, sweep.variant)
 
 
 def _write(text: str, output: Path | None) -> None:
@@ -71,22 +112,27 @@ def exact(
     ] = "",
     agents: Annotated[str, typer.Option(help="K values of generated instances.")] = "2,3,4",
     seeds: Annotated[str, typer.Option(help="Seeds of generated instances.")] = "0,1",
+    db: DbOpt = None,
+    workers: WorkersOpt = 1,
     output: OutputOpt = None,
 ) -> None:
     """CP-SAT and MILP side by side: status, makespan, bound and time per instance."""
     check_output(output, "--output")
+    check_output(db, "--db")
 
-    folder = set_dir or SMALL
+    folder = set_dir or ts.SMALL
     if not lines and not folder.is_dir():
         raise InputError(f"{folder}: no such folder", field="--set-dir")
-    insts = instances_of(
+    cases = ts.exact_cases(
         folder,
         _optional_ints(lines, "--lines"),
         _ints(agents, "--agents"),
         _ints(seeds, "--seeds", lo=0),
     )
-    echo = lambda row: print(row, file=sys.stderr, flush=True)  # noqa: E731
-    _write(exact_table(insts, threads, cpsat_limit, milp_limit, echo=echo), output)
+    runs = _stored(ts.exact_sweep(cases, threads, cpsat_limit, milp_limit), db, workers)
+    for row in exact_rows(runs):
+        print(" | ".join(map(str, row)), file=sys.stderr, flush=True)
+    _write(exact_table(runs, threads), output)
 
 
 @table_app.command()
@@ -109,18 +155,21 @@ def sa(
     ] = 30.0,
     paper_seeds: Annotated[str, typer.Option(help="Paper preset seeds ('' for none).")] = "0:2",
     paper_agents: Annotated[int, typer.Option(min=1, help="K of the paper rows.")] = 60,
+    db: DbOpt = None,
+    workers: WorkersOpt = 1,
     output: OutputOpt = None,
 ) -> None:
     """SA/LNS gap to the CP-SAT optimum on small instances, and SA vs greedy on the paper
     preset."""
     check_output(output, "--output")
+    check_output(db, "--db")
 
-    folder = set_dir or SMALL
+    folder = set_dir or ts.SMALL
     if not folder.is_dir():  # else an empty table, exit 0
         raise InputError(f"{folder}: no such folder", field="--set-dir")
-    text = sa_tables(
-        folder,
-        _optional_ints(extra_seeds, "--extra-seeds", lo=0),
+    small = ts.sa_small_cases(folder, _optional_ints(extra_seeds, "--extra-seeds", lo=0))
+    sweep = ts.sa_sweep(
+        small,
         sa_seeds,
         first_seed,
         alpha,
@@ -128,7 +177,7 @@ def sa(
         _optional_ints(paper_seeds, "--paper-seeds", lo=0),
         paper_agents,
     )
-    _write(text, output)
+    _write(sa_tables(_stored(sweep, db, workers)), output)
 
 
 @table_app.command()
@@ -140,21 +189,25 @@ def schemes(
         str, typer.Option(help="Scheme variants: uncontrolled, local, comm, comm-s0.1, comm-s0.3.")
     ] = "uncontrolled,local,comm",
     mrta: Annotated[str, typer.Option(help="Task assignment: greedy or sa.")] = "greedy",
+    db: DbOpt = None,
+    workers: WorkersOpt = 1,
     output: OutputOpt = None,
 ) -> None:
     """Paper-preset episodes: one JSON line per episode on stderr, then mean makespan per K
     and variant."""
     check_output(output, "--output")
+    check_output(db, "--db")
 
     names = parse_names(variants, "--variants")
     for v in names:
-        if v not in SCHEME_VARIANTS:
-            known = ", ".join(SCHEME_VARIANTS)
+        if v not in ts.SCHEME_VARIANTS:
+            known = ", ".join(ts.SCHEME_VARIANTS)
             raise InputError(f"unknown variant {v!r} (known: {known})", field="--variants")
     if mrta not in ("greedy", "sa"):
         raise InputError(f"unknown MRTA {mrta!r} (greedy or sa)", field="--mrta")
     ks = _ints(agents, "--agents")
-    rows = compare(ks, _ints(seeds, "--seeds", lo=0), names, mrta)
+    sweep = ts.schemes_sweep(ks, _ints(seeds, "--seeds", lo=0), names, mrta)
+    rows = compare(_stored(sweep, db, workers), names)
     for r in rows:
         print(json.dumps(r), file=sys.stderr, flush=True)
     _write(schemes_markdown(rows, ks, names), output)
@@ -168,15 +221,21 @@ def sa_floor(
     csv_out: Annotated[
         Path | None, typer.Option("--csv", help="Also write the paired rows as CSV.")
     ] = None,
+    db: DbOpt = None,
+    workers: WorkersOpt = 1,
     output: OutputOpt = None,
 ) -> None:
     """Does SA pay on the floor: paired comm episodes with SA/LNS vs greedy task assignment
     (paper preset), the makespan difference per K with a 95% t interval."""
     check_output(output, "--output")  # before minutes of episodes, not after
+    check_output(db, "--db")
     if csv_out is not None:
         check_output(csv_out, "--csv")
 
-    rows = episode_rows(_ints(agents, "--agents"), _ints(seeds, "--seeds", lo=0))
+    sweep = ts.sa_floor_sweep(_ints(agents, "--agents"), _ints(seeds, "--seeds", lo=0))
+    rows = episode_rows(_stored(sweep, db, workers))
+    for row in rows:
+        print(row, file=sys.stderr, flush=True)
     if csv_out is not None:
         write_csv(rows, csv_out)
     _write(summary(rows), output)
@@ -187,28 +246,34 @@ def sa_floor(
 def sa_sets(
     sets: Annotated[str, typer.Option(help="Shipped sets (instances/sets/NAME).")] = "small,medium",
     seeds: Annotated[str, typer.Option(help="SA seeds.")] = "0:9",
-    workers: Annotated[int, typer.Option(min=1, help="Worker processes.")] = 1,
+    db: DbOpt = None,
+    workers: WorkersOpt = 1,
     output: OutputOpt = None,
 ) -> None:
     """SA/LNS (default parameters) on every instance of the shipped sets, each seed, against
     the sets' best known makespans (references.json): per-instance and overall gaps."""
     check_output(output, "--output")
+    check_output(db, "--db")
 
-    names = parse_names(sets, "--sets")
-    _write(sa_sets_tables(names, _ints(seeds, "--seeds", lo=0), workers), output)
+    sweep = ts.sa_sets_sweep(parse_names(sets, "--sets"), _ints(seeds, "--seeds", lo=0))
+    _write(sa_sets_tables(_stored(sweep, db, workers)), output)
 
 
 @table_app.command("sim-gap")
 @one_line_errors
 def sim_gap(
     seeds: Annotated[str, typer.Option(help="Small-preset seeds.")] = "0,1,2",
+    db: DbOpt = None,
+    workers: WorkersOpt = 1,
     output: OutputOpt = None,
 ) -> None:
     """Small preset (K=2): CP-SAT optimum, greedy estimate and simulated makespans (online
     greedy, and the optimal plan replayed) under each scheme."""
     check_output(output, "--output")
+    check_output(db, "--db")
 
-    _write(rows_markdown(gap_rows(_ints(seeds, "--seeds", lo=0))), output)
+    sweep = ts.sim_gap_sweep(_ints(seeds, "--seeds", lo=0))
+    _write(rows_markdown(gap_rows(_stored(sweep, db, workers))), output)
 
 
 @table_app.command("reference-gaps")
@@ -221,11 +286,14 @@ def reference_gaps(
         str, typer.Option(help="Compared methods: registry names or package.module:attr.")
     ] = "greedy,sa",
     seed: Annotated[int, typer.Option(min=0, help="Seed of every method run.")] = 0,
+    db: DbOpt = None,
+    workers: WorkersOpt = 1,
     output: OutputOpt = None,
 ) -> None:
     """Each method's gaps to every set's references, per (K, tasks): the gap sweep's reference
-    tables for one seed, computed directly (agvbench sweep gap puts them in the report)."""
+    tables for one seed (agvbench sweep gap puts them in the report)."""
     check_output(output, "--output")
+    check_output(db, "--db")
 
     names = parse_names(sets, "--sets")
     for name in names:
@@ -234,7 +302,8 @@ def reference_gaps(
     chosen = parse_names(methods, "--methods")
     for m in chosen:
         method(m, "--methods")
-    _write(reference_gap_tables(names, chosen, seed), output)
+    sweep = ts.reference_gap_sweep(names, chosen, seed)
+    _write(reference_gap_tables(_stored(sweep, db, workers), chosen), output)
 
 
 @table_app.command("bound-probes")
@@ -246,15 +315,17 @@ def bound_probes(
         float, typer.Option(min=0.5, help="Seconds for the relaxation of each instance.")
     ] = 30.0,
     step: Annotated[int, typer.Option(min=1, help="Grid of the energy windows (slots).")] = 10,
-    workers: Annotated[int, typer.Option(min=1, help="Worker processes.")] = 1,
+    db: DbOpt = None,
+    workers: WorkersOpt = 1,
     output: OutputOpt = None,
 ) -> None:
     """Every unproven reference entry: the best plan's travel against the route LP, and the
     largest window-energy excess of the relaxation's optimal schedule (docs/results/bounds.md)."""
     check_output(output, "--output")
+    check_output(db, "--db")
 
-    names = parse_names(sets, "--sets")
-    _write(bound_probe_table(names, min_agents, relax_time, step, workers), output)
+    sweep = ts.bound_probe_sweep(parse_names(sets, "--sets"), min_agents, relax_time, step)
+    _write(bound_probe_table(_stored(sweep, db, workers)), output)
 
 
 def register(app: typer.Typer) -> None:

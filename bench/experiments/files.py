@@ -56,8 +56,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from bench.experiments.cases import ROOT, file_sha256, resolve_path
 from bench.experiments.gap_sweep import compared_methods, gap_metrics
+from bench.experiments.kinds import KIND_NAMES
 from bench.experiments.plan import Axis, Block, Sweep, merge
-from bench.experiments.runs import RUN_KINDS
 from bench.references import load_references
 from bench.registry import method
 from instances.build_sets import SETS_DIR, instance_files
@@ -253,8 +253,8 @@ def _block(
     if b.like is not None and ref is None:
         return None  # like a block that planned nothing
     kind = b.kind or (ref.kind if ref else None)
-    if kind is None or kind not in RUN_KINDS or (ref and b.kind and b.kind != ref.kind):
-        known = ", ".join(sorted(RUN_KINDS))
+    if kind is None or kind not in KIND_NAMES or (ref and b.kind and b.kind != ref.kind):
+        known = ", ".join(sorted(KIND_NAMES))
         raise InputError(f"unknown run kind {kind!r}; known: {known}", field=f"block.{i}.kind")
     base = copy.deepcopy(ref.base) if ref else {}
     merge(base, _instance_files(b.base, here))

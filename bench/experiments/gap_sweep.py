@@ -29,6 +29,15 @@ SIM_METRICS = (
 REFERENCE_METRICS = ("best_makespan", "lower_bound", "ref_optimal", "ref_gap")
 
 
+def excess(value: float | None, ref: float | None) -> float | None:
+    """Relative excess over a reference, ``(value - ref) / ref``: the gap tables' "gap to the
+    optimum" (W - W*) / W*, "gap to best" and "gap to bound" (docs/benchmarks.md; not
+    :attr:`Result.gap`, a solver's (W - LB) / W). None when either is missing or ref is 0."""
+    if value is None or ref is None or ref == 0:
+        return None
+    return (float(value) - float(ref)) / float(ref)
+
+
 def gap_metrics(methods: tuple[str, ...]) -> tuple[str, ...]:
     """The gap report's metrics for the compared ``methods``."""
     return (

@@ -35,6 +35,10 @@ from bench.experiments.cases import ROOT as ROOT
 from bench.experiments.cases import file_sha256 as file_sha256
 from bench.experiments.cases import load_case
 from bench.experiments.cases import resolve_path as resolve_path
+
+# excess lived here until issue 26 (the report reads it without importing the run kinds)
+from bench.experiments.gap_sweep import excess as excess
+from bench.experiments.kinds import KIND_NAMES
 from bench.registry import method as registered
 from instances.errors import InputError
 from instances.evaluate import estimated_makespan
@@ -58,15 +62,6 @@ def _scalars(d: dict[str, Any], prefix: str = "") -> Metrics:
         if v is None or isinstance(v, bool | int | float | str):
             out[prefix + k] = v
     return out
-
-
-def excess(value: float | None, ref: float | None) -> float | None:
-    """Relative excess over a reference, ``(value - ref) / ref``: the gap tables' "gap to the
-    optimum" (W - W*) / W*, "gap to best" and "gap to bound" (docs/benchmarks.md; not
-    :attr:`Result.gap`, a solver's (W - LB) / W). None when either is missing or ref is 0."""
-    if value is None or ref is None or ref == 0:
-        return None
-    return (float(value) - float(ref)) / float(ref)
 
 
 # ---------------------------------------------------------------------- cheap kinds
@@ -109,7 +104,9 @@ def solve_run(config: dict[str, Any], seed: int) -> Metrics:
     ``time_s``, the instance's size and the method's scalar statistics (``stat_<name>``)."""
     inst = load_case(config["instance"], seed)
     m = registered(config["method"], "method")
+    cpu = time.process_time()
     res = m.run(inst, config.get("params", {}), np.random.default_rng(seed))
+    cpu_s = time.process_time() - cpu
     return {
         "n_agents": inst.n_agents,
         "n_tasks": inst.n_tasks,
@@ -119,8 +116,28 @@ def solve_run(config: dict[str, Any], seed: int) -> Metrics:
         "gap": res.gap,
         "valid": _valid(inst, res),
         "time_s": res.runtime_s,
+        "cpu_s": cpu_s,  # of this process: other jobs on the machine do not inflate it
         **_scalars(dict(res.stats), "stat_"),
     }
+
+
+def replay_run(config: dict[str, Any], seed: int) -> Metrics:
+    """A registered method's plan replayed by the simulator: ``config = {"instance": spec,
+    "method": name, "params": {...}, "sim": SimConfig settings, "schemes": [...]}``; the
+    method solves once, then one episode per scheme executes its plan (online assignment
+    when it found none). Metrics: the solve's ``status``, ``makespan``, ``bound`` and
+    ``time_s``, and ``<scheme>_makespan``, ``<scheme>_failed`` of each episode."""
+    inst = load_case(config["instance"], seed)
+    res = registered(config["method"], "method").run(
+        inst, config.get("params", {}), np.random.default_rng(seed)
+    )
+    out: Metrics = {"n_agents": inst.n_agents, "n_tasks": inst.n_tasks, "status": res.status}
+    out.update(makespan=res.makespan, bound=res.bound, time_s=res.runtime_s)
+    for scheme in config["schemes"]:
+        ep = _episode(inst, {**config["sim"], "scheme": scheme}, seed, plan=res.plan)
+        out[f"{scheme}_makespan"] = ep["makespan"]
+        out[f"{scheme}_failed"] = ep.get("failed")
+    return out
 
 
 # ---------------------------------------------------------------------- gap
@@ -323,6 +340,13 @@ def reference_run(config: dict[str, Any], seed: int) -> Metrics:
     return run_reference(config, seed)
 
 
+def bound_probe_run(config: dict[str, Any], seed: int) -> Metrics:
+    """One unproven reference entry's bound probe (:mod:`bench.experiments.bound_probe`)."""
+    from bench.experiments.bound_probe import bound_probe_run as probe  # pyomo, HiGHS: 2 s CPU
+
+    return probe(config, seed)
+
+
 RUN_KINDS: dict[str, RunFn] = {
     "probe": probe_run,
     "greedy": greedy_run,
@@ -332,7 +356,11 @@ RUN_KINDS: dict[str, RunFn] = {
     "episode": episode_run,
     "channel": channel_run,
     "reference": reference_run,
+    "replay": replay_run,
+    "bound_probe": bound_probe_run,
 }
+if tuple(RUN_KINDS) != KIND_NAMES:  # the light list that experiment files are checked against
+    raise RuntimeError(f"bench.experiments.kinds lists {KIND_NAMES}, not {tuple(RUN_KINDS)}")
 
 
 def run(kind: str, config: dict[str, Any], seed: int) -> Metrics:

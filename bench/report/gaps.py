@@ -6,7 +6,7 @@ set's proven reference, or a CP-SAT proof: never an unproven makespan; without o
 is the interval between the gaps to best and to bound),
 ``(W - best_makespan) / best_makespan`` to the best known plan ("vs best") and
 ``(W - lower_bound) / lower_bound`` to the bound ("vs bound"), all
-:func:`bench.experiments.runs.excess`; the reference's own gap is
+:func:`bench.experiments.gap_sweep.excess`; the reference's own gap is
 ``(best_makespan - lower_bound) / best_makespan``, as ``Result.gap``.
 """
 
@@ -18,12 +18,11 @@ from typing import Any
 
 import pandas as pd
 
-from bench.experiments.files import reference_cases
-from bench.experiments.gap_sweep import REFERENCE_SETS, compared_methods
-from bench.experiments.runs import gap_run
+from bench.experiments.gap_sweep import REFERENCE_SETS
 from bench.registry import method
 from bench.report.aggregate import SweepData
 from bench.report.markdown import fmt, md_table
+from bench.report.stored import StoredRun, by_case
 from instances.errors import InputError
 
 EXACT_COLS = (  # header, metric, kind (n: number, p: percent, w: W* or its interval)
@@ -182,18 +181,13 @@ def _mean(g: pd.DataFrame, col: str) -> float | None:
     return float(g[col].mean()) if col in g and g[col].notna().any() else None
 
 
-def reference_gap_tables(sets: Sequence[str], methods: Sequence[str], seed: int = 0) -> str:
-    """``agvbench table reference-gaps``: the by-fleet tables computed directly (not through
-    the store), each method run once per instance with ``seed`` and the full gap sweep's
-    parameters."""
+def reference_gap_tables(runs: Sequence[StoredRun], methods: Sequence[str]) -> str:
+    """``agvbench table reference-gaps``: the by-fleet table of each set of the stored runs
+    (:func:`bench.experiments.table_sweeps.reference_gap_sweep`: each method once per
+    instance with one seed and the full gap sweep's parameters)."""
     parts = []
-    for name in sets:
-        rows = [
-            gap_run(
-                {"stage": "reference", "methods": compared_methods(methods, False), **case}, seed
-            )
-            for case in reference_cases(name, quick=False).values()
-        ]
-        frame = pd.DataFrame.from_records(rows).astype({"ref_optimal": float})
-        parts.append(f"### {name}\n\n{by_fleet(frame, methods)}\n")
+    for mine in by_case(runs).values():
+        frame = pd.DataFrame.from_records([r.metrics for r in mine])
+        frame = frame.astype({"ref_optimal": float})
+        parts.append(f"### {mine[0].point['set']}\n\n{by_fleet(frame, methods)}\n")
     return "\n".join(parts)

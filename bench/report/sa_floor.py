@@ -4,7 +4,8 @@
 
 For each K and seed: the paper-preset instance of that seed, one comm episode with
 ``mrta=sa`` and one with ``mrta=greedy``, same episode seed (so the same reception trace and
-recovery jitter streams). The paired difference of simulated makespans, in % of greedy's, is
+recovery jitter streams): the runs of :func:`bench.experiments.table_sweeps.sa_floor_sweep`,
+read back from the store. The paired difference of simulated makespans, in % of greedy's, is
 summarised per K with a 95% t confidence interval; the episodes' wall times are recorded too.
 """
 
@@ -13,35 +14,32 @@ from __future__ import annotations
 import csv
 import math
 import statistics
-import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import cast
 
 import numpy as np
 
-from bench.compose import simulate
-from bench.experiments.runs import excess
+from bench.experiments.gap_sweep import excess
 from bench.report.aggregate import ci95
+from bench.report.stored import StoredRun, by_case
 from bench.report.tables import md_table
-from instances.generate import config_for, generate
 from instances.writers import atomic_path
-from sim.config import SimConfig
 
 Row = dict[str, float]  # K, seed, makespans and wall seconds of one pair
+COLUMNS = ("agents", "seed", "greedy_makespan", "greedy_s", "sa_makespan", "sa_s")
 
 
-def episode_rows(agents: list[int], seeds: list[int]) -> list[Row]:
+def episode_rows(runs: Sequence[StoredRun]) -> list[Row]:
+    """One row per (K, seed): both episodes' makespans and wall seconds."""
     rows: list[Row] = []
-    for k in agents:
-        for seed in seeds:
-            inst = generate(config_for("paper", agents=k, seed=seed))
-            row: Row = {"agents": k, "seed": seed}
-            for mrta in ("greedy", "sa"):
-                m = simulate(inst, SimConfig(scheme="comm", mrta=mrta), seed).metrics
-                row[f"{mrta}_makespan"] = m["makespan"]
-                row[f"{mrta}_s"] = m["runtime_s"]
-            rows.append(row)
-            print(row, file=sys.stderr, flush=True)
+    for mine in by_case(runs).values():
+        pairs: dict[int, Row] = {}
+        for r in mine:
+            row = pairs.setdefault(r.seed, {"agents": r.point["K"], "seed": r.seed})
+            row[f"{r.point['mrta']}_makespan"] = r.metrics["makespan"]
+            row[f"{r.point['mrta']}_s"] = r.metrics["runtime_s"]
+        rows += [{k: row[k] for k in COLUMNS} for _, row in sorted(pairs.items())]
     return rows
 
 

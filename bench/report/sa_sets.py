@@ -2,9 +2,10 @@
 
     agvbench table sa-sets --sets small,medium --seeds 0:9 --workers 2
 
-For every instance of each set (``instances/sets/<set>``): ``solve_sa`` with the default
+For every instance of each set (``instances/sets/<set>``): the ``sa`` method with the default
 ``SAParams(time_limit=60)`` (what ``agvbench solve --method sa`` runs, with a limit that
-does not bind) once per SA seed, and the gap of each run to ``best_makespan`` of the set's
+does not bind) once per SA seed (:func:`bench.experiments.table_sweeps.sa_sets_sweep`'s runs,
+read back from the store), and the gap of each run to ``best_makespan`` of the set's
 ``references.json``. Per instance: the runs, the median and worst gap, the slowest run (CPU
 seconds of the worker, so other jobs on the machine do not inflate it); per set: the median
 and the largest gap over all runs, and how many runs are above 5%.
@@ -13,50 +14,13 @@ and the largest gap over all runs, and how many runs are above 5%.
 from __future__ import annotations
 
 import statistics
-import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 
-import numpy as np
-
-from bench.experiments.runs import ROOT
-from bench.references import load_references
+from bench.report.stored import StoredRun
 from bench.report.tables import md_table
-from heuristics.sa import SAParams, solve_sa
-from instances.errors import InputError
-from instances.io import load_instance
 
-SETS = ROOT / "instances" / "sets"
 BOUND = 5.0  # % : the issue's bound on every run's gap
-
-
-def references(name: str) -> dict[str, int]:
-    """``instance name -> best_makespan`` of a shipped set."""
-    refs = load_references(SETS / name)
-    if not refs:
-        raise InputError(f"no references.json for set {name!r} ({SETS / name})", field="--sets")
-    return {n: int(e["best_makespan"]) for n, e in refs.items()}
-
-
 Run = tuple[str, int, int, float]  # instance, SA seed, makespan, CPU seconds
-
-
-def _run(job: tuple[str, str, int]) -> Run:
-    set_name, inst_name, seed = job
-    inst = load_instance(SETS / set_name / f"{inst_name}.json")
-    cpu = time.process_time()
-    res = solve_sa(inst, SAParams(time_limit=60.0), np.random.default_rng(seed))
-    assert res.makespan is not None
-    return inst_name, seed, res.makespan, time.process_time() - cpu
-
-
-def set_rows(set_name: str, seeds: Sequence[int], workers: int) -> list[str]:
-    """Run SA on every instance of one set with each seed: its markdown table and summary."""
-    refs = references(set_name)
-    jobs = [(set_name, n, s) for n in refs for s in seeds]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        done = list(pool.map(_run, jobs, chunksize=1))
-    return rows_markdown(set_name, refs, done)
 
 
 def rows_markdown(set_name: str, refs: dict[str, int], done: Sequence[Run]) -> list[str]:
@@ -99,8 +63,17 @@ def rows_markdown(set_name: str, refs: dict[str, int], done: Sequence[Run]) -> l
     ]
 
 
-def sa_sets_tables(sets: Sequence[str], seeds: Sequence[int], workers: int) -> str:
+def sa_sets_tables(runs: Sequence[StoredRun]) -> str:
+    """Per set (in the sweep's order) its table and summary, from the stored runs: the point
+    carries the set, the instance and its best known makespan."""
+    refs: dict[str, dict[str, int]] = {}
+    done: dict[str, list[Run]] = {}
+    for r in runs:
+        name, inst = r.point["set"], r.point["instance"]
+        refs.setdefault(name, {})[inst] = int(r.point["best"])
+        run = (inst, r.seed, int(r.metrics["makespan"]), float(r.metrics["cpu_s"]))
+        done.setdefault(name, []).append(run)
     out: list[str] = []
-    for name in sets:
-        out += [f"### Set `{name}`", "", *set_rows(name, seeds, workers), ""]
+    for name in refs:
+        out += [f"### Set `{name}`", "", *rows_markdown(name, refs[name], done[name]), ""]
     return "\n".join(out)

@@ -1,65 +1,48 @@
-"""Schemes side by side outside the sweep machinery: ``agvbench table schemes`` (mean
-makespan per K and scheme variant) and ``agvbench table sim-gap`` (small-preset optimum
-against the simulated makespans)."""
+"""Schemes side by side outside the named sweeps: ``agvbench table schemes`` (mean makespan
+per K and scheme variant) and ``agvbench table sim-gap`` (small-preset optimum against the
+simulated makespans), from the runs of :func:`bench.experiments.table_sweeps.schemes_sweep`
+and :func:`~bench.experiments.table_sweeps.sim_gap_sweep` read back from the store."""
 
 from __future__ import annotations
 
 import statistics
+from collections.abc import Sequence
 
-from bench.compose import simulate
+from bench.report.stored import StoredRun, by_case
 from bench.report.tables import md_table
-from instances.evaluate import evaluate
-from instances.generate import config_for, generate
-from instances.greedy import greedy_plan
-from models.cpsat import solve_cpsat
-from models.params import budgeted
-from sim.config import SimConfig
 
-SCHEME_VARIANTS: dict[str, dict[str, object]] = {
-    "uncontrolled": {"scheme": "uncontrolled"},
-    "local": {"scheme": "local"},
-    "comm": {"scheme": "comm"},
-    "comm-s0.1": {"scheme": "comm", "sigma": 0.1},
-    "comm-s0.3": {"scheme": "comm", "sigma": 0.3},
-}
+SCHEMES = ("uncontrolled", "local", "comm")  # bench.experiments.table_sweeps.SCHEMES
 
 
-def compare(
-    agents: list[int],
-    seeds: list[int],
-    variants: list[str],
-    mrta: str = "greedy",
-    preset: str = "paper",
-) -> list[dict[str, object]]:
-    """One row per (K, seed, variant): the paper preset instance of that seed, simulated."""
-    rows: list[dict[str, object]] = []
-    for k in agents:
-        for seed in seeds:
-            inst = generate(config_for(preset, agents=k, seed=seed))  # type: ignore[arg-type]
-            for name in variants:
-                cfg = SimConfig(mrta=mrta, **SCHEME_VARIANTS[name])
-                m = simulate(inst, cfg, seed).metrics
-                rows.append({"agents": k, "seed": seed, "variant": name, **m})
+def compare(runs: Sequence[StoredRun], variants: Sequence[str]) -> list[dict[str, object]]:
+    """One row per (K, seed, variant, in ``variants`` order): the episode's metrics."""
+    order = {v: i for i, v in enumerate(variants)}
+    rows = []
+    for mine in by_case(runs).values():
+        for r in sorted(mine, key=lambda r: (r.seed, order[r.point["variant"]])):
+            m = {k: v for k, v in r.metrics.items() if k not in ("n_agents", "versions")}
+            labels = {"agents": r.point["K"], "seed": r.seed, "variant": r.point["variant"]}
+            rows.append({**labels, **m})
     return rows
 
 
-def gap_rows(seeds: list[int], time_limit: float = 10.0) -> list[dict[str, object]]:
-    """Small preset (K=2): CP-SAT optimum, greedy estimate, and simulated makespans (online
+def gap_rows(runs: Sequence[StoredRun]) -> list[dict[str, object]]:
+    """Per seed (K=2): CP-SAT optimum, greedy estimate, and simulated makespans (online
     greedy MRTA, and the optimal plan replayed) under each scheme."""
     rows: list[dict[str, object]] = []
-    for seed in seeds:
-        inst = generate(config_for("small", seed=seed))
-        opt = solve_cpsat(inst, budgeted(time_limit))
+    for mine in by_case(runs).values():
+        opt = next(r.metrics for r in mine if r.point["run"] == "replay")
+        greedy = next(r.metrics for r in mine if r.point["run"] == "greedy")
+        online = {r.point["scheme"]: r.metrics for r in mine if r.point["run"] == "online"}
         row: dict[str, object] = {
-            "seed": seed,
-            "status": opt.status,
-            "optimum": opt.makespan,
-            "greedy_est": evaluate(inst, greedy_plan(inst)).makespan,
+            "seed": mine[0].seed,
+            "status": opt["status"],
+            "optimum": opt["makespan"],
+            "greedy_est": greedy["makespan"],
         }
-        for scheme in ("uncontrolled", "local", "comm"):
-            cfg = SimConfig(scheme=scheme, mrta="greedy")
-            row[f"{scheme}_online"] = simulate(inst, cfg, seed).metrics["makespan"]
-            row[f"{scheme}_replay"] = simulate(inst, cfg, seed, plan=opt.plan).metrics["makespan"]
+        for scheme in SCHEMES:
+            row[f"{scheme}_online"] = online[scheme]["makespan"]
+            row[f"{scheme}_replay"] = opt[f"{scheme}_makespan"]
         rows.append(row)
     return rows
 

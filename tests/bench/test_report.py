@@ -398,20 +398,6 @@ def test_table_bound_probes_command(cli: Runner) -> None:
     assert bad.code == 2 and "--sets" in bad.err and len(bad.err.strip().splitlines()) == 1
 
 
-def test_bound_probe_row_of_a_travel_bound_entry() -> None:
-    """A K = 2 medium entry: the stored plan travels at least the route LP, and its makespan
-    is at least its travel / K."""
-    from bench.report.bound_probes import probe
-    from instances.build_sets import SETS_DIR
-
-    row = probe(str(SETS_DIR / "medium" / "medium-s1-k2-m16.json"), 1.0, 5)
-    name, k, best, bound, travel_k, lp_k, over = row[:7]
-    assert (name, k) == ("medium-s1-k2-m16", 2)
-    assert float(lp_k) <= float(travel_k) <= best and bound <= best
-    assert not over.startswith("-")
-    assert row[8] == "route LP binds" or row[8] == "-" or row[8][0] in "+-"
-
-
 def test_gap_table_and_figure_never_guess_an_optimum(tmp_path: Path) -> None:
     """An instance without a proven W* shows [bound, best] and the gap interval, never an
     unproven makespan as W*; the figure's bars are the table's gap numbers."""

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from bench.report.sa_sets import SETS, references, rows_markdown
+from bench.experiments.table_sweeps import SETS, references
+from bench.report.sa_sets import rows_markdown
 from instances.errors import InputError
 from tests.bench.conftest import md_rows
 
