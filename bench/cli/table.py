@@ -66,7 +66,12 @@ def _stored(sweep: Sweep, db: Path | None, workers: int) -> list[StoredRun]:
         tempfile.TemporaryDirectory(prefix="agvbench-table-") as tmp,
         Store(db or Path(tmp) / "table.sqlite") as store,
     ):
-        done = run_sweep(sweep, store, workers=workers, progress=True)
+        try:
+            done = run_sweep(sweep, store, workers=workers, progress=True)
+        except KeyboardInterrupt:
+            kept = f"the runs finished so far are kept in {db}: rerun to resume" if db else ""
+            print(f"interrupted{'; ' if kept else ''}{kept}", file=sys.stderr)
+            raise SystemExit(130) from None
         if done.failed:
             print(
                 f"error: {done.failed} of {done.planned} runs failed (first: "

@@ -342,7 +342,7 @@ def reference_run(config: dict[str, Any], seed: int) -> Metrics:
 
 def bound_probe_run(config: dict[str, Any], seed: int) -> Metrics:
     """One unproven reference entry's bound probe (:mod:`bench.experiments.bound_probe`)."""
-    from bench.experiments.bound_probe import bound_probe_run as probe  # pyomo, HiGHS: 2 s CPU
+    from bench.experiments.bound_probe import bound_probe_run as probe  # ortools, scipy: 3 s CPU
 
     return probe(config, seed)
 

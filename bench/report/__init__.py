@@ -5,7 +5,9 @@ Parts: :mod:`~bench.report.aggregate` (mean and 95% CI per grid point),
 :mod:`~bench.report.tables` (markdown), :mod:`~bench.report.figures` (PNG),
 :mod:`~bench.report.claims` with the paper's numbers in :mod:`~bench.report.paper`; and the
 stand-alone tables of ``agvbench table`` (:mod:`~bench.report.exact`, :mod:`~bench.report.sa`,
-:mod:`~bench.report.schemes`) and ``agvbench channel repro`` (:mod:`~bench.report.channel`).
+:mod:`~bench.report.schemes`, ...: rendered from the stored runs of the sweeps of
+:mod:`bench.experiments.table_sweeps`, read by :mod:`~bench.report.stored`) and ``agvbench
+channel repro`` (:mod:`~bench.report.channel`).
 """
 
 from __future__ import annotations
