@@ -1,7 +1,8 @@
 """The reference run kind (``reference`` in :data:`bench.experiments.runs.RUN_KINDS`): one
-instance of a set solved by SA/LNS then CP-SAT (:mod:`bench.hybrid`), its entry in the form
-:func:`bench.references.merge` takes. Apart from :mod:`bench.references` (the file format),
-which the report and the sweeps read without loading the solvers."""
+instance of a set solved by SA/LNS then CP-SAT (the registry's ``cpsat``: :mod:`bench.hybrid`),
+its entry in the form :func:`bench.references.merge` takes. Apart from
+:mod:`bench.references` (the file format), which the report and the sweeps read without
+loading the solvers."""
 
 from __future__ import annotations
 
@@ -12,15 +13,14 @@ from typing import Any
 import numpy as np
 
 from bench.experiments.cases import ROOT, load_case
-from bench.hybrid import solve_exact
 from bench.references import plan_path
+from bench.registry import method
 from heuristics.sa import SAParams, solve_sa
 from instances.errors import InputError
 from instances.evaluate import evaluate
 from instances.io import load_plan, plan_to_dict
 from instances.model import Instance
 from instances.plan import Plan
-from models.params import ExactParams
 
 
 def _bound_method(stats: dict[str, Any], bound: float) -> str:
@@ -52,9 +52,10 @@ def reference_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
     warm, how = None, "SA start"
     if config.get("polish"):
         warm, how = _polish(inst, config["instance"]["file"], config["polish"], seed)
-    caps = {"time_limit": config["time_limit"], "threads": config["threads"]}
-    params = ExactParams(**caps, **({"work": config["work"]} if "work" in config else {}))
-    res = solve_exact(inst, "cpsat", params.model_copy(update={"warm_start": warm}), seed=seed)
+    params = {k: config[k] for k in ("time_limit", "threads", "work") if k in config}
+    # the registry's cpsat: an SA/LNS start (the seed's stream) unless the polish gave one
+    rng = np.random.default_rng(seed)
+    res = method("cpsat", "method").run(inst, {**params, "warm_start": warm}, rng)
     source = str(res.stats.get("incumbent_source", "none"))
     out: dict[str, Any] = {
         "instance": inst.name,
