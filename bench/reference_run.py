@@ -52,7 +52,9 @@ def reference_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
     warm, how = None, "SA start"
     if config.get("polish"):
         warm, how = _polish(inst, config["instance"]["file"], config["polish"], seed)
-    params = {k: config[k] for k in ("time_limit", "threads", "work") if k in config}
+    params: dict[str, Any] = {
+        k: config[k] for k in ("time_limit", "threads", "work") if k in config
+    }
     # the registry's cpsat: an SA/LNS start (the seed's stream) unless the polish gave one
     rng = np.random.default_rng(seed)
     res = method("cpsat", "method").run(inst, {**params, "warm_start": warm}, rng)

@@ -176,3 +176,42 @@ def test_bound_probe_row_of_a_travel_bound_entry() -> None:
     assert float(lp_k) <= float(travel_k) <= best and bound <= best
     assert not over.startswith("-")
     assert row[8] == "route LP binds" or row[8] == "-" or row[8][0] in "+-"
+
+
+def test_the_tables_episodes_are_the_episodes_they_simulated_before() -> None:
+    """The planned episode settings are the SimConfig the tables built themselves before
+    issue 26 (so the same episodes): sa-floor's comm pair and each scheme variant."""
+    from bench.experiments.canonical import sim_config
+    from bench.experiments.plan import expand
+    from bench.experiments.table_sweeps import SCHEME_VARIANTS, sa_floor_sweep, schemes_sweep
+    from sim.config import SimConfig
+
+    for spec in expand(sa_floor_sweep([5, 7], [0, 3])):
+        assert spec.config["instance"] == {"preset": "paper", "agents": spec.point["K"]}
+        assert sim_config(spec.config["sim"]) == SimConfig(scheme="comm", mrta=spec.point["mrta"])
+    planned = expand(schemes_sweep([4], [1], list(SCHEME_VARIANTS), "sa"))
+    assert len(planned) == len(SCHEME_VARIANTS)
+    for spec in planned:
+        want = SimConfig(mrta="sa", **SCHEME_VARIANTS[spec.point["variant"]])
+        assert sim_config(spec.config["sim"]) == want and spec.seed == 1
+
+
+def test_sa_tables_gap_to_the_optimum_from_stored_rows() -> None:
+    from bench.report.sa import SPACES, sa_tables
+
+    point = {"part": "small", "case": 0, "instance": "x", "K": 2}
+    stored = [
+        _run({**point, "run": "optimum"}, 0, status="optimal", makespan=40),
+        _run({**point, "run": "greedy"}, 0, makespan=50),
+        *(
+            _run({**point, "run": space}, s, makespan=40 + s + 2 * i, time_s=0.5 + s)
+            for i, space in enumerate(SPACES)
+            for s in (0, 1, 2)
+        ),
+    ]
+    text = sa_tables(stored)
+    (row,) = md_rows(text)[1:]
+    # medians 41, 43, 45 over the optimum 40: 2.5%, 7.5%, 12.5%; slowest 2.50 s each
+    small = ["x", "2", "40", "50"]
+    assert row == [*small, "41", "2.5%", "2.50", "43", "7.5%", "2.50", "45", "12.5%", "2.50"]
+    assert "- **fcfs**: median gap 7.5%, largest 7.5% over 1 proven instances" in text
