@@ -37,6 +37,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import closing
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -473,7 +474,8 @@ def _prepare(case: Case, work: Path, fixtures: Path) -> list[str]:
         argv = [a.replace("{f}", "mutated.json") for a in argv]
     elif case.note.startswith("store:"):
         _, edit, seed = case.note.split(":")
-        argv = [a.replace("{s}", _edit_store(work, edit, int(seed))) for a in argv]
+        db = _edit_store(work, edit, int(seed))  # once: not once per argument
+        argv = [a.replace("{s}", db) for a in argv]
     if case.kind == "sizes":
         (work / "huge.map").write_text("type octile\nheight 5000\nwidth 5000\nmap\n"
                                        + ("." * 5000 + "\n") * 3)  # fmt: skip
@@ -503,7 +505,7 @@ def _edit_store(work: Path, edit: str, seed: int) -> str:
         db.write_text("not a store\n")
     elif edit == "foreign":
         db.unlink()
-        with sqlite3.connect(db) as con:
+        with closing(sqlite3.connect(db)) as con, con:
             con.execute("create table runs (x)")
     elif edit.endswith("-rows"):
         value = {
@@ -512,7 +514,9 @@ def _edit_store(work: Path, edit: str, seed: int) -> str:
             "abc-rows": '\'{"makespan": "abc"}\'',
             "inf-rows": "'{\"makespan\": 1e999}'",
         }
-        with sqlite3.connect(db) as con:
+        # closed (checkpointed) before its side files go: ``with connect()`` only commits, and
+        # unlinking the -wal of an open connection loses the edit (the next open: disk I/O error)
+        with closing(sqlite3.connect(db)) as con, con:
             con.execute(f"update runs set metrics = {value[edit]} where rowid % 2 = 0")
         for side in ("-wal", "-shm"):
             (work / f"store.sqlite{side}").unlink(missing_ok=True)

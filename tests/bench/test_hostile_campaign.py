@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 from collections import Counter
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -54,3 +55,38 @@ def test_the_whole_campaign_finds_nothing(tmp_path: Path) -> None:
     """1,150 cases (~15 min on a quiet 2-core machine): 0 tracebacks, 0 exits outside
     0/1/2, 0 damaged or replaced files, 0 hangs past 60 s."""
     assert main(["--workers", "2", "--json", str(tmp_path / "campaign.json")]) == 0
+
+
+@pytest.mark.parametrize("edit", ["nan-rows", "null-rows", "abc-rows", "inf-rows", "foreign"])
+def test_a_store_edit_is_made_once_and_takes_effect(tmp_path: Path, edit: str) -> None:
+    """The campaign's store fixtures: an edit through sqlite is made once per case (not once
+    per argument) on a closed connection, so it is in the file and no side files are left
+    (the last campaign's 27 harness faults: 'disk I/O error' on the second edit)."""
+    import sqlite3
+    from contextlib import closing
+
+    from bench.experiments.records import Outcome
+    from bench.experiments.store import Store
+    from tests.hostile_campaign import Case, _prepare
+
+    fixtures = tmp_path / "fixtures"
+    fixtures.mkdir()
+    with Store(fixtures / "store.sqlite") as store:
+        for i in range(6):
+            out = Outcome(f"k{i}", "done", {"makespan": 1.0 + i}, None, "h", 0.0, 1.0)
+            store.record("probe", {"k": i}, 0, out, "v")
+    work = tmp_path / "work"
+    case = Case("stores", ["report", "--db", "{s}", "--out", "rep", "--json"], f"store:{edit}:7")
+    argv = _prepare(case, work, fixtures)
+    assert argv == ["report", "--db", "store.sqlite", "--out", "rep", "--json"]
+    assert not (work / "store.sqlite-wal").exists() and not (work / "store.sqlite-shm").exists()
+
+    def rows(db: Path) -> list[Any]:
+        with closing(sqlite3.connect(f"file:{db}?mode=ro", uri=True)) as con:
+            return con.execute("select * from runs order by rowid").fetchall()
+
+    if edit == "foreign":
+        assert rows(work / "store.sqlite") == []
+        return
+    before, after = rows(fixtures / "store.sqlite"), rows(work / "store.sqlite")
+    assert len(after) == 6 and sum(a != b for a, b in zip(before, after, strict=True)) == 3
