@@ -9,7 +9,8 @@ so the same seed gives identical metrics and the channel depends only on (seed, 
 from __future__ import annotations
 
 import time
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -46,7 +47,8 @@ def channel_trace(inst: Instance, config: SimConfig, seed: int) -> ReceptionTrac
     if channel.model in CHANNELS._entries:  # a built-in: its faults are agvbench's
         trace = model.trace(inst.n_agents, config.cap_for(inst) + 1, rng)
     else:
-        trace = call(channel.model, what, model.trace, inst.n_agents, config.cap_for(inst) + 1, rng)
+        n = config.cap_for(inst) + 1
+        trace = call(channel.model, what, model.trace, inst.n_agents, n, rng, field="model")
     check_trace(channel.model, trace, inst.n_agents)
     return trace
 
@@ -75,11 +77,14 @@ def scheme_policy(name: str, make: Any, *args: Any) -> FleetPolicy:
     ``stats``, and its ``decide`` is checked every slot (:class:`GuardedPolicy`)."""
     if name in SCHEMES._entries:  # a built-in
         return make(*args)
-    return GuardedPolicy(name, call(name, "make(inst, grid, config, trace)", make, *args))
+    policy = call(name, "make(inst, grid, config, trace)", make, *args, field="scheme")
+    return GuardedPolicy(name, policy)
 
 
 class GuardedPolicy:
-    """A plugin scheme's policy: ``decide`` must give one cell index per AGV."""
+    """A plugin scheme's policy: ``decide`` must give every AGV a legal next cell (its own
+    or a free 4-neighbour), ``stats`` a mapping of names to numbers, ``per_agent`` (if it
+    has one) a mapping of names to lists."""
 
     def __init__(self, name: str, inner: Any) -> None:
         if not has_methods(inner, "decide", "stats"):
@@ -89,23 +94,46 @@ class GuardedPolicy:
                 field="scheme",
             )
         self.name, self.inner = name, inner
+        if has_methods(inner, "per_agent"):  # sim.episode calls it when it is there
+            self.per_agent = self._per_agent
 
     def decide(self, t: int, floor: Any, goals: list[Any]) -> list[int]:
-        out = call(self.name, "decide(t, floor, goals)", self.inner.decide, t, floor, goals)
+        what = "decide(t, floor, goals)"
+        out = call(self.name, what, self.inner.decide, t, floor, goals, field="scheme")
         ok = isinstance(out, list | tuple) and len(out) == len(goals)
         if not ok or not all(
             isinstance(c, int | np.integer) and not isinstance(c, bool) for c in out
         ):
-            raise PluginError(
-                f"plugin scheme {self.name!r}: decide(t, floor, goals) returned {describe(out)}, "
-                f"not a list of {len(goals)} cell indices",
-                field="scheme",
-            )
+            self._refuse(what, out, f"not a list of {len(goals)} cell indices")
         cells = [int(c) for c in out]
+        if (why := floor.illegal_move(cells)) is not None:
+            self._refuse(what, out, f"at slot {t}: {why} (a move is to the AGV's own cell "
+                         "or a free 4-neighbour of it)")  # fmt: skip
         return cells
 
     def stats(self) -> dict[str, float | int | None]:
-        return dict(call(self.name, "stats()", self.inner.stats))
+        out = call(self.name, "stats()", self.inner.stats, field="scheme")
+        number = int | float | np.integer | np.floating
+        if not isinstance(out, Mapping) or not all(
+            isinstance(k, str) and (v is None or isinstance(v, number)) for k, v in out.items()
+        ):
+            self._refuse("stats()", out, "not a mapping of names to numbers (or None)")
+        return {
+            k: v if v is None or isinstance(v, int | float) else v.item() for k, v in out.items()
+        }
+
+    def _per_agent(self) -> dict[str, list[Any]]:
+        out = call(self.name, "per_agent()", self.inner.per_agent, field="scheme")
+        if not isinstance(out, Mapping) or not all(
+            isinstance(k, str) and isinstance(v, list | tuple) for k, v in out.items()
+        ):
+            self._refuse("per_agent()", out, "not a mapping of names to lists (one value per AGV)")
+        return {k: list(v) for k, v in out.items()}
+
+    def _refuse(self, what: str, out: Any, want: str) -> NoReturn:
+        raise PluginError(
+            f"plugin scheme {self.name!r}: {what} returned {describe(out)}, {want}", field="scheme"
+        )
 
     def __getattr__(self, attr: str) -> Any:
         return getattr(self.inner, attr)

@@ -10,6 +10,7 @@ machine state.
 from __future__ import annotations
 
 import time
+import typing
 from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
@@ -17,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from bench import plugins
 from bench.registry import MAPD_METHODS
 from instances.errors import InputError
 from instances.maps import load_map
@@ -57,8 +59,18 @@ def make_controller(
 ) -> MapdController:
     """The controller of the MAPD method registered as ``method`` (bench.registry), or of a
     plugin's ``package.module:attr`` factory."""
-    controller: MapdController = MAPD_METHODS.get(method, "--method")(problem, starts, seed)
-    return controller
+    make = MAPD_METHODS.get(method, "--method")
+    if method in MAPD_METHODS._entries:  # a built-in: its faults are agvbench's
+        return typing.cast(MapdController, make(problem, starts, seed))
+    what = "make(problem, starts, seed)"
+    controller = plugins.call(method, what, make, problem, starts, seed, field="--method")
+    if not plugins.has_methods(controller, "decide", "stats"):
+        raise plugins.PluginError(
+            f"plugin {method!r}: {what} returned {plugins.describe(controller)}, not a MAPD "
+            "controller (decide(view), stats())",
+            field="--method",
+        )
+    return typing.cast(MapdController, controller)
 
 
 def run_one(

@@ -55,9 +55,11 @@ def load_ref(ref: str, field: str) -> Any:
     except SyntaxError as e:
         where = f"{Path(e.filename or mod_name).name}:{e.lineno}"
         raise InputError(f"{ref!r}: SyntaxError in {where}: {e.msg}", field=field) from None
-    except Exception as e:  # the plugin's module raised while it was imported
+    except BaseException as e:  # the plugin's module raised (or exited) while imported
+        if not plugins.plugin_fault(e):
+            raise
         raise PluginError(
-            f"importing {mod_name!r} for {ref!r} raised {type(e).__name__}: {e}", field=field
+            f"importing {mod_name!r} for {ref!r} {plugins.raised(e)}", field=field
         ) from e
     for part in attr.split("."):
         if not hasattr(obj, part):
@@ -331,11 +333,16 @@ def channel_model(config: ChannelConfig, field: str = "model") -> ChannelModel:
     """The channel model ``config.model`` names (registered, entry point or plugin), built
     with ``config`` (a plugin class: with ``config.params``)."""
     make = CHANNELS.get(config.model, field)
-    try:
-        model = make(config)
+    what = "making its channel model"
+    builtin = config.model in CHANNELS._entries
+    try:  # a plugin's own fault (it raises or exits) is its PluginError
+        if builtin:
+            model = make(config)
+        else:
+            model = plugins.call(config.model, what, make, config, field=field)
     except InputError:
         raise
-    except (TypeError, ValueError, AttributeError) as e:  # a plugin of the wrong shape
+    except (TypeError, ValueError, AttributeError) as e:  # parameters of the wrong shape
         first = str(e).splitlines()[0][:200] if str(e) else ""
         raise InputError(
             f"{config.model!r} failed to make a channel model: {type(e).__name__}: {first}",

@@ -245,6 +245,16 @@ class Floor:
                         out.congested.append(k)
         return out
 
+    def illegal_move(self, desired: list[int]) -> str | None:
+        """Why :meth:`step` would refuse ``desired`` (its first request of a cell that is
+        neither the AGV's own nor a free 4-neighbour of it; a frozen AGV's is ignored), else
+        None: a plugin scheme's moves are checked before the step (bench.compose)."""
+        nbrs = self.grid.nbrs
+        for k, (p, d) in enumerate(zip(self.pos, desired, strict=False)):
+            if self.frozen[k] == 0 and d != p and d not in nbrs[p]:
+                return f"AGV {k}: illegal move {p} -> {d}"
+        return None
+
     def _conflicts(self, movers: dict[int, int], out: StepOutcome) -> set[int]:
         """AGVs whose move fails: shared targets and edge swaps (counted into ``out``)."""
         pos = self.pos

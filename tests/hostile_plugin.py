@@ -118,3 +118,91 @@ class TraceNone:
 
 
 NOT_CALLABLE = 42
+
+
+# ---- plugins that exit (sys.exit) or raise a BaseException that is not a real signal
+class Boom(BaseException):
+    """A plugin's own BaseException subclass."""
+
+
+def exits_quietly(inst, params, rng):
+    raise SystemExit
+
+
+def interrupts(inst, params, rng):
+    raise KeyboardInterrupt
+
+
+def booms(inst, params, rng):
+    raise Boom("custom")
+
+
+def sleeps(inst, params, rng):
+    """Waits (for a real signal): writes ``sleeping`` in the working directory first."""
+    import time
+    from pathlib import Path
+
+    Path("sleeping").write_text("yes")
+    time.sleep(600)
+
+
+class ExitingAssigner:
+    def assign(self, inst, request, rng):
+        raise SystemExit(4)
+
+
+def exits_making_scheme(inst, grid, config, trace):
+    raise SystemExit(5)
+
+
+class ExitingMoves:
+    def decide(self, t, floor, goals):
+        raise SystemExit(6)
+
+    def stats(self):
+        return {}
+
+
+def exiting_moves(inst, grid, config, trace):
+    return ExitingMoves()
+
+
+class ExitingStats(ExitingMoves):
+    def decide(self, t, floor, goals):
+        return list(floor.pos)
+
+    def stats(self):
+        raise SystemExit(7)
+
+
+def exiting_stats(inst, grid, config, trace):
+    return ExitingStats()
+
+
+class BadPerAgent(ExitingStats):
+    def stats(self):
+        return {"mine": 1}
+
+    def per_agent(self):
+        return 42
+
+
+def bad_per_agent(inst, grid, config, trace):
+    return BadPerAgent()
+
+
+class TraceExits:
+    def trace(self, n_agents, n_slots, rng):
+        raise SystemExit(8)
+
+
+class ChannelExitsOnInit:
+    def __init__(self):
+        raise SystemExit(9)
+
+    def trace(self, n_agents, n_slots, rng):
+        return None
+
+
+def mapd_exits(problem, starts, seed):
+    raise SystemExit(10)

@@ -23,6 +23,7 @@ except ImportError:  # pragma: no cover
 from bench.config_file import one_line
 from bench.experiments.keys import jsonable
 from bench.experiments.progress import is_terminal
+from bench.plugins import Terminated
 from instances.errors import InfeasiblePlanError, InputError
 from instances.writers import refuse_target
 
@@ -94,21 +95,19 @@ def fail(message: str, code: int = 2) -> NoReturn:
 
 def terminate_as_exit() -> None:
     """SIGTERM raises SystemExit(143) in the main thread: ``finally`` blocks run (temporary
-    files removed, a sweep's pool shut down) instead of the process vanishing mid-write."""
-    import signal
-    import threading
+    files removed, a sweep's pool shut down) instead of the process vanishing mid-write; a
+    real SIGTERM or Ctrl-C is told from a plugin's own exit (:func:`bench.plugins.on_signals`)."""
+    from bench.plugins import on_signals
 
-    def stop(signum: int, frame: Any) -> None:
-        raise SystemExit(128 + signum)
-
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, stop)
+    on_signals()
 
 
 def run_guarded(fn: Callable[[], Any]) -> int:
     try:
         result = fn()
-    except SystemExit as e:  # typer.Exit and our fail()
+    except SystemExit as e:  # typer.Exit and our fail(); a plugin's sys.exit is its fault
+        if not isinstance(e, Terminated) and not crash_line(e)[1]:
+            return _internal(e)
         return int(e.code or 0) if isinstance(e.code, int) or e.code is None else 2
     except typer.Exit as e:
         return int(e.exit_code)
@@ -141,12 +140,12 @@ def run_guarded(fn: Callable[[], Any]) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
-    except Exception as e:  # a bug: a plugin's (exit 2, its input) or ours (exit 70)
+    except BaseException as e:  # a bug: a plugin's (exit 2, its input) or ours (exit 70)
         return _internal(e)
     return int(result) if isinstance(result, int) else 0
 
 
-def _internal(e: Exception) -> int:
+def _internal(e: BaseException) -> int:
     if os.environ.get("AGVBENCH_TRACEBACK"):
         raise e
     line, ours = crash_line(e)

@@ -97,7 +97,10 @@ def test_the_example_is_listed_as_an_entry_point(cli: Runner, plugin_dir: Path) 
         ("model=my_channel:Nope", ["model", "no attribute"]),
         ("model=my_channel:np", ["model", "neither"]),  # a module, not a model
         ("model=my_channel:ArrayTrace", ["model", "neither"]),
-        ("model=my_channel:np.ones", ["model", "failed to make"]),
+        (
+            "model=my_channel:np.ones",
+            ["model", "my_channel:np.ones", "making its channel model raised TypeError"],
+        ),
         (f"model={GE},p_bad=2", ["p_bad", "less than or equal"]),
         (f"model={GE},colour=2", ["colour"]),
         (f"model={GE},C=4", ["channels", "does not use"]),

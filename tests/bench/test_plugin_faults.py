@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -24,6 +25,7 @@ def plugin_dir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     (tmp_path / "hostile_plug.py").write_text(PLUGIN)
     (tmp_path / "broken_syntax.py").write_text("def f(:\n    pass\n")
     (tmp_path / "raises_on_import.py").write_text("raise RuntimeError('at import')\n")
+    (tmp_path / "exits_on_import.py").write_text("import sys\nsys.exit(3)\n")
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
@@ -60,6 +62,105 @@ def test_a_plugin_fault_is_one_line_naming_the_plugin(
     r = cli(*argv)
     assert_one_line_error(r, *needles)
     assert "internal error" not in r.err and "frozen importlib" not in r.err
+
+
+SCHEME = ("simulate", SMALL, *GREEDY, "--scheme")
+CHANNEL = ("simulate", SMALL, *GREEDY, "--channel")
+MAPS = Path(__file__).resolve().parents[2] / "instances" / "maps"
+MAPD = ("mapd", MAPS / "warehouse.map", "--pd", MAPS / "warehouse.map.pd", "--agents", "3")
+
+
+@pytest.mark.parametrize(
+    ("argv", "needles"),
+    [  # a move that is not the AGV's own cell nor a free 4-neighbour; stats not a mapping
+        (
+            (*SCHEME, "hostile_plug:far_moves"),
+            ("hostile_plug:far_moves", "[1000000000000, 1000000000000]", "illegal move"),
+        ),
+        ((*SCHEME, "hostile_plug:bad_stats"), ("stats() returned 42 (int)", "not a mapping")),
+        ((*SCHEME, "hostile_plug:bad_per_agent"), ("per_agent() returned 42 (int)",)),
+        # sys.exit and a BaseException of its own, wherever plugin code is called
+        (("solve", SMALL, "--method", "hostile_plug:exits"), ("exits'", "raised SystemExit: 3")),
+        (("solve", SMALL, "--method", "hostile_plug:exits_quietly"), ("raised SystemExit",)),
+        (("solve", SMALL, "--method", "hostile_plug:booms"), ("raised Boom: custom",)),
+        (("solve", SMALL, "--method", "hostile_plug:ExitingAssigner"), ("SystemExit: 4",)),
+        (("simulate", SMALL, "--mrta", "hostile_plug:ExitingAssigner"), ("SystemExit: 4",)),
+        ((*SCHEME, "hostile_plug:exits_making_scheme"), ("make(", "SystemExit: 5")),
+        ((*SCHEME, "hostile_plug:exiting_moves"), ("decide(", "SystemExit: 6")),
+        ((*SCHEME, "hostile_plug:exiting_stats"), ("stats()", "SystemExit: 7")),
+        ((*CHANNEL, "model=hostile_plug:TraceExits"), ("trace(", "SystemExit: 8")),
+        ((*CHANNEL, "model=hostile_plug:ChannelExitsOnInit"), ("channel model", "SystemExit: 9")),
+        (("solve", SMALL, "--method", "exits_on_import:f"), ("importing", "SystemExit: 3")),
+    ],
+)
+def test_a_plugin_that_exits_or_misbehaves_is_one_line_exit_2(
+    cli: Runner, plugin_dir: Path, argv: tuple[object, ...], needles: tuple[str, ...]
+) -> None:
+    r = cli(*argv)
+    assert_one_line_error(r, *needles)
+    assert "internal error" not in r.err
+
+
+@pytest.mark.parametrize(
+    ("attr", "needle"),
+    [
+        ("mapd_exits", "raised SystemExit: 10"),
+        ("ret42", "returned 42 (int), not a MAPD controller"),
+    ],
+)
+def test_a_mapd_plugin_that_exits_or_makes_no_controller_is_its_fault(
+    cli: Runner, plugin_dir: Path, attr: str, needle: str
+) -> None:
+    r = cli(*MAPD, "--tasks", "3", "--method", f"hostile_plug:{attr}")
+    errors = [x for x in r.err.splitlines() if x.startswith("error:")]  # after its progress line
+    assert r.code == 2 and len(errors) == 1 and "Traceback" not in r.err, r.err
+    assert f"plugin 'hostile_plug:{attr}'" in errors[0] and needle in errors[0]
+
+
+@pytest.fixture
+def real_signals() -> Iterator[None]:
+    """The agvbench program's SIGINT and SIGTERM handlers (bench.plugins.on_signals)."""
+    import signal
+
+    from bench.plugins import on_signals
+
+    old = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    on_signals()
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old[0])
+        signal.signal(signal.SIGTERM, old[1])
+
+
+def test_a_plugins_own_keyboard_interrupt_is_its_fault(
+    cli: Runner, plugin_dir: Path, real_signals: None
+) -> None:
+    r = cli("solve", SMALL, "--method", "hostile_plug:interrupts")
+    assert_one_line_error(r, "hostile_plug:interrupts", "raised KeyboardInterrupt")
+
+
+@pytest.mark.parametrize(("sig", "code"), [("SIGINT", 130), ("SIGTERM", 143)])
+def test_a_real_signal_during_a_plugin_is_not_blamed_on_it(
+    plugin_dir: Path, sig: str, code: int
+) -> None:
+    """Ctrl-C and SIGTERM while a plugin runs end the program as signals do (130, 143),
+    though the plugin's frame is where they arrive."""
+    import signal
+    import time
+
+    exe = Path(sys.executable).with_name("agvbench")
+    argv = [str(exe), "solve", str(SMALL), "--method", "hostile_plug:sleeps"]
+    proc = subprocess.Popen(argv, cwd=plugin_dir, stderr=subprocess.PIPE, text=True)
+    try:
+        while not (plugin_dir / "sleeping").exists() and proc.poll() is None:
+            time.sleep(0.05)
+        proc.send_signal(getattr(signal, sig))
+        _, err = proc.communicate(timeout=900)
+    finally:
+        proc.kill()
+    assert proc.returncode == code, err
+    assert "plugin" not in err and "Traceback" not in err
 
 
 def test_a_library_frame_without_source_is_not_blamed_as_a_plugin() -> None:
