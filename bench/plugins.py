@@ -56,11 +56,12 @@ def plugin_fault(exc: BaseException) -> bool:
     """Whether ``exc``, raised while user code ran, is that code's fault: anything but an
     :class:`InputError` (the user's input, passed on), a real signal (:class:`Interrupted`,
     :class:`Terminated`), or a KeyboardInterrupt where it cannot be told from a real Ctrl-C
-    (no :func:`on_signals` handler: a library caller, a pool worker)."""
+    (Python's own SIGINT handler, or another Python handler: a library caller). Where SIGINT
+    is ignored or has the C default, no Ctrl-C raises: a KeyboardInterrupt is code's."""
     if isinstance(exc, InputError | Interrupted | Terminated):
         return False
     if isinstance(exc, KeyboardInterrupt):
-        return signal.getsignal(signal.SIGINT) is _interrupted
+        return signal.getsignal(signal.SIGINT) in (_interrupted, signal.SIG_IGN, signal.SIG_DFL)
     return True
 
 

@@ -93,6 +93,7 @@ def build_fixtures(base: Path) -> None:
     (base / "hostile_plug.py").write_text(PLUGIN)
     (base / "broken_syntax.py").write_text("def f(:\n    pass\n")
     (base / "raises_on_import.py").write_text("raise RuntimeError('at import')\n")
+    (base / "exits_on_import.py").write_text("import sys\nsys.exit(3)\n")
     (base / "notes.txt").write_text("hello\n")
     (base / "adir").mkdir(exist_ok=True)
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -311,16 +312,19 @@ def _hex(body: str | bytes) -> str:
 PLUGIN_CALLS = (
     (["solve", "small.json", "--method"], "hostile_plug:{a}", ("ret42", "retnone", "retstr",
      "raises", "exits", "recurses", "memory", "NoneAssigner", "ListAssigner", "RaisingAssigner",
-     "NOT_CALLABLE", "missing_attr")),
+     "NOT_CALLABLE", "missing_attr", "exits_quietly", "interrupts", "booms", "ExitingAssigner")),
     (["simulate", "small.json", "--mrta"], "hostile_plug:{a}", ("NoneAssigner", "ListAssigner",
-     "RaisingAssigner", "ret42", "NOT_CALLABLE")),
+     "RaisingAssigner", "ret42", "NOT_CALLABLE", "ExitingAssigner")),
     (["simulate", "small.json", "--mrta", "greedy", "--scheme"], "hostile_plug:{a}",
-     ("scheme42", "float_moves", "short_moves", "far_moves", "bad_stats", "NOT_CALLABLE")),
+     ("scheme42", "float_moves", "short_moves", "far_moves", "bad_stats", "NOT_CALLABLE",
+      "exits_making_scheme", "exiting_moves", "exiting_stats", "bad_per_agent")),
     (["simulate", "small.json", "--mrta", "greedy", "--channel"], "model=hostile_plug:{a}",
-     ("WrongShape", "TraceRaises", "TraceNone", "ret42")),
+     ("WrongShape", "TraceRaises", "TraceNone", "ret42", "TraceExits", "ChannelExitsOnInit")),
     (["solve", "small.json", "--method"], "{a}", ("os:system", "builtins:print", "sys:exit",
      "broken_syntax:f", "raises_on_import:f", "no_such_module:f", "hostile_plug:", ":f",
-     "json:loads", "subprocess:Popen")),
+     "json:loads", "subprocess:Popen", "exits_on_import:f")),
+    (["mapd", "warehouse.map", "--pd", "warehouse.map.pd", "--agents", "3", "--tasks", "3",
+      "--method"], "hostile_plug:{a}", ("mapd_exits", "ret42", "NOT_CALLABLE", "raises")),
 )  # fmt: skip
 
 

@@ -117,14 +117,17 @@ def test_a_mapd_plugin_that_exits_or_makes_no_controller_is_its_fault(
     assert f"plugin 'hostile_plug:{attr}'" in errors[0] and needle in errors[0]
 
 
-@pytest.fixture
-def real_signals() -> Iterator[None]:
-    """The agvbench program's SIGINT and SIGTERM handlers (bench.plugins.on_signals)."""
+@pytest.fixture(params=["the program's handler", "ignored"])
+def sigint(request: pytest.FixtureRequest) -> Iterator[None]:
+    """SIGINT as the agvbench program has it (bench.plugins.on_signals), or ignored (a
+    background job): either way no Ctrl-C raises a plain KeyboardInterrupt."""
     import signal
 
     from bench.plugins import on_signals
 
     old = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    if request.param == "ignored":
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
     on_signals()
     try:
         yield
@@ -134,7 +137,7 @@ def real_signals() -> Iterator[None]:
 
 
 def test_a_plugins_own_keyboard_interrupt_is_its_fault(
-    cli: Runner, plugin_dir: Path, real_signals: None
+    cli: Runner, plugin_dir: Path, sigint: None
 ) -> None:
     r = cli("solve", SMALL, "--method", "hostile_plug:interrupts")
     assert_one_line_error(r, "hostile_plug:interrupts", "raised KeyboardInterrupt")
