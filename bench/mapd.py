@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 import typing
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -24,10 +24,12 @@ from instances.errors import InputError
 from instances.maps import load_map
 from instances.pd import load_pd
 from instances.streams import Domain, stream
+from sim.floor import illegal_move
 from sim.mapd import (
     MapdController,
     MapdProblem,
     MapdResult,
+    MapdView,
     Task,
     run_mapd,
     start_cells,
@@ -70,7 +72,57 @@ def make_controller(
             "controller (decide(view), stats())",
             field="--method",
         )
-    return typing.cast(MapdController, controller)
+    return GuardedController(method, controller, problem)
+
+
+def _is_int(x: Any) -> bool:
+    return isinstance(x, int | np.integer) and not isinstance(x, bool)
+
+
+class GuardedController:
+    """A plugin's MAPD controller: ``decide(view)`` must give new assignments (open tasks
+    to free agents) and one legal next cell per agent, ``stats()`` a mapping of names."""
+
+    def __init__(self, name: str, inner: Any, problem: MapdProblem) -> None:
+        self.name, self.inner, self.grid = name, inner, problem.grid
+
+    def decide(self, view: MapdView) -> tuple[dict[int, int], list[int]]:
+        what = "decide(view)"
+        out = plugins.call(self.name, what, self.inner.decide, view, field="--method")
+        if (why := self._wrong(view, out)) is not None:
+            raise plugins.PluginError(
+                f"plugin {self.name!r}: {what} returned {plugins.describe(out)} at timestep "
+                f"{view.t}, {why}",
+                field="--method",
+            )
+        assigned, desired = out
+        return {int(i): int(a) for i, a in assigned.items()}, [int(c) for c in desired]
+
+    def _wrong(self, view: MapdView, out: Any) -> str | None:
+        k = len(view.pos)
+        if not (isinstance(out, tuple | list) and len(out) == 2):
+            return "not (assignments {task: agent}, next cells)"
+        assigned, desired = out
+        if not isinstance(desired, list | tuple) or len(desired) != k:
+            return f"not {k} next cells (one per agent)"
+        if not isinstance(assigned, Mapping) or not all(map(_is_int, desired)):
+            return "not (assignments {task: agent}, next cells)"
+        free, opened = {a for a in range(k) if view.task_of[a] < 0}, set(view.open)
+        for i, a in assigned.items():
+            if not (_is_int(i) and _is_int(a) and i in opened and a in free):
+                return f"task {i!r} to agent {a!r}: not an open task to a free agent"
+            free.discard(a)
+        return illegal_move(self.grid, view.pos, [int(c) for c in desired])
+
+    def stats(self) -> dict[str, Any]:
+        out = plugins.call(self.name, "stats()", self.inner.stats, field="--method")
+        if not isinstance(out, Mapping) or not all(isinstance(key, str) for key in out):
+            raise plugins.PluginError(
+                f"plugin {self.name!r}: stats() returned {plugins.describe(out)}, not a "
+                "mapping of names to values",
+                field="--method",
+            )
+        return dict(out)
 
 
 def run_one(

@@ -147,6 +147,19 @@ class CellsWithin:
         return got
 
 
+def illegal_move(
+    grid: Grid, pos: list[int], desired: list[int], frozen: list[int] | None = None
+) -> str | None:
+    """The first request of ``desired`` that :meth:`Floor.step` refuses (a cell that is
+    neither the AGV's own nor a free 4-neighbour of it; a frozen AGV's is ignored), else
+    None: a plugin's moves are checked before the step (bench.compose, bench.mapd)."""
+    nbrs = grid.nbrs
+    for k, (p, d) in enumerate(zip(pos, desired, strict=False)):
+        if (frozen is None or frozen[k] == 0) and d != p and d not in nbrs[p]:
+            return f"AGV {k}: illegal move {p} -> {d}"
+    return None
+
+
 @dataclass(slots=True)
 class StepOutcome:
     """What happened in one slot."""
@@ -246,14 +259,8 @@ class Floor:
         return out
 
     def illegal_move(self, desired: list[int]) -> str | None:
-        """Why :meth:`step` would refuse ``desired`` (its first request of a cell that is
-        neither the AGV's own nor a free 4-neighbour of it; a frozen AGV's is ignored), else
-        None: a plugin scheme's moves are checked before the step (bench.compose)."""
-        nbrs = self.grid.nbrs
-        for k, (p, d) in enumerate(zip(self.pos, desired, strict=False)):
-            if self.frozen[k] == 0 and d != p and d not in nbrs[p]:
-                return f"AGV {k}: illegal move {p} -> {d}"
-        return None
+        """Why :meth:`step` would refuse ``desired`` (:func:`illegal_move`), else None."""
+        return illegal_move(self.grid, self.pos, desired, self.frozen)
 
     def _conflicts(self, movers: dict[int, int], out: StepOutcome) -> set[int]:
         """AGVs whose move fails: shared targets and edge swaps (counted into ``out``)."""

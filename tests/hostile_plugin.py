@@ -206,3 +206,36 @@ class ChannelExitsOnInit:
 
 def mapd_exits(problem, starts, seed):
     raise SystemExit(10)
+
+
+# ---- MAPD controllers (agvbench mapd --method) that misbehave
+class _Mapd:
+    def __init__(self, decide):
+        self._decide = decide
+
+    def decide(self, view):
+        return self._decide(view)
+
+    def stats(self):
+        return {}
+
+
+def mapd_junk(problem, starts, seed):
+    return _Mapd(lambda view: 42)
+
+
+def mapd_far(problem, starts, seed):
+    return _Mapd(lambda view: ({}, [10**12] * len(view.pos)))
+
+
+def mapd_bad_assign(problem, starts, seed):
+    return _Mapd(lambda view: ({999: 0}, list(view.pos)))
+
+
+class _MapdBadStats(_Mapd):
+    def stats(self):
+        return 42
+
+
+def mapd_bad_stats(problem, starts, seed):
+    return _MapdBadStats(lambda view: ({}, list(view.pos)))

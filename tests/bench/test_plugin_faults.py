@@ -106,9 +106,13 @@ def test_a_plugin_that_exits_or_misbehaves_is_one_line_exit_2(
     [
         ("mapd_exits", "raised SystemExit: 10"),
         ("ret42", "returned 42 (int), not a MAPD controller"),
+        ("mapd_junk", "decide(view) returned 42 (int) at timestep 0"),
+        ("mapd_far", "AGV 0: illegal move"),
+        ("mapd_bad_assign", "task 999 to agent 0: not an open task to a free agent"),
+        ("mapd_bad_stats", "stats() returned 42 (int)"),
     ],
 )
-def test_a_mapd_plugin_that_exits_or_makes_no_controller_is_its_fault(
+def test_a_mapd_plugin_that_exits_or_misbehaves_is_its_fault(
     cli: Runner, plugin_dir: Path, attr: str, needle: str
 ) -> None:
     r = cli(*MAPD, "--tasks", "3", "--method", f"hostile_plug:{attr}")
