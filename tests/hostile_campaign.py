@@ -324,7 +324,8 @@ PLUGIN_CALLS = (
      "broken_syntax:f", "raises_on_import:f", "no_such_module:f", "hostile_plug:", ":f",
      "json:loads", "subprocess:Popen", "exits_on_import:f")),
     (["mapd", "warehouse.map", "--pd", "warehouse.map.pd", "--agents", "3", "--tasks", "3",
-      "--method"], "hostile_plug:{a}", ("mapd_exits", "ret42", "NOT_CALLABLE", "raises")),
+      "--method"], "hostile_plug:{a}", ("mapd_exits", "ret42", "NOT_CALLABLE", "raises",
+     "mapd_junk", "mapd_far", "mapd_bad_assign", "mapd_bad_stats")),
 )  # fmt: skip
 
 
