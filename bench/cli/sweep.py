@@ -56,7 +56,10 @@ def _list_sweeps(as_json: bool) -> None:
 
 def _note_skipped(skipped: dict[str, int]) -> None:
     for name, n in skipped.items():
-        err_console.print(f"note: {name}: {n} corrupted stored rows skipped (not JSON objects)")
+        err_console.print(
+            f"note: {name}: {n} corrupted stored rows skipped (not a JSON object, no "
+            "metrics, or a metric neither a finite number nor null)"
+        )
 
 
 def print_report(files: object) -> None:
