@@ -23,7 +23,7 @@ except ImportError:  # pragma: no cover
 from bench.config_file import one_line
 from bench.experiments.keys import jsonable
 from bench.experiments.progress import is_terminal
-from bench.plugins import Terminated
+from bench.plugins import Terminated, on_signals
 from instances.errors import InfeasiblePlanError, InputError
 from instances.writers import refuse_target
 
@@ -97,8 +97,6 @@ def terminate_as_exit() -> None:
     """SIGTERM raises SystemExit(143) in the main thread: ``finally`` blocks run (temporary
     files removed, a sweep's pool shut down) instead of the process vanishing mid-write; a
     real SIGTERM or Ctrl-C is told from a plugin's own exit (:func:`bench.plugins.on_signals`)."""
-    from bench.plugins import on_signals
-
     on_signals()
 
 
