@@ -9,12 +9,12 @@ so the same seed gives identical metrics and the channel depends only on (seed, 
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Hashable, Mapping
 from typing import Any, NoReturn
 
 import numpy as np
 
-from bench.plugins import PluginError, call, describe, has_methods
+from bench.plugins import PluginError, call, describe, has_methods, plugin_fault
 from bench.registry import CHANNELS, SCHEMES, channel_model, online_method
 from instances.model import Instance
 from instances.plan import Plan
@@ -134,6 +134,32 @@ class GuardedPolicy:
         raise PluginError(
             f"plugin scheme {self.name!r}: {what} returned {describe(out)}, {want}", field="scheme"
         )
+
+    @property
+    def decision_state(self) -> Callable[[int, Any, list[Any]], Hashable] | None:
+        """The plugin's own ``decision_state`` (optional: without it a standstill ends by the
+        window rule), guarded like ``decide``: an exception or an unhashable state is the
+        plugin's fault."""
+        fn = getattr(self.inner, "decision_state", None)
+        if not callable(fn):
+            return None
+
+        def guarded(t: int, floor: Any, goals: list[Any]) -> Hashable:
+            what = "decision_state(t, floor, goals)"
+            out = call(self.name, what, fn, t, floor, goals, field="scheme")
+            try:
+                hash(out)
+            except BaseException as e:  # unhashable, or a __hash__ of its own that raises
+                if not plugin_fault(e):
+                    raise
+                raise PluginError(
+                    f"plugin scheme {self.name!r}: decision_state(t, floor, goals) returned "
+                    f"{describe(out)}, not a hashable state",
+                    field="scheme",
+                ) from None
+            return out
+
+        return guarded
 
     def __getattr__(self, attr: str) -> Any:
         return getattr(self.inner, attr)
