@@ -37,6 +37,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import closing
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -92,6 +93,7 @@ def build_fixtures(base: Path) -> None:
     (base / "hostile_plug.py").write_text(PLUGIN)
     (base / "broken_syntax.py").write_text("def f(:\n    pass\n")
     (base / "raises_on_import.py").write_text("raise RuntimeError('at import')\n")
+    (base / "exits_on_import.py").write_text("import sys\nsys.exit(3)\n")
     (base / "notes.txt").write_text("hello\n")
     (base / "adir").mkdir(exist_ok=True)
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -310,16 +312,20 @@ def _hex(body: str | bytes) -> str:
 PLUGIN_CALLS = (
     (["solve", "small.json", "--method"], "hostile_plug:{a}", ("ret42", "retnone", "retstr",
      "raises", "exits", "recurses", "memory", "NoneAssigner", "ListAssigner", "RaisingAssigner",
-     "NOT_CALLABLE", "missing_attr")),
+     "NOT_CALLABLE", "missing_attr", "exits_quietly", "interrupts", "booms", "ExitingAssigner")),
     (["simulate", "small.json", "--mrta"], "hostile_plug:{a}", ("NoneAssigner", "ListAssigner",
-     "RaisingAssigner", "ret42", "NOT_CALLABLE")),
+     "RaisingAssigner", "ret42", "NOT_CALLABLE", "ExitingAssigner")),
     (["simulate", "small.json", "--mrta", "greedy", "--scheme"], "hostile_plug:{a}",
-     ("scheme42", "float_moves", "short_moves", "far_moves", "bad_stats", "NOT_CALLABLE")),
+     ("scheme42", "float_moves", "short_moves", "far_moves", "bad_stats", "NOT_CALLABLE",
+      "exits_making_scheme", "exiting_moves", "exiting_stats", "bad_per_agent")),
     (["simulate", "small.json", "--mrta", "greedy", "--channel"], "model=hostile_plug:{a}",
-     ("WrongShape", "TraceRaises", "TraceNone", "ret42")),
+     ("WrongShape", "TraceRaises", "TraceNone", "ret42", "TraceExits", "ChannelExitsOnInit")),
     (["solve", "small.json", "--method"], "{a}", ("os:system", "builtins:print", "sys:exit",
      "broken_syntax:f", "raises_on_import:f", "no_such_module:f", "hostile_plug:", ":f",
-     "json:loads", "subprocess:Popen")),
+     "json:loads", "subprocess:Popen", "exits_on_import:f")),
+    (["mapd", "warehouse.map", "--pd", "warehouse.map.pd", "--agents", "3", "--tasks", "3",
+      "--method"], "hostile_plug:{a}", ("mapd_exits", "ret42", "NOT_CALLABLE", "raises",
+     "mapd_junk", "mapd_far", "mapd_bad_assign", "mapd_bad_stats")),
 )  # fmt: skip
 
 
@@ -473,7 +479,8 @@ def _prepare(case: Case, work: Path, fixtures: Path) -> list[str]:
         argv = [a.replace("{f}", "mutated.json") for a in argv]
     elif case.note.startswith("store:"):
         _, edit, seed = case.note.split(":")
-        argv = [a.replace("{s}", _edit_store(work, edit, int(seed))) for a in argv]
+        db = _edit_store(work, edit, int(seed))  # once: not once per argument
+        argv = [a.replace("{s}", db) for a in argv]
     if case.kind == "sizes":
         (work / "huge.map").write_text("type octile\nheight 5000\nwidth 5000\nmap\n"
                                        + ("." * 5000 + "\n") * 3)  # fmt: skip
@@ -503,7 +510,7 @@ def _edit_store(work: Path, edit: str, seed: int) -> str:
         db.write_text("not a store\n")
     elif edit == "foreign":
         db.unlink()
-        with sqlite3.connect(db) as con:
+        with closing(sqlite3.connect(db)) as con, con:
             con.execute("create table runs (x)")
     elif edit.endswith("-rows"):
         value = {
@@ -512,7 +519,9 @@ def _edit_store(work: Path, edit: str, seed: int) -> str:
             "abc-rows": '\'{"makespan": "abc"}\'',
             "inf-rows": "'{\"makespan\": 1e999}'",
         }
-        with sqlite3.connect(db) as con:
+        # closed (checkpointed) before its side files go: ``with connect()`` only commits, and
+        # unlinking the -wal of an open connection loses the edit (the next open: disk I/O error)
+        with closing(sqlite3.connect(db)) as con, con:
             con.execute(f"update runs set metrics = {value[edit]} where rowid % 2 = 0")
         for side in ("-wal", "-shm"):
             (work / f"store.sqlite{side}").unlink(missing_ok=True)
