@@ -10,11 +10,12 @@ from instances.errors import InputError
 from instances.plan import Plan
 
 # the default deterministic budget of a call (CP-SAT deterministic seconds) and the default
-# wall-clock cap: the cap is far above what the budget takes on the 2-core reference machine
-# (docs/results/budgets.md: medium-s0-k2-m24 with the SA start took 131 s under load 13, past
-# a 120 s cap), so by default the budget decides
+# wall-clock cap: the cap is far above what the budget takes on the 2-core reference machine,
+# also beside 8 CPU-bound processes (docs/results/budgets.md: medium-s0-k2-m24 with the SA
+# start takes about 115 s of CPU; 600 s cut it at load 25, 120 s at load 13), so by default
+# the budget decides and the cap only ends a hang
 WORK = 10.0
-WALL_CAP = 600.0
+WALL_CAP = 3600.0
 
 
 class ExactParams(BaseModel):
