@@ -17,7 +17,6 @@ from dataclasses import replace
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
 
 from heuristics.sa import SAParams, solve_sa, warm_kernels
 from instances.model import Instance
@@ -28,22 +27,6 @@ from models.params import ExactParams
 
 MIN_EXACT_SHARE = 0.1
 MIN_CAP_S = 1e-3  # SA's cap when the call's cap is spent already: its start plan, cut at once
-
-
-class HybridParams(ExactParams):
-    """:class:`ExactParams` plus the choice of the SA/LNS start (the cpsat and milp methods'
-    parameters in :mod:`bench.registry`)."""
-
-    sa_start: bool = Field(
-        True,
-        strict=True,
-        description="Without a warm start: start from an SA/LNS plan (its default "
-        "deterministic budget, under the same wall-clock cap).",
-    )
-
-    def exact(self) -> ExactParams:
-        """The exact model's own parameters."""
-        return ExactParams(**{k: getattr(self, k) for k in ExactParams.model_fields})
 
 
 def sa_start(

@@ -187,9 +187,9 @@ SA = Method(
     "",
     _sa,
     _sa_assigner,
-    "heuristics.sa:SAParams",
+    "heuristics.sa_params:SAParams",
     label="SA/LNS",
     online_defaults={"time_limit": ONLINE_TIME_LIMIT},  # a re-plan at a release: 5 s cap
 )
-CPSAT = Method("cpsat", "", _cpsat, None, "bench.hybrid:HybridParams", "CP-SAT", exact=True)
-MILP = Method("milp", "", _milp, None, "bench.hybrid:HybridParams", "MILP", exact=True)
+CPSAT = Method("cpsat", "", _cpsat, None, "bench.hybrid_params:HybridParams", "CP-SAT", exact=True)
+MILP = Method("milp", "", _milp, None, "bench.hybrid_params:HybridParams", "MILP", exact=True)

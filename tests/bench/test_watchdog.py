@@ -111,3 +111,33 @@ def test_program_with_a_spent_cap_prints_the_greedy_plan() -> None:
     assert (out["method"], out["status"], out["stopped_by"]) == ("cpsat", "feasible", "wall_clock")
     assert out["wall_cuts"] == "command" and out["incumbent_source"] == "greedy"
     assert out["makespan"] == solve_greedy(load_instance(SMALL)).makespan
+
+
+ARMED = """
+import json, sys
+from pathlib import Path
+from bench.cli.solve import SolveConfig, guard
+from bench.cli.watchdog import command_started
+from instances.io import load_instance
+command_started(True)
+cfg = SolveConfig(method=sys.argv[1], params={"time_limit": 3600.0})
+dog = guard(load_instance(Path(sys.argv[2])), cfg, lambda res: 0)
+print(json.dumps({"armed": dog is not None, "heavy": [m for m in sys.modules if m in HEAVY]}))
+"""
+HEAVY = ("numba", "ortools", "pyomo", "highspy", "scipy", "pandas", "heuristics.sa")
+
+
+@pytest.mark.parametrize("method", ["cpsat", "milp", "sa"])
+def test_the_cap_is_held_before_the_solvers_imports(method: str) -> None:
+    """The watchdog is armed (parameters checked, fallback offered) before the solver's
+    libraries are imported: those imports took 5-9 s of CPU, over 80 s of wall time at load
+    25, and a cap armed only after them returned --time-limit 10 after 84-101 s."""
+    r = subprocess.run(
+        [sys.executable, "-c", f"HEAVY = {HEAVY!r}\n{ARMED}", method, str(SMALL)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == {"armed": True, "heavy": []}
