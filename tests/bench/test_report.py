@@ -332,6 +332,39 @@ def test_report_shows_variants_bands_and_the_72_readings(tmp_path: Path) -> None
     assert "holds at 1 of 1 settings" in md or "flips at 1 of 1" in md
 
 
+def test_reproduction_names_its_two_commands_and_the_runs_code_version(tmp_path: Path) -> None:
+    """The section says which command makes the main part and which the extended one, and the
+    code version of its runs: one, or each version with its sweeps (never hidden)."""
+    from bench.report.claims import reproduction_markdown
+
+    with Store(tmp_path / "v.sqlite") as st:
+        _fill(st, "fig6", {})
+        _fill(st, "sensitivity", {})
+        one = reproduction_markdown(
+            {n: d for n in ("fig6", "sensitivity") if (d := sweep_data(st, n))}
+        )
+        spec = next(s for s in expand(get_sweep("fig7", quick=True)))
+        out = Outcome(spec.key, "done", {"makespan": 1.0}, None, "h", 0.0, 1.0)
+        st.register("fig7", "quick", [(spec.key, spec.point)])
+        st.record(spec.kind, spec.config, spec.seed, out, "abc1234")
+        names = ("fig6", "fig7", "sensitivity")
+        two = reproduction_markdown({n: d for n in names if (d := sweep_data(st, n))})
+    flat = " ".join(one.split())
+    sweep = "agvbench sweep $s --db F --no-report --workers 2"
+    main = "for s in gap fig4 fig5 fig6 fig7 fig8"
+    assert f"main part (the table but its 'sensitivity' column; timed, at most 30 minutes): " \
+        f"`{main}; do {sweep}; done`" in flat  # fmt: skip
+    assert "extended part (the 'sensitivity' column and table, untimed): " \
+        "`agvbench sweep sensitivity --db F --no-report --workers 2`" in flat  # fmt: skip
+    assert "Every run is from code version `test`." in flat
+    fig4a = next(r for r in md_rows(one) if r[0] == "Fig. 4(a)")  # no open parameter acts
+    assert fig4a[6] == "- (closed form)"
+    sigma = next(r for r in md_rows(one) if r[0] == "Fig. 5 (sigma)")  # no sigma curves in it
+    assert sigma[6] == "- (its points are not in the sensitivity sweep)"
+    flat = " ".join(two.split())
+    assert "from 2 code versions, not one: `abc1234` (fig7); `test` (fig6, sensitivity)." in flat
+
+
 def test_verdict_range_says_where_a_verdict_flips() -> None:
     from bench.report.sensitivity import verdict_range
     from bench.report.verdicts import Outcome
@@ -343,7 +376,7 @@ def test_verdict_range_says_where_a_verdict_flips() -> None:
     }
     assert verdict_range("r", "refuted", sens) == "flips at 1 of 2: unresolved at b"
     assert verdict_range("r", "unresolved", {"b": sens["b"]}) == "holds at 1 of 1 settings"
-    assert verdict_range("x", "refuted", sens) == "- (not in the sweep)"
+    assert verdict_range("x", "refuted", sens) == "- (its points are not in the sensitivity sweep)"
     assert verdict_range("r", "refuted", None).startswith("- (sensitivity sweep not")
 
 
@@ -450,4 +483,11 @@ def test_gap_table_and_figure_never_guess_an_optimum(tmp_path: Path) -> None:
     assert len(heights) == len(want)
     for h, w in zip(heights, want, strict=True):
         assert (h != h and w != w) or abs(h - w) < 1e-9  # NaN (no W*) or the same number
+    fig.canvas.draw()  # the legend beside the axes (it covered a bar), with each series' n
+    leg = fig.axes[0].get_legend()
+    assert leg.get_window_extent().x0 >= fig.axes[0].get_window_extent().x1
+    n = sorted({int(v) for v in t["greedy_gap_n"] if v > 0})
+    assert f"greedy (n = {n[0]}" in " ".join(x.get_text() for x in leg.get_texts())
+    assert leg.get_title().get_text() == ("one seed: no CI" if n == [1] else
+                                          "mean over seeds, whiskers: 95% CI")  # fmt: skip
     plt.close(fig)
