@@ -77,10 +77,9 @@ def solve_exact(
     left = max(MIN_EXACT_SHARE * params.time_limit, params.time_limit - (time.perf_counter() - t0))
     warm = sa.plan if sa.is_feasible() else None
     res = solve(inst, params.model_copy(update={"time_limit": left, "warm_start": warm}))
-    stats = {**res.stats, "sa_makespan": sa.makespan, "sa_time_s": round(sa.runtime_s, 3)}
-    if sa.stats.get("stopped_by") == "wall_clock":
-        cuts = [c for c in str(stats.get("wall_cuts", "")).split(",") if c]
-        stats.update(stopped_by="wall_clock", wall_cuts=",".join(["sa", *cuts]))
-    src = str(res.stats.get("incumbent_source", ""))
-    stats["incumbent_source"] = src.replace("warm_start", "sa")
+    stats = res.stats.with_extra(sa_makespan=sa.makespan, sa_time_s=round(sa.runtime_s, 3))
+    if sa.stats.stopped_by == "wall_clock":
+        stats = replace(stats, stopped_by="wall_clock", wall_cuts=("sa", *stats.wall_cuts))
+    src = (res.stats.incumbent_source or "").replace("warm_start", "sa")
+    stats = replace(stats, incumbent_source=src)
     return replace(res, runtime_s=time.perf_counter() - t0, stats=stats)

@@ -6,6 +6,7 @@ which the report and the sweeps read without loading the solvers."""
 from __future__ import annotations
 
 import json
+import math
 import time
 from typing import Any
 
@@ -20,14 +21,15 @@ from instances.evaluate import evaluate
 from instances.io import load_plan, plan_to_dict
 from instances.model import Instance
 from instances.plan import Plan
+from instances.statistics import Statistics
 from models.params import ExactParams
 
 
-def _bound_method(stats: dict[str, Any], bound: float) -> str:
+def _bound_method(stats: Statistics, bound: float) -> str:
     """Which argument proved ``bound``: the first a-priori part that reaches it, else the
     relaxation (whose bound includes the a-priori ones, so it is asked last)."""
     for part in ("station", "chain", "route", "work", "relax", "time"):
-        if stats.get(f"lb_{part}") is not None and stats[f"lb_{part}"] >= bound:
+        if stats.lb_parts.get(part, -math.inf) >= bound:
             names = {"relax": "relaxation", "route": "route-length LP", "time": "time-indexed"}
             return names.get(part, part)
     return "cpsat search"
@@ -55,7 +57,7 @@ def reference_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
     caps = {"time_limit": config["time_limit"], "threads": config["threads"]}
     params = ExactParams(**caps, **({"work": config["work"]} if "work" in config else {}))
     res = solve_exact(inst, "cpsat", params.model_copy(update={"warm_start": warm}), seed=seed)
-    source = str(res.stats.get("incumbent_source", "none"))
+    source = "none" if res.stats.incumbent_source is None else res.stats.incumbent_source
     out: dict[str, Any] = {
         "instance": inst.name,
         "status": res.status,
@@ -64,7 +66,7 @@ def reference_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
         "runtime_s": round(time.perf_counter() - t0, 3),
         "threads": config["threads"],
         "budget": budget_of(config),
-        "stopped_by": str(res.stats.get("stopped_by", "")),
+        "stopped_by": res.stats.stopped_by or "",
         "method": f"cpsat ({how}), plan from {source.replace('warm_start', 'sa')}",
         "bound_method": _bound_method(res.stats, res.bound) if res.bound is not None else "",
         "plan": None,

@@ -44,12 +44,12 @@ def _run(
     res = benchmark.pedantic(
         lambda: solve_sa(inst, params, make_rng(0)), rounds=3, iterations=1, warmup_rounds=0
     )
+    search = res.stats.search
+    assert search is not None
     benchmark.extra_info.update(
-        makespan=res.makespan,
-        greedy=res.stats["greedy_makespan"],
-        iterations=res.stats["iterations"],
+        makespan=res.makespan, greedy=search.greedy_makespan, iterations=res.stats.iterations
     )
-    assert res.makespan is not None and res.makespan <= res.stats["greedy_makespan"]
+    assert res.makespan is not None and res.makespan <= search.greedy_makespan
 
 
 def test_sa_full_schedule_paper_k60(

@@ -26,9 +26,20 @@ import numpy as np
 from heuristics.sa import SAParams, solve_sa, warm_kernels
 from instances.io import load_instance
 from instances.result import Result
+from instances.statistics import Statistics
 
 SMALL = Path(__file__).resolve().parents[1] / "instances" / "sets" / "small"
 INSTANCES = ("small-s0-k2-m12", "small-s0-k3-m12", "small-s1-k4-m12", "small-s1-k3-m8")
+
+
+def old_form(stats: Statistics) -> dict[str, object]:
+    """The statistics as the dict they were before :class:`Statistics` (the histories as
+    lists), so that fingerprints compare across that change."""
+    out: dict[str, object] = dict(stats.as_dict())
+    if stats.search is not None:
+        out["history_current"] = list(stats.search.history_current)
+        out["history_best"] = list(stats.search.history_best)
+    return out
 
 
 def fingerprint(res: Result, rng: np.random.Generator) -> str:
@@ -42,7 +53,7 @@ def fingerprint(res: Result, rng: np.random.Generator) -> str:
         res.makespan,
         res.schedule.times,
         res.schedule.violations,
-        sorted(res.stats.items()),
+        sorted(old_form(res.stats).items()),
         rng.bit_generator.state,
     )
     return hashlib.sha1(repr(seen).encode()).hexdigest()[:12]
@@ -53,7 +64,7 @@ def run(names: list[str], seeds: list[int], params: SAParams | None = None) -> d
     fingerprints, as the module docstring describes."""
     params = params or SAParams(time_limit=None)
     warm_kernels()
-    runs: dict[str, tuple[float, str, int | None, int]] = {}
+    runs: dict[str, tuple[float, str, int | None, int | None]] = {}
     total = 0.0
     for name in names:
         inst = load_instance(SMALL / f"{name}.json")
@@ -64,7 +75,7 @@ def run(names: list[str], seeds: list[int], params: SAParams | None = None) -> d
             dt = time.process_time() - t
             total += dt
             runs[f"{name}/{seed}"] = (
-                round(dt, 3), fingerprint(res, rng), res.makespan, res.stats["iterations"],
+                round(dt, 3), fingerprint(res, rng), res.makespan, res.stats.iterations,
             )  # fmt: skip
     return {"total": round(total, 3), "runs": runs}
 

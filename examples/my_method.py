@@ -21,6 +21,7 @@ from instances.evaluate import evaluate
 from instances.model import Instance
 from instances.plan import Plan
 from instances.result import Result
+from instances.statistics import Statistics
 
 
 class BiasParams(BaseModel):
@@ -62,7 +63,8 @@ def solve(inst: Instance, params: BiasParams, rng: np.random.Generator) -> Resul
         if best is None or (sched.feasible, -sched.makespan) > (best.feasible, -best.makespan):
             best = sched
     assert best is not None
-    stats = {"bias": params.bias, "tries": params.tries}
+    # its own figures go in ``extra`` (a plain dict would be converted: Statistics.of)
+    stats = Statistics(extra={"bias": params.bias, "tries": params.tries})
     return Result.of_schedule("my_method", best, time.perf_counter() - t0, stats)
 
 

@@ -38,6 +38,7 @@ from instances.model import Instance
 from instances.plan import Plan, Schedule
 from instances.result import Result
 from instances.schema import MAX_TASKS
+from instances.statistics import SearchStatistics, Statistics
 
 END_RATIO = 100.0
 WALL_CAP = 300.0  # seconds: far above what the default budgets take (docs/results/budgets.md)
@@ -184,8 +185,8 @@ class SAParams(BaseModel):
 
 @dataclass
 class SAStatistics:
-    """What one search did (as the ALNS library's ``Statistics``): ``Result.stats`` holds
-    :meth:`as_dict` of it."""
+    """What one search did, counted while it runs; ``Result.stats`` holds it frozen
+    (:meth:`frozen`: the common fields and a :class:`SearchStatistics`)."""
 
     penalty: float
     greedy_makespan: int
@@ -207,9 +208,14 @@ class SAStatistics:
     polish_improved: bool = False
     stopped_by: str = "budget"  # or "wall_clock": the time limit cut the search
 
-    def as_dict(self) -> dict[str, Any]:
-        """The fields by name (the histories are not copied)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+    def frozen(self, search_agrees: bool) -> Statistics:
+        """The typed, frozen statistics of the search."""
+        own = {f.name: getattr(self, f.name) for f in fields(self)}
+        del own["iterations"], own["stopped_by"]
+        own["history_current"] = tuple(self.history_current)
+        own["history_best"] = tuple(self.history_best)
+        search = SearchStatistics(**own, search_agrees=search_agrees)
+        return Statistics(stopped_by=self.stopped_by, iterations=self.iterations, search=search)
 
 
 def _need(cond: bool, name: str, msg: str) -> None:
@@ -821,8 +827,7 @@ def _result(
     inst: Instance, plan: Plan, stats: SAStatistics, t_start: float, state: EvalState | None
 ) -> Result:
     final = evaluate(inst, plan, state)  # the reported makespan is always the evaluator's
-    out = stats.as_dict()
     best = stats.best_objective
     # the search's own figure must agree; a mismatch would mean the fast pass drifted
-    out["search_agrees"] = best is None or objective(final, inst, stats.penalty) == best
-    return Result.of_schedule("sa", final, time.perf_counter() - t_start, out)
+    agrees = best is None or objective(final, inst, stats.penalty) == best
+    return Result.of_schedule("sa", final, time.perf_counter() - t_start, stats.frozen(agrees))

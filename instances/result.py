@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from instances.plan import Plan, Schedule
+from instances.statistics import Statistics
 
 Status = Literal["optimal", "feasible", "infeasible", "timeout"]
 STATUSES: tuple[str, ...] = ("optimal", "feasible", "infeasible", "timeout")
@@ -18,7 +20,9 @@ class Result:
     ``status`` is ``optimal`` (proven), ``feasible`` (an incumbent, not proven), ``infeasible``
     (proven to have no plan) or ``timeout`` (the limit hit with no incumbent). ``makespan`` is
     the incumbent's estimated makespan as re-computed by the evaluator; ``bound`` a proven lower
-    bound (``None`` for heuristics). ``stats`` holds solver-specific statistics.
+    bound (``None`` for heuristics). ``stats`` is the solver's typed :class:`Statistics`; a
+    plain dict given instead (a plugin's) is converted by :meth:`Statistics.of`, and one it
+    cannot convert (a value not a JSON scalar) is a ``ValueError`` naming the key.
     """
 
     method: str
@@ -28,10 +32,15 @@ class Result:
     runtime_s: float
     plan: Plan | None = None
     schedule: Schedule | None = None
-    stats: dict[str, Any] = field(default_factory=dict)
+    stats: Statistics = field(default_factory=Statistics)
     message: str = ""
 
     def __post_init__(self) -> None:
+        if isinstance(self.stats, Mapping):  # a plugin's dict (class docstring)
+            object.__setattr__(self, "stats", Statistics.of(self.stats))
+        elif not isinstance(self.stats, Statistics):
+            kind = type(self.stats).__name__
+            raise ValueError(f"stats must be a Statistics or a dict, got {kind}")
         if self.status not in STATUSES:
             raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
         if self.status in ("optimal", "feasible") and self.plan is None:
@@ -39,7 +48,7 @@ class Result:
 
     @classmethod
     def of_schedule(
-        cls, method: str, schedule: Schedule, runtime_s: float, stats: dict[str, Any] | None = None
+        cls, method: str, schedule: Schedule, runtime_s: float, stats: Statistics | None = None
     ) -> Result:
         """A heuristic's result: its plan as evaluated, no bound. An infeasible schedule
         (deadlock, stock or tardiness violation) gives status ``infeasible`` with the reasons;
@@ -53,7 +62,7 @@ class Result:
             runtime_s=runtime_s,
             plan=schedule.plan,
             schedule=schedule,
-            stats=stats or {},
+            stats=stats or Statistics(),
             message="" if schedule.feasible else "; ".join(reasons),
         )
 
@@ -81,7 +90,7 @@ class Result:
             "gap": self.gap,
             "runtime_s": round(self.runtime_s, 6),
             "message": self.message,
-            **{k: v for k, v in self.stats.items() if isinstance(v, int | float | str | bool)},
+            **{k: v for k, v in self.stats.as_dict().items() if v is not None},
         }
 
     def summary(self) -> str:

@@ -33,6 +33,7 @@ from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan, Schedule
 from instances.result import Result, Status
+from instances.statistics import Statistics
 from models import bounds, routes
 
 EPS = 1e-6
@@ -606,9 +607,9 @@ def schedule_values(prep: Prep, sched: Schedule) -> dict[str, Any]:
 def stamp_result(res: Result, dl: Deadline) -> Result:
     """``res`` with what stopped it (``stopped_by``: "budget" or "wall_clock", then the cut
     phases in ``wall_cuts``) and the deterministic work it spent."""
-    stats = {**res.stats, "stopped_by": dl.stopped_by(), "work_used": round(dl.used[0], 3)}
-    if dl.cuts:
-        stats["wall_cuts"] = ",".join(dl.cuts)
+    cuts = tuple(dl.cuts) or res.stats.wall_cuts
+    work = round(dl.used[0], 3)
+    stats = replace(res.stats, stopped_by=dl.stopped_by(), work_used=work, wall_cuts=cuts)
     return replace(res, stats=stats)
 
 
@@ -623,7 +624,7 @@ def empty_result(method: str, inst: Instance, dl: Deadline) -> Result:
         runtime_s=dl.elapsed(),
         plan=plan,
         schedule=sched,
-        stats={"n_tasks": 0},
+        stats=Statistics(extra={"n_tasks": 0}),
     )
 
 
@@ -634,7 +635,7 @@ def infeasible_result(method: str, message: str, dl: Deadline, stats: dict[str, 
         makespan=None,
         bound=None,
         runtime_s=dl.elapsed(),
-        stats=stats,
+        stats=Statistics.of(stats),
         message=f"infeasible: {message}",
     )
 
@@ -727,7 +728,7 @@ def build_result(
             makespan=None,
             bound=lb,
             runtime_s=dl.elapsed(),
-            stats=stats,
+            stats=Statistics.of(stats),
             message=msg or "time limit reached without a feasible plan",
         )
     if lb > sched.makespan + EPS:  # an invalid bound would be a model bug: say so, never hide it
@@ -741,6 +742,6 @@ def build_result(
         runtime_s=dl.elapsed(),
         plan=plan,
         schedule=sched,
-        stats=stats,
+        stats=Statistics.of(stats),
         message=msg,
     )

@@ -33,6 +33,29 @@ def memory(inst, params, rng):
     raise MemoryError
 
 
+def _greedy_with(inst, stats):
+    from dataclasses import replace
+
+    from instances.greedy import solve_greedy
+
+    return replace(solve_greedy(inst), stats=stats)
+
+
+def dict_stats(inst, params, rng):
+    """A plain dict as statistics: converted (instances.statistics.Statistics.of)."""
+    return _greedy_with(inst, {"tries": 3, "stopped_by": "budget", "lb_guess": 7, "note": None})
+
+
+def list_stats(inst, params, rng):
+    """A dict whose value is no JSON scalar: the plugin's one-line error."""
+    return _greedy_with(inst, {"history": [1.0, 2.0]})
+
+
+def wrong_stats(inst, params, rng):
+    """A common field of the wrong type."""
+    return _greedy_with(inst, {"iterations": "many"})
+
+
 class NoneAssigner:
     def assign(self, inst, request, rng):
         return None

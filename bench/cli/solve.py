@@ -130,8 +130,8 @@ def result_json(inst: Instance, res: Result) -> dict[str, Any]:
     """``Result.to_json`` plus what a user of the CLI wants alongside it."""
     out = res.to_json()
     out.update(instance=inst.name, agents=inst.n_agents, tasks=inst.n_tasks)
-    if "iterations" in res.stats:
-        out["iterations"] = res.stats["iterations"]
+    if res.stats.iterations is not None:
+        out["iterations"] = res.stats.iterations
     if res.schedule is not None:
         out["feasible"] = res.schedule.feasible
         out["total_tardiness"] = res.schedule.total_tardiness
@@ -155,7 +155,7 @@ def print_summary(inst: Instance, res: Result) -> None:
             ("total tardiness", res.schedule.total_tardiness),
             ("total wait", res.schedule.total_wait),
         ]
-    rows += [(k, v) for k, v in res.stats.items() if isinstance(v, int | float | str | bool)]
+    rows += [(k, v) for k, v in res.stats.as_dict().items() if v is not None]
     for k, v in rows:
         table.add_row(k, str(v))
     console.print(table)

@@ -77,8 +77,9 @@ def fast_exit(code: int) -> None:
 
 def as_fallback(res: Result, method: str) -> Result:
     """``res`` (the greedy plan) as ``method``'s result when the command's wall cap cut it."""
-    stats = {**res.stats, "stopped_by": "wall_clock", "wall_cuts": "command"}
-    stats["incumbent_source"] = res.method
+    stats = replace(
+        res.stats, stopped_by="wall_clock", wall_cuts=("command",), incumbent_source=res.method
+    )
     return replace(res, method=method, stats=stats)
 
 

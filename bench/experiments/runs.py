@@ -119,7 +119,7 @@ def solve_run(config: dict[str, Any], seed: int) -> Metrics:
         "gap": res.gap,
         "valid": _valid(inst, res),
         "time_s": res.runtime_s,
-        **_scalars(dict(res.stats), "stat_"),
+        **_scalars(res.stats.as_dict(), "stat_"),
     }
 
 
@@ -248,8 +248,8 @@ def _method_metrics(
     out: Metrics = {f"{name}_makespan": res.makespan}
     out.update({f"{name}_{suffix}": excess(res.makespan, ref) for suffix, ref in refs.items()})
     out.update({f"{name}_time_s": res.runtime_s, f"{name}_valid": _valid(inst, res)})
-    if "iterations" in res.stats:
-        out[f"{name}_iterations"] = res.stats["iterations"]
+    if res.stats.iterations is not None:
+        out[f"{name}_iterations"] = res.stats.iterations
     return out
 
 

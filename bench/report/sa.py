@@ -118,7 +118,7 @@ def paper_table(seeds: list[int], agents: int) -> list[str]:
         assert res.makespan is not None and greedy is not None
         gain = f"{100 * (greedy - res.makespan) / greedy:.1f}%"
         rows.append(
-            [inst.name, greedy, res.makespan, gain, res.stats["iterations"], f"{res.runtime_s:.2f}"]
+            [inst.name, greedy, res.makespan, gain, res.stats.iterations, f"{res.runtime_s:.2f}"]
         )
     head = ["instance", "greedy", "SA (fcfs)", "improvement", "iterations", "s"]
     return [md_table(head, rows)]

@@ -35,12 +35,12 @@ def test_exact_never_worse_than_sa(method: str, inst: Instance, standalone: Resu
     res = solve_exact(inst, method, ExactParams(time_limit=LIMIT), seed=0)  # type: ignore[arg-type]
     sa = standalone
     assert sa.makespan is not None and res.makespan is not None
-    assert sa.stats["stopped_by"] == "budget" and res.stats["stopped_by"] == "budget"
-    assert res.stats["sa_makespan"] == sa.makespan and res.makespan <= sa.makespan
+    assert sa.stats.stopped_by == "budget" and res.stats.stopped_by == "budget"
+    assert res.stats.extra["sa_makespan"] == sa.makespan and res.makespan <= sa.makespan
     assert res.bound is not None and res.bound <= res.makespan
 
 
 def test_explicit_warm_start_skips_sa(inst: Instance, standalone: Result) -> None:
     res = solve_exact(inst, "cpsat", ExactParams(time_limit=NO_CAP, warm_start=standalone.plan))
-    assert "sa_makespan" not in res.stats
+    assert "sa_makespan" not in res.stats.extra
     assert np.isfinite(res.runtime_s)

@@ -49,6 +49,14 @@ GREEDY = ("--mrta", "greedy")
             ("simulate", SMALL, *GREEDY, "--channel", "model=hostile_plug:TraceRaises"),
             ("raised RuntimeError: no radio", "hostile_plug.py"),
         ),
+        (
+            ("solve", SMALL, "--method", "hostile_plug:list_stats"),
+            ("plugin 'hostile_plug:list_stats'", "stats['history'] is list, not a JSON scalar"),
+        ),
+        (
+            ("solve", SMALL, "--method", "hostile_plug:wrong_stats"),
+            ("stats['iterations'] must be an integer, got 'many'",),
+        ),
         (("solve", SMALL, "--method", "os:system"), ("plugin 'os:system'", "raised TypeError")),
         (("solve", SMALL, "--method", "broken_syntax:f"), ("SyntaxError in broken_syntax.py:1",)),
         (("solve", SMALL, "--method", "raises_on_import:f"), ("raised RuntimeError: at import",)),
@@ -60,6 +68,14 @@ def test_a_plugin_fault_is_one_line_naming_the_plugin(
     r = cli(*argv)
     assert_one_line_error(r, *needles)
     assert "internal error" not in r.err and "frozen importlib" not in r.err
+
+
+def test_a_plugin_s_dict_of_statistics_is_converted(cli: Runner, plugin_dir: Path) -> None:
+    r = cli("solve", SMALL, "--method", "hostile_plug:dict_stats", "--json")
+    assert r.code == 0, r.err
+    out = json.loads(r.out)
+    assert (out["tries"], out["stopped_by"], out["lb_guess"]) == (3, "budget", 7)
+    assert "note" not in out  # None is not reported, as before
 
 
 def test_a_library_frame_without_source_is_not_blamed_as_a_plugin() -> None:

@@ -40,7 +40,7 @@ def solve(inst, params: BiasParams, rng):
     time.sleep(params.hold_s)
     sa = SAParams(iterations=params.iterations, removal_bias=params.bias, time_limit=None)
     res = solve_sa(inst, sa, rng)
-    return replace(res, stats={**res.stats, "bias": params.bias})
+    return replace(res, stats=res.stats.with_extra(bias=params.bias))
 '''
 
 EXPERIMENT = """

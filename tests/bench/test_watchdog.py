@@ -52,8 +52,8 @@ def test_spent_cap_prints_the_fallback_named_as_cut(greedy: Result) -> None:
     assert rec.left == [0] and len(rec.printed) == 1
     res = rec.printed[0]
     assert (res.method, res.status, res.makespan) == ("cpsat", "feasible", greedy.makespan)
-    assert res.stats["stopped_by"] == "wall_clock" and res.stats["wall_cuts"] == "command"
-    assert res.stats["incumbent_source"] == "greedy"
+    assert res.stats.stopped_by == "wall_clock" and res.stats.wall_cuts == ("command",)
+    assert res.stats.incumbent_source == "greedy"
 
 
 def test_solver_first_means_the_watchdog_prints_nothing(greedy: Result) -> None:

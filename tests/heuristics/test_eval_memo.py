@@ -68,12 +68,12 @@ def _solve(monkeypatch: pytest.MonkeyPatch, memo: int) -> tuple[object, ...]:
     inst = generate(config_for("small", agents=3, lines=5, seed=1))
     rng = np.random.default_rng(3)
     res = solve_sa(inst, SAParams(iterations=1500, time_limit=None), rng)
-    assert res.stats["station_orders"] and res.stats["iterations"] == 1500
+    assert res.stats.search.station_orders and res.stats.iterations == 1500
     assert len(made) == 1 and len(made[0]._memo) >= (memo > 0)
     for key, times in made[0]._memo.items():
         assert times == evaluate_times(inst, made[0].seen[key])
     assert res.plan is not None
-    return res.plan, res.makespan, sorted(res.stats.items()), str(rng.bit_generator.state)
+    return res.plan, res.makespan, res.stats, str(rng.bit_generator.state)
 
 
 def test_a_search_is_the_same_with_and_without_the_memo(monkeypatch: pytest.MonkeyPatch) -> None:

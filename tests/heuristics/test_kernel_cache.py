@@ -77,7 +77,7 @@ def test_one_specialization_per_kernel_with_and_without_resupply_points() -> Non
         )
         inst = generate(cfg)
         assert inst.n_resupply == points
-        assert sa.solve_sa(inst, params, np.random.default_rng(0)).stats["engine"] == "array"
+        assert sa.solve_sa(inst, params, np.random.default_rng(0)).stats.search.engine == "array"
     # repair and destroy are reached through move only here (linked, not dispatched)
     assert [len(k.signatures) for k in (kn.evaluate_fcfs, kn.move, kn.anneal)] == [1, 1, 1]
     assert all(len(k.signatures) <= 1 for k in (kn.repair, kn.destroy, kn.refresh))

@@ -43,14 +43,14 @@ def _both(
         for e in ("array", "reference")
     ]
     fast, ref = runs
-    assert fast.stats["engine"] == "array" and ref.stats["engine"] == "reference"
+    assert fast.stats.search.engine == "array" and ref.stats.search.engine == "reference"
     assert fast.plan == ref.plan
-    assert fast.stats["history_current"] == ref.stats["history_current"]
-    assert fast.stats["history_best"] == ref.stats["history_best"]
+    assert fast.stats.search.history_current == ref.stats.search.history_current
+    assert fast.stats.search.history_best == ref.stats.search.history_best
     keys = ("accepted", "improved", "iterations", "schedules", "t0", "best_objective")
     for k in (*keys, "polish_iterations", "polish_improved"):  # the shared exact polish
-        assert fast.stats[k] == ref.stats[k], k
-    assert fast.stats["search_agrees"] and ref.stats["search_agrees"]
+        assert fast.stats.as_dict()[k] == ref.stats.as_dict()[k], k
+    assert fast.stats.search.search_agrees and ref.stats.search.search_agrees
 
 
 @pytest.mark.parametrize(
@@ -91,19 +91,19 @@ def test_array_engine_python_loop_equals_compiled_loop() -> None:
     params = SAParams(**FCFS, alpha=0.97, exact_polish=False)  # type: ignore[arg-type]
     a = solve_sa(inst, params, np.random.default_rng(3))
     b = solve_sa(inst, params, np.random.default_rng(3), acceptance=Metropolis())
-    assert a.stats["engine"] == b.stats["engine"] == "array"
-    assert a.plan == b.plan and a.stats["history_current"] == b.stats["history_current"]
+    assert a.stats.search.engine == b.stats.search.engine == "array"
+    assert a.plan == b.plan and a.stats.search.history_current == b.stats.search.history_current
 
 
 def test_exact_space_and_custom_operators_use_the_reference() -> None:
     inst = _paper(3, 3, 0, batches=1)  # 12 tasks: the exact space by default
-    assert solve_sa(inst, SAParams(iterations=5), np.random.default_rng(0)).stats["engine"] == (
+    assert solve_sa(inst, SAParams(iterations=5), np.random.default_rng(0)).stats.search.engine == (
         "reference"
     )
     assert (
         solve_sa(
             inst, SAParams(iterations=5, engine="reference", **FCFS), np.random.default_rng(0)
-        ).stats["engine"]
+        ).stats.search.engine
         == "reference"
     )  # type: ignore[arg-type]
 

@@ -88,7 +88,7 @@ def test_never_above_greedy_and_always_valid(seed: int, agents: int, lines: int)
     if greedy.feasible:  # feasible plans rank first, so SA never trades feasibility away
         assert res.schedule.feasible
     assert evaluate(inst, res.plan).makespan == res.makespan
-    assert res.stats["search_agrees"]
+    assert res.stats.search.search_agrees
     # K = 1 can miss deadlines made for the generator's 2-AGV reference fleet: then the
     # validator must name the violations the evaluator found, and only then
     assert (_validate(inst, res.schedule) == []) == res.schedule.feasible
@@ -116,7 +116,7 @@ def test_same_seed_same_plan_other_seed_runs() -> None:
     a = solve_sa(inst, params, np.random.default_rng(42))
     b = solve_sa(inst, params, np.random.default_rng(42))
     assert a.plan == b.plan and a.makespan == b.makespan
-    assert a.stats["history_current"] == b.stats["history_current"]
+    assert a.stats.search.history_current == b.stats.search.history_current
     c = solve_sa(inst, params, np.random.default_rng(43))
     assert c.makespan is not None
 
@@ -124,14 +124,15 @@ def test_same_seed_same_plan_other_seed_runs() -> None:
 def test_stats_and_history() -> None:
     inst = generate(config_for("paper", agents=5, lines=12, batches=2, seed=1))
     res = solve_sa(inst, SAParams(iterations=200), np.random.default_rng(0))
-    s = res.stats
-    assert s["iterations"] == 200 == len(s["history_current"]) == len(s["history_best"])
-    assert 0 <= s["accepted"] <= s["iterations"]
-    best = s["history_best"]
+    s = res.stats.search
+    assert s is not None
+    assert res.stats.iterations == 200 == len(s.history_current) == len(s.history_best)
+    assert 0 <= s.accepted <= 200
+    best = s.history_best
     assert all(x >= y for x, y in itertools.pairwise(best))
-    assert best[-1] == res.makespan <= s["greedy_makespan"]
-    assert all(c >= b for c, b in zip(s["history_current"], best, strict=True))
-    assert s["t0"] > s["t_end"] > 0
+    assert best[-1] == res.makespan <= s.greedy_makespan
+    assert all(c >= b for c, b in zip(s.history_current, best, strict=True))
+    assert s.t0 is not None and s.t_end is not None and s.t0 > s.t_end > 0
     assert res.to_json()["iterations"] == 200
 
 
@@ -140,9 +141,9 @@ def test_full_cooling_schedule_length() -> None:
     inst = _small(2, 3, 0)
     one = SAParams(t0=10.0, t_end=1.0, alpha=0.9, steps=1, restarts=1, exact_polish=False)
     res = solve_sa(inst, one, np.random.default_rng(0))
-    assert res.stats["iterations"] == 22  # 0.9^22 = 0.098 <= 0.1 < 0.9^21
+    assert res.stats.iterations == 22  # 0.9^22 = 0.098 <= 0.1 < 0.9^21
     three = solve_sa(inst, one.with_(steps=3), np.random.default_rng(0))
-    assert three.stats["iterations"] == 66 and three.stats["steps"] == 3
+    assert three.stats.iterations == 66 and three.stats.search.steps == 3
 
 
 def test_default_effort_and_plan_space_scale_with_the_instance() -> None:
@@ -164,25 +165,25 @@ def test_default_effort_and_plan_space_scale_with_the_instance() -> None:
     cool = SAParams(t0=10.0, t_end=1.0, alpha=0.9)
     small = _small(2, 3, 0)  # 6 tasks
     res = solve_sa(small, cool, np.random.default_rng(0))
-    assert res.stats["schedules"] == 2 and res.stats["polish_iterations"] == 0
-    assert res.stats["iterations"] == 6 * 2 * 22 and res.stats["engine"] == "reference"
-    assert res.stats["station_orders"] and res.stats["early_resupply"]
+    assert res.stats.search.schedules == 2 and res.stats.search.polish_iterations == 0
+    assert res.stats.iterations == 6 * 2 * 22 and res.stats.search.engine == "reference"
+    assert res.stats.search.station_orders and res.stats.search.early_resupply
     heur = cool.with_(station_orders=False, early_resupply=False)
     fcfs = solve_sa(small, heur, np.random.default_rng(0))
-    assert fcfs.stats["schedules"] == 2 and fcfs.stats["polish_iterations"] == 2 * 2 * 22
-    assert fcfs.stats["engine"] == "array"  # not a tiny solve: the agv critical destroy
+    assert fcfs.stats.search.schedules == 2 and fcfs.stats.search.polish_iterations == 2 * 2 * 22
+    assert fcfs.stats.search.engine == "array"  # not a tiny solve: the agv critical destroy
     big = _small(2, 9, 0)  # 18 tasks
     res = solve_sa(big, cool, np.random.default_rng(0))
-    assert res.stats["steps"] == 4 and res.stats["schedules"] == 4
-    assert res.stats["iterations"] == 4 * 4 * 22 + 2 * 2 * 22
-    assert not res.stats["station_orders"] and not res.stats["early_resupply"]
+    assert res.stats.search.steps == 4 and res.stats.search.schedules == 4
+    assert res.stats.iterations == 4 * 4 * 22 + 2 * 2 * 22
+    assert not res.stats.search.station_orders and not res.stats.search.early_resupply
     assert (
-        res.plan is not None and (res.plan.station_orders is None) != res.stats["polish_improved"]
+        res.plan is not None and (res.plan.station_orders is None) != res.stats.search.polish_improved
     )
     sub = {m for m in range(small.n_tasks) if small.arrays.upstream[m] < 0}
     res = solve_sa(small, cool, np.random.default_rng(0), tasks=sub)  # a re-plan: FCFS
-    assert not res.stats["station_orders"] and res.stats["iterations"] == 2 * 2 * 22
-    assert res.stats["polish_iterations"] == 0
+    assert not res.stats.search.station_orders and res.stats.iterations == 2 * 2 * 22
+    assert res.stats.search.polish_iterations == 0
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -193,13 +194,13 @@ def test_exact_polish_never_worsens_and_stays_valid(seed: int) -> None:
     base = SAParams(time_limit=None, alpha=0.95)
     off = solve_sa(inst, base.with_(exact_polish=False), np.random.default_rng(seed))
     on = solve_sa(inst, base, np.random.default_rng(seed))
-    assert on.stats["polish_iterations"] > 0 and off.stats["polish_iterations"] == 0
+    assert on.stats.search.polish_iterations > 0 and off.stats.search.polish_iterations == 0
     assert on.schedule is not None and off.schedule is not None
     w_on, w_off = objective(on.schedule, inst, 10.0), objective(off.schedule, inst, 10.0)
     assert w_on <= w_off
-    assert (w_on < w_off) == on.stats["polish_improved"]
-    assert on.stats["search_agrees"] and _validate(inst, on.schedule) == []
-    if not on.stats["polish_improved"]:
+    assert (w_on < w_off) == on.stats.search.polish_improved
+    assert on.stats.search.search_agrees and _validate(inst, on.schedule) == []
+    if not on.stats.search.polish_improved:
         assert on.plan == off.plan
 
 
@@ -208,10 +209,10 @@ def test_exact_polish_respects_the_iteration_cap() -> None:
     inst = _small(3, 10, 0)  # 20 tasks: 4 x 4 schedules of 22 levels = 352 iterations
     cool = SAParams(t0=10.0, t_end=1.0, alpha=0.9)
     res = solve_sa(inst, cool.with_(iterations=400), np.random.default_rng(0))
-    assert res.stats["iterations"] == 400 == len(res.stats["history_current"])
-    assert res.stats["polish_iterations"] == 48
+    assert res.stats.iterations == 400 == len(res.stats.search.history_current)
+    assert res.stats.search.polish_iterations == 48
     res = solve_sa(inst, cool.with_(iterations=300), np.random.default_rng(0))
-    assert res.stats["iterations"] == 300 and res.stats["polish_iterations"] == 0
+    assert res.stats.iterations == 300 and res.stats.search.polish_iterations == 0
 
 
 def test_zero_iterations_returns_greedy() -> None:
@@ -225,13 +226,13 @@ def test_a_cut_by_the_wall_clock_is_named() -> None:
     the paper preset's ~3.6 million iterations never fit in 0.01 s)."""
     inst = generate(config_for("paper", agents=30, seed=0))
     res = solve_sa(inst, SAParams(time_limit=0.01, t0=50.0, t_end=1e-9), np.random.default_rng(0))
-    assert res.status == "feasible" and res.stats["stopped_by"] == "wall_clock"
+    assert res.status == "feasible" and res.stats.stopped_by == "wall_clock"
 
 
 def test_the_budget_stops_an_uncapped_search() -> None:
     inst = _small(2, 4, 5)
     res = solve_sa(inst, SAParams(iterations=200, time_limit=None), np.random.default_rng(0))
-    assert res.stats["stopped_by"] == "budget" and res.stats["iterations"] == 200
+    assert res.stats.stopped_by == "budget" and res.stats.iterations == 200
 
 
 def test_pluggable_acceptance_stops_by_the_parameters() -> None:
@@ -243,7 +244,7 @@ def test_pluggable_acceptance_stops_by_the_parameters() -> None:
     res = solve_sa(
         inst, SAParams(t0=5.0, iterations=7), np.random.default_rng(0), acceptance=Never()
     )
-    assert res.stats["iterations"] == 7 and res.stats["accepted"] == 0
+    assert res.stats.iterations == 7 and res.stats.search.accepted == 0
     assert res.plan == greedy_plan(inst)
 
 
@@ -392,7 +393,7 @@ def test_extended_plan_spaces_are_valid_and_no_worse_than_greedy(kw: dict[str, o
     assert res.makespan <= evaluate(inst, greedy_plan(inst)).makespan
     assert (res.plan.station_orders is not None) == bool(kw.get("station_orders"))
     assert (res.plan.resupply is not None) == bool(kw.get("early_resupply"))
-    assert res.stats["search_agrees"]
+    assert res.stats.search.search_agrees
     assert evaluate(inst, res.plan).makespan == res.makespan
     assert _validate(inst, res.schedule) == []
     again = solve_sa(inst, SAParams(iterations=150, **kw), np.random.default_rng(1))  # type: ignore[arg-type]
@@ -407,7 +408,7 @@ def test_extended_space_online() -> None:
     res = solve_sa(inst, params, np.random.default_rng(0), state=state, tasks=todo)
     assert res.plan is not None and res.schedule is not None
     assert {t for s in res.plan.sequences for t in s} == todo
-    assert res.stats["search_agrees"]
+    assert res.stats.search.search_agrees
     assert _validate(inst, res.schedule, state=state, tasks=todo) == []
 
 
@@ -416,8 +417,8 @@ def test_restarts_run_whole_cooling_schedules_from_the_best() -> None:
     cool = SAParams(t0=10.0, t_end=1.0, alpha=0.9, steps=1, exact_polish=False)
     one = solve_sa(inst, cool.with_(restarts=1), np.random.default_rng(0))
     three = solve_sa(inst, cool.with_(restarts=3), np.random.default_rng(0))
-    assert three.stats["schedules"] == 3 and three.stats["iterations"] == 66
-    assert three.stats["history_current"][:22] == one.stats["history_current"]
+    assert three.stats.search.schedules == 3 and three.stats.iterations == 66
+    assert three.stats.search.history_current[:22] == one.stats.search.history_current
     assert three.makespan is not None and one.makespan is not None
     assert three.makespan <= one.makespan
 
@@ -441,7 +442,7 @@ def test_small_moves_are_valid_deterministic_and_no_worse(
     assert res.makespan is not None
     assert res.makespan <= evaluate(inst, greedy_plan(inst)).makespan
     assert sorted(t for s in res.plan.sequences for t in s) == list(range(inst.n_tasks))
-    assert res.stats["search_agrees"] and _validate(inst, res.schedule) == []
+    assert res.stats.search.search_agrees and _validate(inst, res.schedule) == []
 
 
 @pytest.mark.parametrize("share", [0.0, 1.0])
@@ -451,9 +452,9 @@ def test_optimistic_repairs_are_valid_and_deterministic(share: float) -> None:
     res = solve_sa(inst, params, np.random.default_rng(2))
     again = solve_sa(inst, params, np.random.default_rng(2))
     assert res.plan == again.plan and res.plan is not None and res.schedule is not None
-    assert res.stats["station_orders"] and res.makespan is not None
+    assert res.stats.search.station_orders and res.makespan is not None
     assert res.makespan <= evaluate(inst, greedy_plan(inst)).makespan
-    assert res.stats["search_agrees"] and _validate(inst, res.schedule) == []
+    assert res.stats.search.search_agrees and _validate(inst, res.schedule) == []
 
 
 def test_optimistic_share_leaves_the_fcfs_space_alone() -> None:
@@ -464,4 +465,4 @@ def test_optimistic_share_leaves_the_fcfs_space_alone() -> None:
         for s in (0.0, 1.0)
     ]
     assert runs[0].plan == runs[1].plan
-    assert runs[0].stats["history_current"] == runs[1].stats["history_current"]
+    assert runs[0].stats.search.history_current == runs[1].stats.search.history_current

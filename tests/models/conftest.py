@@ -46,9 +46,9 @@ def check_result(inst: Instance, res: Result) -> None:
     assert sched.feasible, sched.violations
     assert sched.makespan == res.makespan  # re-evaluation gives exactly the reported makespan
     assert res.bound is not None and res.bound <= res.makespan
-    assert "extraction_error" not in res.stats
-    assert not res.stats.get("objective_mismatch")
-    assert not res.stats.get("bound_above_makespan")
+    assert "extraction_error" not in res.stats.extra
+    assert not res.stats.extra.get("objective_mismatch")
+    assert not res.stats.extra.get("bound_above_makespan")
     assert "bug" not in res.message
     if res.status == "optimal":
         assert res.bound == res.makespan

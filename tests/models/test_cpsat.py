@@ -69,7 +69,7 @@ def test_infeasible_found_by_search() -> None:
     assert opt is not None
     res = solve_cpsat(squeeze_last_stage(inst, opt - 1), P)
     assert res.status == "infeasible", res.summary()
-    assert res.stats["solver_status"] == "INFEASIBLE"
+    assert res.stats.solver_status == "INFEASIBLE"
     assert res.message.startswith("infeasible")
 
 
@@ -88,7 +88,7 @@ def test_symmetry_breaking_keeps_the_optimum() -> None:
     for seed in (0, 1, 2):
         inst = _identical_fleet(small(2, 2, seed))
         res = solve_cpsat(inst, P)
-        assert res.stats["lb_chain"] >= 0
+        assert res.stats.lb_parts["chain"] >= 0
         assert res.makespan == brute_force(inst), res.summary()
         check_result(inst, res)
 
@@ -100,7 +100,7 @@ def test_warm_start_is_used_and_kept() -> None:
     res = solve_cpsat(inst, ExactParams(time_limit=0.05, warm_start=best.plan))
     # with almost no time the warm start is at least the incumbent
     assert res.makespan is not None and res.makespan <= best.makespan
-    assert res.stats["horizon"] == best.makespan
+    assert res.stats.horizon == best.makespan
     check_result(inst, res)
 
 
@@ -157,7 +157,7 @@ def test_paper_preset_time_limited() -> None:
 def test_threads_and_log(capfd: pytest.CaptureFixture[str]) -> None:
     inst = small(2, 2, seed=0)
     res = solve_cpsat(inst, ExactParams(time_limit=NO_CAP, threads=2, log=True, time_share=0))
-    assert res.status == "optimal" and res.stats["threads"] == 2
+    assert res.status == "optimal" and res.stats.extra["threads"] == 2
     assert "CP-SAT" in capfd.readouterr().out
 
 
@@ -212,5 +212,5 @@ def test_paper_k60_proven_by_the_relaxation_cover() -> None:
     inst = load_instance(sets / "paper" / "paper-s1-k60.json")
     res = solve_cpsat(inst, ExactParams(time_limit=NO_CAP))
     assert res.status == "optimal", res.summary()
-    assert res.stats["lb_relax"] == res.makespan
+    assert res.stats.lb_parts["relax"] == res.makespan
     check_result(inst, res)

@@ -66,7 +66,7 @@ def test_infeasible_reported() -> None:
     assert opt is not None
     res = solve_milp(squeeze_last_stage(inst, opt - 1), P)
     assert res.status == "infeasible", res.summary()
-    assert res.stats["solver_status"] == "infeasible"
+    assert res.stats.solver_status == "infeasible"
     tight = replace(inst, tasks=tuple(replace(t, deadline=1, tau=0) for t in inst.tasks))
     assert solve_milp(tight, P).status == "infeasible"
 
@@ -76,9 +76,9 @@ def test_warm_start_passed_to_highs() -> None:
     best = solve_cpsat(inst, ExactParams(time_limit=NO_CAP))
     assert best.plan is not None
     res = solve_milp(inst, ExactParams(work=2.0, time_limit=NO_CAP, warm_start=best.plan))
-    assert res.stats.get("warm_start_passed") is True
+    assert res.stats.extra.get("warm_start_passed") is True
     assert res.makespan is not None and res.makespan <= best.makespan
-    assert res.stats["horizon"] == best.makespan
+    assert res.stats.horizon == best.makespan
     check_result(inst, res)
 
 
@@ -87,7 +87,7 @@ def test_paper_preset_small_budget() -> None:
     stopped by the budget (the model is too large to build within it)."""
     inst = generate(config_for("paper", agents=10, seed=0))
     res = solve_milp(inst, ExactParams(work=2.0, time_limit=NO_CAP))
-    assert res.status in ("feasible", "optimal") and res.stats["stopped_by"] == "budget"
+    assert res.status in ("feasible", "optimal") and res.stats.stopped_by == "budget"
     assert res.bound is not None and res.makespan is not None and res.bound <= res.makespan
     check_result(inst, res)
 
@@ -95,7 +95,7 @@ def test_paper_preset_small_budget() -> None:
 def test_a_cut_by_the_wall_clock_is_named() -> None:
     inst = generate(config_for("paper", agents=10, seed=0))
     res = solve_milp(inst, ExactParams(time_limit=0.001))
-    assert res.stats["stopped_by"] == "wall_clock" and res.stats["wall_cuts"]
+    assert res.stats.stopped_by == "wall_clock" and res.stats.wall_cuts
     assert res.bound is not None and res.makespan is not None and res.bound <= res.makespan
 
 
@@ -104,7 +104,7 @@ def test_paper_preset_solver_runs() -> None:
     # budget enough for the model to be built and handed to HiGHS
     inst = generate(config_for("paper", agents=10, seed=0))
     res = solve_milp(inst, ExactParams(work=200.0, time_limit=NO_CAP))
-    assert "solver_status" in res.stats
+    assert res.stats.solver_status is not None
     assert res.bound is not None and res.makespan is not None and res.bound <= res.makespan
 
 
@@ -193,7 +193,7 @@ def test_solves_after_another_highs_user_started_the_thread_pool() -> None:
         "window_excess(one, prepare(one, None).est_t, step=1)\n"
         "for threads in (1, 2):\n"
         "    r = solve_milp(inst, ExactParams(time_limit=3600.0, threads=threads))\n"
-        "    print(r.status, r.stats['solver_status'])\n"
+        "    print(r.status, r.stats.solver_status)\n"
     )
     root = Path(__file__).resolve().parents[2]
     out = subprocess.run(
