@@ -47,7 +47,9 @@ class GeneratorConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    preset: Preset = Field("paper", description="Preset the defaults came from.")
+    preset: Preset = Field(
+        "paper", description="Preset the other defaults come from (default: paper)."
+    )
     seed: int = Field(0, ge=0, description="Master seed of every random stream.")
     agents: int = Field(10, ge=1, le=1000, description="Fleet size K.")
     width: int = Field(10, ge=3, le=MAX_SIDE, description="Grid width W (cells; a map's own).")
@@ -61,6 +63,7 @@ class GeneratorConfig(BaseModel):
         None,
         description="Station layout file for a map: 'TYPE X Y' per station, 'R X Y' per "
         "resupply point (default: the placement rule of instances.maps).",
+        json_schema_extra={"cli": "stations"},
     )
     lines: int = Field(60, ge=1, description="Production lines over all batches.")
     tasks_per_line: int = Field(4, ge=1, le=9, description="omega: tasks (stages) per line.")

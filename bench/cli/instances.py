@@ -11,7 +11,7 @@ import typer
 from pydantic import ValidationError
 
 from bench.cli.common import check_output, console, emit_json, fail, one_line_errors
-from bench.cli.model_options import model_command
+from bench.cli.model_options import Section, model_command
 from instances import build_sets
 from instances.errors import InputError
 from instances.evaluate import evaluate
@@ -39,12 +39,6 @@ RANGE_FIELDS = ("t_p", "d_plus", "d_minus", "tau", "initial_stock")
 def say(text: str) -> None:
     """A plain line on stdout: no rich markup, no wrapping of long paths."""
     print(text, flush=True)
-
-
-def _h(name: str) -> str:
-    """Help text of a generator flag: the GeneratorConfig field's own description."""
-    desc = GeneratorConfig.model_fields[name].description or name
-    return desc + (" Given as LO:HI (or N)." if name in RANGE_FIELDS else "")
 
 
 def flag(name: str) -> str:
@@ -135,56 +129,25 @@ def make_instance(cfg: GeneratorConfig, name: str | None = None) -> Instance:
     return replace(inst, name=name) if name else inst
 
 
-IntOpt = Annotated[int | None, typer.Option]
-
-
-@model_command("generate")
+@model_command("generate", Section(GeneratorConfig, defaults=False))
 def generate_cmd(
-    preset: Annotated[
-        str | None, typer.Option(help="Defaults to start from: paper or small. (default: paper)")
-    ] = None,
     output: Annotated[
         Path | None, typer.Option("-o", "--output", help="Write here (default: stdout).")
     ] = None,
     name: Annotated[
         str | None, typer.Option(help="Instance name (default preset-sSEED-kK, MAP-sSEED-kK).")
     ] = None,
-    seed: Annotated[int | None, typer.Option(help=_h("seed"))] = None,
-    agents: Annotated[int | None, typer.Option(help=_h("agents"))] = None,
-    width: Annotated[int | None, typer.Option(help=_h("width"))] = None,
-    height: Annotated[int | None, typer.Option(help=_h("height"))] = None,
-    lines: Annotated[int | None, typer.Option(help=_h("lines"))] = None,
-    tasks_per_line: Annotated[int | None, typer.Option(help=_h("tasks_per_line"))] = None,
-    batches: Annotated[int | None, typer.Option(help=_h("batches"))] = None,
-    release_interval: Annotated[int | None, typer.Option(help=_h("release_interval"))] = None,
-    stations_per_type: Annotated[int | None, typer.Option(help=_h("stations_per_type"))] = None,
-    resupply_points: Annotated[int | None, typer.Option(help=_h("resupply_points"))] = None,
-    blocked: Annotated[int | None, typer.Option(help=_h("blocked"))] = None,
-    t_p: Annotated[str | None, typer.Option(help=_h("t_p"))] = None,
-    d_plus: Annotated[str | None, typer.Option(help=_h("d_plus"))] = None,
-    d_minus: Annotated[str | None, typer.Option(help=_h("d_minus"))] = None,
-    tau: Annotated[str | None, typer.Option(help=_h("tau"))] = None,
-    capacity: Annotated[int | None, typer.Option(help=_h("capacity"))] = None,
-    initial_stock: Annotated[str | None, typer.Option(help=_h("initial_stock"))] = None,
-    refill_time: Annotated[int | None, typer.Option(help=_h("refill_time"))] = None,
-    deadline_slack: Annotated[float | None, typer.Option(help=_h("deadline_slack"))] = None,
-    deadline_ref_agents: Annotated[int | None, typer.Option(help=_h("deadline_ref_agents"))] = None,
-    map: Annotated[str | None, typer.Option("--map", help=_h("map"))] = None,
-    stations_file: Annotated[
-        str | None, typer.Option("--stations", "--stations-file", help=_h("stations_file"))
-    ] = None,
     *,
     tree: dict[str, Any],
 ) -> None:
     """Generate an instance file (the same flags always give the same bytes)."""
-    flags = dict(locals())
-    given = {k: v for k, v in flags.items() if k not in ("tree", "output") and v is not None}
     check_output(output, "--output", kind="agvbench-instance")
     for key in tree:  # a config file: the generator's fields, the preset and the name
         if key not in GeneratorConfig.model_fields and key != "name":
             raise InputError("unknown key (the generator's fields, name)", field=key)
-    merged = {**{k: _from_file(v) for k, v in tree.items()}, **given}
-    preset, name = merged.pop("preset", "paper"), merged.get("name")
+    merged = {k: _from_file(v) for k, v in tree.items()}
+    preset = merged.pop("preset", "paper")
+    name = name if name is not None else merged.pop("name", None)
     if name is not None and not 1 <= len(name) <= MAX_NAME:  # the instance file's own limit
         raise InputError(f"must be 1 to {MAX_NAME} characters, got {len(name)}", field="--name")
     values = {k: v for k, v in merged.items() if k in GeneratorConfig.model_fields}

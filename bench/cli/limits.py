@@ -121,10 +121,10 @@ MODEL_RANGES: dict[str, dict[str, Range]] = {}
 
 def range_of(command: str, flag: str, kind: type) -> Range | None:
     """The documented range of ``flag`` of ``command`` (``"table exact"``), or None."""
-    if command == "generate" and kind is int and flag != "--seed":
-        return GEN_INT
     if flag in (generated := MODEL_RANGES.get(command, {})):
         return generated[flag]
+    if command == "generate" and kind is int:  # a field without bounds: generate checks it
+        return GEN_INT
     return COMMAND_RANGES.get(f"{command} {flag}") or FLAG_RANGES.get(flag)
 
 

@@ -46,6 +46,7 @@ class Section:
     deprecated: Mapping[str, str] = field(default_factory=dict)
     #: dotted path of a nested model given whole as text -> its parser (text -> its fields)
     parse: Mapping[str, Callable[[str], dict[str, Any]]] = field(default_factory=dict)
+    defaults: bool = True  # show the model's defaults (not when another source sets them)
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,7 @@ class Leaf:
     flags: tuple[str, ...]
     deprecated: str = ""  # what to give instead
     parse: Callable[[str], dict[str, Any]] | None = None  # a nested model given as text
+    show_default: bool = True
 
     @property
     def param(self) -> str:
@@ -109,7 +111,8 @@ def leaves(section: Section) -> list[Leaf]:
             flags = [_flag(path)]
             if part in section.flat or "cli" in extra:
                 flags.append(_flag(str(extra.get("cli", name))))
-            out.append(Leaf(path, info, kind, tuple(dict.fromkeys(flags)), old))
+            flags_ = tuple(dict.fromkeys(flags))
+            out.append(Leaf(path, info, kind, flags_, old, show_default=section.defaults))
 
     walk(section.model, f"{section.prefix}." if section.prefix else "", None)
     return out
@@ -132,10 +135,13 @@ def _help(leaf: Leaf) -> str:
         text += f" One of: {', '.join(map(str, typing.get_args(leaf.kind)))}."
     if _cli_type(leaf) == list[str]:
         text += " KEY=VALUE, repeatable (or key=value,key=value)."
+    if typing.get_origin(leaf.kind) is tuple:
+        text += " Given as LO:HI (or N)."
     if leaf.deprecated:
         text = f"(deprecated: {leaf.deprecated}) {text}"
     default = info.get_default(call_default_factory=True)
-    if leaf.parse is None and not isinstance(default, BaseModel) and default not in ({}, None, ()):
+    shown = leaf.show_default and leaf.parse is None and not isinstance(default, BaseModel)
+    if shown and default not in ({}, None, ()):
         text += f" (default: {default})"
     return text
 

@@ -35,6 +35,7 @@ IO_OPTIONS = {
         "help",
     },
     "solve": {"as_json", "output", "config", "help"},
+    "generate": {"output", "name", "config", "help"},
 }
 
 
@@ -49,7 +50,10 @@ def model_paths(model: type[BaseModel], prefix: str = "") -> set[str]:
 
 def sections(command: str) -> tuple[mo.Section, ...]:
     from bench.cli import simulate, solve
+    from instances.generate import GeneratorConfig
 
+    if command == "generate":
+        return (mo.Section(GeneratorConfig),)
     return simulate.SECTIONS if command == "simulate" else (mo.Section(solve.SolveConfig),)
 
 
@@ -160,7 +164,7 @@ def built(command: str, tree: dict[str, Any]) -> Any:
     return validate(SimConfig, tree) if "seed" not in tree else validate(Episode, tree)
 
 
-@pytest.mark.parametrize("command", ["simulate", "solve"])
+@pytest.mark.parametrize("command", ["simulate", "solve", "generate"])
 def test_every_model_field_is_a_generated_flag(command: str) -> None:
     from bench.cli import command as group
 
@@ -172,7 +176,7 @@ def test_every_model_field_is_a_generated_flag(command: str) -> None:
     assert by_hand - {"instance"} <= IO_OPTIONS[command]
 
 
-@pytest.mark.parametrize("command", ["simulate", "solve"])
+@pytest.mark.parametrize("command", ["simulate", "solve", "generate"])
 def test_help_lists_every_field(command: str, cli: Runner, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("COLUMNS", "400")
     text = cli(command, "--help").out

@@ -58,7 +58,7 @@ def test_every_generator_field_is_a_flag() -> None:
     import inspect
 
     params = set(inspect.signature(cli_instances.generate_cmd).parameters)
-    assert set(GeneratorConfig.model_fields) <= params
+    assert {f"cfg__{name}" for name in GeneratorConfig.model_fields} <= params  # generated
 
 
 def test_range_and_float_flags_reach_the_config(cli: Runner, tmp_path: Path) -> None:

@@ -177,9 +177,8 @@ def test_default_effort_and_plan_space_scale_with_the_instance() -> None:
     assert res.stats.search.steps == 4 and res.stats.search.schedules == 4
     assert res.stats.iterations == 4 * 4 * 22 + 2 * 2 * 22
     assert not res.stats.search.station_orders and not res.stats.search.early_resupply
-    assert (
-        res.plan is not None and (res.plan.station_orders is None) != res.stats.search.polish_improved
-    )
+    improved = res.stats.search.polish_improved
+    assert res.plan is not None and (res.plan.station_orders is None) != improved
     sub = {m for m in range(small.n_tasks) if small.arrays.upstream[m] < 0}
     res = solve_sa(small, cool, np.random.default_rng(0), tasks=sub)  # a re-plan: FCFS
     assert not res.stats.search.station_orders and res.stats.iterations == 2 * 2 * 22

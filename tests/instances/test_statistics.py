@@ -8,8 +8,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from instances.greedy import solve_greedy
-from instances.result import Result
 from instances.model import Instance
+from instances.result import Result
 from instances.statistics import SearchStatistics, Statistics
 
 SCALAR = st.one_of(
@@ -42,11 +42,8 @@ def test_the_search_statistics_keep_sa_s_flat_names_and_order() -> None:
     search = SearchStatistics(10.0, 51, True, False, "array", history_current=(3.0,))
     flat = Statistics(stopped_by="budget", iterations=7, search=search).as_dict()
     keys = list(flat)
-    assert keys[:6] == ["penalty", "greedy_makespan", "station_orders"] + [
-        "early_resupply",
-        "engine",
-        "iterations",
-    ]
+    head = ("penalty", "greedy_makespan", "station_orders", "early_resupply", "engine")
+    assert keys[:6] == [*head, "iterations"]
     assert keys[-2:] == ["stopped_by", "search_agrees"] and "history_current" not in flat
 
 
