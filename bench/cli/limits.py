@@ -106,7 +106,6 @@ FLAG_RANGES: dict[str, Range] = {
 #: ``"command --flag"`` where a command's flag differs from the shared one
 COMMAND_RANGES: dict[str, Range] = {
     "demo --agents": Range(1, 1000),
-    "sweep --workers": Range(0, MAX_WORKERS),  # 0: all cores
     "table bound-probes --relax-time": Range(0.0, MAX_SECONDS),
     "channel inspect --agents": Range(1, 10**6),
     "channel analytic --agents": Range(1, 10**6),

@@ -240,12 +240,18 @@ class OldFlag:
 
 
 def model_command(
-    command: str, *sections: Section, old: tuple[OldFlag, ...] = ()
+    command: str,
+    *sections: Section,
+    old: tuple[OldFlag, ...] = (),
+    file_flag: str = "--config",
+    file_help: str = CONFIG_HELP,
 ) -> Callable[[F], F]:
     """Give ``fn`` (a command whose last parameter is ``tree: dict``) a ``--config`` option and
     a flag per field of ``sections`` (and the ``old`` spellings); ``fn`` gets the file's tree
     with the given flags over it (dotted paths nested). The fields' bounds become the flags'
-    documented ranges."""
+    documented ranges. A command whose ``--config`` means another file (``sweep``'s
+    experiment file) names this one's flag ``file_flag``."""
+    file_param = file_flag.removeprefix("--").replace("-", "_")
     all_leaves = [leaf for s in sections for leaf in leaves(s)]
     bounds = MODEL_RANGES.setdefault(command, {})
     for leaf in all_leaves:
@@ -261,10 +267,10 @@ def model_command(
             if p.name != "tree"
         ]
         config = inspect.Parameter(
-            "config",
+            file_param,
             inspect.Parameter.KEYWORD_ONLY,
             default=None,
-            annotation=Annotated[Path | None, typer.Option("--config", help=CONFIG_HELP)],
+            annotation=Annotated[Path | None, typer.Option(file_flag, help=file_help)],
         )
         params = [
             *fixed,
@@ -275,7 +281,7 @@ def model_command(
 
         @functools.wraps(fn)
         def run(**kw: Any) -> Any:
-            path = kw.pop("config")
+            path = kw.pop(file_param)
             tree = config_tree(path, all_leaves)
             given: dict[str, Any] = {}
             for leaf in all_leaves:

@@ -6,9 +6,10 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
+from pydantic import BaseModel, ConfigDict, Field
 from rich.table import Table
 
 from bench.cli.common import (
@@ -20,6 +21,9 @@ from bench.cli.common import (
     parse_names,
     wrote,
 )
+from bench.cli.limits import MAX_SECONDS, MAX_WORKERS
+from bench.cli.model_options import Section, model_command
+from bench.config_file import validate
 from bench.experiments import runner  # runner.run_sweep: tests replace it on the module
 from bench.experiments.files import header
 from bench.experiments.plan import expand
@@ -66,26 +70,68 @@ def print_report(files: object) -> None:
         wrote(p)
 
 
+class SweepOptions(BaseModel):
+    """How ``agvbench sweep`` runs a sweep (each field a flag, and a key of ``--options
+    FILE``): the variant, the workers, the store and the report. What runs is the sweep's
+    name or its experiment file (``--config FILE``)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    quick: bool = Field(False, description="Small version: each <= ~2 min.")
+    workers: int = Field(
+        0,
+        ge=0,
+        le=MAX_WORKERS,
+        description="Local worker processes (0 = all cores; 1 = this process).",
+    )
+    scheduler: str | None = Field(
+        None, description="Dask scheduler tcp://HOST:PORT instead of the local pool."
+    )
+    db: Path = Field(DEFAULT_DB, description="SQLite results file.")
+    out: Path = Field(
+        DEFAULT_OUT, description="Report directory (CSV, markdown, PNG), written after the sweep."
+    )
+    report: bool = Field(True, description="Write the report after the sweep.")
+    mrta: str | None = Field(
+        None,
+        description="Task assignment in the figure sweeps' episodes: sa (SA/LNS at each "
+        "batch release, the paper's method; the default), greedy (deterministic, "
+        "cheaper) or any method with an online assigner (agvbench methods; "
+        "package.module:attr). Default: as the sweep's file says (sa in the named ones).",
+    )
+    physics: str = Field(
+        "paper",
+        description="Floor physics of the episodes: paper, or strict (one AGV per cell, no "
+        "swaps; conflicts counted as planner faults).",
+    )
+    methods: str | None = Field(
+        None,
+        description="Gap sweep: the compared methods, e.g. greedy,sa,mymod:Mine (default "
+        "greedy,sa); each gets a gap column.",
+    )
+    channel: str | None = Field(
+        None,
+        description="Channel sweep: the channel model, a spec as simulate's --channel, e.g. "
+        "C=60,S=2,D=2 or model=mymod:MyChannel,key=value (default C=60,S=1,D=2).",
+    )
+    lease: float = Field(
+        DEFAULT_LEASE_S,
+        gt=0,
+        le=MAX_SECONDS,
+        description="Seconds a claimed run stays reserved without renewal: sweeps sharing the "
+        "store take over the runs of a sweep that died this long after.",
+    )
+
+
+OPTIONS_HELP = (
+    "A TOML file (YAML with PyYAML) giving any of the options below by name (workers = 2, "
+    "quick = true); flags given override it. (--config is the experiment file.)"
+)
+
+
+@model_command("sweep", Section(SweepOptions), file_flag="--options", file_help=OPTIONS_HELP)
 def sweep(
     name: Annotated[str | None, typer.Argument(help="Sweep to run (see --list).")] = None,
-    quick: Annotated[bool, typer.Option("--quick", help="Small version: each <= ~2 min.")] = False,
-    workers: Annotated[
-        int,
-        typer.Option("--workers", help="Local worker processes (0 = all cores; 1 = this process)."),
-    ] = 0,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            "--scheduler", help="Dask scheduler tcp://HOST:PORT instead of the local pool."
-        ),
-    ] = None,
-    db: Annotated[Path, typer.Option("--db", help="SQLite results file.")] = DEFAULT_DB,
-    out: Annotated[
-        Path,
-        typer.Option(
-            "--out", help="Report directory (CSV, markdown, PNG), written after the sweep."
-        ),
-    ] = DEFAULT_OUT,
     list_: Annotated[bool, typer.Option("--list", help="List the named sweeps and exit.")] = False,
     config: Annotated[
         Path | None,
@@ -95,53 +141,12 @@ def sweep(
             "named sweep: its instances, methods, schemes, channels, seeds and metrics.",
         ),
     ] = None,
-    mrta: Annotated[
-        str | None,
-        typer.Option(
-            "--mrta",
-            help="Task assignment in the figure sweeps' episodes: sa (SA/LNS at each "
-            "batch release, the paper's method; the default), greedy (deterministic, "
-            "cheaper) or any method with an online assigner (agvbench methods; "
-            "package.module:attr). Default: as the sweep's file says (sa in the named ones).",
-        ),
-    ] = None,
-    physics: Annotated[
-        str,
-        typer.Option(
-            "--physics",
-            help="Floor physics of the episodes: paper, or strict (one AGV per cell, no "
-            "swaps; conflicts counted as planner faults).",
-        ),
-    ] = "paper",
-    methods: Annotated[
-        str | None,
-        typer.Option(
-            "--methods",
-            help="Gap sweep: the compared methods, e.g. greedy,sa,mymod:Mine (default "
-            "greedy,sa); each gets a gap column.",
-        ),
-    ] = None,
-    channel: Annotated[
-        str | None,
-        typer.Option(
-            "--channel",
-            help="Channel sweep: the channel model, a spec as simulate's --channel, e.g. "
-            "C=60,S=2,D=2 or model=mymod:MyChannel,key=value (default C=60,S=1,D=2).",
-        ),
-    ] = None,
-    lease: Annotated[
-        float,
-        typer.Option(
-            "--lease",
-            help="Seconds a claimed run stays reserved without renewal: sweeps sharing the "
-            "store take over the runs of a sweep that died this long after.",
-        ),
-    ] = DEFAULT_LEASE_S,
-    no_report: Annotated[bool, typer.Option("--no-report", help="Skip the report.")] = False,
     as_json: Annotated[
         bool,
         typer.Option("--json", help="Last line printed: {planned, done, new, failed} as JSON."),
     ] = False,
+    *,
+    tree: dict[str, Any],
 ) -> None:
     """Run a named sweep or an experiment file; finished runs are skipped: it resumes."""
     if list_:
@@ -152,22 +157,20 @@ def sweep(
         return
     if name is not None and config is not None:
         fail("--config: give a sweep name or an experiment file, not both")
-    if workers < 0:
-        fail("--workers: must be >= 0")
-    if not 0 < lease < float("inf"):
-        fail(f"--lease: must be a positive finite number of seconds, got {lease}")
-    chosen = None if methods is None else tuple(parse_names(methods, "--methods"))
-    spec = _planned(name, config, quick, mrta, physics, chosen, channel)
+    opts = validate(SweepOptions, tree)
+    chosen = None if opts.methods is None else tuple(parse_names(opts.methods, "--methods"))
+    spec = _planned(name, config, opts.quick, opts.mrta, opts.physics, chosen, opts.channel)
+    db, out = opts.db, opts.out if opts.report else None
     check_output(db, "--db", make_parents=db == DEFAULT_DB)
-    if not no_report:
+    if out is not None:
         check_output(out, "--out", directory=True, make_parents=out == DEFAULT_OUT)
     try:
-        summary = _run_and_report(spec, db, None if no_report else out, workers, scheduler, lease)
+        summary = _run_and_report(spec, db, out, opts.workers, opts.scheduler, opts.lease)
     except KeyboardInterrupt:
         print(
             f"interrupted: the runs finished so far are kept in {db}; rerun the same "
             f"command (agvbench sweep {name or f'--config {config}'}"
-            f"{' --quick' if quick else ''} --db {db} ...) "
+            f"{' --quick' if opts.quick else ''} --db {db} ...) "
             "to resume where it stopped",
             file=sys.stderr,
         )

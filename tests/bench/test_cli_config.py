@@ -36,6 +36,7 @@ IO_OPTIONS = {
     },
     "solve": {"as_json", "output", "config", "help"},
     "generate": {"output", "name", "config", "help"},
+    "sweep": {"name", "list_", "config", "as_json", "options", "help"},  # --config: experiment
 }
 
 
@@ -50,10 +51,13 @@ def model_paths(model: type[BaseModel], prefix: str = "") -> set[str]:
 
 def sections(command: str) -> tuple[mo.Section, ...]:
     from bench.cli import simulate, solve
+    from bench.cli.sweep import SweepOptions
     from instances.generate import GeneratorConfig
 
     if command == "generate":
         return (mo.Section(GeneratorConfig),)
+    if command == "sweep":
+        return (mo.Section(SweepOptions),)
     return simulate.SECTIONS if command == "simulate" else (mo.Section(solve.SolveConfig),)
 
 
@@ -164,7 +168,7 @@ def built(command: str, tree: dict[str, Any]) -> Any:
     return validate(SimConfig, tree) if "seed" not in tree else validate(Episode, tree)
 
 
-@pytest.mark.parametrize("command", ["simulate", "solve", "generate"])
+@pytest.mark.parametrize("command", ["simulate", "solve", "generate", "sweep"])
 def test_every_model_field_is_a_generated_flag(command: str) -> None:
     from bench.cli import command as group
 
@@ -176,7 +180,7 @@ def test_every_model_field_is_a_generated_flag(command: str) -> None:
     assert by_hand - {"instance"} <= IO_OPTIONS[command]
 
 
-@pytest.mark.parametrize("command", ["simulate", "solve", "generate"])
+@pytest.mark.parametrize("command", ["simulate", "solve", "generate", "sweep"])
 def test_help_lists_every_field(command: str, cli: Runner, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("COLUMNS", "400")
     text = cli(command, "--help").out
@@ -228,6 +232,124 @@ def test_every_field_is_reachable_from_the_cli_and_from_a_file(
             {k: v for k, v in tree.items() if k != "seed"} if command == "simulate" else tree,
         )
         assert read_back(cfg, leaf.path) == expect, (leaf.path, tree)
+
+
+# a valid value other than the default of every field of generate's and sweep's models: (as
+# given, as read back); the reachability test below fails for a field missing here
+OTHER = {
+    "generate": {
+        "preset": ("small", "small"),
+        "seed": (5, 5),
+        "agents": (3, 3),
+        "width": (14, 14),
+        "height": (14, 14),
+        "map": ("empty-32-32.map", "empty-32-32.map"),
+        "stations_file": ("s.txt", "s.txt"),
+        "lines": (12, 12),
+        "tasks_per_line": (3, 3),
+        "batches": (3, 3),
+        "release_interval": (30, 30),
+        "stations_per_type": (3, 3),
+        "resupply_points": (1, 1),
+        "blocked": (1, 1),
+        "t_p": ("6:9", (6, 9)),
+        "d_plus": ("6:9", (6, 9)),
+        "d_minus": ("6:9", (6, 9)),
+        "tau": ("6:9", (6, 9)),
+        "capacity": (25, 25),
+        "initial_stock": ("6:9", (6, 9)),
+        "refill_time": (2, 2),
+        "deadline_slack": (2.0, 2.0),
+        "deadline_ref_agents": (3, 3),
+    },
+    "sweep": {
+        "quick": (True, True),
+        "workers": (1, 1),
+        "scheduler": ("tcp://h:1", "tcp://h:1"),
+        "db": ("s.sqlite", Path("s.sqlite")),
+        "out": ("rep", Path("rep")),
+        "report": (False, False),
+        "mrta": ("greedy", "greedy"),
+        "physics": ("strict", "strict"),
+        "methods": ("greedy,sa", "greedy,sa"),
+        "channel": ("C=4,S=2", "C=4,S=2"),
+        "lease": (7.5, 7.5),
+    },
+}
+
+
+@pytest.fixture
+def run_options(monkeypatch: pytest.MonkeyPatch, small_file: Path) -> list[dict[str, Any]]:
+    """What generate built (its GeneratorConfig) and what sweep ran with (its options, as
+    the planning and the runner got them); neither generates nor runs anything."""
+    from bench.cli import instances, sweep
+    from bench.experiments.runner import Summary
+    from instances.io import load_instance
+
+    got: list[dict[str, Any]] = []
+
+    def fake_make(cfg: Any, name: Any = None) -> Any:
+        got.append(cfg.model_dump())
+        return load_instance(small_file)
+
+    def fake_planned(name: Any, config: Any, quick: bool, mrta: Any, physics: str, *rest: Any):
+        methods, channel = rest
+        got.append(dict(quick=quick, mrta=mrta, physics=physics, channel=channel))
+        got[-1]["methods"] = None if methods is None else ",".join(methods)
+        return sweep.get_sweep("smoke", quick=True)
+
+    def fake_run(spec: Any, db: Path, out: Path | None, *rest: Any) -> Summary:
+        got[-1].update(dict(zip(("workers", "scheduler", "lease"), rest, strict=True)))
+        got[-1].update(db=db, out=out or sweep.DEFAULT_OUT, report=out is not None)
+        return Summary(1, 1, 0, 0, 0.0, "")
+
+    monkeypatch.setattr(instances, "make_instance", fake_make)
+    monkeypatch.setattr(sweep, "_planned", fake_planned)
+    monkeypatch.setattr(sweep, "_run_and_report", fake_run)
+    return got
+
+
+@pytest.mark.parametrize(
+    ("command", "leaf"),
+    [*_leaves("generate"), *_leaves("sweep")],
+    ids=lambda x: x.path if isinstance(x, mo.Leaf) else x,
+)
+def test_every_generate_and_sweep_field_is_reachable_from_the_cli_and_from_a_file(
+    command: str,
+    leaf: mo.Leaf,
+    cli: Runner,
+    run_options: list[dict[str, Any]],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.chdir(tmp_path)  # sweep's store and report paths are relative
+    given, expect = OTHER[command][leaf.path]
+    base = {"map": "empty-32-32.map"} if leaf.path == "stations_file" else {}
+    head = ["smoke"] if command == "sweep" else []
+    base_argv = [a for k, v in base.items() for a in (mo._flag(k), str(v))]
+    r = cli(command, *head, *base_argv, *as_argv(leaf, given))
+    assert r.code == 0, r.err
+    assert run_options[-1][leaf.path] == expect
+    file = tmp_path / "c.toml"
+    file.write_text(toml_of({**base, leaf.path: given}))
+    file_flag = "--options" if command == "sweep" else "--config"
+    r = cli(command, *head, file_flag, file)
+    assert r.code == 0, r.err
+    assert run_options[-1][leaf.path] == expect
+
+
+def test_sweep_config_is_the_experiment_file_and_options_the_options(
+    cli: Runner, tmp_path: Path
+) -> None:
+    """One spelling, one meaning: ``sweep --config`` is an experiment file (its grid), the
+    options' file is ``--options``; each refuses the other's keys, naming the file."""
+    options = tmp_path / "o.toml"
+    options.write_text("workers = 1\n")
+    r = cli("sweep", "--config", options, "--no-report", "--db", tmp_path / "s.sqlite")
+    assert r.code == 2 and "o.toml" in r.err, r.err
+    experiment = EXAMPLES / "my_experiment.toml"
+    r = cli("sweep", "smoke", "--options", experiment)
+    assert_one_line_error(r, "my_experiment.toml")
 
 
 def test_flags_override_the_file(
