@@ -33,7 +33,7 @@ from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan, Schedule
 from instances.result import Result, Status
-from instances.statistics import Statistics
+from instances.statistics import Scalar, Statistics
 from models import bounds, routes
 
 EPS = 1e-6
@@ -628,7 +628,7 @@ def empty_result(method: str, inst: Instance, dl: Deadline) -> Result:
     )
 
 
-def infeasible_result(method: str, message: str, dl: Deadline, stats: dict[str, Any]) -> Result:
+def infeasible_result(method: str, message: str, dl: Deadline, stats: dict[str, Scalar]) -> Result:
     return Result(
         method=method,
         status="infeasible",
@@ -645,7 +645,7 @@ def build_timeout_result(
     prep: Prep,
     dl: Deadline,
     message: str = "time limit reached while building the model",
-    **stats: Any,
+    **stats: Scalar,
 ) -> Result:
     """The time limit ran out before the solver could search: the start plan and bound."""
     return build_result(
@@ -680,7 +680,7 @@ def build_result(
     proven_optimal: bool,
     objective: float | None,
     bound: float | None,
-    stats: dict[str, Any],
+    stats: dict[str, Scalar],
     message: str = "",
 ) -> Result:
     """Evaluate the solver's plan (or fall back to the incumbent) and settle status and bound.

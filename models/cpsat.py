@@ -19,6 +19,7 @@ from ortools.sat.python import cp_model
 
 from instances.model import Instance
 from instances.result import Result
+from instances.statistics import Scalar
 from models import timeidx
 from models.common import (
     BuildTimeout,
@@ -520,7 +521,7 @@ def _solve(inst: Instance, params: ExactParams, dl: Deadline) -> Result:
 
 
 def _search(
-    p: Prep, params: ExactParams, dl: Deadline, work: float, extra: dict[str, Any]
+    p: Prep, params: ExactParams, dl: Deadline, work: float, extra: dict[str, Scalar]
 ) -> Result:
     """Build the model, search it for ``work`` deterministic units from the incumbent (the
     wall cap of ``dl`` only caps it), and settle the result."""
@@ -542,7 +543,7 @@ def _search(
     dl.charge(solver.deterministic_time)
     if cut_by_wall(solver, status, prm.max_deterministic_time):
         dl.cut("search")
-    stats: dict[str, Any] = {
+    stats: dict[str, Scalar] = {
         "solver_status": solver.status_name(status),
         "branches": solver.num_branches,
         "conflicts": solver.num_conflicts,

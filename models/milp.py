@@ -19,6 +19,7 @@ from pyomo.contrib.appsi.solvers import Highs
 
 from instances.model import Instance
 from instances.result import Result
+from instances.statistics import Scalar
 from models.common import (
     BuildTimeout,
     Deadline,
@@ -394,7 +395,7 @@ def _solve_milp(inst: Instance, params: ExactParams, dl: Deadline) -> Result:
     tc = res.termination_condition
     if tc == TerminationCondition.maxTimeLimit:
         dl.cut("search")
-    stats: dict[str, Any] = {
+    stats: dict[str, Scalar] = {
         "solver_status": str(tc.name),
         "n_vars": m.nvariables(),
         "n_constraints": m.nconstraints(),
@@ -460,7 +461,7 @@ def _solve_without_presolve(opt: Highs, m: Any, dl: Deadline) -> Any:
     return opt.solve(m)
 
 
-def _highs_info(opt: Highs) -> dict[str, Any]:
+def _highs_info(opt: Highs) -> dict[str, Scalar]:
     """Node count and gap from the underlying highspy object (no public accessor in appsi)."""
     h = getattr(opt, "_solver_model", None)
     if h is None:

@@ -10,8 +10,8 @@ tighter windows, fewer arcs). When the incumbent meets the bound the search is n
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any
 
+from instances.statistics import Scalar
 from models.common import Deadline, Prep, prepare
 from models.cover import cover_plan
 from models.params import ExactParams
@@ -20,10 +20,10 @@ from models.relax import relaxation_bound
 
 def strengthen(
     p: Prep, params: ExactParams, dl: Deadline, seconds_per_arc: float
-) -> tuple[Prep, dict[str, Any]]:
+) -> tuple[Prep, dict[str, Scalar]]:
     """``p`` with the relaxation bound folded into ``lb`` and the cover plan as incumbent if it
     is better; the statistics say what happened."""
-    stats: dict[str, Any] = {}
+    stats: dict[str, Scalar] = {}
     if params.relax_share <= 0 or p.infeasible is not None:
         return p, stats
     rb = relaxation_bound(p, params.relax_share * dl.work_left(), params.threads, dl)

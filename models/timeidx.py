@@ -61,6 +61,7 @@ from scipy.optimize import LinearConstraint, linprog, milp
 
 from instances.evaluate import evaluate
 from instances.plan import Plan, Schedule
+from instances.statistics import Scalar
 from models.common import Deadline, Prep, plan_from_decisions, prepare
 from models.killable import run_capped
 
@@ -578,7 +579,7 @@ def adopt(p: Prep, sched: Schedule, dl: Deadline, seconds_per_arc: float, source
 
 def tighten(
     p: Prep, work: float, dl: Deadline, seconds_per_arc: float
-) -> tuple[Prep, dict[str, object]]:
+) -> tuple[Prep, dict[str, Scalar]]:
     """``p`` with the time-indexed bound folded into ``lb`` (part ``time``) and the MILP's plan
     as the incumbent if it is better, for fleets of at most :data:`MAX_AGENTS` AGVs with
     uniform capacity, within ``work`` units (charged to ``dl``) and the wall cap of ``dl``."""
@@ -589,7 +590,7 @@ def tighten(
     dl.charge(units.spent)
     if tb.stopped == "wall_clock":
         dl.cut("time-indexed")
-    stats: dict[str, object] = {
+    stats: dict[str, Scalar] = {
         "time_steps": len(tb.proofs),
         "time_stopped": tb.stopped,
         "time_work": round(units.spent, 3),
