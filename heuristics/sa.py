@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
 import numpy as np
@@ -210,11 +210,26 @@ class SAStatistics:
 
     def frozen(self, search_agrees: bool) -> Statistics:
         """The typed, frozen statistics of the search."""
-        own = {f.name: getattr(self, f.name) for f in fields(self)}
-        del own["iterations"], own["stopped_by"]
-        own["history_current"] = tuple(self.history_current)
-        own["history_best"] = tuple(self.history_best)
-        search = SearchStatistics(**own, search_agrees=search_agrees)
+        search = SearchStatistics(
+            penalty=self.penalty,
+            greedy_makespan=self.greedy_makespan,
+            station_orders=self.station_orders,
+            early_resupply=self.early_resupply,
+            engine=self.engine,
+            accepted=self.accepted,
+            improved=self.improved,
+            schedules=self.schedules,
+            steps=self.steps,
+            t0=self.t0,
+            t_end=self.t_end,
+            temperature_final=self.temperature_final,
+            best_objective=self.best_objective,
+            polish_iterations=self.polish_iterations,
+            polish_improved=self.polish_improved,
+            search_agrees=search_agrees,
+            history_current=tuple(self.history_current),
+            history_best=tuple(self.history_best),
+        )
         return Statistics(stopped_by=self.stopped_by, iterations=self.iterations, search=search)
 
 
