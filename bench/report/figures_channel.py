@@ -19,6 +19,7 @@ from bench.experiments.paper_sweeps import EXTRA
 from bench.report.aggregate import SweepData, select, values
 from bench.report.plot_parts import (
     PAPER_STYLE,
+    BandPoint,
     band_legend,
     colours,
     mean_line,
@@ -37,24 +38,24 @@ def fig6(data: SweepData, plt: Any) -> Any:
     with_d = t[t["D"].notna()] if "D" in t else t.iloc[0:0]
     curves = _d_curves(with_d)
     cols = colours(len(curves) + 3)
-    n = 0
+    bands: list[BandPoint] = []
     for (label, cond), col in zip(curves, cols[3:], strict=False):
-        n = max(n, mean_line(ax, where(with_d, cond), "D", "makespan", label, color=col))
-    xs = pd.to_numeric(with_d["D"]).to_numpy(float) if len(with_d) else np.array([1.0, 50.0])
+        bands += mean_line(ax, where(with_d, cond), "D", "makespan", label, color=col)
+    ds = sorted(set(pd.to_numeric(with_d["D"]).dropna())) if len(with_d) else [1.0, 50.0]
     for ref, col in zip(("local", "comm ideal", "comm silent"), cols, strict=False):
         r = select(t, scheme=ref)
         r = r[r["D"].isna()] if "D" in r else r
         if len(r):
             m, c = float(r["makespan_mean"].iloc[0]), float(r["makespan_ci95"].iloc[0])
-            ax.axhline(m, ls="--", color=col, label=f"{ref} (no D)")
+            n = int(r["makespan_n"].iloc[0])  # its band's own count (the D curves' differ)
+            ax.axhline(m, ls="--", color=col, label=f"{ref} (no D; 95% CI, n = {n} seeds)")
             ax.axhspan(m - c, m + c, color=col, alpha=0.12)
-    xlim = (float(np.nanmin(xs)) - 1, float(np.nanmax(xs)) + 1)
     ax.set(
         title="Fig. 6: makespan vs communication interval D (K = 60, C = S = 1)",
-        xlabel="communication interval D (slots)",
+        xlabel="communication interval D (slots, log scale)",
         ylabel="makespan W (slots)",
-        xlim=xlim,
     )
+    log_x(ax, ds)
     gain, d = paper_value("fig6", "gain_pct"), paper_value("fig6", "D")
     local = select(t, scheme="local")
     local = local[local["D"].isna()] if "D" in local else local
@@ -64,21 +65,21 @@ def fig6(data: SweepData, plt: Any) -> Any:
         ax.plot([d], [target], marker="*", ms=14, ls="none", color="crimson", label=label, zorder=6)
     twin = _uplink(ax, select(with_d, scheme="comm"))
     ax.grid(alpha=0.3)
-    band_legend(ax, n, *([twin] if twin is not None else []), ncol=2)
-    ng = 0
+    band_legend(ax, bands, *([twin] if twin is not None else []), ncol=2)
+    gains: list[BandPoint] = []
     for (lab, cond), col in zip(curves, cols[3:], strict=False):
         g = paired_gain(data.runs, "D", {"scheme": "local"}, cond)
-        ng = max(ng, mean_line(axg, g, "D", "gain", lab, None, color=col))
+        gains += mean_line(axg, g, "D", "gain", lab, None, color=col)
     axg.plot([d], [gain], marker="*", ms=14, ls="none", color="crimson", label=label, zorder=6)
     axg.axhline(0, color="grey", lw=0.8)
     axg.set(
         title="gain over local, paired per seed",
-        xlabel="communication interval D (slots)",
+        xlabel="communication interval D (slots, log scale)",
         ylabel="(W_local - W) / W_local  (%)",
-        xlim=xlim,
     )
+    log_x(axg, ds)
     axg.grid(alpha=0.3)
-    band_legend(axg, ng, ncol=2)
+    band_legend(axg, gains, ncol=2)
     return fig
 
 
@@ -135,14 +136,10 @@ def heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
     grid = grid_means(t, row, rows, ks)
     fig, axes = plt.subplots(1, 3, figsize=(19, 6.4), layout="constrained")
     _heat_panel(fig, axes[0], grid, rows, ks, row, title)
-    n = 0
+    by_k: list[BandPoint] = []
     for r, col in zip(rows, colours(len(rows)), strict=True):
-        n = max(
-            n,
-            mean_line(
-                axes[1], select(t, **{row: r}), "K", "makespan", f"{row} = {cell(r)}", color=col
-            ),
-        )
+        label = f"{row} = {cell(r)}"
+        by_k += mean_line(axes[1], select(t, **{row: r}), "K", "makespan", label, color=col)
     axes[1].set(
         title=f"{title}: makespan vs K, one line per {row}",
         xlabel="number of AGVs K",
@@ -150,27 +147,37 @@ def heat(data: SweepData, plt: Any, row: str, title: str) -> Any:
         yscale="log",
     )
     _plain_log_y(axes[1])
-    n3 = 0
+    by_row: list[BandPoint] = []
     for k, col in zip(ks, colours(len(ks), "plasma"), strict=True):
-        n3 = max(
-            n3, mean_line(axes[2], select(t, K=k), row, "makespan", f"K = {cell(k)}", color=col)
-        )
+        by_row += mean_line(axes[2], select(t, K=k), row, "makespan", f"K = {cell(k)}", color=col)
     axes[2].set(
         title=f"{title}: makespan vs {row}, one line per K",
         xlabel=_row_label(row),
         ylabel="makespan W (slots, log scale)",
-        xscale="log",
         yscale="log",
     )
-    axes[2].set_xticks([float(r) for r in rows], [cell(r) for r in rows], fontsize=7, rotation=45)
+    log_x(axes[2], [float(r) for r in rows], rotation=45)
     _plain_log_y(axes[2])
     if row == "S":
         s, k = paper_value("fig7_k60", "S"), paper_value("fig7_k60", "K")
         axes[2].axvline(s, **PAPER_STYLE, label=f"paper: S* = {s:g} at K = {k:g}")
-    for ax, m in ((axes[1], n), (axes[2], n3)):
+    for ax, m in ((axes[1], by_k), (axes[2], by_row)):
         ax.grid(alpha=0.3)
         band_legend(ax, m, ncol=4 if len(ax.get_lines()) > 6 else 3)
     return fig
+
+
+def log_x(ax: Any, xs: list[float], rotation: float = 0) -> None:
+    """A log x axis over the swept values (1 ... 150 or 10000: the small ones are where the
+    curves change), ticked at each value in plain numbers, with room at both ends (a paper
+    marker at an end value stays inside the axes)."""
+    from matplotlib.ticker import NullLocator
+
+    lo, hi = min(xs), max(xs)
+    ax.set_xscale("log")
+    ax.set_xlim(lo / 1.25, hi * 1.25)
+    ax.set_xticks(xs, [f"{x:g}" for x in xs], fontsize=7, rotation=rotation)
+    ax.xaxis.set_minor_locator(NullLocator())
 
 
 def _plain_log_y(ax: Any) -> None:
