@@ -7,6 +7,7 @@ loading the solvers."""
 from __future__ import annotations
 
 import json
+import math
 import time
 from typing import Any
 
@@ -21,13 +22,14 @@ from instances.evaluate import evaluate
 from instances.io import load_plan, plan_to_dict
 from instances.model import Instance
 from instances.plan import Plan
+from instances.statistics import Statistics
 
 
-def _bound_method(stats: dict[str, Any], bound: float) -> str:
+def _bound_method(stats: Statistics, bound: float) -> str:
     """Which argument proved ``bound``: the first a-priori part that reaches it, else the
     relaxation (whose bound includes the a-priori ones, so it is asked last)."""
     for part in ("station", "chain", "route", "work", "relax", "time"):
-        if stats.get(f"lb_{part}") is not None and stats[f"lb_{part}"] >= bound:
+        if stats.lb_parts.get(part, -math.inf) >= bound:
             names = {"relax": "relaxation", "route": "route-length LP", "time": "time-indexed"}
             return names.get(part, part)
     return "cpsat search"
@@ -58,7 +60,7 @@ def reference_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
     # the registry's cpsat: an SA/LNS start (the seed's stream) unless the polish gave one
     rng = np.random.default_rng(seed)
     res = method("cpsat", "method").run(inst, {**params, "warm_start": warm}, rng)
-    source = str(res.stats.get("incumbent_source", "none"))
+    source = res.stats.incumbent_source or "none"
     out: dict[str, Any] = {
         "instance": inst.name,
         "status": res.status,
@@ -67,7 +69,7 @@ def reference_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
         "runtime_s": round(time.perf_counter() - t0, 3),
         "threads": config["threads"],
         "budget": budget_of(config),
-        "stopped_by": str(res.stats.get("stopped_by", "")),
+        "stopped_by": res.stats.stopped_by or "",
         "method": f"cpsat ({how}), plan from {source.replace('warm_start', 'sa')}",
         "bound_method": _bound_method(res.stats, res.bound) if res.bound is not None else "",
         "plan": None,

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
@@ -37,12 +37,13 @@ from instances.greedy import greedy_plan
 from instances.model import Instance
 from instances.plan import Plan, Schedule
 from instances.result import Result
+from instances.statistics import SearchStatistics, Statistics
 
 
 @dataclass
 class SAStatistics:
-    """What one search did (as the ALNS library's ``Statistics``): ``Result.stats`` holds
-    :meth:`as_dict` of it."""
+    """What one search did, counted while it runs; ``Result.stats`` holds it frozen
+    (:meth:`frozen`: the common fields and a :class:`SearchStatistics`)."""
 
     penalty: float
     greedy_makespan: int
@@ -64,9 +65,29 @@ class SAStatistics:
     polish_improved: bool = False
     stopped_by: str = "budget"  # or "wall_clock": the time limit cut the search
 
-    def as_dict(self) -> dict[str, Any]:
-        """The fields by name (the histories are not copied)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+    def frozen(self, search_agrees: bool) -> Statistics:
+        """The typed, frozen statistics of the search."""
+        search = SearchStatistics(
+            penalty=self.penalty,
+            greedy_makespan=self.greedy_makespan,
+            station_orders=self.station_orders,
+            early_resupply=self.early_resupply,
+            engine=self.engine,
+            accepted=self.accepted,
+            improved=self.improved,
+            schedules=self.schedules,
+            steps=self.steps,
+            t0=self.t0,
+            t_end=self.t_end,
+            temperature_final=self.temperature_final,
+            best_objective=self.best_objective,
+            polish_iterations=self.polish_iterations,
+            polish_improved=self.polish_improved,
+            search_agrees=search_agrees,
+            history_current=tuple(self.history_current),
+            history_best=tuple(self.history_best),
+        )
+        return Statistics(stopped_by=self.stopped_by, iterations=self.iterations, search=search)
 
 
 def objective(schedule: Schedule, inst: Instance, penalty: float) -> float:
@@ -673,8 +694,7 @@ def _result(
     inst: Instance, plan: Plan, stats: SAStatistics, t_start: float, state: EvalState | None
 ) -> Result:
     final = evaluate(inst, plan, state)  # the reported makespan is always the evaluator's
-    out = stats.as_dict()
     best = stats.best_objective
     # the search's own figure must agree; a mismatch would mean the fast pass drifted
-    out["search_agrees"] = best is None or objective(final, inst, stats.penalty) == best
-    return Result.of_schedule("sa", final, time.perf_counter() - t_start, out)
+    agrees = best is None or objective(final, inst, stats.penalty) == best
+    return Result.of_schedule("sa", final, time.perf_counter() - t_start, stats.frozen(agrees))

@@ -106,7 +106,6 @@ FLAG_RANGES: dict[str, Range] = {
 #: ``"command --flag"`` where a command's flag differs from the shared one
 COMMAND_RANGES: dict[str, Range] = {
     "demo --agents": Range(1, 1000),
-    "sweep --workers": Range(0, MAX_WORKERS),  # 0: all cores
     "table bound-probes --relax-time": Range(0.0, MAX_SECONDS),
     "channel inspect --agents": Range(1, 10**6),
     "channel analytic --agents": Range(1, 10**6),
@@ -121,10 +120,10 @@ MODEL_RANGES: dict[str, dict[str, Range]] = {}
 
 def range_of(command: str, flag: str, kind: type) -> Range | None:
     """The documented range of ``flag`` of ``command`` (``"table exact"``), or None."""
-    if command == "generate" and kind is int and flag != "--seed":
-        return GEN_INT
     if flag in (generated := MODEL_RANGES.get(command, {})):
         return generated[flag]
+    if command == "generate" and kind is int:  # a field without bounds: generate checks it
+        return GEN_INT
     return COMMAND_RANGES.get(f"{command} {flag}") or FLAG_RANGES.get(flag)
 
 

@@ -46,6 +46,7 @@ class Section:
     deprecated: Mapping[str, str] = field(default_factory=dict)
     #: dotted path of a nested model given whole as text -> its parser (text -> its fields)
     parse: Mapping[str, Callable[[str], dict[str, Any]]] = field(default_factory=dict)
+    defaults: bool = True  # show the model's defaults (not when another source sets them)
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,7 @@ class Leaf:
     flags: tuple[str, ...]
     deprecated: str = ""  # what to give instead
     parse: Callable[[str], dict[str, Any]] | None = None  # a nested model given as text
+    show_default: bool = True
 
     @property
     def param(self) -> str:
@@ -109,7 +111,8 @@ def leaves(section: Section) -> list[Leaf]:
             flags = [_flag(path)]
             if part in section.flat or "cli" in extra:
                 flags.append(_flag(str(extra.get("cli", name))))
-            out.append(Leaf(path, info, kind, tuple(dict.fromkeys(flags)), old))
+            flags_ = tuple(dict.fromkeys(flags))
+            out.append(Leaf(path, info, kind, flags_, old, show_default=section.defaults))
 
     walk(section.model, f"{section.prefix}." if section.prefix else "", None)
     return out
@@ -132,10 +135,13 @@ def _help(leaf: Leaf) -> str:
         text += f" One of: {', '.join(map(str, typing.get_args(leaf.kind)))}."
     if _cli_type(leaf) == list[str]:
         text += " KEY=VALUE, repeatable (or key=value,key=value)."
+    if typing.get_origin(leaf.kind) is tuple:
+        text += " Given as LO:HI (or N)."
     if leaf.deprecated:
         text = f"(deprecated: {leaf.deprecated}) {text}"
     default = info.get_default(call_default_factory=True)
-    if leaf.parse is None and not isinstance(default, BaseModel) and default not in ({}, None, ()):
+    shown = leaf.show_default and leaf.parse is None and not isinstance(default, BaseModel)
+    if shown and default not in ({}, None, ()):
         text += f" (default: {default})"
     return text
 
@@ -234,12 +240,18 @@ class OldFlag:
 
 
 def model_command(
-    command: str, *sections: Section, old: tuple[OldFlag, ...] = ()
+    command: str,
+    *sections: Section,
+    old: tuple[OldFlag, ...] = (),
+    file_flag: str = "--config",
+    file_help: str = CONFIG_HELP,
 ) -> Callable[[F], F]:
     """Give ``fn`` (a command whose last parameter is ``tree: dict``) a ``--config`` option and
     a flag per field of ``sections`` (and the ``old`` spellings); ``fn`` gets the file's tree
     with the given flags over it (dotted paths nested). The fields' bounds become the flags'
-    documented ranges."""
+    documented ranges. A command whose ``--config`` means another file (``sweep``'s
+    experiment file) names this one's flag ``file_flag``."""
+    file_param = file_flag.removeprefix("--").replace("-", "_")
     all_leaves = [leaf for s in sections for leaf in leaves(s)]
     bounds = MODEL_RANGES.setdefault(command, {})
     for leaf in all_leaves:
@@ -255,10 +267,10 @@ def model_command(
             if p.name != "tree"
         ]
         config = inspect.Parameter(
-            "config",
+            file_param,
             inspect.Parameter.KEYWORD_ONLY,
             default=None,
-            annotation=Annotated[Path | None, typer.Option("--config", help=CONFIG_HELP)],
+            annotation=Annotated[Path | None, typer.Option(file_flag, help=file_help)],
         )
         params = [
             *fixed,
@@ -269,7 +281,7 @@ def model_command(
 
         @functools.wraps(fn)
         def run(**kw: Any) -> Any:
-            path = kw.pop("config")
+            path = kw.pop(file_param)
             tree = config_tree(path, all_leaves)
             given: dict[str, Any] = {}
             for leaf in all_leaves:

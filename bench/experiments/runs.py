@@ -117,7 +117,7 @@ def solve_run(config: dict[str, Any], seed: int) -> Metrics:
         "valid": _valid(inst, res),
         "time_s": res.runtime_s,
         "cpu_s": cpu_s,  # of this process: other jobs on the machine do not inflate it
-        **_scalars(dict(res.stats), "stat_"),
+        **_scalars(res.stats.as_dict(), "stat_"),
     }
 
 
@@ -265,8 +265,8 @@ def _method_metrics(
     out: Metrics = {f"{name}_makespan": res.makespan}
     out.update({f"{name}_{suffix}": excess(res.makespan, ref) for suffix, ref in refs.items()})
     out.update({f"{name}_time_s": res.runtime_s, f"{name}_valid": _valid(inst, res)})
-    if "iterations" in res.stats:
-        out[f"{name}_iterations"] = res.stats["iterations"]
+    if res.stats.iterations is not None:
+        out[f"{name}_iterations"] = res.stats.iterations
     return out
 
 
