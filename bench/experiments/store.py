@@ -177,10 +177,12 @@ class Store:
             raise _not_ours(self.path, str(exc)) from None
 
     def _verify(self, tables: set[str]) -> None:
-        """Refuse a corrupted store: SQLite's own page check, then every stored text read once
-        (a flipped byte inside a row passes the page check but fails to decode later)."""
+        """Refuse a corrupted store: SQLite's own check of pages and indexes, then every stored
+        text read once (a flipped byte inside a row passes the page check but fails to decode
+        later). ``integrity_check``, not ``quick_check``: a flipped byte in an index's key
+        passes the quick one, and the report's look-ups then fail or miss rows."""
         try:
-            problems = [r[0] for r in self.conn.execute("PRAGMA quick_check")]
+            problems = [r[0] for r in self.conn.execute("PRAGMA integrity_check")]
             if problems != ["ok"]:
                 raise sqlite3.DatabaseError(problems[0])
             for table in sorted(tables & {*_OUR_TABLES, "claims", "definitions"}):

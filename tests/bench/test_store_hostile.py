@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 import sqlite3
 import stat
+from contextlib import closing
 from pathlib import Path
 
 import pytest
@@ -53,7 +54,26 @@ def _flip_schema(db: Path) -> bytes:
     return bytes(raw)
 
 
-@pytest.mark.parametrize("damage", [_flip_text, _flip_page, _flip_schema])
+def _flip_index_key(db: Path) -> bytes:
+    """One bit of a key in the runs table's index flipped: the pages stay well-formed and
+    ``PRAGMA quick_check`` passes; only the index no longer matches its table (the campaign's
+    byte-flipped store behind a report's exit 70, issue 28)."""
+    with closing(sqlite3.connect(db)) as con:
+        (root,) = con.execute(
+            "SELECT rootpage FROM sqlite_master WHERE name = 'sqlite_autoindex_runs_1'"
+        ).fetchone()
+        (size,) = con.execute("PRAGMA page_size").fetchone()
+        with closing(sqlite3.connect(f"{db.resolve().as_uri()}?mode=ro", uri=True)) as ro:
+            assert ro.execute("PRAGMA quick_check").fetchone() == ("ok",)
+    raw = bytearray(db.read_bytes())
+    raw[root * size - 30] ^= 0x01  # inside the page's last cell: a key's hex text
+    db.write_bytes(bytes(raw))
+    with closing(sqlite3.connect(f"{db.resolve().as_uri()}?mode=ro&immutable=1", uri=True)) as ro:
+        assert ro.execute("PRAGMA quick_check").fetchone() == ("ok",)  # the quick check misses it
+    return bytes(raw)
+
+
+@pytest.mark.parametrize("damage", [_flip_text, _flip_page, _flip_schema, _flip_index_key])
 @pytest.mark.parametrize(
     "argv",
     [
