@@ -173,10 +173,12 @@ def simulate(
     trace: ReceptionTrace | None = None,
     time_limit: float | None = None,
     progress: Any = None,
+    started: float | None = None,
 ) -> EpisodeResult:
     """Run one episode. ``plan`` replaces the assigner (replayed restricted to each release's
     tasks); ``trace`` replaces the trace of ``config``'s channel model (:func:`channel_trace`;
-    comm and plugin schemes only)."""
+    comm and plugin schemes only). ``time_limit`` (s) counts from ``started`` (a
+    ``time.perf_counter`` instant, e.g. the command's start), by default from this call."""
     make_policy = SCHEMES.get(config.scheme, "scheme")
     wall0 = time.perf_counter()
     assigner: TaskAssigner = (
@@ -187,7 +189,7 @@ def simulate(
         trace = channel_trace(inst, config, seed)
     run = start_run(inst, config, seed, assigner, trace, orders)
     policy = scheme_policy(config.scheme, make_policy, inst, run.grid, config, run.gate)
-    res = run.run(policy, time_limit=time_limit, progress=progress)
+    res = run.run(policy, time_limit, progress, wall0 if started is None else started)
     res.metrics["runtime_s"] = round(time.perf_counter() - wall0, 6)
     res.metrics["scheme"] = config.scheme
     res.metrics["seed"] = seed

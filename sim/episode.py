@@ -267,22 +267,25 @@ class EpisodeRun:
         policy: FleetPolicy,
         time_limit: float | None = None,
         progress: Callable[[EpisodeRun], None] | None = None,
+        started: float | None = None,
     ) -> EpisodeResult:
         """Drive the rest of the episode with ``policy`` choosing every AGV's next cell.
-        ``time_limit``: a wall-clock safety cap (s); an episode it cuts is failed and says
-        so in ``stop_reason`` (the only result that depends on the clock). ``progress`` is
-        called about every ``PROGRESS_S`` seconds."""
-        deadline = None if time_limit is None else self.wall0 + time_limit
+        ``time_limit``: a wall-clock safety cap (s) counted from ``started`` (a
+        ``time.perf_counter`` instant; default: when this run was set up), checked after every
+        slot; an episode it cuts is failed and says so in ``stop_reason`` (the only result
+        that depends on the clock). ``progress`` is called about every ``PROGRESS_S`` s."""
+        since = self.wall0 if started is None else started
+        deadline = None if time_limit is None else since + time_limit
         self.policy = policy
         next_note = self.wall0 + PROGRESS_S
         while (goals := self.begin()) is not None:
             self.step(policy.decide(self.t, self.floor, goals))
-            if (self.t & 15) == 0 and (deadline is not None or progress is not None):
-                now = time.perf_counter()
+            if deadline is not None or progress is not None:
+                now = time.perf_counter()  # every slot: one slot of 4000 tasks is milliseconds
                 if deadline is not None and now >= deadline:
                     self.failed = self.over = True
                     self.stop_reason = f"wall-clock limit of {time_limit:g} s at slot {self.t}"
-                elif progress is not None and now >= next_note:
+                elif progress is not None and (self.t & 15) == 0 and now >= next_note:
                     progress(self)
                     next_note = now + PROGRESS_S
         return self.result(policy)

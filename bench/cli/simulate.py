@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -29,6 +30,7 @@ from bench.cli.common import (
 )
 from bench.cli.instances import build_config
 from bench.cli.model_options import Section, deprecation, model_command
+from bench.cli.watchdog import command_age, exit_margin
 from bench.config_file import flatten, merge, validate
 from bench.registry import SCHEMES, channel_model, online_method
 from instances.errors import InputError
@@ -110,7 +112,9 @@ def simulate_cmd(
     time_limit: Annotated[
         float | None,
         typer.Option(
-            help="Wall-clock safety cap of the episode (s): a cut episode is failed and says so."
+            help="Wall-clock safety cap of the command (s), its start-up included: the episode "
+            "stops at the first slot past it (less a margin for the output) and is failed, "
+            "saying so; a batch release's assignment call in progress is not interrupted."
         ),
     ] = None,
     allow_failed: Annotated[
@@ -174,7 +178,13 @@ def _run(
     the_plan = _plan(inst, plan)
 
     res = compose.simulate(
-        inst, cfg, seed, plan=the_plan, time_limit=time_limit, progress=_progress
+        inst,
+        cfg,
+        seed,
+        plan=the_plan,
+        time_limit=time_limit,
+        progress=_progress,
+        started=None if time_limit is None else _cap_start(time_limit),
     )
     if events is not None:
         _write_events(events, res.events or [], res.metrics)
@@ -188,6 +198,12 @@ def _run(
     else:
         _print(inst, res.metrics)
     return out
+
+
+def _cap_start(time_limit: float) -> float:
+    """The ``perf_counter`` instant ``--time-limit`` counts from: the command's start (the
+    process's, as the program), moved earlier by the margin kept for printing and leaving."""
+    return time.perf_counter() - command_age() - exit_margin(time_limit)
 
 
 def _trace_as_channel(tree: dict[str, Any], trace: Path) -> dict[str, Any]:

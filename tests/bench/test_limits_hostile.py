@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+import bench.cli.simulate as simulate_cli
 from tests.bench.conftest import SETS, Runner, assert_one_line_error, budget
 
 SMALL = SETS / "small" / "small-s0-k2-m4.json"
@@ -69,6 +70,16 @@ def test_simulate_has_a_wall_clock_limit_that_names_itself(cli: Runner) -> None:
     out = r.json()
     assert out["failed"] and "wall-clock limit of 1e-09 s" in out["stop_reason"]
     assert_one_line_error(cli("simulate", SMALL, "--time-limit", "0"), "--time-limit")
+
+
+def test_simulate_s_limit_is_the_command_s_start_up_included(
+    cli: Runner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """As solve's: a command 100 s old at the episode's start has spent a 50 s cap."""
+    monkeypatch.setattr(simulate_cli, "command_age", lambda: 100.0)
+    out = cli("simulate", SMALL, "--mrta", "greedy", "--time-limit", "50", "--json").json()
+    assert out["failed"] and out["slots"] == 1
+    assert out["stop_reason"] == "wall-clock limit of 50 s at slot 1"
 
 
 @pytest.mark.slow

@@ -4,6 +4,7 @@ a wall-clock limit cuts an episode and says so; long episodes report progress.""
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import pytest
@@ -64,8 +65,18 @@ def test_a_slot_cap_failure_names_the_cap(paper: Instance) -> None:
 
 def test_a_wall_clock_limit_cuts_the_episode_and_says_so(paper: Instance) -> None:
     res = simulate(paper, SimConfig(scheme="local", mrta="greedy"), 0, time_limit=1e-9)
-    assert res.metrics["failed"] and res.metrics["slots"] == 16
+    assert res.metrics["failed"] and res.metrics["slots"] == 1  # checked after every slot
     assert res.stop_reason is not None and "wall-clock limit" in res.stop_reason
+
+
+def test_the_wall_clock_limit_counts_from_the_given_start(paper: Instance) -> None:
+    """``started``: the command's start (simulate's ``--time-limit`` is the command's cap, its
+    start-up included); a start 60 s ago leaves a 30 s limit spent before the first slot."""
+    cfg = SimConfig(scheme="local", mrta="greedy")
+    res = simulate(paper, cfg, 0, time_limit=30.0, started=time.perf_counter() - 60.0)
+    assert res.metrics["failed"] and res.metrics["slots"] == 1
+    assert res.stop_reason == "wall-clock limit of 30 s at slot 1"
+    assert not simulate(paper, cfg, 0, time_limit=3600.0).metrics["failed"]
 
 
 def test_long_episodes_report_progress(paper: Instance, monkeypatch: pytest.MonkeyPatch) -> None:
