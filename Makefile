@@ -20,7 +20,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/agvbench demo
+	PYTHONDONTWRITEBYTECODE= $(VENV)/bin/agvbench demo
 
 # uv installs no bytecode, so with PYTHONDONTWRITEBYTECODE set (as in the reference sandbox)
 # every test process (workers, the kernel warm-up, CLI and sweep subprocesses) compiled the

@@ -22,7 +22,6 @@ from heuristics.sa import SAParams, solve_sa, warm_kernels
 from instances.model import Instance
 from instances.result import Result
 from models.cpsat import solve_cpsat
-from models.milp import solve_milp
 from models.params import ExactParams
 
 MIN_EXACT_SHARE = 0.1
@@ -49,7 +48,12 @@ def solve_exact(
     """``method`` within ``params.work`` (capped at ``params.time_limit`` wall-clock seconds
     for the whole call), warm-started from SA/LNS unless ``params.warm_start`` is given or
     ``start_with_sa`` is false."""
-    solve = solve_cpsat if method == "cpsat" else solve_milp
+    if method == "cpsat":
+        solve = solve_cpsat
+    else:  # Pyomo and scipy.stats: ~4 s of CPU to import, which a cpsat call need not pay
+        from models.milp import solve_milp
+
+        solve = solve_milp
     # final operations: SA/LNS runs on its (slow) reference path, which found worse plans in
     # its 10 s than CP-SAT's own search from greedy (EX31: 132 against the optimum 99)
     if params.warm_start is not None or not start_with_sa or inst.n_tasks == 0 or inst.has_final:
