@@ -50,8 +50,8 @@ def solve_exact(
     ``start_with_sa`` is false."""
     if method == "cpsat":
         solve = solve_cpsat
-    else:  # Pyomo and scipy.stats: ~4 s of CPU to import, which a cpsat call need not pay
-        from models.milp import solve_milp
+    else:
+        from models.milp import solve_milp  # Pyomo, scipy.stats: ~1.3 s CPU cpsat need not pay
 
         solve = solve_milp
     # final operations: SA/LNS runs on its (slow) reference path, which found worse plans in
