@@ -7,13 +7,15 @@ whether every output is the same once the timing fields are left out (docs/model
         --time-limit 10 --threads 1
 
 It prints one line per call (wall seconds, status, makespan, bound, stopped_by), then
-whether the outputs were identical and how many calls returned within ``--within`` seconds.
+whether the outputs were identical (with a digest of the first, to compare runs made apart)
+and how many calls returned within ``--within`` seconds.
 Timing fields are those ending in ``_s``.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import subprocess
@@ -25,6 +27,13 @@ from typing import Any
 def untimed(out: dict[str, Any]) -> dict[str, Any]:
     """The output without its timing fields (``*_s``)."""
     return {k: v for k, v in out.items() if not k.endswith("_s")}
+
+
+def digest(out: dict[str, Any]) -> str:
+    """A short hash of an untimed output: equal digests compare runs made apart (quiet and
+    loaded, or at two versions)."""
+    text = json.dumps(out, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def call(path: str, extra: list[str]) -> tuple[float, dict[str, Any]]:
@@ -60,6 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     same = all(o == outs[0] for o in outs)
     print(f"identical outputs (timing fields aside): {'yes' if same else 'NO'}")
+    print(f"digest of the first output (timing fields aside): {digest(outs[0])}")
     if not same:
         for k in sorted(set().union(*outs)):
             vals = [o.get(k) for o in outs]
