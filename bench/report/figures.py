@@ -185,15 +185,15 @@ def _gap_fig(data: SweepData, plt: Any) -> Any:
     width = 0.8 / max(1, len(cols))
     whiskers = False
     for i, (c, lab) in enumerate(cols):
-        ci = None
+        mean, ci = 100 * t[f"{c}_mean"].astype(float), None
         if f"{c}_ci95" in t:  # one seed has no CI: no whisker (not one of length 0)
-            ci = t[f"{c}_ci95"].astype(float).where(t[f"{c}_n"] > 1)
+            ci = 100 * t[f"{c}_ci95"].astype(float).where(t[f"{c}_n"] > 1)
             whiskers = whiskers or bool(ci.notna().any())
         ax.bar(
             np.arange(len(t)) + i * width,
-            100 * t[f"{c}_mean"].astype(float),
+            mean,
             width,
-            yerr=None if ci is None else 100 * ci,
+            yerr=None if ci is None else _cut_at_zero(mean, ci),
             error_kw={"elinewidth": 0.8, "capsize": 2},
             label=f"{lab} ({_seeds(t[f'{c}_n'])})",
         )
@@ -214,10 +214,16 @@ def _gap_fig(data: SweepData, plt: Any) -> Any:
             fontsize=8,
             loc="upper left",
             bbox_to_anchor=(1.01, 1.0),
-            title="mean over seeds, whiskers: 95% CI" if whiskers else "one seed: no CI",
+            title="mean over seeds, whiskers: 95% CI (cut at 0)" if whiskers else "one seed: no CI",
             title_fontsize=8,
         )
     return fig
+
+
+def _cut_at_zero(mean: pd.Series, ci: pd.Series) -> np.ndarray:
+    """Whiskers (below, above) of ``mean +- ci`` with the lower end cut at 0: a gap to the
+    optimum is never negative, though with n = 3 the t interval of its mean can reach below."""
+    return np.vstack([np.minimum(ci, mean), ci])
 
 
 def _seeds(n: pd.Series) -> str:

@@ -181,12 +181,16 @@ def log_x(ax: Any, xs: list[float], rotation: float = 0) -> None:
 
 
 def _plain_log_y(ax: Any) -> None:
-    """Log axes labelled in plain numbers (makespans span one or two decades: 1, 2, 5 x 10^n
-    on y; the swept values only on x)."""
+    """Log axes labelled in plain numbers at 4-8 ticks: the makespans of Figs. 7 and 8 span
+    less than a decade (about 550-2000), where 1, 2, 5 x 10^n labels only two or three; the
+    swept values only on x. Called once the curves are drawn (the ticks follow the limits)."""
     from matplotlib.ticker import LogLocator, NullLocator, ScalarFormatter
 
+    lo, hi = ax.get_ylim()
+    decades = np.log10(hi / lo) if lo > 0 and hi > lo else 2.0
+    subs = (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0) if decades <= 1.2 else (1.0, 2.0, 5.0)
     ax.xaxis.set_minor_locator(NullLocator())
-    ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 3.0, 5.0, 7.0)))
+    ax.yaxis.set_major_locator(LogLocator(base=10, subs=subs, numticks=99))
     ax.yaxis.set_major_formatter(ScalarFormatter())
     ax.yaxis.set_minor_locator(NullLocator())
 

@@ -4,6 +4,7 @@ its own so that the figure modules and the channel report import it down-hill.""
 
 from __future__ import annotations
 
+import textwrap
 from collections import Counter
 from collections.abc import Sequence
 from typing import Any
@@ -126,11 +127,17 @@ def band_legend(
                 labels.append(lab)
     if bands:
         handles.append(Patch(color="grey", alpha=0.25))
-        labels.append(ci_label(bands))
+        labels.append(wrapped(ci_label(bands)) if under else ci_label(bands))
     if under:
         kw = {"loc": "upper center", "bbox_to_anchor": (0.5, -0.13), "frameon": False, **kw}
         kw.setdefault("ncol", 1)
     return ax.legend(handles, labels, fontsize=kw.pop("fontsize", 7), **kw)
+
+
+def wrapped(label: str, width: int = 52) -> str:
+    """A long legend entry on several lines: under the axes it stays within their width, and
+    two panels' legends side by side do not run into each other."""
+    return textwrap.fill(label, width, break_long_words=False, break_on_hyphens=False)
 
 
 def colours(n: int, cmap: str = "viridis") -> list[Any]:

@@ -79,7 +79,8 @@ def _paper_artists(ax: Any) -> list[Any]:
 
 def _legend_text(ax: Any) -> str:
     leg = ax.get_legend()
-    return " | ".join(t.get_text() for t in leg.get_texts()) if leg else ""
+    # the words of the entries: a long entry under the axes is wrapped onto several lines
+    return " | ".join(t.get_text().replace("\n", " ") for t in leg.get_texts()) if leg else ""
 
 
 def _band_label(t: Any, x: str) -> str:
@@ -283,6 +284,37 @@ def test_fig8_lines_have_distinct_colours_and_a_makespan_vs_c_panel(tmp_path: Pa
     per_k = [ln for ln in vs_c.get_lines() if ln.get_label().startswith("K = ")]
     assert len(per_k) == 8 and len({matplotlib.colors.to_hex(ln.get_color()) for ln in per_k}) == 8
     assert all(len(ln.get_xdata()) == 12 for ln in per_k)
+
+
+def test_fig8_legends_under_neighbouring_panels_do_not_meet(tmp_path: Path) -> None:
+    """The band entry (its seed counts per point) ran from the middle panel's legend into
+    the right one's K = 10 entry."""
+    from bench.report.figures_channel import heat
+
+    fig = heat(_data(tmp_path, "fig8"), plt, "C", "Fig. 8")
+    fig.canvas.draw()
+    mid, right = (fig.axes[i].get_legend().get_window_extent() for i in (1, 2))
+    assert mid.x1 < right.x0
+    for ax in fig.axes[1:3]:  # and each stays within its panel's width, give or take
+        box, panel = ax.get_legend().get_window_extent(), ax.get_window_extent()
+        assert box.width <= 1.15 * panel.width
+
+
+def test_log_makespan_axes_label_several_ticks() -> None:
+    """Makespans of Figs. 7 and 8 span less than a decade: 1, 2, 5 x 10^n labelled only 700
+    and 1000 there."""
+    from bench.report.figures_channel import _plain_log_y
+
+    fig, ax = plt.subplots()
+    ax.plot([1, 2, 3], [560.0, 900.0, 1850.0])
+    ax.set_yscale("log")
+    _plain_log_y(ax)
+    fig.canvas.draw()
+    lo, hi = ax.get_ylim()
+    shown = [t for t in ax.get_yticks() if lo <= t <= hi]
+    assert 4 <= len(shown) <= 9
+    labels = [t.get_text() for t in ax.get_yticklabels() if t.get_text()]
+    assert all(lab.replace(".", "").isdigit() for lab in labels)  # plain numbers, not 10^n
 
 
 def test_the_sensitivity_sweep_draws_no_empty_figure(tmp_path: Path) -> None:

@@ -475,6 +475,15 @@ def test_table_bound_probes_command(cli: Runner) -> None:
     assert bad.code == 2 and "--sets" in bad.err and len(bad.err.strip().splitlines()) == 1
 
 
+def test_gap_whiskers_stop_at_zero() -> None:
+    """A gap is never negative; with n = 3 the t interval of its mean reached below 0."""
+    from bench.report.figures import _cut_at_zero
+
+    low, high = _cut_at_zero(pd.Series([10.0, 30.0, np.nan]), pd.Series([12.4, 5.0, np.nan]))
+    assert list(low[:2]) == [10.0, 5.0] and list(high[:2]) == [12.4, 5.0]
+    assert np.isnan(low[2]) and np.isnan(high[2])
+
+
 def test_gap_table_and_figure_never_guess_an_optimum(tmp_path: Path) -> None:
     """An instance without a proven W* shows [bound, best] and the gap interval, never an
     unproven makespan as W*; the figure's bars are the table's gap numbers."""
@@ -518,6 +527,6 @@ def test_gap_table_and_figure_never_guess_an_optimum(tmp_path: Path) -> None:
     assert leg.get_window_extent().x0 >= fig.axes[0].get_window_extent().x1
     n = sorted({int(v) for v in t["greedy_gap_n"] if v > 0})
     assert f"greedy (n = {n[0]}" in " ".join(x.get_text() for x in leg.get_texts())
-    assert leg.get_title().get_text() == ("one seed: no CI" if n == [1] else
-                                          "mean over seeds, whiskers: 95% CI")  # fmt: skip
+    many = "mean over seeds, whiskers: 95% CI (cut at 0)"
+    assert leg.get_title().get_text() == ("one seed: no CI" if n == [1] else many)
     plt.close(fig)
