@@ -166,7 +166,15 @@ def test_a_real_signal_during_a_plugin_is_not_blamed_on_it(
 
     exe = Path(sys.executable).with_name("agvbench")
     argv = [str(exe), "solve", str(SMALL), "--method", "hostile_plug:sleeps"]
-    proc = subprocess.Popen(argv, cwd=plugin_dir, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        argv,
+        cwd=plugin_dir,
+        stderr=subprocess.PIPE,
+        text=True,
+        # as from a terminal: a background job (`make test &`, nohup) inherits SIGINT ignored,
+        # Python then keeps it ignored and the plugin slept its 600 s out
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     try:
         while not (plugin_dir / "sleeping").exists() and proc.poll() is None:
             time.sleep(0.05)
