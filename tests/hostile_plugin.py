@@ -61,6 +61,16 @@ class NoneAssigner:
         return None
 
 
+class SleepyAssigner:
+    """A first call that cannot be stopped (as the SA kernels' first compile)."""
+
+    def assign(self, inst, request, rng):
+        import time
+
+        time.sleep(60)
+        return None
+
+
 class ListAssigner:
     def assign(self, inst, request, rng):
         return [[0, 1], [2, 3]]

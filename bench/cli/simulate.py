@@ -30,7 +30,7 @@ from bench.cli.common import (
 )
 from bench.cli.instances import build_config
 from bench.cli.model_options import Section, deprecation, model_command
-from bench.cli.watchdog import command_age, exit_margin
+from bench.cli.watchdog import Backstop, backstop_grace, command_age, exit_margin, is_program
 from bench.config_file import flatten, merge, validate
 from bench.registry import SCHEMES, channel_model, online_method
 from instances.errors import InputError
@@ -177,6 +177,7 @@ def _run(
     inst = load_instance_arg(instance)
     the_plan = _plan(inst, plan)
 
+    backstop = _backstop(time_limit)
     res = compose.simulate(
         inst,
         cfg,
@@ -186,6 +187,8 @@ def _run(
         progress=_progress,
         started=None if time_limit is None else _cap_start(time_limit),
     )
+    if backstop is not None:
+        backstop.claim()
     if events is not None:
         _write_events(events, res.events or [], res.metrics)
         wrote(events, "event log, JSON lines")
@@ -198,6 +201,19 @@ def _run(
     else:
         _print(inst, res.metrics)
     return out
+
+
+def _backstop(time_limit: float | None) -> Backstop | None:
+    """As the program with ``--time-limit``: the end at the cap that a step the episode cannot
+    stop (checked between slots) would carry it past (bench/cli/watchdog.py)."""
+    if time_limit is None or not is_program():
+        return None
+    at = time.monotonic() + time_limit - command_age() + backstop_grace(time_limit)
+    message = (
+        f"error: --time-limit: the cap of {time_limit:g} s passed inside a step the episode "
+        "cannot stop (a first use compiles the SA kernels: about 20 s once); no result"
+    )
+    return Backstop(at, message).start()
 
 
 def _cap_start(time_limit: float) -> float:

@@ -132,3 +132,42 @@ class Watchdog:
         code = self._finish(replace(self._fallback, runtime_s=command_age()))
         self._done.set()
         self._leave(code)
+
+
+class Backstop:
+    """The cap of a command that checks it itself, but only between steps (``simulate``:
+    after every slot): a step that cannot stop -- the first use compiling the SA kernels,
+    about 15-25 s of CPU -- would carry the command past it. At the cap plus
+    :func:`backstop_grace` the backstop ends the process with ``message`` (one line, exit 1),
+    unless the command has :meth:`claim`-ed its output first."""
+
+    def __init__(self, at: float, message: str, leave: Callable[[int], None] = fast_exit):
+        self._at, self._message, self._leave = at, message, leave
+        self._lock = threading.Lock()
+        self._claimed = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="agvbench-backstop", daemon=True)
+
+    def start(self) -> Backstop:
+        self._thread.start()
+        return self
+
+    def claim(self) -> None:
+        """The command's own result is ready: from now on the backstop never acts (if it is
+        acting already, the process is ending and this call never returns)."""
+        self._lock.acquire()
+        self._claimed.set()
+
+    def _run(self) -> None:
+        if self._claimed.wait(max(0.0, self._at - time.monotonic())):
+            return
+        if not self._lock.acquire(blocking=False):
+            return  # the command's result is being written
+        for child in mp.active_children():
+            child.kill()
+        print(self._message, file=sys.stderr)
+        self._leave(1)
+
+
+def backstop_grace(cap: float) -> float:
+    """Seconds past the cap before the backstop acts: the command's own stop comes first."""
+    return min(1.0, 0.1 * cap)

@@ -186,6 +186,23 @@ def test_a_real_signal_during_a_plugin_is_not_blamed_on_it(
     assert "plugin" not in err and "Traceback" not in err
 
 
+def test_simulate_s_cap_holds_through_a_step_that_cannot_stop(plugin_dir: Path) -> None:
+    """The episode checks its cap between slots; an assignment call that does not return (the
+    first compile of the SA kernels took 26 s under a 10 s cap) is cut by the backstop."""
+    import time
+
+    exe = Path(sys.executable).with_name("agvbench")
+    argv = [str(exe), "simulate", str(SMALL), "--mrta", "hostile_plug:SleepyAssigner"]
+    t0 = time.monotonic()
+    done = subprocess.run(
+        [*argv, "--time-limit", "3", "--json"], cwd=plugin_dir, capture_output=True, text=True
+    )
+    assert done.returncode == 1 and done.stdout == ""
+    err = done.stderr.strip()
+    assert err.startswith("error: --time-limit: the cap of 3 s") and "\n" not in err
+    assert time.monotonic() - t0 < 55  # not the 60 s sleep (no wall-time bound is asserted)
+
+
 def test_a_plugin_s_dict_of_statistics_is_converted(cli: Runner, plugin_dir: Path) -> None:
     r = cli("solve", SMALL, "--method", "hostile_plug:dict_stats", "--json")
     assert r.code == 0, r.err
