@@ -211,7 +211,8 @@ def _backstop(time_limit: float | None) -> Backstop | None:
     at = time.monotonic() + time_limit - command_age() + backstop_grace(time_limit)
     message = (
         f"error: --time-limit: the cap of {time_limit:g} s passed inside a step the episode "
-        "cannot stop (a first use compiles the SA kernels: about 20 s once); no result"
+        "cannot stop; no result (a checkout's first use compiles the SA kernels, about 20 s: "
+        "run once without --time-limit)"
     )
     return Backstop(at, message).start()
 
