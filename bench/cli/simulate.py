@@ -30,7 +30,13 @@ from bench.cli.common import (
 )
 from bench.cli.instances import build_config
 from bench.cli.model_options import Section, deprecation, model_command
-from bench.cli.watchdog import Backstop, backstop_grace, command_age, exit_margin, is_program
+from bench.cli.watchdog import (
+    BACKSTOP_GRACE_S,
+    Backstop,
+    command_age,
+    exit_margin,
+    is_program,
+)
 from bench.config_file import flatten, merge, validate
 from bench.registry import SCHEMES, channel_model, online_method
 from instances.errors import InputError
@@ -208,7 +214,8 @@ def _backstop(time_limit: float | None) -> Backstop | None:
     stop (checked between slots) would carry it past (bench/cli/watchdog.py)."""
     if time_limit is None or not is_program():
         return None
-    at = time.monotonic() + time_limit - command_age() + backstop_grace(time_limit)
+    now = time.monotonic()
+    at = max(now, now + time_limit - command_age()) + BACKSTOP_GRACE_S
     message = (
         f"error: --time-limit: the cap of {time_limit:g} s passed inside a step the episode "
         "cannot stop; no result (a checkout's first use compiles the SA kernels, about 20 s: "

@@ -138,7 +138,7 @@ class Backstop:
     """The cap of a command that checks it itself, but only between steps (``simulate``:
     after every slot): a step that cannot stop -- the first use compiling the SA kernels,
     about 15-25 s of CPU -- would carry the command past it. At the cap plus
-    :func:`backstop_grace` the backstop ends the process with ``message`` (one line, exit 1),
+    :data:`BACKSTOP_GRACE_S` the backstop ends the process with ``message`` (one line, exit 1),
     unless the command has :meth:`claim`-ed its output first."""
 
     def __init__(self, at: float, message: str, leave: Callable[[int], None] = fast_exit):
@@ -168,6 +168,6 @@ class Backstop:
         self._leave(1)
 
 
-def backstop_grace(cap: float) -> float:
-    """Seconds past the cap before the backstop acts: the command's own stop comes first."""
-    return min(1.0, 0.1 * cap)
+#: seconds past the cap (or past the backstop's start, if start-up spent the cap) before the
+#: backstop acts: the episode's own stop, after its slot, comes first
+BACKSTOP_GRACE_S = 1.0

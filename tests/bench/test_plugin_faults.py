@@ -201,6 +201,11 @@ def test_simulate_s_cap_holds_through_a_step_that_cannot_stop(plugin_dir: Path) 
     err = done.stderr.strip()
     assert err.startswith("error: --time-limit: the cap of 3 s") and "\n" not in err
     assert time.monotonic() - t0 < 55  # not the 60 s sleep (no wall-time bound is asserted)
+    # a cap that start-up has spent still leaves the episode its own stop, after one slot
+    tiny = [str(exe), "simulate", str(SMALL), "--mrta", "greedy", "--time-limit", "1e-9"]
+    done = subprocess.run([*tiny, "--json"], cwd=plugin_dir, capture_output=True, text=True)
+    out = json.loads(done.stdout)
+    assert done.returncode == 1 and out["failed"] and out["slots"] == 1, done.stderr
 
 
 def test_a_plugin_s_dict_of_statistics_is_converted(cli: Runner, plugin_dir: Path) -> None:
