@@ -214,14 +214,20 @@ def _backstop(time_limit: float | None) -> Backstop | None:
     stop (checked between slots) would carry it past (bench/cli/watchdog.py)."""
     if time_limit is None or not is_program():
         return None
-    now = time.monotonic()
-    at = max(now, now + time_limit - command_age()) + BACKSTOP_GRACE_S
+    at = backstop_at(time_limit, time.monotonic(), command_age())
     message = (
         f"error: --time-limit: the cap of {time_limit:g} s passed inside a step the episode "
         "cannot stop; no result (a checkout's first use compiles the SA kernels, about 20 s: "
         "run once without --time-limit)"
     )
     return Backstop(at, message).start()
+
+
+def backstop_at(time_limit: float, now: float, age: float) -> float:
+    """The monotonic instant the backstop acts: :data:`BACKSTOP_GRACE_S` past the cap, or past
+    ``now`` when start-up (``age`` seconds) has spent it, so that the episode's own stop,
+    after one slot, still comes first."""
+    return max(now, now + time_limit - age) + BACKSTOP_GRACE_S
 
 
 def _cap_start(time_limit: float) -> float:

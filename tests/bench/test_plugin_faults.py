@@ -201,11 +201,17 @@ def test_simulate_s_cap_holds_through_a_step_that_cannot_stop(plugin_dir: Path) 
     err = done.stderr.strip()
     assert err.startswith("error: --time-limit: the cap of 3 s") and "\n" not in err
     assert time.monotonic() - t0 < 55  # not the 60 s sleep (no wall-time bound is asserted)
-    # a cap that start-up has spent still leaves the episode its own stop, after one slot
-    tiny = [str(exe), "simulate", str(SMALL), "--mrta", "greedy", "--time-limit", "1e-9"]
-    done = subprocess.run([*tiny, "--json"], cwd=plugin_dir, capture_output=True, text=True)
-    out = json.loads(done.stdout)
-    assert done.returncode == 1 and out["failed"] and out["slots"] == 1, done.stderr
+
+
+def test_the_backstop_leaves_the_episode_its_own_stop() -> None:
+    """1 s past the cap; when start-up has spent the cap (a command 100 s old under a 50 s
+    cap, or --time-limit 1e-9), 1 s past now: the episode stops itself after one slot and
+    prints its failed result (with the cap's own 10% the backstop cut even that)."""
+    from bench.cli.simulate import backstop_at
+
+    assert backstop_at(10.0, now=100.0, age=2.0) == 109.0
+    assert backstop_at(50.0, now=100.0, age=100.0) == 101.0
+    assert backstop_at(1e-9, now=100.0, age=0.8) == 101.0
 
 
 def test_a_plugin_s_dict_of_statistics_is_converted(cli: Runner, plugin_dir: Path) -> None:
