@@ -83,7 +83,46 @@ def as_fallback(res: Result, method: str) -> Result:
     return replace(res, method=method, stats=stats)
 
 
-class Watchdog:
+class CapGuard:
+    """A thread that, at monotonic time ``at``, ends the process through ``leave`` with the
+    exit code of ``act()`` (what it prints in the command's place), killing the command's child
+    processes first -- unless the command :meth:`claim`-ed its own output before. Whichever is
+    first prints; the other prints nothing."""
+
+    def __init__(
+        self, at: float, act: Callable[[], int], leave: Callable[[int], None] = fast_exit
+    ) -> None:
+        self._at, self._act, self._leave = at, act, leave
+        self._lock = threading.Lock()
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="agvbench-cap", daemon=True)
+
+    def start(self) -> CapGuard:
+        self._thread.start()
+        return self
+
+    def claim(self) -> None:
+        """The command's own output is ready: from now on the guard never acts (if it is
+        acting already, the process is ending and this call never returns)."""
+        self._lock.acquire()
+        self._done.set()
+
+    def join(self) -> None:
+        self._thread.join()
+
+    def _run(self) -> None:
+        if self._done.wait(max(0.0, self._at - time.monotonic())):
+            return
+        if not self._lock.acquire(blocking=False):
+            return  # the command's own output is being written
+        for child in mp.active_children():  # e.g. a killable LP (models/killable.py)
+            child.kill()
+        code = self._act()
+        self._done.set()
+        self._leave(code)
+
+
+class Watchdog(CapGuard):
     """Prints ``finish(fallback)`` and exits through ``leave`` at monotonic time ``at``,
     unless :meth:`finish` got there first. The fallback is awaited if it is not ready yet
     (the greedy plan: a bounded, cheap step), so a plan always comes out."""
@@ -94,15 +133,13 @@ class Watchdog:
         finish: Callable[[Result], int],
         leave: Callable[[int], None] = fast_exit,
     ) -> None:
-        self._at, self._finish, self._leave = at, finish, leave
-        self._lock = threading.Lock()
-        self._done = threading.Event()
+        super().__init__(at, self._print_fallback, leave)
+        self._finish = finish
         self._ready = threading.Event()
         self._fallback: Result | None = None
-        self._thread = threading.Thread(target=self._run, name="agvbench-cap", daemon=True)
 
     def start(self) -> Watchdog:
-        self._thread.start()
+        super().start()
         return self
 
     def offer(self, res: Result, method: str) -> None:
@@ -113,61 +150,35 @@ class Watchdog:
     def finish(self, res: Result) -> int:
         """The solver's own result: printed unless the watchdog is printing (it then ends
         the process and this call never returns)."""
-        self._lock.acquire()
-        self._done.set()
+        self.claim()
         return self._finish(res)
 
-    def join(self) -> None:
-        self._thread.join()
-
-    def _run(self) -> None:
-        if self._done.wait(max(0.0, self._at - time.monotonic())):
-            return
-        self._ready.wait()
-        if not self._lock.acquire(blocking=False):
-            return  # the solver's result is being printed
-        for child in mp.active_children():  # e.g. a killable LP (models/killable.py)
-            child.kill()
+    def _print_fallback(self) -> int:
+        self._ready.wait()  # offered by the command right after start: never long
         assert self._fallback is not None
-        code = self._finish(replace(self._fallback, runtime_s=command_age()))
-        self._done.set()
-        self._leave(code)
-
-
-class Backstop:
-    """The cap of a command that checks it itself, but only between steps (``simulate``:
-    after every slot): a step that cannot stop -- the first use compiling the SA kernels,
-    about 15-25 s of CPU -- would carry the command past it. At the cap plus
-    :data:`BACKSTOP_GRACE_S` the backstop ends the process with ``message`` (one line, exit 1),
-    unless the command has :meth:`claim`-ed its output first."""
-
-    def __init__(self, at: float, message: str, leave: Callable[[int], None] = fast_exit):
-        self._at, self._message, self._leave = at, message, leave
-        self._lock = threading.Lock()
-        self._claimed = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="agvbench-backstop", daemon=True)
-
-    def start(self) -> Backstop:
-        self._thread.start()
-        return self
-
-    def claim(self) -> None:
-        """The command's own result is ready: from now on the backstop never acts (if it is
-        acting already, the process is ending and this call never returns)."""
-        self._lock.acquire()
-        self._claimed.set()
-
-    def _run(self) -> None:
-        if self._claimed.wait(max(0.0, self._at - time.monotonic())):
-            return
-        if not self._lock.acquire(blocking=False):
-            return  # the command's result is being written
-        for child in mp.active_children():
-            child.kill()
-        print(self._message, file=sys.stderr)
-        self._leave(1)
+        return self._finish(replace(self._fallback, runtime_s=command_age()))
 
 
 #: seconds past the cap (or past the backstop's start, if start-up spent the cap) before the
 #: backstop acts: the episode's own stop, after its slot, comes first
 BACKSTOP_GRACE_S = 1.0
+
+
+class Backstop(CapGuard):
+    """The cap of a command that checks it itself, but only between steps (``simulate``:
+    after every slot): a step that cannot stop -- the first use compiling the SA kernels,
+    about 15-25 s of CPU -- would carry the command past it. At ``at`` (the cap plus
+    :data:`BACKSTOP_GRACE_S`) it prints ``message`` (one line) and ends the process, exit 1,
+    unless the command has :meth:`claim`-ed its output first."""
+
+    def __init__(self, at: float, message: str, leave: Callable[[int], None] = fast_exit):
+        super().__init__(at, self._say, leave)
+        self._message = message
+
+    def start(self) -> Backstop:
+        super().start()
+        return self
+
+    def _say(self) -> int:
+        print(self._message, file=sys.stderr)
+        return 1
